@@ -1,0 +1,362 @@
+//! Every physical and task constant of [`PuckHit`](crate::PuckHit), with its default and source.
+//! `validate()` rejects impossible values with an error naming the offending key.
+
+use serde::{Deserialize, Serialize};
+
+/// A config value that cannot be simulated. `field` is the dotted key inside the `[env]` section.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid env config `{field}`: {reason}")]
+pub struct ConfigError {
+    /// Dotted path of the offending key, e.g. `puck_start.x`.
+    pub field: String,
+    /// What is wrong and what would be accepted.
+    pub reason: String,
+}
+
+impl ConfigError {
+    fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// An axis-aligned rectangle on the table surface, in table coordinates (metres; origin at the
+/// table centre, x along the length towards the opponent, y across).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    /// `[min, max]` along x (m).
+    pub x: [f64; 2],
+    /// `[min, max]` along y (m).
+    pub y: [f64; 2],
+}
+
+/// A box above the table surface: [`Region`] plus a height range measured from the surface.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Volume {
+    /// `[min, max]` along x (m).
+    pub x: [f64; 2],
+    /// `[min, max]` along y (m).
+    pub y: [f64; 2],
+    /// `[min, max]` height of the end-effector centre above the table surface (m).
+    pub z: [f64; 2],
+}
+
+/// Configuration of the puck-hitting task (`[env]` in a run config).
+///
+/// The table surface is the plane z = 0, centred at the origin; the robot stands at x < 0 and the
+/// target region is on the far half. Sizes are in metres, masses in kilograms, times in seconds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvConfig {
+    /// Inner length of the playing surface along x (default: 1.96; air-hockey literature, the
+    /// standard table of the air-hockey challenge).
+    pub table_length: f64,
+    /// Inner width of the playing surface along y (default: 1.02; air-hockey literature).
+    pub table_width: f64,
+    /// Thickness of the table-top slab below the surface (default: 0.05; ours, only its top face
+    /// matters).
+    pub table_thickness: f64,
+    /// Height of the rims above the surface (default: 0.02; ours, above the puck's 4.9 mm).
+    pub rim_height: f64,
+    /// Thickness of the rims (default: 0.04; ours).
+    pub rim_width: f64,
+    /// Coefficient of restitution of a puck–rim impact (default: 0.8; ours, within the 0.7–0.9
+    /// range the air-hockey literature identifies for rim bounces).
+    pub rim_restitution: f64,
+    /// Coulomb friction coefficient of the puck sliding along a rim (default: 0.1; ours).
+    pub rim_friction: f64,
+    /// Puck radius (default: 0.03165; air-hockey literature).
+    pub puck_radius: f64,
+    /// Puck height (default: 0.0049; air-hockey literature).
+    pub puck_height: f64,
+    /// Puck mass (default: 0.013; air-hockey literature, a 13 g puck).
+    pub puck_mass: f64,
+    /// Coulomb sliding-friction coefficient between puck and surface: a deceleration of
+    /// `puck_table_friction * gravity` opposite the planar velocity (default: 0.1; ours, an
+    /// unpowered table, so that a 1.5 m/s hit carries the puck about a metre).
+    pub puck_table_friction: f64,
+    /// Viscous damping of the puck's linear velocity, in 1/s: dv/dt = -c v (default: 0.1; ours,
+    /// air drag).
+    pub puck_linear_damping: f64,
+    /// Viscous damping of the puck's spin, in 1/s (default: 0.5; ours).
+    pub puck_angular_damping: f64,
+    /// Gravitational acceleration used by the sliding friction (default: 9.81).
+    pub gravity: f64,
+    /// Radius of the end-effector sphere (default: 0.03; paper's IIWA striker tip).
+    pub ee_radius: f64,
+    /// Restitution of an end-effector–puck impact (default: 0.5; ours).
+    pub ee_restitution: f64,
+    /// Friction between end effector and puck (default: 0.2; ours).
+    pub ee_friction: f64,
+    /// Bound on each component of the commanded end-effector velocity; actions are clipped to
+    /// `[-ee_max_speed, ee_max_speed]` (default: 2.0 m/s; ours, a fast striker).
+    pub ee_max_speed: f64,
+    /// Highest allowed end-effector centre above the surface (default: 0.3; ours, the workspace).
+    pub ee_max_height: f64,
+    /// The end effector touches the table when its lowest point is at most this far above the
+    /// surface (default: 1e-4; ours).
+    pub table_contact_tolerance: f64,
+    /// Physics step (default: 1/240; PyBullet's default step, the paper's simulator).
+    pub sim_dt: f64,
+    /// Control period, a whole multiple of `sim_dt` (default: 1/240; paper's env).
+    pub ctrl_dt: f64,
+    /// Control steps per episode; the episode is truncated there (default: 1400; paper).
+    pub episode_steps: usize,
+    /// Weight of the distance term: r_dist = -w ||x_puck - x_target||^2 (default: 1.0; paper).
+    pub distance_weight: f64,
+    /// Penalty for each control step on which the end effector touches the table: r_T = -p
+    /// (default: 1000.0; paper).
+    pub table_penalty: f64,
+    /// Start volume of the end-effector centre (default: x ∈ [-0.9, -0.7], y ∈ [-0.3, 0.3],
+    /// z ∈ [0.05, 0.15]; ours, the robot's side).
+    pub ee_start: Volume,
+    /// Start region of the puck centre (default: x ∈ [-0.55, -0.25], y ∈ [-0.3, 0.3]; ours).
+    pub puck_start: Region,
+    /// Region the target is drawn from (default: x ∈ [0.4, 0.8], y ∈ [-0.35, 0.35]; ours, the far
+    /// half).
+    pub target: Region,
+    /// Velocity-solver iterations of rapier (default: 4; rapier's default).
+    pub solver_iterations: usize,
+    /// Gap below which rapier creates a (speculative) contact (default: 0.05; ours: above the
+    /// 4.2 cm a 10 m/s puck travels in one 1/240 s step, so a rim hit is resolved before the puck
+    /// sinks in; rapier's CCD skips a body moving under half its diameter per step, and with
+    /// the 2 mm default the puck sank 6 mm into a rim at 8 m/s).
+    pub contact_prediction_distance: f64,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            table_length: 1.96,
+            table_width: 1.02,
+            table_thickness: 0.05,
+            rim_height: 0.02,
+            rim_width: 0.04,
+            rim_restitution: 0.8,
+            rim_friction: 0.1,
+            puck_radius: 0.03165,
+            puck_height: 0.0049,
+            puck_mass: 0.013,
+            puck_table_friction: 0.1,
+            puck_linear_damping: 0.1,
+            puck_angular_damping: 0.5,
+            gravity: 9.81,
+            ee_radius: 0.03,
+            ee_restitution: 0.5,
+            ee_friction: 0.2,
+            ee_max_speed: 2.0,
+            ee_max_height: 0.3,
+            table_contact_tolerance: 1e-4,
+            sim_dt: 1.0 / 240.0,
+            ctrl_dt: 1.0 / 240.0,
+            episode_steps: 1400,
+            distance_weight: 1.0,
+            table_penalty: 1000.0,
+            ee_start: Volume {
+                x: [-0.9, -0.7],
+                y: [-0.3, 0.3],
+                z: [0.05, 0.15],
+            },
+            puck_start: Region {
+                x: [-0.55, -0.25],
+                y: [-0.3, 0.3],
+            },
+            target: Region {
+                x: [0.4, 0.8],
+                y: [-0.35, 0.35],
+            },
+            solver_iterations: 4,
+            contact_prediction_distance: 0.05,
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Physics steps per control step, `ctrl_dt / sim_dt` (validated to be a whole number).
+    pub fn substeps(&self) -> usize {
+        (self.ctrl_dt / self.sim_dt).round() as usize
+    }
+
+    /// Half extents `(x, y)` of the region the puck centre can reach: the surface inside the rims.
+    pub fn puck_reach(&self) -> [f64; 2] {
+        [
+            0.5 * self.table_length - self.puck_radius,
+            0.5 * self.table_width - self.puck_radius,
+        ]
+    }
+
+    /// Half extents `(x, y)` of the region the end-effector centre can reach.
+    pub fn ee_reach(&self) -> [f64; 2] {
+        [
+            0.5 * self.table_length - self.ee_radius,
+            0.5 * self.table_width - self.ee_radius,
+        ]
+    }
+
+    /// Checks that the configuration describes a scene that can be simulated.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = [
+            ("table_length", self.table_length),
+            ("table_width", self.table_width),
+            ("table_thickness", self.table_thickness),
+            ("rim_height", self.rim_height),
+            ("rim_width", self.rim_width),
+            ("puck_radius", self.puck_radius),
+            ("puck_height", self.puck_height),
+            ("puck_mass", self.puck_mass),
+            ("gravity", self.gravity),
+            ("ee_radius", self.ee_radius),
+            ("ee_max_speed", self.ee_max_speed),
+            ("sim_dt", self.sim_dt),
+            ("ctrl_dt", self.ctrl_dt),
+            (
+                "contact_prediction_distance",
+                self.contact_prediction_distance,
+            ),
+        ];
+        for (field, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ConfigError::new(
+                    field,
+                    format!("must be a finite number > 0, got {value}"),
+                ));
+            }
+        }
+        let non_negative = [
+            ("rim_friction", self.rim_friction),
+            ("puck_table_friction", self.puck_table_friction),
+            ("puck_linear_damping", self.puck_linear_damping),
+            ("puck_angular_damping", self.puck_angular_damping),
+            ("ee_friction", self.ee_friction),
+            ("table_contact_tolerance", self.table_contact_tolerance),
+            ("distance_weight", self.distance_weight),
+            ("table_penalty", self.table_penalty),
+        ];
+        for (field, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ConfigError::new(
+                    field,
+                    format!("must be a finite number >= 0, got {value}"),
+                ));
+            }
+        }
+        for (field, value) in [
+            ("rim_restitution", self.rim_restitution),
+            ("ee_restitution", self.ee_restitution),
+        ] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(ConfigError::new(
+                    field,
+                    format!("must lie in [0, 1], got {value}"),
+                ));
+            }
+        }
+        if self.rim_height <= self.puck_height {
+            return Err(ConfigError::new(
+                "rim_height",
+                format!(
+                    "must exceed puck_height ({}) or the puck flies over the rim, got {}",
+                    self.puck_height, self.rim_height
+                ),
+            ));
+        }
+        let ratio = self.ctrl_dt / self.sim_dt;
+        if ratio < 0.5 || (ratio - ratio.round()).abs() > 1e-6 {
+            return Err(ConfigError::new(
+                "ctrl_dt",
+                format!(
+                    "must be a whole multiple (>= 1) of sim_dt = {}, got {} ({ratio:.4} × sim_dt)",
+                    self.sim_dt, self.ctrl_dt
+                ),
+            ));
+        }
+        if self.episode_steps == 0 {
+            return Err(ConfigError::new(
+                "episode_steps",
+                "must be at least 1, got 0",
+            ));
+        }
+        if self.solver_iterations == 0 {
+            return Err(ConfigError::new(
+                "solver_iterations",
+                "must be at least 1, got 0",
+            ));
+        }
+        let [ee_x, ee_y] = self.ee_reach();
+        if ee_x <= 0.0 || ee_y <= 0.0 {
+            return Err(ConfigError::new(
+                "ee_radius",
+                format!(
+                    "the end effector ({}) does not fit on the table",
+                    self.ee_radius
+                ),
+            ));
+        }
+        let lowest = self.ee_radius + self.table_contact_tolerance;
+        if self.ee_max_height <= lowest {
+            return Err(ConfigError::new(
+                "ee_max_height",
+                format!(
+                    "must exceed ee_radius + table_contact_tolerance = {lowest}, got {}",
+                    self.ee_max_height
+                ),
+            ));
+        }
+        let [puck_x, puck_y] = self.puck_reach();
+        check_range("ee_start.x", self.ee_start.x, -ee_x, ee_x)?;
+        check_range("ee_start.y", self.ee_start.y, -ee_y, ee_y)?;
+        // Starting above the puck's top keeps the sphere from spawning inside the puck.
+        let above_puck = self.ee_radius + self.puck_height;
+        check_range(
+            "ee_start.z",
+            self.ee_start.z,
+            above_puck,
+            self.ee_max_height,
+        )?;
+        check_range("puck_start.x", self.puck_start.x, -puck_x, puck_x)?;
+        check_range("puck_start.y", self.puck_start.y, -puck_y, puck_y)?;
+        check_range("target.x", self.target.x, -puck_x, puck_x)?;
+        check_range("target.y", self.target.y, -puck_y, puck_y)?;
+        Ok(())
+    }
+}
+
+/// `range` must be ordered and inside `[lo, hi]`.
+fn check_range(field: &str, range: [f64; 2], lo: f64, hi: f64) -> Result<(), ConfigError> {
+    let [a, b] = range;
+    if !(a.is_finite() && b.is_finite() && a <= b) {
+        return Err(ConfigError::new(
+            field,
+            format!("must be [min, max] with finite min <= max, got [{a}, {b}]"),
+        ));
+    }
+    if a < lo || b > hi {
+        return Err(ConfigError::new(
+            field,
+            format!("[{a}, {b}] leaves the reachable range [{lo:.4}, {hi:.4}] (off the table)"),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid_and_has_one_substep() {
+        let cfg = EnvConfig::default();
+        cfg.validate().unwrap();
+        assert_eq!(cfg.substeps(), 1);
+        let cfg = EnvConfig {
+            sim_dt: 1.0 / 960.0,
+            ..EnvConfig::default()
+        };
+        cfg.validate().unwrap();
+        assert_eq!(cfg.substeps(), 4);
+    }
+}

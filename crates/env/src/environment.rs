@@ -1,0 +1,132 @@
+//! The `Env` trait with Gymnasium's meaning: seeded `reset`, `step` returning
+//! `terminated` (the MDP ended) apart from `truncated` (the time limit).
+
+use crate::space::BoxSpace;
+
+/// What one call to [`Env::step`] returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step<I> {
+    /// Observation after the step.
+    pub obs: Vec<f64>,
+    /// Reward of the transition.
+    pub reward: f64,
+    /// The MDP reached a terminal state: do not bootstrap from `obs`.
+    pub terminated: bool,
+    /// The episode was cut by the time limit: `obs` is a regular state to bootstrap from.
+    pub truncated: bool,
+    /// Environment-specific diagnostics (named reward terms, flags).
+    pub info: I,
+}
+
+impl<I> Step<I> {
+    /// The episode is over (terminated or truncated) and the env needs a `reset`.
+    pub fn done(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+/// Why an env refused a step. The env's state is unchanged when this is returned.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ActionError {
+    /// The action has the wrong number of entries.
+    #[error("action has {got} entries, the action space has {expected}")]
+    WrongLength {
+        /// Dimension of the action space.
+        expected: usize,
+        /// Length of the action given.
+        got: usize,
+    },
+    /// An entry is NaN or infinite.
+    #[error("action[{index}] is {value}; every entry must be finite")]
+    NonFinite {
+        /// Index of the first offending entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The episode ended (terminated or truncated) and `reset` has not been called since.
+    #[error("the episode is over; call reset before stepping again")]
+    NeedsReset,
+}
+
+/// A reinforcement-learning environment with continuous observations and actions.
+///
+/// Semantics follow Gymnasium: `reset(Some(seed))` re-seeds the env's own RNG and draws a start
+/// state, `reset(None)` draws the next start state from the RNG as it stands; `step` advances one
+/// control period. Every random draw comes from the env's RNG, so a seed fixes an episode.
+///
+/// A complete environment fits in a few dozen lines:
+///
+/// ```
+/// use env::{ActionError, BoxSpace, Env, Step};
+/// use rand::{RngExt, SeedableRng, rngs::StdRng};
+///
+/// /// A point on a line that must be driven to the origin; 50 steps per episode.
+/// struct Line { x: f64, t: usize, rng: StdRng, obs_space: BoxSpace, act_space: BoxSpace }
+///
+/// impl Line {
+///     fn new(seed: u64) -> Self {
+///         let mut env = Line {
+///             x: 0.0, t: 0, rng: StdRng::seed_from_u64(seed),
+///             obs_space: BoxSpace::symmetric(1, f64::INFINITY),
+///             act_space: BoxSpace::symmetric(1, 1.0),
+///         };
+///         env.reset(Some(seed));
+///         env
+///     }
+/// }
+///
+/// impl Env for Line {
+///     type Info = ();
+///     fn observation_space(&self) -> &BoxSpace { &self.obs_space }
+///     fn action_space(&self) -> &BoxSpace { &self.act_space }
+///     fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+///         if let Some(seed) = seed { self.rng = StdRng::seed_from_u64(seed); }
+///         self.x = self.rng.random_range(-1.0..1.0);
+///         self.t = 0;
+///         vec![self.x]
+///     }
+///     fn step(&mut self, action: &[f64]) -> Result<Step<()>, ActionError> {
+///         self.act_space.check(action)?;
+///         if self.t >= 50 { return Err(ActionError::NeedsReset); }
+///         self.x += 0.1 * self.act_space.clip(0, action[0]);
+///         self.t += 1;
+///         Ok(Step {
+///             obs: vec![self.x],
+///             reward: -self.x * self.x,
+///             terminated: self.x.abs() < 1e-3,
+///             truncated: self.t == 50,
+///             info: (),
+///         })
+///     }
+/// }
+///
+/// let mut env = Line::new(7);
+/// let mut obs = env.reset(Some(7));
+/// let mut ret = 0.0;
+/// loop {
+///     let step = env.step(&[-obs[0].signum()]).unwrap();
+///     ret += step.reward;
+///     obs = step.obs.clone();
+///     if step.done() { break; }
+/// }
+/// assert!(obs[0].abs() < 0.1 && ret < 0.0);
+/// assert!(env.step(&[f64::NAN]).is_err());
+/// ```
+pub trait Env {
+    /// Diagnostics returned with each step.
+    type Info: Clone + std::fmt::Debug + Send;
+
+    /// Dimensions and bounds of observations.
+    fn observation_space(&self) -> &BoxSpace;
+
+    /// Dimensions and bounds of actions.
+    fn action_space(&self) -> &BoxSpace;
+
+    /// Starts a new episode and returns its first observation. `Some(seed)` re-seeds the env's RNG.
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64>;
+
+    /// Advances one control period. A malformed action (wrong length, NaN or inf) or a step after
+    /// the episode ended returns an [`ActionError`] and leaves the state untouched.
+    fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError>;
+}

@@ -1,0 +1,14 @@
+//! Environments with Gymnasium semantics and the paper's puck-hitting task on rapier3d.
+//! Knows nothing of networks or energies: `rl` joins this crate with `cep`.
+
+mod config;
+mod environment;
+mod puck_hit;
+mod space;
+mod vec_env;
+
+pub use config::{ConfigError, EnvConfig, Region, Volume};
+pub use environment::{ActionError, Env, Step};
+pub use puck_hit::{ACT_DIM, OBS_DIM, PuckHit, PuckHitInfo, obs_index};
+pub use space::BoxSpace;
+pub use vec_env::{VecEnv, VecStep, VecStepError};

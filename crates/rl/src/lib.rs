@@ -1,0 +1,1 @@
+//! PPO on burn and the action composers of the paper's comparison (filled by the rl issue).
