@@ -1,1 +1,25 @@
-//! Composable Energy Policies: energies, task maps, the energy tree and the stochastic-search optimiser (filled by the cep issue).
+//! Composable Energy Policies: energies over actions, task maps, the energy tree and the
+//! stochastic-search optimiser of the paper's Algorithm 1, plus the priors of the RL task.
+//! Depends on nalgebra only for linear algebra; knows nothing of simulators or networks.
+
+mod approach_limit;
+mod batch;
+mod energy;
+mod energy_tree;
+mod error;
+mod go_to;
+mod optimizer;
+mod prior;
+mod task_map;
+
+pub use approach_limit::{ApproachLimit, table_avoidance};
+pub use batch::Batch;
+pub use energy::{BoxBounds, Energy, Gaussian, HalfSpace};
+pub use energy_tree::EnergyTree;
+pub use error::CepError;
+pub use go_to::{go_to_acceleration, go_to_velocity};
+pub use optimizer::{
+    Optimizer, OptimizerConfig, Outcome, SearchDistribution, Solution, UpdateRule,
+};
+pub use prior::{PriorAction, PuckHitPrior, PuckHitPriorConfig, gaussian_product, obs_layout};
+pub use task_map::TaskMap;

@@ -1,0 +1,129 @@
+//! Decision times of the CEP optimiser. `cargo bench -p cep`
+//!
+//! 1. The RL decision: 3-D action, Go-To + table avoidance + high-level Gaussian (+ the speed
+//!    box), I = 3, over N = 100 … 10 000.
+//! 2. The paper's reactive setting: 7-D action, 8 linear task maps (3×7), 8 energies (4
+//!    Gaussians, 4 half-spaces), N = 10 000, I = 2.
+//!
+//! Each runs sequentially on one thread (`parallel = false`) and on a 2-thread rayon pool.
+
+use std::time::Instant;
+
+use cep::{
+    Energy, EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig, PuckHitPrior,
+    PuckHitPriorConfig, SearchDistribution, TaskMap,
+};
+use nalgebra::DMatrix;
+
+fn time_per_call(mut f: impl FnMut(u64), budget_s: f64) -> f64 {
+    f(0); // warm-up
+    let start = Instant::now();
+    let mut calls = 0u64;
+    while start.elapsed().as_secs_f64() < budget_s {
+        f(calls + 1);
+        calls += 1;
+    }
+    start.elapsed().as_secs_f64() / calls as f64
+}
+
+fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+fn rl_decision() {
+    // End effector 1 cm above the table, moving in to strike: the table constraint is active.
+    let mut obs = vec![0.0; 18];
+    obs[0..3].copy_from_slice(&[-0.55, 0.02, 0.04]);
+    obs[3..6].copy_from_slice(&[-0.4, 0.0, 0.00245]);
+    obs[15..18].copy_from_slice(&[0.6, 0.1, 0.00245]);
+    let high = Gaussian::diagonal(&[0.8, 0.2, -0.6], &[0.09, 0.09, 0.09]).unwrap();
+    println!("RL decision (3-D, Go-To + table + high-level Gaussian + box), I = 3:");
+    println!(
+        "{:>8} {:>14} {:>14}",
+        "N", "1 thread (µs)", "2 threads (µs)"
+    );
+    for n in [100, 300, 1000, 3000, 10_000] {
+        let mut row = Vec::new();
+        for (threads, parallel) in [(1, false), (2, true)] {
+            let cfg = PuckHitPriorConfig {
+                optimizer: OptimizerConfig {
+                    samples: n,
+                    iterations: 3,
+                    parallel,
+                    ..OptimizerConfig::default()
+                },
+                ..PuckHitPriorConfig::default()
+            };
+            let prior = PuckHitPrior::new(cfg).unwrap();
+            let t = on_threads(threads, || {
+                time_per_call(
+                    |seed| {
+                        std::hint::black_box(prior.compose(&obs, &high, seed).unwrap());
+                    },
+                    1.0,
+                )
+            });
+            row.push(t * 1e6);
+        }
+        println!("{n:>8} {:>14.1} {:>14.1}", row[0], row[1]);
+    }
+}
+
+fn reactive_decision() {
+    let d = 7;
+    let mut tree = EnergyTree::new(d);
+    for k in 0..8 {
+        let j = DMatrix::from_fn(3, d, |r, c| {
+            (((r * 7 + c * 3 + k * 5) % 11) as f64 - 5.0) / 5.0
+        });
+        let map = TaskMap::linear(&j, Some(&[0.1, -0.1, 0.05])).unwrap();
+        if k % 2 == 0 {
+            let mean = [k as f64 * 0.1, -0.2, 0.3];
+            tree.push(
+                1.0,
+                map,
+                Gaussian::diagonal(&mean, &[0.5, 0.8, 1.2]).unwrap(),
+            )
+            .unwrap();
+        } else {
+            tree.push(0.1, map, HalfSpace::new(&[0.3, -0.5, 0.8], 2.0).unwrap())
+                .unwrap();
+        }
+    }
+    assert_eq!(tree.dim(), 7);
+    println!(
+        "Reactive decision (7-D, 8 linear maps 3×7, 4 Gaussians + 4 half-spaces), N = 10 000, I = 2:"
+    );
+    for (threads, parallel) in [(1, false), (2, true)] {
+        let cfg = OptimizerConfig {
+            samples: 10_000,
+            iterations: 2,
+            parallel,
+            ..OptimizerConfig::default()
+        };
+        let opt = Optimizer::new(cfg).unwrap();
+        let init = SearchDistribution::isotropic(&[0.0; 7], 1.0).unwrap();
+        let t = on_threads(threads, || {
+            time_per_call(
+                |seed| {
+                    std::hint::black_box(opt.optimize(&tree, &init, seed).unwrap());
+                },
+                2.0,
+            )
+        });
+        println!(
+            "  {threads} thread(s): {:.3} ms per decision ({:.0} Hz)",
+            t * 1e3,
+            1.0 / t
+        );
+    }
+}
+
+fn main() {
+    rl_decision();
+    reactive_decision();
+}

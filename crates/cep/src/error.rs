@@ -1,0 +1,72 @@
+//! Typed errors for bad input to energies, maps and the optimiser.
+
+/// Why an energy, a map or the optimiser refused its input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CepError {
+    /// A covariance (or precision) matrix is not symmetric positive definite.
+    #[error("{what} is not symmetric positive definite")]
+    NotPositiveDefinite {
+        /// Which matrix.
+        what: &'static str,
+    },
+    /// A state, goal, mean or matrix entry is NaN or infinite.
+    #[error("{what}[{index}] is {value}; expected a finite number")]
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+        /// Index of the first offending entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Sizes that must agree do not.
+    #[error("{what}: expected dimension {expected}, got {got}")]
+    DimensionMismatch {
+        /// Which input.
+        what: &'static str,
+        /// The size required.
+        expected: usize,
+        /// The size given.
+        got: usize,
+    },
+    /// A parameter lies outside its allowed range.
+    #[error("{name} = {value} is out of range: {allowed}")]
+    OutOfRange {
+        /// The parameter (config key).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What would be accepted.
+        allowed: &'static str,
+    },
+}
+
+/// Checks that every entry of `values` is finite.
+pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<(), CepError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(CepError::NonFinite {
+            what,
+            index,
+            value: values[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Checks `value` against `[lo, hi]` (either end may be open, see `allowed`).
+pub(crate) fn check_range(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    allowed: &'static str,
+) -> Result<(), CepError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(CepError::OutOfRange {
+            name,
+            value,
+            allowed,
+        })
+    }
+}

@@ -1,0 +1,418 @@
+//! The prior of the puck-hitting task (paper: "Go-To energy in the end effector's task space" +
+//! "Table avoidance"), built from PuckHit's 18-D observation, and its composition with the
+//! high-level Gaussian N(a | μ_H, Σ_H) of CEP-PPO (paper eq. hrl_policy).
+//!
+//! The Go-To goal is a waypoint that makes the prior alone hit the puck towards the target: with
+//! u the unit vector from puck to target, the end effector first flies (above the puck) to a point
+//! `behind_distance` behind the puck along -u, descends there to striking height, then aims at a
+//! point `follow_through` past the puck along u, which pushes the puck towards the target.
+
+use serde::{Deserialize, Serialize};
+
+use crate::approach_limit::{ApproachLimit, table_avoidance};
+use crate::energy::{BoxBounds, Energy, Gaussian, HalfSpace};
+use crate::energy_tree::EnergyTree;
+use crate::error::{CepError, check_finite, check_range};
+use crate::go_to::go_to_velocity;
+use crate::optimizer::{Optimizer, OptimizerConfig, Outcome, SearchDistribution};
+use crate::task_map::TaskMap;
+
+/// Offsets of the blocks of PuckHit's observation (`env::obs_index`, three entries each).
+pub mod obs_layout {
+    /// x_ee.
+    pub const EE_POS: usize = 0;
+    /// x_puck.
+    pub const PUCK_POS: usize = 3;
+    /// x_target.
+    pub const TARGET: usize = 15;
+    /// Observation length.
+    pub const DIM: usize = 18;
+}
+
+/// Constants of the PuckHit prior (`[prior]` in a run config). Geometry must match the env's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PuckHitPriorConfig {
+    /// Go-To gain K in ẋ = -K (x - x*), 1/s (default: 4.0; ours).
+    pub gain: f64,
+    /// Go-To variance growth α in Σ = α ‖x - x*‖² + floor, (1/s)² (default: 1.0; ours).
+    pub alpha: f64,
+    /// Go-To variance floor, (m/s)² (default: 0.01; ours).
+    pub variance_floor: f64,
+    /// Weight β of the Go-To energy (default: 1.0; paper: β_k > 0).
+    pub beta: f64,
+    /// End-effector centre height while repositioning, above the puck (default: 0.06; ours).
+    pub approach_height: f64,
+    /// End-effector centre height while striking: 2 mm of clearance, low enough to meet the
+    /// 4.9 mm puck (default: 0.032; ours).
+    pub strike_height: f64,
+    /// Striking starts once the centre is below this height (default: 0.036; ours).
+    pub descend_tolerance: f64,
+    /// Distance behind the puck, along -u, where the strike starts (default: 0.12; ours).
+    pub behind_distance: f64,
+    /// Distance past the puck, along u, the strike aims at (default: 0.3; ours).
+    pub follow_through: f64,
+    /// Largest sideways offset from the strike line that still counts as lined up (default:
+    /// 0.015; ours).
+    pub lateral_tolerance: f64,
+    /// End-effector sphere radius, as in the env (default: 0.03).
+    pub ee_radius: f64,
+    /// Height of the table surface, as in the env (default: 0.0).
+    pub table_height: f64,
+    /// Table avoidance (velocity-level approach limit): γ activation gap (m), α gain (1/s), β
+    /// margin (m/s) (default: γ = 0.05, α = 20, β = 0.02; ours: α·ctrl_dt < 1 and β/α = 1 mm of
+    /// stand-off keep the sphere off the table at 240 Hz).
+    pub table: ApproachLimit,
+    /// Bound on each action component, as the env's `ee_max_speed` (default: 2.0).
+    pub max_speed: f64,
+    /// Initial search std of the optimiser relative to the std of the Gaussian experts' product
+    /// (default: 1.0; ours).
+    pub init_std_scale: f64,
+    /// The optimiser (default: N = 1000, I = 3, cross-entropy with 10 % elites).
+    pub optimizer: OptimizerConfig,
+}
+
+impl Default for PuckHitPriorConfig {
+    fn default() -> Self {
+        Self {
+            gain: 4.0,
+            alpha: 1.0,
+            variance_floor: 0.01,
+            beta: 1.0,
+            approach_height: 0.06,
+            strike_height: 0.032,
+            descend_tolerance: 0.036,
+            behind_distance: 0.12,
+            follow_through: 0.3,
+            lateral_tolerance: 0.015,
+            ee_radius: 0.03,
+            table_height: 0.0,
+            table: ApproachLimit {
+                gamma: 0.05,
+                alpha: 20.0,
+                beta: 0.02,
+            },
+            max_speed: 2.0,
+            init_std_scale: 1.0,
+            optimizer: OptimizerConfig::default(),
+        }
+    }
+}
+
+/// An action chosen by the prior or the composed policy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PriorAction {
+    /// The end-effector velocity command.
+    pub action: [f64; 3],
+    /// The optimiser found no feasible sample and the explicit fallback was used: the Gaussian
+    /// product's mean projected onto the table constraint and clipped to the speed bound.
+    pub fallback: bool,
+}
+
+/// The PuckHit prior π_q(a | s) with its optimiser.
+#[derive(Debug, Clone)]
+pub struct PuckHitPrior {
+    cfg: PuckHitPriorConfig,
+    optimizer: Optimizer,
+}
+
+fn block(obs: &[f64], start: usize) -> [f64; 3] {
+    [obs[start], obs[start + 1], obs[start + 2]]
+}
+
+impl PuckHitPrior {
+    /// A prior with a validated config.
+    pub fn new(cfg: PuckHitPriorConfig) -> Result<Self, CepError> {
+        for (name, v) in [
+            ("gain", cfg.gain),
+            ("alpha", cfg.alpha),
+            ("beta", cfg.beta),
+            ("behind_distance", cfg.behind_distance),
+            ("follow_through", cfg.follow_through),
+            ("lateral_tolerance", cfg.lateral_tolerance),
+        ] {
+            check_range(name, v, v >= 0.0, "a finite number >= 0")?;
+        }
+        for (name, v) in [
+            ("variance_floor", cfg.variance_floor),
+            ("ee_radius", cfg.ee_radius),
+            ("max_speed", cfg.max_speed),
+            ("init_std_scale", cfg.init_std_scale),
+        ] {
+            check_range(name, v, v > 0.0, "a finite number > 0")?;
+        }
+        let lowest = cfg.table_height + cfg.ee_radius;
+        check_range(
+            "strike_height",
+            cfg.strike_height,
+            cfg.strike_height > lowest,
+            "above table_height + ee_radius",
+        )?;
+        check_range(
+            "approach_height",
+            cfg.approach_height,
+            cfg.approach_height > cfg.strike_height,
+            "above strike_height",
+        )?;
+        check_range(
+            "descend_tolerance",
+            cfg.descend_tolerance,
+            cfg.descend_tolerance >= cfg.strike_height
+                && cfg.descend_tolerance < cfg.approach_height,
+            "in [strike_height, approach_height)",
+        )?;
+        check_finite("table_height", &[cfg.table_height])?;
+        // Validates γ, α, β.
+        cfg.table.velocity(&[0.0, 0.0, -1.0], 1.0)?;
+        let optimizer = Optimizer::new(cfg.optimizer.clone())?;
+        Ok(Self { cfg, optimizer })
+    }
+
+    /// Its config.
+    pub fn config(&self) -> &PuckHitPriorConfig {
+        &self.cfg
+    }
+
+    fn check_obs(obs: &[f64]) -> Result<(), CepError> {
+        if obs.len() != obs_layout::DIM {
+            return Err(CepError::DimensionMismatch {
+                what: "observation",
+                expected: obs_layout::DIM,
+                got: obs.len(),
+            });
+        }
+        check_finite("observation", obs)
+    }
+
+    /// The Go-To goal x* for this observation (see the module docs).
+    pub fn goal(&self, obs: &[f64]) -> Result<[f64; 3], CepError> {
+        Self::check_obs(obs)?;
+        let c = &self.cfg;
+        let ee = block(obs, obs_layout::EE_POS);
+        let puck = block(obs, obs_layout::PUCK_POS);
+        let target = block(obs, obs_layout::TARGET);
+        let (dx, dy) = (target[0] - puck[0], target[1] - puck[1]);
+        let norm = dx.hypot(dy);
+        let (ux, uy) = if norm > 1e-9 {
+            (dx / norm, dy / norm)
+        } else {
+            (1.0, 0.0)
+        };
+        let (rx, ry) = (ee[0] - puck[0], ee[1] - puck[1]);
+        let along = rx * ux + ry * uy;
+        let lateral = (rx * uy - ry * ux).abs();
+        let lined_up = along < -0.25 * c.behind_distance && lateral < c.lateral_tolerance;
+        let behind = [
+            puck[0] - c.behind_distance * ux,
+            puck[1] - c.behind_distance * uy,
+        ];
+        let strike_z = c.table_height + c.strike_height;
+        Ok(
+            if lined_up && ee[2] < c.table_height + c.descend_tolerance {
+                [
+                    puck[0] + c.follow_through * ux,
+                    puck[1] + c.follow_through * uy,
+                    strike_z,
+                ]
+            } else if lined_up {
+                [behind[0], behind[1], strike_z]
+            } else {
+                [behind[0], behind[1], c.table_height + c.approach_height]
+            },
+        )
+    }
+
+    /// The Go-To expert for this observation.
+    pub fn go_to(&self, obs: &[f64]) -> Result<Gaussian, CepError> {
+        let goal = self.goal(obs)?;
+        let c = &self.cfg;
+        go_to_velocity(
+            &block(obs, obs_layout::EE_POS),
+            &goal,
+            c.gain,
+            c.alpha,
+            c.variance_floor,
+        )
+    }
+
+    /// The table-avoidance constraint for this observation, when active.
+    pub fn table_constraint(&self, obs: &[f64]) -> Result<Option<HalfSpace>, CepError> {
+        Self::check_obs(obs)?;
+        let c = &self.cfg;
+        table_avoidance(
+            &c.table,
+            &block(obs, obs_layout::EE_POS),
+            c.ee_radius,
+            c.table_height,
+        )
+    }
+
+    /// π_q(a | s) as an energy tree over the 3-D velocity, times N(a | μ_H, Σ_H) when given.
+    pub fn tree(&self, obs: &[f64], high_level: Option<&Gaussian>) -> Result<EnergyTree, CepError> {
+        let mut tree = EnergyTree::new(3);
+        tree.push(self.cfg.beta, TaskMap::Identity, self.go_to(obs)?)?;
+        if let Some(table) = self.table_constraint(obs)? {
+            tree.push(1.0, TaskMap::Identity, table)?;
+        }
+        let v = self.cfg.max_speed;
+        tree.push(1.0, TaskMap::Identity, BoxBounds::new(&[-v; 3], &[v; 3])?)?;
+        if let Some(h) = high_level {
+            if h.dim() != 3 {
+                return Err(CepError::DimensionMismatch {
+                    what: "high-level Gaussian",
+                    expected: 3,
+                    got: h.dim(),
+                });
+            }
+            tree.push(1.0, TaskMap::Identity, h.clone())?;
+        }
+        Ok(tree)
+    }
+
+    /// The prior optimum a* = argmax π_q(a | s).
+    pub fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
+        self.decide(obs, None, seed)
+    }
+
+    /// The composed action argmax π_q(a | s) · N(a | μ_H, Σ_H).
+    pub fn compose(
+        &self,
+        obs: &[f64],
+        high_level: &Gaussian,
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        self.decide(obs, Some(high_level), seed)
+    }
+
+    fn decide(
+        &self,
+        obs: &[f64],
+        high_level: Option<&Gaussian>,
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        let tree = self.tree(obs, high_level)?;
+        // Start from the closed-form product of the Gaussian experts (appendix: APF as CEP).
+        let go_to = self.go_to(obs)?;
+        let mut experts = vec![(self.cfg.beta, &go_to)];
+        if let Some(h) = high_level {
+            experts.push((1.0, h));
+        }
+        let (mean, cov) = gaussian_product(&experts);
+        let scale = self.cfg.init_std_scale * self.cfg.init_std_scale;
+        let init = SearchDistribution::new(&mean, cov * scale)?;
+        match self.optimizer.optimize(&tree, &init, seed)? {
+            Outcome::Feasible(s) => Ok(PriorAction {
+                action: [s.action[0], s.action[1], s.action[2]],
+                fallback: false,
+            }),
+            Outcome::Infeasible { .. } => {
+                let mut a = [mean[0], mean[1], mean[2]];
+                if let Some(table) = self.table_constraint(obs)? {
+                    project(&mut a, &table);
+                }
+                let v = self.cfg.max_speed;
+                a.iter_mut().for_each(|x| *x = x.clamp(-v, v));
+                Ok(PriorAction {
+                    action: a,
+                    fallback: true,
+                })
+            }
+        }
+    }
+}
+
+/// Euclidean projection of `a` onto the half-space.
+fn project(a: &mut [f64; 3], h: &HalfSpace) {
+    let n = h.normal();
+    let excess: f64 = n.iter().zip(a.iter()).map(|(x, y)| x * y).sum::<f64>() - h.offset();
+    if excess > 0.0 {
+        let nn: f64 = n.iter().map(|x| x * x).sum();
+        for (x, ni) in a.iter_mut().zip(n) {
+            *x -= excess * ni / nn;
+        }
+    }
+}
+
+/// Mean and covariance of Π_k N(μ_k, Σ_k)^{β_k} (appendix eq. mean): precision-weighted.
+pub fn gaussian_product(experts: &[(f64, &Gaussian)]) -> (Vec<f64>, nalgebra::DMatrix<f64>) {
+    let d = experts[0].1.dim();
+    let mut precision = nalgebra::DMatrix::zeros(d, d);
+    let mut eta = nalgebra::DVector::zeros(d);
+    for (beta, g) in experts {
+        let p = g
+            .covariance()
+            .try_inverse()
+            .expect("a Gaussian's covariance is invertible")
+            * *beta;
+        eta += &p * nalgebra::DVector::from_column_slice(g.mean());
+        precision += p;
+    }
+    let cov = precision
+        .try_inverse()
+        .expect("a sum of precisions is invertible");
+    let mean = (&cov * eta).as_slice().to_vec();
+    (mean, cov)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn obs(ee: [f64; 3], puck: [f64; 3], target: [f64; 3]) -> Vec<f64> {
+        let mut o = vec![0.0; 18];
+        o[0..3].copy_from_slice(&ee);
+        o[3..6].copy_from_slice(&puck);
+        for i in 0..3 {
+            o[6 + i] = ee[i] - puck[i];
+        }
+        o[15..18].copy_from_slice(&target);
+        o
+    }
+
+    #[test]
+    fn goal_phases() {
+        let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+        let target = [0.6, 0.0, 0.00245];
+        // Far away: fly to the point behind the puck at approach height.
+        let g = prior
+            .goal(&obs([-0.8, 0.2, 0.1], [-0.4, 0.0, 0.00245], target))
+            .unwrap();
+        assert!((g[0] + 0.52).abs() < 1e-12 && g[1].abs() < 1e-12 && g[2] == 0.06);
+        // Lined up but high: descend.
+        let g = prior
+            .goal(&obs([-0.52, 0.0, 0.06], [-0.4, 0.0, 0.00245], target))
+            .unwrap();
+        assert!(g[2] == 0.032 && (g[0] + 0.52).abs() < 1e-12);
+        // Lined up and low: strike through the puck.
+        let g = prior
+            .goal(&obs([-0.52, 0.0, 0.033], [-0.4, 0.0, 0.00245], target))
+            .unwrap();
+        assert!((g[0] + 0.1).abs() < 1e-12 && g[2] == 0.032);
+    }
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+        assert!(matches!(
+            prior.optimum(&[0.0; 17], 0),
+            Err(CepError::DimensionMismatch { .. })
+        ));
+        let mut o = obs([0.0, 0.0, 0.1], [0.1, 0.0, 0.0], [0.5, 0.0, 0.0]);
+        o[4] = f64::NAN;
+        assert!(matches!(
+            prior.optimum(&o, 0),
+            Err(CepError::NonFinite { index: 4, .. })
+        ));
+        let cfg = PuckHitPriorConfig {
+            strike_height: 0.02,
+            ..PuckHitPriorConfig::default()
+        };
+        assert!(matches!(
+            PuckHitPrior::new(cfg),
+            Err(CepError::OutOfRange {
+                name: "strike_height",
+                ..
+            })
+        ));
+    }
+}

@@ -1,0 +1,83 @@
+//! Same seed, same bits — on 1 thread, 2 threads, or sequentially.
+
+use cep::{
+    EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig, PuckHitPrior, PuckHitPriorConfig,
+    SearchDistribution, TaskMap,
+};
+
+fn problem() -> EnergyTree {
+    let mut tree = EnergyTree::new(3);
+    tree.push(
+        1.0,
+        TaskMap::Identity,
+        Gaussian::diagonal(&[0.3, -0.2, 0.5], &[0.2, 0.5, 1.0]).unwrap(),
+    )
+    .unwrap();
+    tree.push(
+        2.0,
+        TaskMap::Identity,
+        Gaussian::isotropic(&[-0.1, 0.4, 0.0], 0.3).unwrap(),
+    )
+    .unwrap();
+    tree.push(
+        1.0,
+        TaskMap::Identity,
+        HalfSpace::new(&[0.0, 0.0, 1.0], 0.1).unwrap(),
+    )
+    .unwrap();
+    tree
+}
+
+fn run(threads: usize, parallel: bool, seed: u64) -> Vec<u64> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let cfg = OptimizerConfig {
+            samples: 3000,
+            iterations: 4,
+            chunk_size: 128,
+            parallel,
+            ..OptimizerConfig::default()
+        };
+        let init = SearchDistribution::isotropic(&[0.0; 3], 1.0).unwrap();
+        let out = Optimizer::new(cfg)
+            .unwrap()
+            .optimize(&problem(), &init, seed)
+            .unwrap();
+        let s = out.solution().unwrap();
+        let mut bits: Vec<u64> = s.action.iter().map(|v| v.to_bits()).collect();
+        bits.push(s.energy.to_bits());
+        bits.push(s.feasible_fraction.to_bits());
+        bits
+    })
+}
+
+#[test]
+fn thread_count_does_not_change_the_bits() {
+    let one = run(1, true, 42);
+    assert_eq!(one, run(2, true, 42));
+    assert_eq!(one, run(2, false, 42));
+    assert_eq!(one, run(1, true, 42));
+    assert_ne!(one, run(1, true, 43));
+}
+
+#[test]
+fn prior_decisions_are_reproducible() {
+    let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+    let mut obs = vec![0.0; 18];
+    obs[0..3].copy_from_slice(&[-0.7, 0.1, 0.04]);
+    obs[3..6].copy_from_slice(&[-0.4, 0.0, 0.00245]);
+    obs[15..18].copy_from_slice(&[0.6, 0.2, 0.00245]);
+    // Pulls hard into the table, so the constraint is active and the answer depends on the samples.
+    let high = Gaussian::isotropic(&[0.5, 0.5, -1.0], 0.01).unwrap();
+    let a = prior.compose(&obs, &high, 7).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let b = pool.install(|| prior.compose(&obs, &high, 7).unwrap());
+    assert_eq!(a.action.map(f64::to_bits), b.action.map(f64::to_bits));
+    assert_ne!(a.action, prior.compose(&obs, &high, 8).unwrap().action);
+}
