@@ -6,6 +6,8 @@
 //!    Gaussians, 4 half-spaces), N = 10 000, I = 2.
 //!
 //! Each runs sequentially on one thread (`parallel = false`) and on a 2-thread rayon pool.
+//! "same seed" passes one seed to every decision, so the reused noise is drawn once per thread;
+//! "new seed" draws it for every decision.
 
 use std::time::Instant;
 
@@ -15,15 +17,22 @@ use cep::{
 };
 use nalgebra::DMatrix;
 
+/// Seconds per call: the fastest of 5 rounds of `budget_s / 5` each (this VM's speed drifts).
 fn time_per_call(mut f: impl FnMut(u64), budget_s: f64) -> f64 {
     f(0); // warm-up
-    let start = Instant::now();
-    let mut calls = 0u64;
-    while start.elapsed().as_secs_f64() < budget_s {
-        f(calls + 1);
-        calls += 1;
-    }
-    start.elapsed().as_secs_f64() / calls as f64
+    let mut seed = 1;
+    (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            let mut calls = 0u64;
+            while start.elapsed().as_secs_f64() < budget_s / 5.0 {
+                f(seed);
+                seed += 1;
+                calls += 1;
+            }
+            start.elapsed().as_secs_f64() / calls as f64
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
@@ -35,26 +44,28 @@ fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
 }
 
 fn rl_decision() {
-    // End effector 1 cm above the table, moving in to strike: the table constraint is active.
+    // End effector 5 mm above the table, the high-level Gaussian pulling down: the table
+    // constraint is active and decides the answer.
     let mut obs = vec![0.0; 18];
-    obs[0..3].copy_from_slice(&[-0.55, 0.02, 0.04]);
+    obs[0..3].copy_from_slice(&[-0.55, 0.02, 0.035]);
     obs[3..6].copy_from_slice(&[-0.4, 0.0, 0.00245]);
     obs[15..18].copy_from_slice(&[0.6, 0.1, 0.00245]);
-    let high = Gaussian::diagonal(&[0.8, 0.2, -0.6], &[0.09, 0.09, 0.09]).unwrap();
-    println!("RL decision (3-D, Go-To + table + high-level Gaussian + box), I = 3:");
+    let high = Gaussian::diagonal(&[0.8, 0.2, -1.0], &[0.04, 0.04, 0.04]).unwrap();
+    println!("RL decision (3-D, Go-To + table + high-level Gaussian + box), I = 3, noise reused:");
     println!(
-        "{:>8} {:>14} {:>14}",
-        "N", "1 thread (µs)", "2 threads (µs)"
+        "{:>7} {:>22} {:>21} {:>22}",
+        "N", "same seed, 1 thr (µs)", "new seed, 1 thr (µs)", "same seed, 2 thr (µs)"
     );
     for n in [100, 300, 1000, 3000, 10_000] {
         let mut row = Vec::new();
-        for (threads, parallel) in [(1, false), (2, true)] {
+        for (threads, parallel, same_seed) in [(1, false, true), (1, false, false), (2, true, true)]
+        {
             let cfg = PuckHitPriorConfig {
                 optimizer: OptimizerConfig {
                     samples: n,
                     iterations: 3,
                     parallel,
-                    ..OptimizerConfig::default()
+                    ..PuckHitPriorConfig::default().optimizer
                 },
                 ..PuckHitPriorConfig::default()
             };
@@ -62,6 +73,7 @@ fn rl_decision() {
             let t = on_threads(threads, || {
                 time_per_call(
                     |seed| {
+                        let seed = if same_seed { 0 } else { seed };
                         std::hint::black_box(prior.compose(&obs, &high, seed).unwrap());
                     },
                     1.0,
@@ -69,7 +81,7 @@ fn rl_decision() {
             });
             row.push(t * 1e6);
         }
-        println!("{n:>8} {:>14.1} {:>14.1}", row[0], row[1]);
+        println!("{n:>7} {:>22.1} {:>21.1} {:>22.1}", row[0], row[1], row[2]);
     }
 }
 
@@ -98,28 +110,36 @@ fn reactive_decision() {
     println!(
         "Reactive decision (7-D, 8 linear maps 3×7, 4 Gaussians + 4 half-spaces), N = 10 000, I = 2:"
     );
-    for (threads, parallel) in [(1, false), (2, true)] {
-        let cfg = OptimizerConfig {
-            samples: 10_000,
-            iterations: 2,
-            parallel,
-            ..OptimizerConfig::default()
-        };
-        let opt = Optimizer::new(cfg).unwrap();
-        let init = SearchDistribution::isotropic(&[0.0; 7], 1.0).unwrap();
-        let t = on_threads(threads, || {
-            time_per_call(
-                |seed| {
-                    std::hint::black_box(opt.optimize(&tree, &init, seed).unwrap());
-                },
-                2.0,
-            )
-        });
-        println!(
-            "  {threads} thread(s): {:.3} ms per decision ({:.0} Hz)",
-            t * 1e3,
-            1.0 / t
-        );
+    for (label, reuse_noise, same_seed) in [
+        ("fresh noise each iteration, new seed", false, false),
+        ("noise reused, new seed per decision ", true, false),
+        ("noise reused, same seed            ", true, true),
+    ] {
+        for (threads, parallel) in [(1, false), (2, true)] {
+            let cfg = OptimizerConfig {
+                samples: 10_000,
+                iterations: 2,
+                parallel,
+                reuse_noise,
+                ..OptimizerConfig::default()
+            };
+            let opt = Optimizer::new(cfg).unwrap();
+            let init = SearchDistribution::isotropic(&[0.0; 7], 1.0).unwrap();
+            let t = on_threads(threads, || {
+                time_per_call(
+                    |seed| {
+                        let seed = if same_seed { 0 } else { seed };
+                        std::hint::black_box(opt.optimize(&tree, &init, seed).unwrap());
+                    },
+                    2.0,
+                )
+            });
+            println!(
+                "  {label}, {threads} thread(s): {:.3} ms ({:.0} Hz)",
+                t * 1e3,
+                1.0 / t
+            );
+        }
     }
 }
 

@@ -29,6 +29,133 @@ pub trait Energy: Send + Sync + std::fmt::Debug {
         self.accumulate(Batch::new(action, action.len(), 1), 1.0, &mut out);
         out[0]
     }
+
+    /// `beta * E(J a + b)` as an energy of the parent action a, when it has a closed form: a
+    /// Gaussian pulls back to a quadratic, a half-space to a half-space. An [`EnergyTree`]
+    /// folds such children into its own space instead of mapping every sample. Energies without
+    /// a closed-form pull-back return `None` and are evaluated behind their map.
+    ///
+    /// [`EnergyTree`]: crate::EnergyTree
+    fn pull_back(&self, jacobian: &DMatrix<f64>, bias: &[f64], beta: f64) -> Option<PulledBack> {
+        let _ = (jacobian, bias, beta);
+        None
+    }
+}
+
+/// An energy expressed in a parent space by [`Energy::pull_back`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum PulledBack {
+    /// A soft quadratic energy.
+    Quadratic(Quadratic),
+    /// A hard half-space.
+    HalfSpace(HalfSpace),
+}
+
+/// A concave quadratic energy E(a) = -½ aᵀ H a + gᵀ a + c (H symmetric positive semi-definite):
+/// the sum of Gaussians pulled back through linear maps. Their sum is again one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quadratic {
+    /// H, row-major `d × d`.
+    h: Vec<f64>,
+    g: Vec<f64>,
+    c: f64,
+}
+
+impl Quadratic {
+    /// The zero energy over `d`-dimensional actions.
+    pub fn zero(d: usize) -> Self {
+        Self {
+            h: vec![0.0; d * d],
+            g: vec![0.0; d],
+            c: 0.0,
+        }
+    }
+
+    /// Adds `other` (same dimension).
+    pub fn add(&mut self, other: &Quadratic) {
+        self.h.iter_mut().zip(&other.h).for_each(|(a, b)| *a += b);
+        self.g.iter_mut().zip(&other.g).for_each(|(a, b)| *a += b);
+        self.c += other.c;
+    }
+
+    /// β · Gaussian(J a + b) = -½ β (J a + b - μ)ᵀ P (J a + b - μ), P = Σ⁻¹.
+    fn from_gaussian(g: &Gaussian, j: &DMatrix<f64>, bias: &[f64], beta: f64) -> Self {
+        let m = g.mean.len();
+        let w = DMatrix::from_row_slice(m, m, &g.whiten);
+        let p = w.transpose() * &w * beta;
+        let r = DVector::from_iterator(m, g.mean.iter().zip(bias).map(|(mu, b)| mu - b));
+        let pj = &p * j;
+        let h = j.transpose() * &pj;
+        let grad = pj.transpose() * &r;
+        let d = j.ncols();
+        Self {
+            h: (0..d * d).map(|ij| h[(ij / d, ij % d)]).collect(),
+            g: grad.as_slice().to_vec(),
+            c: -0.5 * r.dot(&(&p * &r)),
+        }
+    }
+}
+
+impl Energy for Quadratic {
+    fn dim(&self) -> usize {
+        self.g.len()
+    }
+
+    fn accumulate(&self, actions: Batch<'_>, beta: f64, out: &mut [f64]) {
+        // E = c + Σ_i a_i (g_i - ½ H_ii a_i - Σ_{j>i} H_ij a_j): d(d+1)/2 + d products per sample.
+        let d = self.g.len();
+        let n = actions.len();
+        let mut start = 0;
+        while start < n {
+            let len = BLOCK.min(n - start);
+            let mut e = [0.0; BLOCK];
+            e[..len].fill(self.c);
+            for i in 0..d {
+                let ai = &actions.coord(i)[start..start + len];
+                let mut t = [0.0; BLOCK];
+                let half = -0.5 * self.h[i * d + i];
+                for (tk, a) in t[..len].iter_mut().zip(ai) {
+                    *tk = self.g[i] + half * a;
+                }
+                for j in i + 1..d {
+                    let hij = self.h[i * d + j];
+                    if hij == 0.0 {
+                        continue;
+                    }
+                    for (tk, a) in t[..len]
+                        .iter_mut()
+                        .zip(&actions.coord(j)[start..start + len])
+                    {
+                        *tk -= hij * a;
+                    }
+                }
+                for ((ek, tk), a) in e[..len].iter_mut().zip(&t[..len]).zip(ai) {
+                    *ek += a * tk;
+                }
+            }
+            for (o, ek) in out[start..start + len].iter_mut().zip(&e[..len]) {
+                *o += beta * ek;
+            }
+            start += len;
+        }
+    }
+
+    fn pull_back(&self, j: &DMatrix<f64>, bias: &[f64], beta: f64) -> Option<PulledBack> {
+        // E(J a + b) with E(x) = -½ xᵀHx + gᵀx + c.
+        let m = self.g.len();
+        let h = DMatrix::from_row_slice(m, m, &self.h) * beta;
+        let g = DVector::from_column_slice(&self.g) * beta;
+        let b = DVector::from_column_slice(bias);
+        let hj = &h * j;
+        let new_h = j.transpose() * &hj;
+        let new_g = j.transpose() * (&g - &h * &b);
+        let d = j.ncols();
+        Some(PulledBack::Quadratic(Self {
+            h: (0..d * d).map(|ij| new_h[(ij / d, ij % d)]).collect(),
+            g: new_g.as_slice().to_vec(),
+            c: beta * self.c + g.dot(&b) - 0.5 * b.dot(&(&h * &b)),
+        }))
+    }
 }
 
 /// A Gaussian expert N(mean, Σ): E(a) = -½ (a - μ)ᵀ Σ⁻¹ (a - μ). The normaliser is dropped: it
@@ -150,6 +277,17 @@ impl Energy for Gaussian {
     fn accumulate(&self, actions: Batch<'_>, beta: f64, out: &mut [f64]) {
         let d = self.mean.len();
         let half_beta = 0.5 * beta;
+        if self.diagonal {
+            // -½β Σ_j (w_j a_j - c_j)², one contiguous pass per coordinate.
+            for j in 0..d {
+                let (w, c) = (self.whiten[j * d + j], self.whitened_mean[j]);
+                for (o, a) in out.iter_mut().zip(actions.coord(j)) {
+                    let y = w * a - c;
+                    *o -= half_beta * y * y;
+                }
+            }
+            return;
+        }
         let n = actions.len();
         let mut start = 0;
         while start < n {
@@ -157,10 +295,8 @@ impl Energy for Gaussian {
             let mut dist = [0.0; BLOCK];
             for i in 0..d {
                 let mut y = [0.0; BLOCK];
-                let c = self.whitened_mean[i];
-                y[..len].iter_mut().for_each(|v| *v = -c);
-                let cols = if self.diagonal { i..i + 1 } else { 0..i + 1 };
-                for j in cols {
+                y[..len].fill(-self.whitened_mean[i]);
+                for j in 0..=i {
                     let w = self.whiten[i * d + j];
                     let a = &actions.coord(j)[start..start + len];
                     for (v, x) in y[..len].iter_mut().zip(a) {
@@ -176,6 +312,12 @@ impl Energy for Gaussian {
             }
             start += len;
         }
+    }
+
+    fn pull_back(&self, j: &DMatrix<f64>, bias: &[f64], beta: f64) -> Option<PulledBack> {
+        Some(PulledBack::Quadratic(Quadratic::from_gaussian(
+            self, j, bias, beta,
+        )))
     }
 }
 
@@ -245,12 +387,24 @@ impl Energy for HalfSpace {
                 }
             }
             for (o, v) in out[start..start + len].iter_mut().zip(&s[..len]) {
-                if *v > self.offset {
-                    *o = f64::NEG_INFINITY;
-                }
+                *o = if *v > self.offset {
+                    f64::NEG_INFINITY
+                } else {
+                    *o
+                };
             }
             start += len;
         }
+    }
+
+    fn pull_back(&self, j: &DMatrix<f64>, bias: &[f64], _beta: f64) -> Option<PulledBack> {
+        // n·(J a + b) <= c  ⇔  (Jᵀn)·a <= c - n·b. When Jᵀn = 0 the constraint does not depend
+        // on a: it stays behind its map.
+        let normal = j.transpose() * DVector::from_column_slice(&self.normal);
+        let offset = self.offset - dot(&self.normal, bias);
+        HalfSpace::new(normal.as_slice(), offset)
+            .ok()
+            .map(PulledBack::HalfSpace)
     }
 }
 
@@ -297,9 +451,8 @@ impl Energy for BoxBounds {
     fn accumulate(&self, actions: Batch<'_>, _beta: f64, out: &mut [f64]) {
         for (j, (lo, hi)) in self.low.iter().zip(&self.high).enumerate() {
             for (o, x) in out.iter_mut().zip(actions.coord(j)) {
-                if x < lo || x > hi {
-                    *o = f64::NEG_INFINITY;
-                }
+                let outside = (x < lo) | (x > hi);
+                *o = if outside { f64::NEG_INFINITY } else { *o };
             }
         }
     }

@@ -2,7 +2,7 @@
 //! each behind a task map and weighted by β; the tree's energy is Σ_k β_k E_k(f_k(a)).
 
 use crate::batch::Batch;
-use crate::energy::Energy;
+use crate::energy::{Energy, HalfSpace, PulledBack, Quadratic};
 use crate::error::{CepError, check_range};
 use crate::task_map::TaskMap;
 
@@ -16,10 +16,18 @@ struct Term {
 /// A weighted sum of energies defined in task spaces of the tree's action space. A tree is itself
 /// an [`Energy`], so it nests: a child tree's energies are weighted by the product of the β on
 /// the way down.
+///
+/// Children with a closed-form pull-back ([`Energy::pull_back`]: Gaussians, quadratics,
+/// half-spaces) behind identity, selection or linear maps are folded into the tree's own space
+/// when pushed — all Gaussians into one quadratic, each half-space into one over the tree's
+/// action — so a batch is never mapped for them. The energies are the same functions; only the
+/// order of the floating-point operations changes.
 #[derive(Debug)]
 pub struct EnergyTree {
     dim: usize,
     terms: Vec<Term>,
+    quadratic: Option<Quadratic>,
+    half_spaces: Vec<HalfSpace>,
 }
 
 impl EnergyTree {
@@ -28,6 +36,8 @@ impl EnergyTree {
         Self {
             dim,
             terms: Vec::new(),
+            quadratic: None,
+            half_spaces: Vec::new(),
         }
     }
 
@@ -57,6 +67,22 @@ impl EnergyTree {
                 got: child.dim(),
             });
         }
+        if beta == 0.0 {
+            return Ok(self); // 0 · (−∞) would be NaN: a switched-off constraint constrains nothing
+        }
+        match child.pull_back(&map.jacobian(self.dim), &map.bias(self.dim), beta) {
+            Some(PulledBack::Quadratic(q)) => {
+                self.quadratic
+                    .get_or_insert_with(|| Quadratic::zero(self.dim))
+                    .add(&q);
+                return Ok(self);
+            }
+            Some(PulledBack::HalfSpace(h)) => {
+                self.half_spaces.push(h);
+                return Ok(self);
+            }
+            None => {}
+        }
         self.terms.push(Term {
             beta,
             map,
@@ -65,14 +91,9 @@ impl EnergyTree {
         Ok(self)
     }
 
-    /// Number of direct children.
-    pub fn len(&self) -> usize {
-        self.terms.len()
-    }
-
-    /// Whether the tree has no child.
+    /// Whether the tree has no child (its energy is 0 everywhere).
     pub fn is_empty(&self) -> bool {
-        self.terms.is_empty()
+        self.terms.is_empty() && self.quadratic.is_none() && self.half_spaces.is_empty()
     }
 
     /// Writes the tree's energy of every action into `out` (`n` entries).
@@ -92,12 +113,15 @@ impl Energy for EnergyTree {
 
     fn accumulate(&self, actions: Batch<'_>, beta: f64, out: &mut [f64]) {
         let n = actions.len();
+        if let Some(q) = &self.quadratic {
+            q.accumulate(actions, beta, out);
+        }
+        for h in &self.half_spaces {
+            h.accumulate(actions, beta, out);
+        }
         let mut mapped = Vec::new();
         for term in &self.terms {
             let beta = beta * term.beta;
-            if beta == 0.0 {
-                continue; // 0 · (−∞) would be NaN: a switched-off constraint constrains nothing
-            }
             if let TaskMap::Identity = term.map {
                 term.child.accumulate(actions, beta, out);
             } else {
@@ -115,7 +139,6 @@ mod tests {
     use super::*;
     use crate::energy::{Gaussian, HalfSpace};
     use nalgebra::DMatrix;
-
     #[test]
     fn nested_trees_multiply_betas() {
         let g = Gaussian::isotropic(&[1.0], 1.0).unwrap();
@@ -130,6 +153,61 @@ mod tests {
         let a = [0.5, -1.0];
         let expected = 6.0 * g.energy(&[-1.0]) + 0.5 * g.energy(&[-0.5]);
         assert!((tree.energy(&a) - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn folded_children_equal_mapped_evaluation() {
+        // Gaussians and half-spaces behind linear maps are folded; a subtree is not. Both must
+        // give the energies of mapping each sample.
+        let j1 = DMatrix::from_row_slice(2, 3, &[1.0, -0.5, 0.2, 0.3, 0.8, -1.0]);
+        let j2 = DMatrix::from_row_slice(1, 3, &[0.4, 0.4, 0.1]);
+        let cov = DMatrix::from_row_slice(2, 2, &[0.5, 0.1, 0.1, 0.3]);
+        let g = Gaussian::full(&[0.2, -0.3], &cov).unwrap();
+        let h = HalfSpace::new(&[1.0], 0.25).unwrap();
+        let mut tree = EnergyTree::new(3);
+        tree.push(
+            1.5,
+            TaskMap::linear(&j1, Some(&[0.1, 0.0])).unwrap(),
+            g.clone(),
+        )
+        .unwrap();
+        tree.push(
+            1.0,
+            TaskMap::linear(&j2, Some(&[-0.05])).unwrap(),
+            h.clone(),
+        )
+        .unwrap();
+        let mut inner = EnergyTree::new(1);
+        inner
+            .push(
+                2.0,
+                TaskMap::Identity,
+                Gaussian::isotropic(&[0.1], 0.5).unwrap(),
+            )
+            .unwrap();
+        tree.push(0.5, TaskMap::selection(&[2], 3).unwrap(), inner)
+            .unwrap();
+        for a in [
+            [0.1, 0.2, 0.3],
+            [-0.4, 0.9, 0.0],
+            [0.5, 0.5, 0.5],
+            [1.0, -1.0, 0.2],
+        ] {
+            let x1 = [
+                a[0] - 0.5 * a[1] + 0.2 * a[2] + 0.1,
+                0.3 * a[0] + 0.8 * a[1] - a[2],
+            ];
+            let x2 = [0.4 * a[0] + 0.4 * a[1] + 0.1 * a[2] - 0.05];
+            let inner_e = 2.0 * Gaussian::isotropic(&[0.1], 0.5).unwrap().energy(&[a[2]]);
+            let expected = 1.5 * g.energy(&x1) + h.energy(&x2) + 0.5 * inner_e;
+            let got = tree.energy(&a);
+            if expected == f64::NEG_INFINITY {
+                assert_eq!(got, expected, "{a:?}");
+            } else {
+                assert!((got - expected).abs() < 1e-12, "{a:?}: {got} vs {expected}");
+            }
+        }
+        assert_eq!(tree.energy(&[0.5, 0.5, 0.5]), f64::NEG_INFINITY);
     }
 
     #[test]

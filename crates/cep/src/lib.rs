@@ -14,7 +14,7 @@ mod task_map;
 
 pub use approach_limit::{ApproachLimit, table_avoidance};
 pub use batch::Batch;
-pub use energy::{BoxBounds, Energy, Gaussian, HalfSpace};
+pub use energy::{BoxBounds, Energy, Gaussian, HalfSpace, PulledBack, Quadratic};
 pub use energy_tree::EnergyTree;
 pub use error::CepError;
 pub use go_to::{go_to_acceleration, go_to_velocity};

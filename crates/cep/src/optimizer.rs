@@ -6,7 +6,7 @@
 //! (seed, iteration, chunk); chunks run in parallel on rayon when enabled, and every reduction
 //! runs in sample order afterwards, so the result has the same bits for any thread count.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand_distr::{Distribution, StandardNormal};
@@ -65,6 +65,13 @@ pub struct OptimizerConfig {
     pub chunk_size: usize,
     /// Score chunks in parallel on rayon's pool (default: true). The bits do not depend on it.
     pub parallel: bool,
+    /// Draw the standard-normal noise z once and reuse it in every iteration (common random
+    /// numbers): iteration i still samples μ_i + L_i z ~ N(μ_i, Σ_i), but the draws are
+    /// correlated across iterations. The noise depends only on (seed, N, dimension, chunk size)
+    /// and is kept between calls on the same thread, so a caller that passes the same seed to
+    /// every decision pays for it once and gets an action that is a deterministic function of
+    /// the energy. Drawing normals dominates a small decision (default: false).
+    pub reuse_noise: bool,
 }
 
 impl Default for OptimizerConfig {
@@ -80,6 +87,7 @@ impl Default for OptimizerConfig {
             widen_factor: 2.0,
             chunk_size: 256,
             parallel: true,
+            reuse_noise: false,
         }
     }
 }
@@ -225,28 +233,47 @@ fn chunk_rng(seed: u64, iteration: usize, chunk: usize) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(z ^ (z >> 31))
 }
 
-/// Draws `len` samples of N(μ, L Lᵀ) into `buf` (coordinate-major) and scores them into `out`.
-fn sample_and_score(
+/// Fills `noise` with standard normals.
+fn draw_noise(rng: &mut Xoshiro256PlusPlus, noise: &mut [f64]) {
+    for z in noise.iter_mut() {
+        *z = StandardNormal.sample(rng);
+    }
+}
+
+/// Writes samples of N(μ, L Lᵀ) into `buf` (coordinate-major, `len` samples) and scores them
+/// into `out`. The standard normals come from `noise` (same layout) or, when it is empty, are
+/// already in `buf`; then, from the last row up, row i becomes μ_i + Σ_{j<=i} L_ij z_j in place
+/// (row i only reads rows j <= i, still untouched). Every loop runs over contiguous samples.
+fn transform_and_score(
     energy: &dyn Energy,
     mean: &[f64],
     chol: &[f64],
-    rng: &mut Xoshiro256PlusPlus,
+    noise: &[f64],
     buf: &mut [f64],
     out: &mut [f64],
 ) {
     let d = mean.len();
     let len = out.len();
-    let mut z = [0.0; 16];
-    for k in 0..len {
-        for zj in z.iter_mut().take(d) {
-            *zj = StandardNormal.sample(rng);
-        }
-        for i in 0..d {
-            let mut v = mean[i];
-            for j in 0..=i {
-                v += chol[i * d + j] * z[j];
+    for i in (0..d).rev() {
+        let (head, tail) = buf.split_at_mut(i * len);
+        let row = &mut tail[..len];
+        let z_rows: &[f64] = if noise.is_empty() { head } else { noise };
+        let lii = chol[i * d + i];
+        if noise.is_empty() {
+            row.iter_mut().for_each(|v| *v = mean[i] + lii * *v);
+        } else {
+            for (v, z) in row.iter_mut().zip(&noise[i * len..(i + 1) * len]) {
+                *v = mean[i] + lii * z;
             }
-            buf[i * len + k] = v;
+        }
+        for j in 0..i {
+            let lij = chol[i * d + j];
+            if lij == 0.0 {
+                continue;
+            }
+            for (v, z) in row.iter_mut().zip(&z_rows[j * len..(j + 1) * len]) {
+                *v += lij * z;
+            }
         }
     }
     out.fill(0.0);
@@ -283,155 +310,191 @@ impl Optimizer {
                 got: d,
             });
         }
-        if d > 16 {
-            return Err(CepError::DimensionMismatch {
-                what: "action dimension (at most 16)",
-                expected: 16,
-                got: d,
-            });
-        }
         let cfg = &self.cfg;
         let (n, chunk) = (cfg.samples, cfg.chunk_size.min(cfg.samples));
-        let floor = cfg.min_std * cfg.min_std;
-        let mut mean = DVector::from_column_slice(&init.mean);
+        let mut mean = init.mean.clone();
         let mut cov = init.covariance.clone();
-        let mut samples = vec![0.0; n * d];
-        let mut energies = vec![0.0; n];
+        // Buffers are reused from the last call on this thread (no zero-fill: every entry is
+        // written before it is read).
+        let mut guard = WORKSPACE.with(|w| w.take());
+        let Workspace {
+            samples,
+            noise,
+            noise_key: cached,
+            energies,
+            scratch,
+            selected,
+            kept,
+        } = &mut guard;
+        let resize = |v: &mut Vec<f64>, len: usize| {
+            if v.len() < len {
+                v.resize(len, 0.0);
+            }
+            v.truncate(len);
+        };
+        resize(samples, n * d);
+        let noise_key = (seed, n, d, chunk);
+        let noise_cached = cfg.reuse_noise && *cached == Some(noise_key) && noise.len() == n * d;
+        if cfg.reuse_noise && !noise_cached {
+            resize(noise, n * d);
+        }
+        resize(energies, n);
         let mut best: Option<(f64, Vec<f64>)> = None;
         let mut feasible_fraction = 0.0;
         let mut widened = 0;
-        let mut sample = vec![0.0; d];
 
         for iteration in 0..cfg.iterations {
-            let chol = cov
+            let l = cov
                 .clone()
                 .cholesky()
                 .ok_or(CepError::NotPositiveDefinite {
                     what: "search covariance",
                 })?
                 .l();
-            let l: Vec<f64> = (0..d)
-                .flat_map(|i| (0..d).map(move |j| (i, j)))
-                .map(|(i, j)| chol[(i, j)])
-                .collect();
-            let mean_v: Vec<f64> = mean.as_slice().to_vec();
-            let work = |(c, (buf, out)): (usize, (&mut [f64], &mut [f64]))| {
-                let mut rng = chunk_rng(seed, iteration, c);
-                sample_and_score(energy, &mean_v, &l, &mut rng, buf, out);
-                if c == 0 {
-                    // Sample 0 is the mean: overwrite and rescore it alone.
-                    let len = out.len();
-                    for i in 0..d {
-                        buf[i * len] = mean_v[i];
+            let l: Vec<f64> = (0..d * d).map(|ij| l[(ij / d, ij % d)]).collect();
+            let draw = cfg.reuse_noise && iteration == 0 && !noise_cached;
+            let work =
+                |(c, ((buf, out), noise)): (usize, ((&mut [f64], &mut [f64]), &mut [f64]))| {
+                    if draw {
+                        draw_noise(&mut chunk_rng(seed, 0, c), noise);
+                    } else if !cfg.reuse_noise {
+                        draw_noise(&mut chunk_rng(seed, iteration, c), buf);
                     }
-                    out[0] = energy.energy(&mean_v);
-                }
+                    transform_and_score(energy, &mean, &l, noise, buf, out);
+                    if c == 0 {
+                        // Sample 0 is the mean: overwrite and rescore it alone.
+                        let len = out.len();
+                        for i in 0..d {
+                            buf[i * len] = mean[i];
+                        }
+                        out[0] = energy.energy(&mean);
+                    }
+                };
+            // Without reuse there is no noise buffer: give every chunk an empty slice.
+            let noise_chunk = if cfg.reuse_noise {
+                chunk * d
+            } else {
+                usize::MAX
             };
+            let chunks = samples.len().div_ceil(chunk * d);
             if cfg.parallel {
+                let noise_parts: Vec<&mut [f64]> = split_or_empty(noise, noise_chunk, chunks);
                 samples
                     .par_chunks_mut(chunk * d)
                     .zip(energies.par_chunks_mut(chunk))
+                    .zip(noise_parts)
                     .enumerate()
                     .for_each(work);
             } else {
+                let noise_parts: Vec<&mut [f64]> = split_or_empty(noise, noise_chunk, chunks);
                 samples
                     .chunks_mut(chunk * d)
                     .zip(energies.chunks_mut(chunk))
+                    .zip(noise_parts)
                     .enumerate()
                     .for_each(work);
             }
 
-            // Sample k lives in chunk k / chunk, coordinate-major inside it.
-            let get = |k: usize, out: &mut [f64]| {
-                let (c, r) = (k / chunk, k % chunk);
-                let len = chunk.min(n - c * chunk);
-                let base = c * chunk * d;
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o = samples[base + i * len + r];
-                }
-            };
-            if let Some(k) = energies
-                .iter()
-                .position(|e| e.is_nan() || *e == f64::INFINITY)
-            {
+            // One pass: reject NaN and +∞, count the feasible, find the best energy.
+            let (mut bad, mut feasible, mut e_best) = (false, 0usize, f64::NEG_INFINITY);
+            for &e in energies.iter() {
+                bad |= e.is_nan() | (e == f64::INFINITY);
+                feasible += usize::from(e > f64::NEG_INFINITY);
+                e_best = e_best.max(e);
+            }
+            if bad {
+                let k = energies
+                    .iter()
+                    .position(|e| e.is_nan() || *e == f64::INFINITY)
+                    .unwrap_or(0);
                 return Err(CepError::NonFinite {
                     what: "energy of a sample",
                     index: k,
                     value: energies[k],
                 });
             }
-            let feasible: Vec<usize> = (0..n)
-                .filter(|&k| energies[k] > f64::NEG_INFINITY)
-                .collect();
-            feasible_fraction = feasible.len() as f64 / n as f64;
-            if let Some(&k) = feasible
-                .iter()
-                .max_by(|&&a, &&b| energies[a].total_cmp(&energies[b]).then(b.cmp(&a)))
-            {
-                if best.as_ref().is_none_or(|(e, _)| energies[k] > *e) {
-                    get(k, &mut sample);
-                    best = Some((energies[k], sample.clone()));
-                }
-            } else {
+            feasible_fraction = feasible as f64 / n as f64;
+            if feasible == 0 {
                 cov *= cfg.widen_factor * cfg.widen_factor;
                 widened += 1;
                 continue;
             }
+            if best.as_ref().is_none_or(|(e, _)| e_best > *e) {
+                // The first sample with the best energy.
+                let k = energies.iter().position(|&e| e == e_best).unwrap_or(0);
+                let (c, r) = (k / chunk, k % chunk);
+                let len = chunk.min(n - c * chunk);
+                let action = (0..d)
+                    .map(|i| samples[c * chunk * d + i * len + r])
+                    .collect();
+                best = Some((e_best, action));
+            }
 
-            let (idx, weights): (Vec<usize>, Vec<f64>) = match cfg.update {
-                UpdateRule::CrossEntropy { elite_fraction } => {
-                    let k = ((elite_fraction * n as f64).ceil() as usize).clamp(1, feasible.len());
-                    let mut order = feasible;
-                    let by_energy =
-                        |a: &usize, b: &usize| energies[*b].total_cmp(&energies[*a]).then(a.cmp(b));
-                    if k < order.len() {
-                        order.select_nth_unstable_by(k - 1, by_energy);
-                        order.truncate(k);
+            // The samples the refit uses, gathered sample-major in sample order, and their
+            // weights (normalised to sum to 1).
+            selected.clear();
+            kept.clear();
+            let mut gather = |weight: &mut dyn FnMut(f64) -> f64| {
+                for (c, block) in samples.chunks(chunk * d).enumerate() {
+                    let len = block.len() / d;
+                    for (r, &e) in energies[c * chunk..c * chunk + len].iter().enumerate() {
+                        let w = weight(e);
+                        if w > 0.0 {
+                            kept.push(w);
+                            selected.extend((0..d).map(|i| block[i * len + r]));
+                        }
                     }
-                    order.sort_unstable();
-                    let w = vec![1.0 / k as f64; k];
-                    (order, w)
-                }
-                UpdateRule::RewardWeighted { temperature } => {
-                    let e_max = feasible
-                        .iter()
-                        .map(|&k| energies[k])
-                        .fold(f64::NEG_INFINITY, f64::max);
-                    let mut w: Vec<f64> = feasible
-                        .iter()
-                        .map(|&k| ((energies[k] - e_max) / temperature).exp())
-                        .collect();
-                    let total: f64 = w.iter().sum();
-                    w.iter_mut().for_each(|v| *v /= total);
-                    (feasible, w)
                 }
             };
-            let mut new_mean = DVector::zeros(d);
-            for (&k, &w) in idx.iter().zip(&weights) {
-                get(k, &mut sample);
-                for i in 0..d {
-                    new_mean[i] += w * sample[i];
+            match cfg.update {
+                UpdateRule::CrossEntropy { elite_fraction } => {
+                    let m = ((elite_fraction * n as f64).ceil() as usize).clamp(1, feasible);
+                    // The m-th largest energy; elites are those above it, then ties in order.
+                    // −∞ sorts lowest and m <= feasible, so the threshold is finite.
+                    // Selection on order-preserving integer keys: cheaper than float compares.
+                    scratch.clear();
+                    scratch.extend(energies.iter().map(|&e| sort_key(e)));
+                    let (_, &mut key, _) = scratch.select_nth_unstable(n - m);
+                    let threshold = from_sort_key(key);
+                    let above: usize = energies.iter().map(|&e| usize::from(e > threshold)).sum();
+                    let mut ties = m - above;
+                    gather(&mut |e| {
+                        if e > threshold {
+                            1.0
+                        } else if e == threshold && ties > 0 {
+                            ties -= 1;
+                            1.0
+                        } else {
+                            0.0
+                        }
+                    });
+                }
+                UpdateRule::RewardWeighted { temperature } => {
+                    let finite = || energies.iter().copied().filter(|e| *e > f64::NEG_INFINITY);
+                    let e_mean = finite().sum::<f64>() / feasible as f64;
+                    let var = finite().map(|e| (e - e_mean).powi(2)).sum::<f64>() / feasible as f64;
+                    let scale = temperature * var.sqrt();
+                    gather(&mut |e| match e {
+                        f64::NEG_INFINITY => 0.0,
+                        // At least the best sample keeps weight 1.
+                        _ if scale > 0.0 => ((e - e_best) / scale).exp(),
+                        _ => 1.0,
+                    });
                 }
             }
-            let mut new_cov = DMatrix::from_diagonal_element(d, d, floor);
-            for (&k, &w) in idx.iter().zip(&weights) {
-                get(k, &mut sample);
-                for i in 0..d {
-                    let di = sample[i] - new_mean[i];
-                    for j in 0..=i {
-                        new_cov[(i, j)] += w * di * (sample[j] - new_mean[j]);
-                    }
-                }
+            let total: f64 = kept.iter().sum();
+            kept.iter_mut().for_each(|w| *w /= total);
+            let (new_mean, new_cov) = weighted_moments(&selected, &kept, d, cfg.min_std);
+            let s = cfg.smoothing;
+            for (m, new) in mean.iter_mut().zip(&new_mean) {
+                *m = s * new + (1.0 - s) * *m;
             }
-            for i in 0..d {
-                for j in 0..i {
-                    new_cov[(j, i)] = new_cov[(i, j)];
-                }
-            }
-            let keep = 1.0 - cfg.smoothing;
-            mean = new_mean * cfg.smoothing + mean * keep;
-            cov = new_cov * cfg.smoothing + cov * keep;
+            cov = new_cov * s + cov * (1.0 - s);
         }
+        if cfg.reuse_noise {
+            *cached = Some(noise_key);
+        }
+        WORKSPACE.with(|w| w.set(guard));
         Ok(match best {
             Some((energy, action)) => Outcome::Feasible(Solution {
                 action,
@@ -444,6 +507,87 @@ impl Optimizer {
             },
         })
     }
+}
+
+/// Scratch buffers of `optimize`, kept per thread between calls.
+#[derive(Default)]
+struct Workspace {
+    samples: Vec<f64>,
+    noise: Vec<f64>,
+    /// (seed, N, dimension, chunk size) of the noise in `noise`.
+    noise_key: Option<(u64, usize, usize, usize)>,
+    energies: Vec<f64>,
+    scratch: Vec<u64>,
+    selected: Vec<f64>,
+    kept: Vec<f64>,
+}
+
+thread_local! {
+    static WORKSPACE: std::cell::Cell<Workspace> = std::cell::Cell::new(Workspace::default());
+}
+
+/// An integer whose order is the float's total order (for non-NaN floats, the usual order).
+fn sort_key(e: f64) -> u64 {
+    let bits = e.to_bits();
+    if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | (1 << 63)
+    }
+}
+
+/// The inverse of [`sort_key`].
+fn from_sort_key(key: u64) -> f64 {
+    f64::from_bits(if key >> 63 == 1 {
+        key & !(1 << 63)
+    } else {
+        !key
+    })
+}
+
+/// `buf` cut into `chunks` pieces of `size`, or `chunks` empty slices when `buf` is empty.
+fn split_or_empty(buf: &mut [f64], size: usize, chunks: usize) -> Vec<&mut [f64]> {
+    if buf.is_empty() {
+        (0..chunks).map(|_| <&mut [f64]>::default()).collect()
+    } else {
+        buf.chunks_mut(size).collect()
+    }
+}
+
+/// Weighted mean and covariance (+ floor² I) of samples stored sample-major in `selected`.
+fn weighted_moments(
+    selected: &[f64],
+    weights: &[f64],
+    d: usize,
+    floor: f64,
+) -> (Vec<f64>, DMatrix<f64>) {
+    let mut mean = vec![0.0; d];
+    for (a, w) in selected.chunks_exact(d).zip(weights) {
+        for (m, x) in mean.iter_mut().zip(a) {
+            *m += w * x;
+        }
+    }
+    let mut cov = DMatrix::from_diagonal_element(d, d, floor * floor);
+    let mut acc = vec![0.0; d * d];
+    let mut diff = vec![0.0; d];
+    for (a, w) in selected.chunks_exact(d).zip(weights) {
+        for ((df, x), m) in diff.iter_mut().zip(a).zip(&mean) {
+            *df = x - m;
+        }
+        for i in 0..d {
+            let wi = w * diff[i];
+            for j in 0..=i {
+                acc[i * d + j] += wi * diff[j];
+            }
+        }
+    }
+    for i in 0..d {
+        for j in 0..=i {
+            cov[(i, j)] += acc[i * d + j];
+            cov[(j, i)] = cov[(i, j)];
+        }
+    }
+    (mean, cov)
 }
 
 #[cfg(test)]

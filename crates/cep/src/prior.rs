@@ -68,7 +68,8 @@ pub struct PuckHitPriorConfig {
     /// Initial search std of the optimiser relative to the std of the Gaussian experts' product
     /// (default: 1.0; ours).
     pub init_std_scale: f64,
-    /// The optimiser (default: N = 1000, I = 3, cross-entropy with 10 % elites).
+    /// The optimiser (default: N = 1000, I = 3, cross-entropy with 10 % elites, noise reused
+    /// across iterations: the decision runs once per env step, and drawing normals dominates it).
     pub optimizer: OptimizerConfig,
 }
 
@@ -94,7 +95,10 @@ impl Default for PuckHitPriorConfig {
             },
             max_speed: 2.0,
             init_std_scale: 1.0,
-            optimizer: OptimizerConfig::default(),
+            optimizer: OptimizerConfig {
+                reuse_noise: true,
+                ..OptimizerConfig::default()
+            },
         }
     }
 }

@@ -98,6 +98,35 @@ impl TaskMap {
         }
     }
 
+    /// The map's matrix J for a parent of dimension `input_dim` (identity and selection as 0/1
+    /// matrices).
+    pub fn jacobian(&self, input_dim: usize) -> DMatrix<f64> {
+        match self {
+            Self::Identity => DMatrix::identity(input_dim, input_dim),
+            Self::Selection { indices, .. } => {
+                let mut j = DMatrix::zeros(indices.len(), input_dim);
+                for (t, &i) in indices.iter().enumerate() {
+                    j[(t, i)] = 1.0;
+                }
+                j
+            }
+            Self::Linear {
+                jacobian,
+                output_dim,
+                input_dim,
+                ..
+            } => DMatrix::from_row_slice(*output_dim, *input_dim, jacobian),
+        }
+    }
+
+    /// The map's offset b (zero for identity and selection).
+    pub fn bias(&self, input_dim: usize) -> Vec<f64> {
+        match self {
+            Self::Linear { bias, .. } => bias.clone(),
+            _ => vec![0.0; self.output_dim(input_dim)],
+        }
+    }
+
     /// Maps every action of `actions` into `out` (`output_dim × n`, coordinate-major).
     pub fn map_actions(&self, actions: Batch<'_>, out: &mut [f64]) {
         let n = actions.len();
