@@ -353,23 +353,22 @@ impl Optimizer {
                 .l();
             let l: Vec<f64> = (0..d * d).map(|ij| l[(ij / d, ij % d)]).collect();
             let draw = cfg.reuse_noise && iteration == 0 && !noise_cached;
-            let work =
-                |(c, ((buf, out), noise)): (usize, ((&mut [f64], &mut [f64]), &mut [f64]))| {
-                    if draw {
-                        draw_noise(&mut chunk_rng(seed, 0, c), noise);
-                    } else if !cfg.reuse_noise {
-                        draw_noise(&mut chunk_rng(seed, iteration, c), buf);
+            let work = |(c, ((buf, out), noise)): (usize, ChunkSlices<'_>)| {
+                if draw {
+                    draw_noise(&mut chunk_rng(seed, 0, c), noise);
+                } else if !cfg.reuse_noise {
+                    draw_noise(&mut chunk_rng(seed, iteration, c), buf);
+                }
+                transform_and_score(energy, &mean, &l, noise, buf, out);
+                if c == 0 {
+                    // Sample 0 is the mean: overwrite and rescore it alone.
+                    let len = out.len();
+                    for i in 0..d {
+                        buf[i * len] = mean[i];
                     }
-                    transform_and_score(energy, &mean, &l, noise, buf, out);
-                    if c == 0 {
-                        // Sample 0 is the mean: overwrite and rescore it alone.
-                        let len = out.len();
-                        for i in 0..d {
-                            buf[i * len] = mean[i];
-                        }
-                        out[0] = energy.energy(&mean);
-                    }
-                };
+                    out[0] = energy.energy(&mean);
+                }
+            };
             // Without reuse there is no noise buffer: give every chunk an empty slice.
             let noise_chunk = if cfg.reuse_noise {
                 chunk * d
@@ -484,7 +483,7 @@ impl Optimizer {
             }
             let total: f64 = kept.iter().sum();
             kept.iter_mut().for_each(|w| *w /= total);
-            let (new_mean, new_cov) = weighted_moments(&selected, &kept, d, cfg.min_std);
+            let (new_mean, new_cov) = weighted_moments(selected, kept, d, cfg.min_std);
             let s = cfg.smoothing;
             for (m, new) in mean.iter_mut().zip(&new_mean) {
                 *m = s * new + (1.0 - s) * *m;
@@ -508,6 +507,9 @@ impl Optimizer {
         })
     }
 }
+
+/// A chunk's samples, energies and noise.
+type ChunkSlices<'a> = ((&'a mut [f64], &'a mut [f64]), &'a mut [f64]);
 
 /// Scratch buffers of `optimize`, kept per thread between calls.
 #[derive(Default)]
