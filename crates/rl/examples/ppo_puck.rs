@@ -1,0 +1,69 @@
+//! A short PPO run on PuckHit with a chosen composer, printing each fit's metrics.
+//! `cargo run --release -p rl --example ppo_puck -- [method] [fits] [steps_per_fit]`
+//! with method one of ppo, cep_fixed, cep_learned, residual, bc_ppo.
+
+use cep::{PuckHitPrior, PuckHitPriorConfig};
+use env::{EnvConfig, PuckHit};
+use rl::{Composed, Method, Ppo, PpoConfig};
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let method = match args.next().as_deref().unwrap_or("cep_fixed") {
+        "ppo" => Method::Ppo,
+        "cep_fixed" => Method::CepPpoFixed { sigma_h: 0.3 },
+        "cep_learned" => Method::CepPpoLearned,
+        "residual" => Method::ResidualPpo,
+        "bc_ppo" => Method::BcPpo,
+        other => panic!("unknown method {other}"),
+    };
+    let fits: usize = args.next().map_or(3, |a| a.parse().unwrap());
+    let steps: usize = args.next().map_or(4200, |a| a.parse().unwrap());
+    let cfg = PpoConfig {
+        steps_per_fit: steps,
+        num_envs: 6,
+        actor_out_gain: if method == Method::ResidualPpo {
+            0.0
+        } else {
+            0.01
+        },
+        ..PpoConfig::default()
+    };
+    let envs = (0..cfg.num_envs as u64)
+        .map(|i| {
+            let prior = method
+                .uses_prior()
+                .then(|| PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap());
+            Composed::new(
+                PuckHit::new(EnvConfig::default(), i).unwrap(),
+                method,
+                prior,
+                0,
+            )
+        })
+        .collect();
+    let mut ppo = Ppo::new(envs, cfg, 1).unwrap();
+    for _ in 0..fits {
+        let m = ppo.fit().unwrap();
+        println!(
+            "fit {} steps {} eps {} return {:.1} coll/ep {:.2} dist {:.3} pl {:.4} vl {:.1} kl {:.5} clip {:.3} ev {:.3} std {:.3} sps {:.0} env {:.2}s comp {:.2}s phys {:.2}s inf {:.2}s upd {:.2}s",
+            m.fit,
+            m.env_steps,
+            m.episodes,
+            m.episodic_return,
+            m.collisions_per_episode,
+            m.final_distance,
+            m.policy_loss,
+            m.value_loss,
+            m.approx_kl,
+            m.clip_fraction,
+            m.explained_variance,
+            m.mean_std,
+            m.steps_per_second,
+            m.env_seconds,
+            m.composer_cpu_seconds,
+            m.physics_cpu_seconds,
+            m.inference_seconds,
+            m.update_seconds
+        );
+    }
+}

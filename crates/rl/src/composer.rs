@@ -1,0 +1,186 @@
+//! Action composers between the agent's action a_H and the env's action a (paper: "Prior Based
+//! Policies for RL"). From the learner's side a composer is part of the environment: PPO's
+//! likelihood ratio is always over a_H, and [`Composed`] is an [`Env`] whose action is a_H.
+
+use std::time::Instant;
+
+use cep::{CepError, Gaussian, PuckHitPrior};
+use env::{ActionError, BoxSpace, Env, Step};
+use serde::{Deserialize, Serialize};
+
+/// How the agent's action becomes the env's action.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Method {
+    /// a = a_H (no prior).
+    Ppo,
+    /// a = argmax π_q(a | s) · N(a | μ_H, Σ_H), Σ_H = σ_H² I fixed; a_H = μ_H (3-D).
+    CepPpoFixed {
+        /// σ_H in m/s (small: trust the agent; large: trust the prior).
+        sigma_h: f64,
+    },
+    /// The same with a learned Σ_H: a_H = (μ_H, log σ_H) (6-D), Σ_H = diag(σ_H²).
+    CepPpoLearned,
+    /// a = a* + a_H, a* = argmax π_q(a | s); the residual mean head starts at zero.
+    ResidualPpo,
+    /// a = a_H after behavioural cloning of the prior.
+    BcPpo,
+    /// a = a*: the prior alone, evaluation only.
+    Prior,
+}
+
+impl Method {
+    /// Dimension of the agent's action a_H for an env action of dimension `env_dim`.
+    pub fn agent_dim(&self, env_dim: usize) -> usize {
+        match self {
+            Self::CepPpoLearned => 2 * env_dim,
+            _ => env_dim,
+        }
+    }
+
+    /// Whether the method uses the prior.
+    pub fn uses_prior(&self) -> bool {
+        !matches!(self, Self::Ppo | Self::BcPpo)
+    }
+}
+
+/// Bounds on log σ_H of [`Method::CepPpoLearned`]: σ_H ∈ [1e-3, 1e2] m/s keeps Σ_H invertible.
+pub const LOG_SIGMA_H_RANGE: (f64, f64) = (-6.907_755_278_982_137, 4.605_170_185_988_092);
+
+/// The env action for agent action `a_h` at observation `obs`.
+pub fn compose(
+    method: Method,
+    prior: Option<&PuckHitPrior>,
+    obs: &[f64],
+    a_h: &[f64],
+    seed: u64,
+) -> Result<Vec<f64>, CepError> {
+    let prior = || prior.expect("methods with a prior are built with one");
+    Ok(match method {
+        Method::Ppo | Method::BcPpo => a_h.to_vec(),
+        Method::Prior => prior().optimum(obs, seed)?.action.to_vec(),
+        Method::ResidualPpo => {
+            let a_star = prior().optimum(obs, seed)?.action;
+            a_star.iter().zip(a_h).map(|(a, r)| a + r).collect()
+        }
+        Method::CepPpoFixed { sigma_h } => {
+            let high = Gaussian::isotropic(a_h, sigma_h * sigma_h)?;
+            prior().compose(obs, &high, seed)?.action.to_vec()
+        }
+        Method::CepPpoLearned => {
+            let d = a_h.len() / 2;
+            let (lo, hi) = LOG_SIGMA_H_RANGE;
+            let var: Vec<f64> = a_h[d..]
+                .iter()
+                .map(|l| (2.0 * l.clamp(lo, hi)).exp())
+                .collect();
+            let high = Gaussian::diagonal(&a_h[..d], &var)?;
+            prior().compose(obs, &high, seed)?.action.to_vec()
+        }
+    })
+}
+
+/// What a composed step adds to the inner env's info.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComposedInfo<I> {
+    /// The inner env's info.
+    pub inner: I,
+    /// The env action the composer chose.
+    pub env_action: Vec<f64>,
+    /// Seconds spent composing.
+    pub compose_seconds: f64,
+    /// Seconds spent stepping the inner env.
+    pub physics_seconds: f64,
+}
+
+/// An env seen through a composer: its action is a_H.
+pub struct Composed<E: Env> {
+    inner: E,
+    method: Method,
+    prior: Option<PuckHitPrior>,
+    seed: u64,
+    act_space: BoxSpace,
+    obs: Vec<f64>,
+}
+
+impl<E: Env> Composed<E> {
+    /// Wraps `inner`. `prior` is required by the methods that use one; `seed` fixes the CEP
+    /// optimiser's noise for the whole run (the composed action is a deterministic function of
+    /// observation and a_H).
+    ///
+    /// # Panics
+    /// If the method needs a prior and none is given (a programmer error).
+    pub fn new(mut inner: E, method: Method, prior: Option<PuckHitPrior>, seed: u64) -> Self {
+        assert!(
+            !method.uses_prior() || prior.is_some(),
+            "{method:?} needs a prior"
+        );
+        let d = inner.action_space().dim();
+        let agent = method.agent_dim(d);
+        let act_space = BoxSpace::symmetric(agent, f64::INFINITY);
+        let obs = inner.reset(None);
+        Self {
+            inner,
+            method,
+            prior,
+            seed,
+            act_space,
+            obs,
+        }
+    }
+
+    /// The wrapped env.
+    pub fn inner(&self) -> &E {
+        &self.inner
+    }
+}
+
+impl<E: Env> Env for Composed<E> {
+    type Info = ComposedInfo<E::Info>;
+
+    fn observation_space(&self) -> &BoxSpace {
+        self.inner.observation_space()
+    }
+
+    fn action_space(&self) -> &BoxSpace {
+        &self.act_space
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+        self.obs = self.inner.reset(seed);
+        self.obs.clone()
+    }
+
+    fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
+        self.act_space.check(action)?;
+        let start = Instant::now();
+        // The prior only fails on a non-finite observation, which the env never produces.
+        let env_action = compose(
+            self.method,
+            self.prior.as_ref(),
+            &self.obs,
+            action,
+            self.seed,
+        )
+        .map_err(|_| ActionError::NonFinite {
+            index: 0,
+            value: f64::NAN,
+        })?;
+        let composed = Instant::now();
+        let step = self.inner.step(&env_action)?;
+        let physics_seconds = composed.elapsed().as_secs_f64();
+        self.obs = step.obs.clone();
+        Ok(Step {
+            obs: step.obs,
+            reward: step.reward,
+            terminated: step.terminated,
+            truncated: step.truncated,
+            info: ComposedInfo {
+                inner: step.info,
+                env_action,
+                compose_seconds: (composed - start).as_secs_f64(),
+                physics_seconds,
+            },
+        })
+    }
+}

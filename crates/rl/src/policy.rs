@@ -1,0 +1,229 @@
+//! The actor (a Gaussian with a state-independent learnable log-std) and the critic, as burn
+//! modules, orthogonally initialised from the run's RNG, plus a plain-Rust copy of their forward
+//! pass for batched rollout inference.
+//!
+//! # Shapes
+//! Observations are `[batch, obs_dim]`, actions `[batch, act_dim]`, values `[batch, 1]`.
+
+use burn::module::Param;
+use burn::nn::Linear;
+use burn::prelude::*;
+use nalgebra::DMatrix;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// A tanh multilayer perceptron.
+#[derive(Module, Debug)]
+pub struct Mlp {
+    layers: Vec<Linear>,
+}
+
+/// An orthogonal `rows × cols` matrix scaled by `gain` (Saxe et al. 2014, as CleanRL's
+/// `layer_init`): the Q factor of a Gaussian matrix, sign-corrected.
+fn orthogonal(rows: usize, cols: usize, gain: f64, rng: &mut StdRng) -> Vec<f32> {
+    let (tall, short) = (rows.max(cols), rows.min(cols));
+    let a = DMatrix::<f64>::from_fn(tall, short, |_, _| StandardNormal.sample(rng));
+    let qr = a.qr();
+    let (mut q, r) = (qr.q(), qr.r());
+    for j in 0..short {
+        if r[(j, j)] < 0.0 {
+            q.column_mut(j).neg_mut();
+        }
+    }
+    let q = if rows >= cols { q } else { q.transpose() };
+    (0..rows * cols)
+        .map(|ij| (gain * q[(ij / cols, ij % cols)]) as f32)
+        .collect()
+}
+
+impl Mlp {
+    /// Layers `sizes[0] → sizes[1] → … → sizes[last]`, hidden weights orthogonal with gain √2, the
+    /// output layer with `out_gain`, biases zero.
+    pub fn new(sizes: &[usize], out_gain: f64, rng: &mut StdRng, device: &Device) -> Self {
+        let last = sizes.len() - 2;
+        let layers = sizes
+            .windows(2)
+            .enumerate()
+            .map(|(k, w)| {
+                let gain = if k == last {
+                    out_gain
+                } else {
+                    std::f64::consts::SQRT_2
+                };
+                // burn's Linear stores W as [d_input, d_output]: y = x W + b.
+                let weight = orthogonal(w[0], w[1], gain, rng);
+                Linear {
+                    weight: Param::from_data(TensorData::new(weight, [w[0], w[1]]), device),
+                    bias: Some(Param::from_data(
+                        TensorData::new(vec![0.0f32; w[1]], [w[1]]),
+                        device,
+                    )),
+                }
+            })
+            .collect();
+        Self { layers }
+    }
+
+    /// y = W_L tanh(… tanh(W_1 x + b_1) …) + b_L.
+    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
+        let last = self.layers.len() - 1;
+        for (k, layer) in self.layers.iter().enumerate() {
+            x = layer.forward(x);
+            if k < last {
+                x = x.tanh();
+            }
+        }
+        x
+    }
+
+    /// The weights as plain vectors, for [`PlainMlp`].
+    pub fn to_plain(&self) -> PlainMlp {
+        let layers = self
+            .layers
+            .iter()
+            .map(|l| {
+                let [d_in, d_out] = l.weight.val().dims();
+                let w = l
+                    .weight
+                    .val()
+                    .into_data()
+                    .try_to_vec::<f32>()
+                    .expect("f32 weights");
+                let b = match &l.bias {
+                    Some(b) => b.val().into_data().try_to_vec::<f32>().expect("f32 biases"),
+                    None => vec![0.0; d_out],
+                };
+                (d_in, d_out, w, b)
+            })
+            .collect();
+        PlainMlp { layers }
+    }
+}
+
+/// The forward pass of an [`Mlp`] in plain Rust: a batch of a few dozen rows runs faster than a
+/// burn graph for the rollout's per-step inference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlainMlp {
+    /// (d_in, d_out, W row-major [d_in, d_out], b).
+    layers: Vec<(usize, usize, Vec<f32>, Vec<f32>)>,
+}
+
+impl PlainMlp {
+    /// Output width.
+    pub fn output_dim(&self) -> usize {
+        self.layers.last().map_or(0, |l| l.1)
+    }
+
+    /// Forward pass of `batch` rows of `x` (row-major `[batch, d_in]`), in f32 like burn.
+    pub fn forward(&self, x: &[f32], batch: usize) -> Vec<f32> {
+        let mut cur = x.to_vec();
+        let last = self.layers.len() - 1;
+        for (k, (d_in, d_out, w, b)) in self.layers.iter().enumerate() {
+            let mut next = vec![0.0f32; batch * d_out];
+            for r in 0..batch {
+                let out = &mut next[r * d_out..(r + 1) * d_out];
+                out.copy_from_slice(b);
+                for (i, &xi) in cur[r * d_in..(r + 1) * d_in].iter().enumerate() {
+                    for (o, wij) in out.iter_mut().zip(&w[i * d_out..(i + 1) * d_out]) {
+                        *o += xi * wij;
+                    }
+                }
+                if k < last {
+                    out.iter_mut().for_each(|v| *v = v.tanh());
+                }
+            }
+            cur = next;
+        }
+        cur
+    }
+}
+
+/// The actor π_θ(a | s) = N(μ_θ(s), diag(exp(log_std))²).
+#[derive(Module, Debug)]
+pub struct Actor {
+    /// μ_θ.
+    pub mean: Mlp,
+    /// log σ, state-independent.
+    pub log_std: Param<Tensor<1>>,
+}
+
+impl Actor {
+    /// Layers `obs_dim → hidden… → act_dim`, output gain `out_gain` (CleanRL: 0.01), σ = `std0`.
+    pub fn new(
+        obs_dim: usize,
+        hidden: &[usize],
+        act_dim: usize,
+        std0: f64,
+        out_gain: f64,
+        rng: &mut StdRng,
+        device: &Device,
+    ) -> Self {
+        let mut sizes = vec![obs_dim];
+        sizes.extend_from_slice(hidden);
+        sizes.push(act_dim);
+        let log_std = vec![std0.ln() as f32; act_dim];
+        Self {
+            mean: Mlp::new(&sizes, out_gain, rng, device),
+            log_std: Param::from_data(TensorData::new(log_std, [act_dim]), device),
+        }
+    }
+}
+
+/// The critic V_φ(s).
+#[derive(Module, Debug)]
+pub struct Critic {
+    /// V_φ.
+    pub value: Mlp,
+}
+
+impl Critic {
+    /// Layers `obs_dim → hidden… → 1`, output gain 1 (CleanRL).
+    pub fn new(obs_dim: usize, hidden: &[usize], rng: &mut StdRng, device: &Device) -> Self {
+        let mut sizes = vec![obs_dim];
+        sizes.extend_from_slice(hidden);
+        sizes.push(1);
+        Self {
+            value: Mlp::new(&sizes, 1.0, rng, device),
+        }
+    }
+}
+
+/// Σ_i log N(a_i | μ_i, σ_i²) per row.
+///
+/// # Shapes
+/// `mean`, `actions`: `[batch, d]`; `log_std`: `[d]`; returns `[batch]`.
+pub fn log_prob(mean: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -> Tensor<1> {
+    let [batch, d] = mean.dims();
+    let log_std = log_std.unsqueeze::<2>().expand([batch, d]);
+    let z = (actions - mean) / log_std.clone().exp();
+    let per_dim = z.square().mul_scalar(-0.5) - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
+    per_dim.sum_dim(1).reshape([batch])
+}
+
+/// Entropy of N(μ, diag σ²): Σ_i (log σ_i + ½ log(2πe)).
+///
+/// # Shapes
+/// `log_std`: `[d]`; returns `[1]`.
+pub fn entropy(log_std: Tensor<1>) -> Tensor<1> {
+    let d = log_std.dims()[0];
+    log_std
+        .sum()
+        .add_scalar(0.5 * d as f64 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln())
+}
+
+/// PPO's clipped surrogate loss (Schulman et al. 2017, eq. 7), negated for minimisation:
+/// -mean(min(ρ A, clip(ρ, 1 - ε, 1 + ε) A)), ρ = exp(log π_new - log π_old).
+///
+/// # Shapes
+/// All inputs `[batch]`; returns `[1]`.
+pub fn clipped_surrogate(
+    new_log_prob: Tensor<1>,
+    old_log_prob: Tensor<1>,
+    advantages: Tensor<1>,
+    clip: f64,
+) -> Tensor<1> {
+    let ratio = (new_log_prob - old_log_prob).exp();
+    let unclipped = ratio.clone() * advantages.clone();
+    let clipped = ratio.clamp(1.0 - clip, 1.0 + clip) * advantages;
+    unclipped.min_pair(clipped).mean().neg()
+}

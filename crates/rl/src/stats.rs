@@ -1,0 +1,60 @@
+//! What the learner reads from an env's step info for its episode statistics.
+
+use env::PuckHitInfo;
+
+use crate::composer::ComposedInfo;
+
+/// Per-step quantities the per-fit metrics aggregate.
+pub trait StepStats {
+    /// The step counts as a collision (PuckHit: the end effector touched the table).
+    fn collision(&self) -> bool;
+    /// A task distance to report at the end of an episode (PuckHit: puck to target), if the env
+    /// has one.
+    fn distance(&self) -> Option<f64>;
+    /// CPU seconds this step spent (composing, stepping the physics), when a composer measured
+    /// them.
+    fn timings(&self) -> Option<(f64, f64)>;
+}
+
+impl StepStats for PuckHitInfo {
+    fn collision(&self) -> bool {
+        self.table_collision
+    }
+
+    fn distance(&self) -> Option<f64> {
+        Some(self.puck_target_distance)
+    }
+
+    fn timings(&self) -> Option<(f64, f64)> {
+        None
+    }
+}
+
+impl<I: StepStats> StepStats for ComposedInfo<I> {
+    fn collision(&self) -> bool {
+        self.inner.collision()
+    }
+
+    fn distance(&self) -> Option<f64> {
+        self.inner.distance()
+    }
+
+    fn timings(&self) -> Option<(f64, f64)> {
+        Some((self.compose_seconds, self.physics_seconds))
+    }
+}
+
+/// Envs without collisions or distances (a user's toy env).
+impl StepStats for () {
+    fn collision(&self) -> bool {
+        false
+    }
+
+    fn distance(&self) -> Option<f64> {
+        None
+    }
+
+    fn timings(&self) -> Option<(f64, f64)> {
+        None
+    }
+}

@@ -1,0 +1,103 @@
+//! The composers' limits (paper): Σ_H → 0 gives μ_H when it is feasible, Σ_H → ∞ gives the prior
+//! optimum; residual PPO at initialisation returns exactly the prior action.
+
+use cep::{PuckHitPrior, PuckHitPriorConfig};
+use env::{Env, EnvConfig, PuckHit};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rl::{Method, Ppo, PpoConfig, compose};
+
+fn states(count: usize) -> Vec<Vec<f64>> {
+    let mut env = PuckHit::new(EnvConfig::default(), 0).unwrap();
+    let mut rng = StdRng::seed_from_u64(4);
+    let mut out = Vec::new();
+    for ep in 0..count {
+        let mut obs = env.reset(Some(ep as u64));
+        for _ in 0..rng.random_range(0..200) {
+            let a: [f64; 3] = [0; 3].map(|_| rng.random_range(-1.0..1.0));
+            obs = env.step(&a).unwrap().obs;
+        }
+        out.push(obs);
+    }
+    out
+}
+
+#[test]
+fn tiny_sigma_h_gives_mu_h_and_huge_sigma_h_gives_the_prior() {
+    let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+    let mut rng = StdRng::seed_from_u64(9);
+    let mut checked = 0;
+    for obs in states(40) {
+        let a_star = prior.optimum(&obs, 1).unwrap().action;
+        // μ_H upwards (feasible under the table constraint) and inside the speed box.
+        let mu_h = [
+            rng.random_range(-1.5..1.5),
+            rng.random_range(-1.5..1.5),
+            rng.random_range(0.1..1.5),
+        ];
+        let tight = compose(
+            Method::CepPpoFixed { sigma_h: 1e-4 },
+            Some(&prior),
+            &obs,
+            &mu_h,
+            1,
+        )
+        .unwrap();
+        for i in 0..3 {
+            assert!(
+                (tight[i] - mu_h[i]).abs() < 2e-3,
+                "Σ_H → 0: {tight:?} vs μ_H {mu_h:?}"
+            );
+        }
+        let loose = compose(
+            Method::CepPpoFixed { sigma_h: 1e3 },
+            Some(&prior),
+            &obs,
+            &mu_h,
+            1,
+        )
+        .unwrap();
+        for i in 0..3 {
+            assert!(
+                (loose[i] - a_star[i]).abs() < 2e-2,
+                "Σ_H → ∞: {loose:?} vs a* {a_star:?}"
+            );
+        }
+        // The learned-Σ_H form with log σ_H at the same extremes agrees.
+        let learned_tight = [
+            mu_h[0],
+            mu_h[1],
+            mu_h[2],
+            1e-4f64.ln(),
+            1e-4f64.ln(),
+            1e-4f64.ln(),
+        ];
+        let lt = compose(Method::CepPpoLearned, Some(&prior), &obs, &learned_tight, 1).unwrap();
+        assert!((0..3).all(|i| (lt[i] - mu_h[i]).abs() < 2e-3), "{lt:?}");
+        checked += 1;
+    }
+    assert_eq!(checked, 40);
+}
+
+#[test]
+fn residual_at_initialisation_is_exactly_the_prior() {
+    let cfg = PpoConfig {
+        num_envs: 2,
+        steps_per_fit: 2,
+        actor_out_gain: 0.0,
+        ..PpoConfig::default()
+    };
+    let envs = (0..2)
+        .map(|i| PuckHit::new(EnvConfig::default(), i).unwrap())
+        .collect();
+    let ppo = Ppo::new(envs, cfg, 0).unwrap();
+    let mean = ppo.actor().mean.to_plain();
+    let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+    for obs in states(20) {
+        let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
+        let mu: Vec<f64> = mean.forward(&x, 1).iter().map(|&v| v as f64).collect();
+        assert_eq!(mu, vec![0.0; 3]);
+        let a = compose(Method::ResidualPpo, Some(&prior), &obs, &mu, 3).unwrap();
+        assert_eq!(a, prior.optimum(&obs, 3).unwrap().action.to_vec());
+    }
+}
