@@ -1,0 +1,108 @@
+//! PPO learns: on a one-dimensional reach task its return climbs well above the random policy's,
+//! and the same seed gives the same numbers whatever the env thread count.
+
+use env::{ActionError, BoxSpace, Env, Step};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rl::{FitMetrics, Ppo, PpoConfig};
+
+/// A point on a line, driven by its velocity towards a target given in the observation; reward
+/// -|x - target|, 40 steps, truncated.
+struct Reach {
+    x: f64,
+    target: f64,
+    t: usize,
+    rng: StdRng,
+    obs_space: BoxSpace,
+    act_space: BoxSpace,
+}
+
+impl Reach {
+    fn new(seed: u64) -> Self {
+        Self {
+            x: 0.0,
+            target: 0.0,
+            t: 0,
+            rng: StdRng::seed_from_u64(seed),
+            obs_space: BoxSpace::symmetric(2, f64::INFINITY),
+            act_space: BoxSpace::symmetric(1, 1.0),
+        }
+    }
+}
+
+impl Env for Reach {
+    type Info = ();
+    fn observation_space(&self) -> &BoxSpace {
+        &self.obs_space
+    }
+    fn action_space(&self) -> &BoxSpace {
+        &self.act_space
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+        if let Some(s) = seed {
+            self.rng = StdRng::seed_from_u64(s);
+        }
+        self.x = self.rng.random_range(-1.0..1.0);
+        self.target = self.rng.random_range(-1.0..1.0);
+        self.t = 0;
+        vec![self.x, self.target]
+    }
+    fn step(&mut self, action: &[f64]) -> Result<Step<()>, ActionError> {
+        self.act_space.check(action)?;
+        self.x += 0.1 * self.act_space.clip(0, action[0]);
+        self.t += 1;
+        Ok(Step { obs: vec![self.x, self.target], reward: -(self.x - self.target).abs(), terminated: false, truncated: self.t == 40, info: () })
+    }
+}
+
+fn config(env_threads: usize) -> PpoConfig {
+    PpoConfig {
+        steps_per_fit: 1600,
+        num_envs: 4,
+        env_threads,
+        actor_hidden: vec![32, 32],
+        critic_hidden: vec![32, 32],
+        std0: 0.5,
+        lr_actor: 3e-3,
+        lr_critic: 3e-3,
+        batch_actor: 64,
+        batch_critic: 64,
+        epochs_actor: 4,
+        epochs_critic: 4,
+        gamma: 0.95,
+        ..PpoConfig::default()
+    }
+}
+
+fn train(fits: usize, env_threads: usize, seed: u64) -> Vec<FitMetrics> {
+    let envs = (0..4).map(Reach::new).collect();
+    let mut ppo = Ppo::new(envs, config(env_threads), seed).unwrap();
+    (0..fits).map(|_| ppo.fit().unwrap()).collect()
+}
+
+#[test]
+fn ppo_improves_the_return() {
+    let metrics = train(25, 2, 7);
+    let first = metrics[0].episodic_return;
+    let last: f64 = metrics[20..].iter().map(|m| m.episodic_return).sum::<f64>() / 5.0;
+    // Random actions with std 0.5 leave the mean distance near its start (≈ 0.67 over 40 steps,
+    // return ≈ -25); driving straight at the target and holding there scores about -3 (measured:
+    // -25 in the first fit, -2 to -4 in fits 20-24).
+    assert!(first < -18.0, "first fit return {first}");
+    assert!(last > -8.0, "no learning: {first} -> {last}");
+    assert!(metrics.iter().all(|m| m.episodes == 40 && m.approx_kl.is_finite()));
+    assert!(metrics.last().unwrap().explained_variance > 0.5);
+}
+
+#[test]
+fn same_seed_same_numbers_for_any_thread_count() {
+    let key = |ms: &[FitMetrics]| -> Vec<u64> {
+        ms.iter()
+            .flat_map(|m| [m.episodic_return, m.policy_loss, m.value_loss, m.approx_kl, m.entropy])
+            .map(f64::to_bits)
+            .collect()
+    };
+    let a = key(&train(2, 1, 3));
+    assert_eq!(a, key(&train(2, 2, 3)));
+    assert_ne!(a, key(&train(2, 1, 4)));
+}
