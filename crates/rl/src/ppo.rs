@@ -329,9 +329,28 @@ where
         &self.actor
     }
 
-    /// Replaces the actor (behavioural cloning fits one before PPO starts).
-    pub fn set_actor(&mut self, actor: Actor) {
+    /// Behavioural cloning before PPO (`bc_ppo`): fits the actor's mean to `actions` at `obs`
+    /// (row-major, e.g. from [`roll_out`](crate::roll_out) of the prior) and returns the loss of
+    /// each epoch.
+    pub fn clone_policy(
+        &mut self,
+        obs: &[f64],
+        actions: &[f64],
+        cfg: &crate::bc::BcConfig,
+        seed: u64,
+    ) -> Result<Vec<f64>, RlError> {
+        let obs_dim = self.venv.obs_dim();
+        let (actor, losses) = crate::bc::behaviour_clone(
+            self.actor.clone(),
+            obs,
+            actions,
+            obs_dim,
+            cfg,
+            seed,
+            &self.device,
+        )?;
         self.actor = actor;
+        Ok(losses)
     }
 
     /// The burn device the networks live on.
@@ -351,9 +370,15 @@ where
             ..FitMetrics::default()
         };
 
-        // ---- collect: plain-Rust inference from this fit's weights, actions from our RNG ----
-        let mean_net = self.actor.mean.to_plain();
-        let value_net = self.critic.value.to_plain();
+        // ---- collect: batched burn inference without autodiff, actions from our RNG ----
+        // (benches/inference.rs: 30 observations through both networks take ~580 µs in burn's
+        // flex backend against ~860 µs for the plain-Rust forward, equal at batch 1.)
+        let inner = Device::flex();
+        let (actor_v, critic_v) = (self.actor.valid(), self.critic.valid());
+        let run = |net: &crate::policy::Mlp, x: &[f32], rows: usize| -> Vec<f32> {
+            let t = Tensor::<2>::from_data(TensorData::new(x.to_vec(), [rows, obs_dim]), &inner);
+            net.forward(t).into_data().try_to_vec::<f32>().expect("f32")
+        };
         let log_std: Vec<f64> = self
             .actor
             .log_std
@@ -375,8 +400,8 @@ where
             check_finite("observation", self.fit, &self.obs)?;
             let t0 = Instant::now();
             let x = to_f32(&self.obs);
-            let mu = mean_net.forward(&x, n);
-            let values = value_net.forward(&x, n);
+            let mu = run(&actor_v.mean, &x, n);
+            let values = run(&critic_v.value, &x, n);
             m.inference_seconds += t0.elapsed().as_secs_f64();
             let mut actions = Vec::with_capacity(n * act_dim);
             let mut logps = Vec::with_capacity(n);
@@ -398,11 +423,23 @@ where
 
             // V(s') for bootstrapping: the next observation, or the final one on truncation.
             let t2 = Instant::now();
-            let next_values = value_net.forward(&to_f32(&step.obs), n);
+            let next_values = run(&critic_v.value, &to_f32(&step.obs), n);
+            let finals: Vec<f32> = step
+                .final_obs
+                .iter()
+                .flatten()
+                .flat_map(|o| to_f32(o))
+                .collect();
+            let mut final_iter = if finals.is_empty() {
+                Vec::new()
+            } else {
+                run(&critic_v.value, &finals, finals.len() / obs_dim)
+            }
+            .into_iter();
             let final_values: Vec<Option<f32>> = step
                 .final_obs
                 .iter()
-                .map(|f| f.as_ref().map(|o| value_net.forward(&to_f32(o), 1)[0]))
+                .map(|f| f.as_ref().and_then(|_| final_iter.next()))
                 .collect();
             m.inference_seconds += t2.elapsed().as_secs_f64();
             for i in 0..n {

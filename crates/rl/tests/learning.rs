@@ -51,7 +51,13 @@ impl Env for Reach {
         self.act_space.check(action)?;
         self.x += 0.1 * self.act_space.clip(0, action[0]);
         self.t += 1;
-        Ok(Step { obs: vec![self.x, self.target], reward: -(self.x - self.target).abs(), terminated: false, truncated: self.t == 40, info: () })
+        Ok(Step {
+            obs: vec![self.x, self.target],
+            reward: -(self.x - self.target).abs(),
+            terminated: false,
+            truncated: self.t == 40,
+            info: (),
+        })
     }
 }
 
@@ -90,7 +96,11 @@ fn ppo_improves_the_return() {
     // -25 in the first fit, -2 to -4 in fits 20-24).
     assert!(first < -18.0, "first fit return {first}");
     assert!(last > -8.0, "no learning: {first} -> {last}");
-    assert!(metrics.iter().all(|m| m.episodes == 40 && m.approx_kl.is_finite()));
+    assert!(
+        metrics
+            .iter()
+            .all(|m| m.episodes == 40 && m.approx_kl.is_finite())
+    );
     assert!(metrics.last().unwrap().explained_variance > 0.5);
 }
 
@@ -98,7 +108,15 @@ fn ppo_improves_the_return() {
 fn same_seed_same_numbers_for_any_thread_count() {
     let key = |ms: &[FitMetrics]| -> Vec<u64> {
         ms.iter()
-            .flat_map(|m| [m.episodic_return, m.policy_loss, m.value_loss, m.approx_kl, m.entropy])
+            .flat_map(|m| {
+                [
+                    m.episodic_return,
+                    m.policy_loss,
+                    m.value_loss,
+                    m.approx_kl,
+                    m.entropy,
+                ]
+            })
             .map(f64::to_bits)
             .collect()
     };

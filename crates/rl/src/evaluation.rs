@@ -1,0 +1,83 @@
+//! Rolling out a fixed policy: the prior alone (the reference line of every plot), the states
+//! behavioural cloning learns from, and the evaluation of a trained actor.
+
+use env::Env;
+use serde::Serialize;
+
+use crate::stats::StepStats;
+
+/// What a set of evaluation episodes measured.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct EvalMetrics {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Mean undiscounted return.
+    pub episodic_return: f64,
+    /// Mean collisions per episode.
+    pub collisions_per_episode: f64,
+    /// Mean final task distance; NaN when the env has none.
+    pub final_distance: f64,
+}
+
+/// Every (observation, action) a policy visits, and the metrics of its episodes.
+pub struct Rollouts {
+    /// Observations, row-major `[steps, obs_dim]`.
+    pub obs: Vec<f64>,
+    /// The policy's actions, row-major `[steps, act_dim]`.
+    pub actions: Vec<f64>,
+    /// Episode statistics.
+    pub metrics: EvalMetrics,
+}
+
+/// Runs `episodes` full episodes of `policy` on `env`, episode k reset with `seed + k`.
+///
+/// # Panics
+/// If the policy returns an action the env refuses (a programmer error in the policy).
+pub fn roll_out<E: Env>(
+    env: &mut E,
+    mut policy: impl FnMut(&[f64]) -> Vec<f64>,
+    episodes: usize,
+    seed: u64,
+) -> Rollouts
+where
+    E::Info: StepStats,
+{
+    let (mut obs_buf, mut act_buf) = (Vec::new(), Vec::new());
+    let (mut ret, mut collisions, mut dist, mut dist_n) = (0.0, 0usize, 0.0, 0usize);
+    for k in 0..episodes {
+        let mut obs = env.reset(Some(seed.wrapping_add(k as u64)));
+        loop {
+            let action = policy(&obs);
+            let step = env
+                .step(&action)
+                .expect("the policy's action is finite and of the right length");
+            obs_buf.extend_from_slice(&obs);
+            act_buf.extend_from_slice(&action);
+            ret += step.reward;
+            collisions += usize::from(step.info.collision());
+            if step.done() {
+                if let Some(d) = step.info.distance() {
+                    dist += d;
+                    dist_n += 1;
+                }
+                break;
+            }
+            obs = step.obs;
+        }
+    }
+    let n = episodes.max(1) as f64;
+    Rollouts {
+        obs: obs_buf,
+        actions: act_buf,
+        metrics: EvalMetrics {
+            episodes,
+            episodic_return: ret / n,
+            collisions_per_episode: collisions as f64 / n,
+            final_distance: if dist_n > 0 {
+                dist / dist_n as f64
+            } else {
+                f64::NAN
+            },
+        },
+    }
+}
