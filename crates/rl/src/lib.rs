@@ -15,5 +15,5 @@ pub use composer::{Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method, compose};
 pub use evaluation::{EvalMetrics, Rollouts, roll_out};
 pub use gae::{Transition, gae};
 pub use policy::{Actor, Critic, Mlp, PlainMlp, clipped_surrogate, entropy, log_prob};
-pub use ppo::{FitMetrics, Ppo, PpoConfig, RlError};
+pub use ppo::{Checkpoint, FitMetrics, Ppo, PpoConfig, RlError};
 pub use stats::StepStats;

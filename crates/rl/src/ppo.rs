@@ -117,6 +117,99 @@ pub enum RlError {
     /// The env refused an action.
     #[error("env step failed: {0}")]
     Env(String),
+    /// A checkpoint cannot be taken or read.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+}
+
+/// Everything a learner needs to continue exactly: both networks, both optimisers' states and
+/// the counters. The learner's random streams are derived from (seed, fit), so no RNG state is
+/// stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// The run's seed.
+    pub seed: u64,
+    /// Fits completed.
+    pub fit: usize,
+    /// Env steps so far.
+    pub env_steps: usize,
+    actor: Vec<u8>,
+    critic: Vec<u8>,
+    actor_opt: Vec<u8>,
+    critic_opt: Vec<u8>,
+}
+
+const CHECKPOINT_MAGIC: &[u8; 8] = b"CEPRLCK1";
+
+impl Checkpoint {
+    /// One self-describing byte blob: magic, counters, then four length-prefixed parts.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = CHECKPOINT_MAGIC.to_vec();
+        for v in [self.seed, self.fit as u64, self.env_steps as u64] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for part in [&self.actor, &self.critic, &self.actor_opt, &self.critic_opt] {
+            out.extend_from_slice(&(part.len() as u64).to_le_bytes());
+            out.extend_from_slice(part);
+        }
+        out
+    }
+
+    /// Parses [`Checkpoint::to_bytes`]; a truncated or foreign blob is an error, never a panic.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, RlError> {
+        let bad = |why: &str| RlError::Checkpoint(format!("not a cep-rl checkpoint: {why}"));
+        if bytes.get(..8) != Some(CHECKPOINT_MAGIC.as_slice()) {
+            return Err(bad("wrong magic bytes"));
+        }
+        let mut at = 8;
+        let mut word = || -> Result<u64, RlError> {
+            let w = bytes
+                .get(at..at + 8)
+                .ok_or_else(|| bad("truncated header"))?;
+            at += 8;
+            Ok(u64::from_le_bytes(w.try_into().expect("8 bytes")))
+        };
+        let (seed, fit, env_steps) = (word()?, word()? as usize, word()? as usize);
+        let mut parts = Vec::new();
+        for _ in 0..4 {
+            let len = bytes
+                .get(at..at + 8)
+                .ok_or_else(|| bad("truncated part length"))?;
+            let len = u64::from_le_bytes(len.try_into().expect("8 bytes")) as usize;
+            at += 8;
+            let part = bytes
+                .get(at..at.saturating_add(len))
+                .ok_or_else(|| bad("truncated part"))?;
+            parts.push(part.to_vec());
+            at += len;
+        }
+        if at != bytes.len() {
+            return Err(bad("trailing bytes"));
+        }
+        let critic_opt = parts.pop().expect("4 parts");
+        let actor_opt = parts.pop().expect("4 parts");
+        let critic = parts.pop().expect("4 parts");
+        let actor = parts.pop().expect("4 parts");
+        Ok(Self {
+            seed,
+            fit,
+            env_steps,
+            actor,
+            critic,
+            actor_opt,
+            critic_opt,
+        })
+    }
+}
+
+/// The seed of stream `stream` of fit `fit` (SplitMix64 finaliser over the mixed inputs).
+fn stream_seed(seed: u64, fit: usize, stream: u64) -> u64 {
+    let mut z = seed
+        ^ (fit as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
 }
 
 impl PpoConfig {
@@ -221,7 +314,7 @@ pub struct FitMetrics {
 }
 
 /// Running statistics of each env's current episode.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Episode {
     ret: f64,
     discounted: f64,
@@ -238,6 +331,7 @@ pub struct Ppo<E: Env + Send + 'static> {
     actor_opt: ModuleOptimizer,
     critic_opt: ModuleOptimizer,
     rng: StdRng,
+    seed: u64,
     device: Device,
     obs: Vec<f64>,
     episodes: Vec<Episode>,
@@ -311,6 +405,7 @@ where
             actor,
             critic,
             rng,
+            seed,
             device,
             obs,
             episodes,
@@ -358,9 +453,95 @@ where
         &self.device
     }
 
+    /// Every env is at the start of an episode (true between fits when `steps_per_fit` is a
+    /// multiple of `num_envs` × the episode length, as the paper's 42 000 = 30 × 1400).
+    pub fn at_episode_boundary(&self) -> bool {
+        let fresh = Episode {
+            discount: 1.0,
+            ..Episode::default()
+        };
+        self.episodes.iter().all(|e| *e == fresh)
+    }
+
+    /// The learner's state between fits. Only at an episode boundary: the envs' state is then
+    /// fixed by the per-fit reset seeds, so resuming reproduces the uninterrupted run.
+    pub fn checkpoint(&self) -> Result<Checkpoint, RlError> {
+        if !self.at_episode_boundary() {
+            return Err(RlError::Checkpoint(format!(
+                "envs are mid-episode after fit {}: choose steps_per_fit as a multiple of num_envs × episode length",
+                self.fit
+            )));
+        }
+        let err = |e: burn::store::RecordError| RlError::Checkpoint(e.to_string());
+        Ok(Checkpoint {
+            seed: self.seed,
+            fit: self.fit,
+            env_steps: self.env_steps,
+            actor: self
+                .actor
+                .clone()
+                .into_record()
+                .into_bytes()
+                .map_err(err)?
+                .to_vec(),
+            critic: self
+                .critic
+                .clone()
+                .into_record()
+                .into_bytes()
+                .map_err(err)?
+                .to_vec(),
+            actor_opt: self.actor_opt.into_bytes().map_err(err)?.to_vec(),
+            critic_opt: self.critic_opt.into_bytes().map_err(err)?.to_vec(),
+        })
+    }
+
+    /// Continues from `ckpt`, taken from a learner with the same config and seed.
+    pub fn restore(&mut self, ckpt: &Checkpoint) -> Result<(), RlError> {
+        if ckpt.seed != self.seed {
+            return Err(RlError::Checkpoint(format!(
+                "checkpoint seed {} differs from this run's {}",
+                ckpt.seed, self.seed
+            )));
+        }
+        let err = |e: burn::store::RecordError| RlError::Checkpoint(e.to_string());
+        let bytes = |v: &[u8]| burn::tensor::Bytes::from_bytes_vec(v.to_vec());
+        let record = |v: &[u8]| burn::store::ModuleRecord::from_bytes(bytes(v)).map_err(err);
+        self.actor = self
+            .actor
+            .clone()
+            .try_load_record(record(&ckpt.actor)?)
+            .map_err(err)?;
+        self.critic = self
+            .critic
+            .clone()
+            .try_load_record(record(&ckpt.critic)?)
+            .map_err(err)?;
+        self.actor_opt = self
+            .actor_opt
+            .clone()
+            .from_bytes(bytes(&ckpt.actor_opt))
+            .map_err(err)?;
+        self.critic_opt = self
+            .critic_opt
+            .clone()
+            .from_bytes(bytes(&ckpt.critic_opt))
+            .map_err(err)?;
+        self.fit = ckpt.fit;
+        self.env_steps = ckpt.env_steps;
+        Ok(())
+    }
+
     /// Collects one rollout and updates actor and critic: one PPO iteration.
+    ///
+    /// Fit k draws its action noise and minibatch order from a stream seeded by (seed, k), and,
+    /// when every env is at an episode boundary, resets env i with a seed from (seed, k, i).
     pub fn fit(&mut self) -> Result<FitMetrics, RlError> {
         let start = Instant::now();
+        self.rng = StdRng::seed_from_u64(stream_seed(self.seed, self.fit, 0));
+        if self.at_episode_boundary() {
+            self.obs = self.venv.reset(stream_seed(self.seed, self.fit, 1));
+        }
         let cfg = self.cfg.clone();
         let (n, t_max) = (cfg.num_envs, cfg.steps_per_fit / cfg.num_envs);
         let obs_dim = self.venv.obs_dim();

@@ -124,3 +124,57 @@ fn same_seed_same_numbers_for_any_thread_count() {
     assert_eq!(a, key(&train(2, 2, 3)));
     assert_ne!(a, key(&train(2, 1, 4)));
 }
+
+#[test]
+fn restoring_a_checkpoint_continues_exactly() {
+    let bits = |m: &FitMetrics| {
+        [
+            m.episodic_return,
+            m.policy_loss,
+            m.value_loss,
+            m.approx_kl,
+            m.entropy,
+            m.explained_variance,
+        ]
+        .map(f64::to_bits)
+    };
+    let uninterrupted = train(3, 2, 11);
+    let envs = (0..4).map(Reach::new).collect();
+    let mut first = Ppo::new(envs, config(2), 11).unwrap();
+    first.fit().unwrap();
+    first.fit().unwrap();
+    let blob = first.checkpoint().unwrap().to_bytes();
+    drop(first);
+    let envs = (0..4).map(|i| Reach::new(100 + i)).collect();
+    let mut resumed = Ppo::new(envs, config(1), 11).unwrap();
+    resumed
+        .restore(&rl::Checkpoint::from_bytes(&blob).unwrap())
+        .unwrap();
+    let m = resumed.fit().unwrap();
+    assert_eq!(m.fit, 2);
+    assert_eq!(m.env_steps, uninterrupted[2].env_steps);
+    assert_eq!(bits(&m), bits(&uninterrupted[2]));
+
+    // A truncated blob, a foreign seed and a mid-episode learner are refused.
+    assert!(rl::Checkpoint::from_bytes(&blob[..blob.len() - 1]).is_err());
+    assert!(rl::Checkpoint::from_bytes(b"not a checkpoint").is_err());
+    let envs = (0..4).map(Reach::new).collect();
+    let mut other = Ppo::new(envs, config(1), 12).unwrap();
+    assert!(
+        other
+            .restore(&rl::Checkpoint::from_bytes(&blob).unwrap())
+            .is_err()
+    );
+    let envs = (0..4).map(Reach::new).collect();
+    let mut ragged = Ppo::new(
+        envs,
+        PpoConfig {
+            steps_per_fit: 100,
+            ..config(1)
+        },
+        1,
+    )
+    .unwrap();
+    ragged.fit().unwrap();
+    assert!(ragged.checkpoint().is_err());
+}
