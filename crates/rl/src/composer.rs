@@ -91,6 +91,8 @@ pub struct ComposedInfo<I> {
     pub compose_seconds: f64,
     /// Seconds spent stepping the inner env.
     pub physics_seconds: f64,
+    /// Mean σ_H over the action dimensions, for learned Σ_H.
+    pub sigma_h: Option<f64>,
 }
 
 /// An env seen through a composer: its action is a_H.
@@ -167,6 +169,15 @@ impl<E: Env> Env for Composed<E> {
             value: f64::NAN,
         })?;
         let composed = Instant::now();
+        let sigma_h = matches!(self.method, Method::CepPpoLearned).then(|| {
+            let d = action.len() / 2;
+            let (lo, hi) = LOG_SIGMA_H_RANGE;
+            action[d..]
+                .iter()
+                .map(|l| l.clamp(lo, hi).exp())
+                .sum::<f64>()
+                / d as f64
+        });
         let step = self.inner.step(&env_action)?;
         let physics_seconds = composed.elapsed().as_secs_f64();
         self.obs = step.obs.clone();
@@ -180,6 +191,7 @@ impl<E: Env> Env for Composed<E> {
                 env_action,
                 compose_seconds: (composed - start).as_secs_f64(),
                 physics_seconds,
+                sigma_h,
             },
         })
     }

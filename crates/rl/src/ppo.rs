@@ -299,6 +299,8 @@ pub struct FitMetrics {
     pub explained_variance: f64,
     /// Mean of the policy's σ over action dimensions.
     pub mean_std: f64,
+    /// Mean σ_H of the composed actions (learned Σ_H); NaN for the other methods.
+    pub mean_sigma_h: f64,
     /// Env steps per second over the whole fit.
     pub steps_per_second: f64,
     /// Wall seconds: stepping the envs (physics and composers, in parallel).
@@ -575,6 +577,7 @@ where
         let mut act_buf = Vec::with_capacity(t_max * n * act_dim);
         let mut logp_buf = Vec::with_capacity(t_max * n);
         let mut transitions: Vec<Vec<Transition>> = vec![Vec::with_capacity(t_max); n];
+        let (mut sigma_sum, mut sigma_count) = (0.0, 0usize);
         let (mut ret_sum, mut disc_sum, mut coll_sum, mut dist_sum, mut dist_count) =
             (0.0, 0.0, 0usize, 0.0, 0usize);
         for _ in 0..t_max {
@@ -629,6 +632,10 @@ where
                     m.composer_cpu_seconds += c;
                     m.physics_cpu_seconds += p;
                 }
+                if let Some(s) = info.sigma_h() {
+                    sigma_sum += s;
+                    sigma_count += 1;
+                }
                 let reward = step.rewards[i] * cfg.reward_scale;
                 let ended = step.terminated[i] || step.truncated[i];
                 transitions[i].push(Transition {
@@ -664,6 +671,11 @@ where
             self.obs = step.obs;
         }
         self.env_steps += t_max * n;
+        m.mean_sigma_h = if sigma_count > 0 {
+            sigma_sum / sigma_count as f64
+        } else {
+            f64::NAN
+        };
         m.env_steps = self.env_steps;
         let episodes = m.episodes.max(1) as f64;
         m.episodic_return = if m.episodes > 0 {

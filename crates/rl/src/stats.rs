@@ -14,6 +14,8 @@ pub trait StepStats {
     /// CPU seconds this step spent (composing, stepping the physics), when a composer measured
     /// them.
     fn timings(&self) -> Option<(f64, f64)>;
+    /// The composer's σ_H on this step, for learned Σ_H.
+    fn sigma_h(&self) -> Option<f64>;
 }
 
 impl StepStats for PuckHitInfo {
@@ -26,6 +28,10 @@ impl StepStats for PuckHitInfo {
     }
 
     fn timings(&self) -> Option<(f64, f64)> {
+        None
+    }
+
+    fn sigma_h(&self) -> Option<f64> {
         None
     }
 }
@@ -42,6 +48,10 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
     fn timings(&self) -> Option<(f64, f64)> {
         Some((self.compose_seconds, self.physics_seconds))
     }
+
+    fn sigma_h(&self) -> Option<f64> {
+        self.sigma_h
+    }
 }
 
 /// Envs without collisions or distances (a user's toy env).
@@ -55,6 +65,10 @@ impl StepStats for () {
     }
 
     fn timings(&self) -> Option<(f64, f64)> {
+        None
+    }
+
+    fn sigma_h(&self) -> Option<f64> {
         None
     }
 }

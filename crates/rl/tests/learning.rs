@@ -178,3 +178,62 @@ fn restoring_a_checkpoint_continues_exactly() {
     ragged.fit().unwrap();
     assert!(ragged.checkpoint().is_err());
 }
+
+/// Reach that starts returning NaN observations after `poison_after` steps.
+struct Poisoned {
+    inner: Reach,
+    steps: usize,
+    poison_after: usize,
+}
+
+impl Env for Poisoned {
+    type Info = ();
+    fn observation_space(&self) -> &BoxSpace {
+        self.inner.observation_space()
+    }
+    fn action_space(&self) -> &BoxSpace {
+        self.inner.action_space()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+        self.inner.reset(seed)
+    }
+    fn step(&mut self, action: &[f64]) -> Result<Step<()>, ActionError> {
+        let mut step = self.inner.step(action)?;
+        self.steps += 1;
+        if self.steps > self.poison_after {
+            step.obs[0] = f64::NAN;
+        }
+        Ok(step)
+    }
+}
+
+#[test]
+fn a_nan_observation_stops_training_and_keeps_nothing() {
+    let envs = (0..4)
+        .map(|i| Poisoned {
+            inner: Reach::new(i),
+            steps: 0,
+            poison_after: 500,
+        })
+        .collect();
+    let mut ppo = Ppo::new(envs, config(1), 5).unwrap();
+    ppo.fit().unwrap();
+    let before = ppo.actor().mean.to_plain();
+    let err = ppo.fit().unwrap_err();
+    assert!(
+        matches!(
+            err,
+            rl::RlError::NonFinite {
+                what: "observation",
+                fit: 1,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("observation"), "{err}");
+    assert_eq!(ppo.actor().mean.to_plain(), before);
+    // The poisoned rollout left the envs mid-episode: no checkpoint can be taken from it (the
+    // last good one is fit 0's).
+    assert!(ppo.checkpoint().is_err());
+}
