@@ -1,5 +1,5 @@
 //! A short PPO run on PuckHit with a chosen composer, printing each fit's metrics.
-//! `cargo run --release -p rl --example ppo_puck -- [method] [fits] [steps_per_fit]`
+//! `cargo run --release -p rl --example ppo_puck -- [method] [fits] [steps_per_fit] [num_envs]`
 //! with method one of ppo, cep_fixed, cep_learned, residual, bc_ppo.
 
 use cep::{PuckHitPrior, PuckHitPriorConfig};
@@ -18,9 +18,10 @@ fn main() {
     };
     let fits: usize = args.next().map_or(3, |a| a.parse().unwrap());
     let steps: usize = args.next().map_or(4200, |a| a.parse().unwrap());
+    let num_envs: usize = args.next().map_or(6, |a| a.parse().unwrap());
     let cfg = PpoConfig {
         steps_per_fit: steps,
-        num_envs: 6,
+        num_envs,
         actor_out_gain: if method == Method::ResidualPpo {
             0.0
         } else {
