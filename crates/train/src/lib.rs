@@ -1,1 +1,8 @@
-//! The user's entry point: configs, CLI, run directories and logging (filled by the train issue).
+//! The user's entry point: run configs with validated keys, run directories with the resolved
+//! config, metrics.csv, checkpoints and a summary. The `train` binary is a thin CLI over it.
+
+mod config;
+mod run;
+
+pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
+pub use run::{CSV_COLUMNS, Summary, TrainError, run, timestamp, write_atomic};

@@ -1,0 +1,355 @@
+//! Run configs: one TOML file per experiment with sections [run], [method], [env], [prior],
+//! [ppo], [bc]. Unknown keys are rejected with the closest valid key suggested, values out of
+//! range with the key's dotted path and the accepted range.
+
+use std::path::{Path, PathBuf};
+
+use cep::{PuckHitPrior, PuckHitPriorConfig};
+use env::EnvConfig;
+use rl::{BcConfig, Method, PpoConfig};
+use serde::{Deserialize, Serialize};
+
+/// A config that cannot run: the offending key and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct ConfigError {
+    /// Dotted path of the key (`ppo.lr_actor`), or the file for parse errors.
+    pub key: String,
+    /// What is wrong and what would be accepted.
+    pub reason: String,
+}
+
+impl ConfigError {
+    fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            key: key.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// `[run]`: what to run and where its outputs go.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunSection {
+    /// Name of the experiment, the first part of the run directory's name (default: "run").
+    pub name: String,
+    /// Seed of every random draw of the run (default: 0).
+    pub seed: u64,
+    /// PPO fits (iterations of collect + update) to run (default: 48, ≈ 2 M env steps at the
+    /// paper's 42 000 steps per fit).
+    pub fits: usize,
+    /// Write a checkpoint every this many fits, 0 = only at the end (default: 5).
+    pub checkpoint_every: usize,
+    /// Checkpoints kept, the newest (default: 3).
+    pub keep_checkpoints: usize,
+    /// Parent folder of run directories (default: "runs").
+    pub out_dir: PathBuf,
+}
+
+impl Default for RunSection {
+    fn default() -> Self {
+        Self {
+            name: "run".into(),
+            seed: 0,
+            fits: 48,
+            checkpoint_every: 5,
+            keep_checkpoints: 3,
+            out_dir: PathBuf::from("runs"),
+        }
+    }
+}
+
+/// A whole experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    /// `[run]`.
+    pub run: RunSection,
+    /// `[method]`: the composer (kind = ppo | cep_ppo_fixed | cep_ppo_learned | residual_ppo |
+    /// bc_ppo | prior).
+    pub method: Method,
+    /// `[env]`: the PuckHit task.
+    pub env: EnvConfig,
+    /// `[prior]`: the CEP prior and its optimiser.
+    pub prior: PuckHitPriorConfig,
+    /// `[ppo]`: the learner.
+    pub ppo: PpoConfig,
+    /// `[bc]`: behavioural cloning (bc_ppo only).
+    pub bc: BcConfig,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        Self {
+            run: RunSection::default(),
+            method: Method::CepPpoLearned,
+            env: EnvConfig::default(),
+            prior: PuckHitPriorConfig::default(),
+            ppo: PpoConfig::default(),
+            bc: BcConfig::default(),
+        }
+    }
+}
+
+/// Edit distance between two keys, for suggestions.
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur.push(
+                (prev[j] + usize::from(ca != *cb))
+                    .min(prev[j + 1] + 1)
+                    .min(cur[j] + 1),
+            );
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// Every key of `value` under `template`'s shape; tables whose template is a tagged enum
+/// (`kind`, `rule`) are left to serde, which names their fields itself.
+fn check_keys(value: &toml::Value, template: &toml::Value, path: &str) -> Result<(), ConfigError> {
+    let (Some(table), Some(tmpl)) = (value.as_table(), template.as_table()) else {
+        return Ok(());
+    };
+    if tmpl.contains_key("kind") || tmpl.contains_key("rule") {
+        return Ok(());
+    }
+    for (key, v) in table {
+        let full = if path.is_empty() {
+            key.clone()
+        } else {
+            format!("{path}.{key}")
+        };
+        match tmpl.get(key) {
+            Some(t) => check_keys(v, t, &full)?,
+            None => {
+                let closest = tmpl.keys().min_by_key(|k| levenshtein(key, k));
+                let hint = match closest {
+                    Some(k) if levenshtein(key, k) <= 3 => {
+                        let p = if path.is_empty() {
+                            k.clone()
+                        } else {
+                            format!("{path}.{k}")
+                        };
+                        format!("unknown key; did you mean `{p}`?")
+                    }
+                    _ => format!(
+                        "unknown key; valid keys here: {}",
+                        tmpl.keys().cloned().collect::<Vec<_>>().join(", ")
+                    ),
+                };
+                return Err(ConfigError::new(full, hint));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Sets `path = value` (a TOML literal, or a bare string) in `doc`, creating tables on the way.
+fn apply_override(doc: &mut toml::Value, assignment: &str) -> Result<(), ConfigError> {
+    let (path, raw) = assignment.split_once('=').ok_or_else(|| {
+        ConfigError::new(
+            assignment,
+            "an override is KEY=VALUE, e.g. ppo.lr_actor=3e-4",
+        )
+    })?;
+    let path = path.trim();
+    let raw = raw.trim();
+    let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let mut node = doc;
+    let parts: Vec<&str> = path.split('.').collect();
+    for (i, part) in parts.iter().enumerate() {
+        let table = node
+            .as_table_mut()
+            .ok_or_else(|| ConfigError::new(path, "is not inside a table"))?;
+        if i + 1 == parts.len() {
+            table.insert(part.to_string(), value);
+            return Ok(());
+        }
+        node = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    }
+    Err(ConfigError::new(assignment, "empty key"))
+}
+
+/// The dotted path under `section` whose last segment is `name`, for range errors reported by
+/// a crate that only knows the field's name.
+fn path_of(section: &str, name: &str) -> String {
+    let template =
+        toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
+    fn find(v: &toml::Value, name: &str, prefix: &str) -> Option<String> {
+        let t = v.as_table()?;
+        if t.contains_key(name) {
+            return Some(format!("{prefix}.{name}"));
+        }
+        t.iter()
+            .find_map(|(k, v)| find(v, name, &format!("{prefix}.{k}")))
+    }
+    template
+        .get(section)
+        .and_then(|s| find(s, name, section))
+        .unwrap_or_else(|| format!("{section}.{name}"))
+}
+
+impl RunConfig {
+    /// Parses `text` (a file's contents) with `overrides` (`KEY=VALUE`) applied, then validates.
+    pub fn from_toml(text: &str, overrides: &[String]) -> Result<Self, ConfigError> {
+        let mut doc: toml::Value = toml::from_str::<toml::Table>(text)
+            .map(toml::Value::Table)
+            .map_err(|e| ConfigError::new("toml", e.to_string()))?;
+        for o in overrides {
+            apply_override(&mut doc, o)?;
+        }
+        let template =
+            toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
+        check_keys(&doc, &template, "")?;
+        let cfg: RunConfig = doc
+            .try_into()
+            .map_err(|e: toml::de::Error| ConfigError::new("config", e.to_string()))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Reads and validates a config file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::new(path.display().to_string(), e.to_string()))?;
+        Self::from_toml(&text, overrides)
+    }
+
+    /// Checks every value, naming the key and the accepted range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.env
+            .validate()
+            .map_err(|e| ConfigError::new(format!("env.{}", e.field), e.reason))?;
+        self.ppo.validate().map_err(|e| match e {
+            rl::RlError::Config { key, reason } => ConfigError::new(format!("ppo.{key}"), reason),
+            other => ConfigError::new("ppo", other.to_string()),
+        })?;
+        PuckHitPrior::new(self.prior.clone()).map_err(|e| match e {
+            cep::CepError::OutOfRange {
+                name,
+                value,
+                allowed,
+            } => ConfigError::new(
+                path_of("prior", name),
+                format!("{value} is out of range: {allowed}"),
+            ),
+            other => ConfigError::new("prior", other.to_string()),
+        })?;
+        if let Method::CepPpoFixed { sigma_h } = self.method
+            && !(sigma_h.is_finite() && sigma_h > 0.0)
+        {
+            return Err(ConfigError::new(
+                "method.sigma_h",
+                format!("{sigma_h} must be a finite number > 0"),
+            ));
+        }
+        if self.run.fits == 0 {
+            return Err(ConfigError::new("run.fits", "must be at least 1"));
+        }
+        if self.run.keep_checkpoints == 0 {
+            return Err(ConfigError::new(
+                "run.keep_checkpoints",
+                "must be at least 1",
+            ));
+        }
+        if self.run.name.is_empty()
+            || !self
+                .run
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(ConfigError::new(
+                "run.name",
+                format!(
+                    "`{}` must be non-empty ASCII letters, digits, '_' or '-'",
+                    self.run.name
+                ),
+            ));
+        }
+        if self.bc.epochs == 0
+            || self.bc.batch == 0
+            || self.bc.episodes == 0
+            || !(self.bc.lr.is_finite() && self.bc.lr > 0.0)
+        {
+            return Err(ConfigError::new(
+                "bc",
+                "episodes, epochs and batch must be >= 1 and lr > 0",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The resolved config as TOML (what a run directory stores).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("the config serialises")
+    }
+}
+
+/// A config given by path, or a bare name looked up in `configs_dir` (`cep_ppo` or
+/// `cep_ppo.toml`).
+pub fn resolve_config_path(arg: &str, configs_dir: &Path) -> PathBuf {
+    let given = PathBuf::from(arg);
+    if given.exists() || given.components().count() > 1 {
+        return given;
+    }
+    let name = if arg.ends_with(".toml") {
+        arg.to_string()
+    } else {
+        format!("{arg}.toml")
+    };
+    configs_dir.join(name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_keys_get_the_closest_suggestion() {
+        let err = RunConfig::from_toml("[ppo]\nlr_acotr = 1e-3\n", &[]).unwrap_err();
+        assert_eq!(err.key, "ppo.lr_acotr");
+        assert!(err.reason.contains("did you mean `ppo.lr_actor`"), "{err}");
+        let err = RunConfig::from_toml("[envv]\n", &[]).unwrap_err();
+        assert!(err.reason.contains("`env`"), "{err}");
+    }
+
+    #[test]
+    fn out_of_range_values_name_their_path() {
+        let err = RunConfig::from_toml("[ppo]\nclip = 2.0\n", &[]).unwrap_err();
+        assert_eq!(err.key, "ppo.clip");
+        let err = RunConfig::from_toml("[env]\npuck_mass = -1.0\n", &[]).unwrap_err();
+        assert_eq!(err.key, "env.puck_mass");
+        let err = RunConfig::from_toml("[prior.optimizer]\nsamples = 0\n", &[]).unwrap_err();
+        assert_eq!(err.key, "prior.optimizer.samples");
+        let err = RunConfig::from_toml("[method]\nkind = \"cep_ppo_fixed\"\nsigma_h = -1.0\n", &[])
+            .unwrap_err();
+        assert_eq!(err.key, "method.sigma_h");
+    }
+
+    #[test]
+    fn overrides_apply_and_are_validated() {
+        let cfg =
+            RunConfig::from_toml("", &["ppo.lr_actor=3e-4".into(), "run.name=abc".into()]).unwrap();
+        assert_eq!(cfg.ppo.lr_actor, 3e-4);
+        assert_eq!(cfg.run.name, "abc");
+        let err = RunConfig::from_toml("", &["ppo.gamma=1.5".into()]).unwrap_err();
+        assert_eq!(err.key, "ppo.gamma");
+        let err = RunConfig::from_toml("", &["ppo.gama=0.9".into()]).unwrap_err();
+        assert!(err.reason.contains("ppo.gamma"), "{err}");
+        // The resolved config round-trips.
+        let again = RunConfig::from_toml(&cfg.to_toml(), &[]).unwrap();
+        assert_eq!(again, cfg);
+    }
+}
