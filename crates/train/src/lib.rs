@@ -5,4 +5,6 @@ mod config;
 mod run;
 
 pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
-pub use run::{CSV_COLUMNS, Summary, TrainError, run, timestamp, write_atomic};
+pub use run::{
+    CSV_COLUMNS, Summary, TrainError, latest_checkpoint, resume, run, timestamp, write_atomic,
+};

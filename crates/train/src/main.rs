@@ -2,24 +2,31 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Parser;
-use train::{RunConfig, resolve_config_path, run, timestamp};
+use indicatif::{ProgressBar, ProgressStyle};
+use rl::FitMetrics;
+use train::{RunConfig, TrainError, resolve_config_path, resume, run, timestamp};
 
 /// Train a policy on PuckHit with one of the paper's methods, into runs/<name>__seed<k>__<time>/.
 #[derive(Parser, Debug)]
 #[command(version, about)]
 struct Cli {
     /// A config file, or a bare name looked up in configs/ (`cep_ppo` or `cep_ppo.toml`).
-    #[arg(long)]
-    config: String,
+    #[arg(long, required_unless_present = "resume")]
+    config: Option<String>,
+    /// Continues the run in RUN_DIR from its last checkpoint (its config.toml is used).
+    #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["config", "seed", "out", "set"])]
+    resume: Option<PathBuf>,
     /// Overrides `run.seed`.
     #[arg(long)]
     seed: Option<u64>,
     /// Overrides `run.out_dir`, the parent folder of run directories.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Prints one line per fit and nothing else.
+    /// Prints one line per fit instead of a progress bar.
     #[arg(long)]
     quiet: bool,
     /// Sets a config key, validated like the file: `--set ppo.lr_actor=3e-4` (repeatable).
@@ -27,28 +34,15 @@ struct Cli {
     set: Vec<String>,
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    if cfg!(debug_assertions) {
-        eprintln!(
-            "warning: this is an unoptimised build, in which burn runs ~100x slower; use `cargo run --release -p train -- ...`"
-        );
-    }
-    let path = resolve_config_path(&cli.config, Path::new("configs"));
+fn load(cli: &Cli, arg: &str) -> Result<(PathBuf, RunConfig), String> {
+    let path = resolve_config_path(arg, Path::new("configs"));
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read config {}: {e}", path.display()))?;
     let mut overrides = Vec::new();
-    if let Some(stem) = path.file_stem().and_then(|s| s.to_str()) {
-        overrides.push(format!("run.name=\"{stem}\""));
-    }
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: cannot read config {}: {e}", path.display());
-            return ExitCode::from(2);
-        }
-    };
-    // A name in the file wins over the file's stem; the command line wins over both.
-    if text.lines().any(|l| l.trim_start().starts_with("name")) {
-        overrides.clear();
+    // The file's stem names the run unless the file names it.
+    let named = text.lines().any(|l| l.trim_start().starts_with("name"));
+    if let (false, Some(stem)) = (named, path.file_stem().and_then(|s| s.to_str())) {
+        overrides.push(format!("run.name={stem:?}"));
     }
     if let Some(seed) = cli.seed {
         overrides.push(format!("run.seed={seed}"));
@@ -57,42 +51,98 @@ fn main() -> ExitCode {
         overrides.push(format!("run.out_dir={:?}", out.display().to_string()));
     }
     overrides.extend(cli.set.iter().cloned());
-    let cfg = match RunConfig::from_toml(&text, &overrides) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: invalid config {}: {e}", path.display());
-            return ExitCode::from(2);
-        }
-    };
-    let quiet = cli.quiet;
-    if !quiet {
+    let cfg = RunConfig::from_toml(&text, &overrides)
+        .map_err(|e| format!("invalid config {}: {e}", path.display()))?;
+    Ok((path, cfg))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if cfg!(debug_assertions) {
         eprintln!(
-            "{}: method {:?}, seed {}, {} fits of {} env steps",
-            path.display(),
-            cfg.method,
-            cfg.run.seed,
-            cfg.run.fits,
-            cfg.ppo.steps_per_fit
+            "warning: unoptimised build: burn runs ~100x slower; use `cargo run --release -p train -- ...`"
         );
     }
-    let result = run(&cfg, &timestamp(), |m| {
-        println!(
-            "fit {:>4}  steps {:>9}  return {:>10.1}  collisions/ep {:>7.2}  distance {:>6.3}  kl {:>8.5}  sps {:>6.0}",
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
+        eprintln!("warning: Ctrl-C will not checkpoint: {e}");
+    }
+    let (fits, label) = match (&cli.resume, &cli.config) {
+        (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
+            Ok(c) => (c.run.fits, format!("resuming {}", dir.display())),
+            Err(e) => {
+                eprintln!("error: {}: {e}", dir.display());
+                return ExitCode::from(2);
+            }
+        },
+        (None, Some(arg)) => match load(&cli, arg) {
+            Ok((_, c)) => (
+                c.run.fits,
+                format!("{}: {:?}, seed {}", c.run.name, c.method, c.run.seed),
+            ),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        (None, None) => unreachable!("clap requires --config or --resume"),
+    };
+    let bar = if cli.quiet {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new(fits as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{prefix} [{bar:30}] fit {pos}/{len} {msg} ({elapsed}, eta {eta})",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar.set_prefix(label);
+        bar
+    };
+    let quiet = cli.quiet;
+    let on_fit = |m: &FitMetrics| {
+        let line = format!(
+            "fit {:>4} steps {:>9} return {:>9.1} collisions/ep {:>6.2} distance {:>6.3} sps {:>5.0}",
             m.fit,
             m.env_steps,
             m.episodic_return,
             m.collisions_per_episode,
             m.final_distance,
-            m.approx_kl,
             m.steps_per_second
         );
-    });
+        if quiet {
+            println!("{line}");
+        } else {
+            bar.set_position(m.fit as u64 + 1);
+            bar.set_message(format!(
+                "steps {} | {:.0} steps/s | return {:.1} | collisions {:.2}",
+                m.env_steps, m.steps_per_second, m.episodic_return, m.collisions_per_episode
+            ));
+        }
+    };
+    let result = match (&cli.resume, &cli.config) {
+        (Some(dir), _) => resume(dir, on_fit, &stop).map(|_| dir.clone()),
+        (None, Some(arg)) => {
+            let (_, cfg) = load(&cli, arg).expect("validated above");
+            run(&cfg, &timestamp(), on_fit, &stop)
+        }
+        (None, None) => unreachable!("clap requires --config or --resume"),
+    };
+    bar.finish_and_clear();
     match result {
         Ok(dir) => {
-            if !quiet {
-                eprintln!("run directory: {}", dir.display());
-            }
+            eprintln!("run directory: {}", dir.display());
             ExitCode::SUCCESS
+        }
+        Err(TrainError::Interrupted { dir, fit }) => {
+            eprintln!(
+                "interrupted after fit {fit}, checkpoint written; resume with: cargo run --release -p train -- --resume {}",
+                dir.display()
+            );
+            ExitCode::from(130)
         }
         Err(e) => {
             eprintln!("error: {e}");

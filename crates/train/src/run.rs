@@ -5,6 +5,7 @@
 use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use cep::PuckHitPrior;
@@ -34,6 +35,14 @@ pub enum TrainError {
     /// The config was rejected when building the run.
     #[error("{0}")]
     Build(String),
+    /// Stopped on request (Ctrl-C) after a fit, with a checkpoint.
+    #[error("interrupted after fit {fit}")]
+    Interrupted {
+        /// The run directory to resume.
+        dir: PathBuf,
+        /// Fits done.
+        fit: usize,
+    },
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
@@ -165,11 +174,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
 }
 
 /// Runs `cfg` into `out_dir/<name>__seed<k>__<timestamp>/` and returns that directory.
-/// `on_fit` sees each fit's metrics (the CLI prints progress with it).
+/// `on_fit` sees each fit's metrics (the CLI prints progress with it); when `stop` becomes true
+/// the run ends after the current fit with a checkpoint ([`TrainError::Interrupted`]).
 pub fn run(
     cfg: &RunConfig,
     stamp: &str,
-    mut on_fit: impl FnMut(&FitMetrics),
+    on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
 ) -> Result<PathBuf, TrainError> {
     let dir = cfg
         .run
@@ -182,11 +193,71 @@ pub fn run(
     fs::create_dir(&dir).map_err(io(&dir))?;
     fs::write(dir.join("config.toml"), cfg.to_toml()).map_err(io(&dir))?;
     let csv_path = dir.join("metrics.csv");
-    let mut csv = File::create(&csv_path).map_err(io(&csv_path))?;
-    writeln!(csv, "{}", CSV_COLUMNS.join(",")).map_err(io(&csv_path))?;
+    fs::write(&csv_path, format!("{}\n", CSV_COLUMNS.join(","))).map_err(io(&csv_path))?;
     let ckpt_dir = dir.join("checkpoints");
     fs::create_dir(&ckpt_dir).map_err(io(&ckpt_dir))?;
+    execute(cfg, &dir, None, on_fit, stop)?;
+    Ok(dir)
+}
 
+/// The newest checkpoint of a run directory, if any.
+pub fn latest_checkpoint(dir: &Path) -> Result<Option<PathBuf>, TrainError> {
+    let ckpt_dir = dir.join("checkpoints");
+    let mut files: Vec<PathBuf> = fs::read_dir(&ckpt_dir)
+        .map_err(io(&ckpt_dir))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ckpt"))
+        .collect();
+    files.sort();
+    Ok(files.pop())
+}
+
+/// Continues the run in `dir` from its last checkpoint (or, for the prior, its last metrics
+/// row): metrics.csv keeps the rows up to that fit and grows from there, so the finished run
+/// has the same metrics as an uninterrupted one.
+pub fn resume(
+    dir: &Path,
+    on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<RunConfig, TrainError> {
+    let cfg = RunConfig::load(&dir.join("config.toml"), &[])
+        .map_err(|e| TrainError::Build(format!("{}: {e}", dir.join("config.toml").display())))?;
+    let csv_path = dir.join("metrics.csv");
+    let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+    let (fits_done, ckpt) = if cfg.method == Method::Prior {
+        (text.lines().count().saturating_sub(1), None)
+    } else {
+        let path = latest_checkpoint(dir)?.ok_or_else(|| {
+            TrainError::Build(format!(
+                "{} has no checkpoint to resume from",
+                dir.display()
+            ))
+        })?;
+        let bytes = fs::read(&path).map_err(io(&path))?;
+        let ckpt = rl::Checkpoint::from_bytes(&bytes)?;
+        (ckpt.fit, Some(ckpt))
+    };
+    let kept: Vec<&str> = text.lines().take(1 + fits_done).collect();
+    write_atomic(&csv_path, format!("{}\n", kept.join("\n")).as_bytes())?;
+    execute(&cfg, dir, Some((fits_done, ckpt)), on_fit, stop)?;
+    Ok(cfg)
+}
+
+/// The fits of a run from `from` (fits done, checkpoint) to `run.fits`, appending to the run
+/// directory's metrics.csv.
+fn execute(
+    cfg: &RunConfig,
+    dir: &Path,
+    from: Option<(usize, Option<rl::Checkpoint>)>,
+    mut on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<(), TrainError> {
+    let csv_path = dir.join("metrics.csv");
+    let mut csv = fs::OpenOptions::new()
+        .append(true)
+        .open(&csv_path)
+        .map_err(io(&csv_path))?;
+    let ckpt_dir = dir.join("checkpoints");
     let start = Instant::now();
     let seed = cfg.run.seed;
     let prior =
@@ -195,50 +266,56 @@ pub fn run(
         PuckHit::new(cfg.env.clone(), seed.wrapping_add(i))
             .map_err(|e| TrainError::Build(e.to_string()))
     };
+    let first_fit = from.as_ref().map_or(0, |f| f.0);
     let mut history: Vec<FitMetrics> = Vec::new();
+    let mut write_row = |m: &FitMetrics, bc_loss: f64| -> Result<(), TrainError> {
+        writeln!(
+            csv,
+            "{}",
+            csv_row(m, bc_loss, start.elapsed().as_secs_f64())
+        )
+        .map_err(io(&csv_path))?;
+        csv.flush().map_err(io(&csv_path))
+    };
 
     if cfg.method == Method::Prior {
-        // Evaluation only: each "fit" is num_envs episodes of the prior.
+        // Evaluation only: each "fit" is num_envs episodes of the prior, seeded by its index.
         let prior = prior()?;
         let mut env = make_env(0)?;
-        let mut steps = 0;
-        for fit in 0..cfg.run.fits {
+        let episode_steps = cfg.env.episode_steps;
+        for fit in first_fit..cfg.run.fits {
             let t = Instant::now();
             let seed0 = seed
                 .wrapping_mul(1_000_003)
                 .wrapping_add((fit * cfg.ppo.num_envs) as u64);
-            let r = roll_out(
-                &mut env,
-                |obs| {
-                    prior
-                        .optimum(obs, seed)
-                        .expect("finite observation")
-                        .action
-                        .to_vec()
-                },
-                cfg.ppo.num_envs,
-                seed0,
-            );
-            steps += r.obs.len() / env.observation_space().dim();
+            let policy = |obs: &[f64]| {
+                prior
+                    .optimum(obs, seed)
+                    .expect("finite observation")
+                    .action
+                    .to_vec()
+            };
+            let r = roll_out(&mut env, policy, cfg.ppo.num_envs, seed0);
+            let steps = r.obs.len() / env.observation_space().dim();
             let m = FitMetrics {
                 fit,
-                env_steps: steps,
+                env_steps: (fit + 1) * cfg.ppo.num_envs * episode_steps,
                 episodes: r.metrics.episodes,
                 episodic_return: r.metrics.episodic_return,
                 collisions_per_episode: r.metrics.collisions_per_episode,
                 final_distance: r.metrics.final_distance,
-                steps_per_second: (r.obs.len() / 18) as f64 / t.elapsed().as_secs_f64(),
+                steps_per_second: steps as f64 / t.elapsed().as_secs_f64(),
                 ..nan_metrics()
             };
-            writeln!(
-                csv,
-                "{}",
-                csv_row(&m, f64::NAN, start.elapsed().as_secs_f64())
-            )
-            .map_err(io(&csv_path))?;
-            csv.flush().map_err(io(&csv_path))?;
+            write_row(&m, f64::NAN)?;
             on_fit(&m);
             history.push(m);
+            if stop.load(Ordering::SeqCst) && fit + 1 < cfg.run.fits {
+                return Err(TrainError::Interrupted {
+                    dir: dir.to_path_buf(),
+                    fit: fit + 1,
+                });
+            }
         }
     } else {
         let mut ppo_cfg = cfg.ppo.clone();
@@ -257,47 +334,38 @@ pub fn run(
             .collect::<Result<Vec<_>, TrainError>>()?;
         let mut ppo = Ppo::new(envs, ppo_cfg, seed)?;
         let mut bc_loss = f64::NAN;
-        if cfg.method == Method::BcPpo {
-            let prior = prior()?;
-            let mut env = make_env(10_000)?;
-            let data = roll_out(
-                &mut env,
-                |obs| {
+        match from {
+            Some((_, Some(ckpt))) => ppo.restore(&ckpt)?,
+            _ if cfg.method == Method::BcPpo => {
+                let prior = prior()?;
+                let mut env = make_env(10_000)?;
+                let policy = |obs: &[f64]| {
                     prior
                         .optimum(obs, seed)
                         .expect("finite observation")
                         .action
                         .to_vec()
-                },
-                cfg.bc.episodes,
-                seed.wrapping_add(20_000),
-            );
-            let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
-            let bc_path = dir.join("bc_loss.csv");
-            let text: String = std::iter::once("epoch,loss\n".to_string())
-                .chain(losses.iter().enumerate().map(|(e, l)| format!("{e},{l}\n")))
-                .collect();
-            fs::write(&bc_path, text).map_err(io(&bc_path))?;
-            bc_loss = *losses.last().unwrap_or(&f64::NAN);
+                };
+                let data = roll_out(&mut env, policy, cfg.bc.episodes, seed.wrapping_add(20_000));
+                let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
+                let bc_path = dir.join("bc_loss.csv");
+                let text: String = std::iter::once("epoch,loss\n".to_string())
+                    .chain(losses.iter().enumerate().map(|(e, l)| format!("{e},{l}\n")))
+                    .collect();
+                write_atomic(&bc_path, text.as_bytes())?;
+                bc_loss = *losses.last().unwrap_or(&f64::NAN);
+            }
+            _ => {}
         }
-        for fit in 0..cfg.run.fits {
+        for fit in first_fit..cfg.run.fits {
             let m = ppo.fit()?;
-            writeln!(
-                csv,
-                "{}",
-                csv_row(
-                    &m,
-                    if fit == 0 { bc_loss } else { f64::NAN },
-                    start.elapsed().as_secs_f64()
-                )
-            )
-            .map_err(io(&csv_path))?;
-            csv.flush().map_err(io(&csv_path))?;
+            write_row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
             on_fit(&m);
             history.push(m);
             let last = fit + 1 == cfg.run.fits;
+            let interrupted = stop.load(Ordering::SeqCst) && !last;
             let due = cfg.run.checkpoint_every > 0 && (fit + 1) % cfg.run.checkpoint_every == 0;
-            if last || due {
+            if last || due || interrupted {
                 match ppo.checkpoint() {
                     Ok(ckpt) => {
                         let path = ckpt_dir.join(format!("fit_{:06}.ckpt", fit + 1));
@@ -309,30 +377,56 @@ pub fn run(
                     Err(e) => eprintln!("warning: no checkpoint after fit {}: {e}", fit + 1),
                 }
             }
+            if interrupted {
+                return Err(TrainError::Interrupted {
+                    dir: dir.to_path_buf(),
+                    fit: fit + 1,
+                });
+            }
         }
     }
 
-    let last = history.last().cloned().unwrap_or_default();
-    let wall = start.elapsed().as_secs_f64();
+    // The summary covers the whole run: earlier rows come from metrics.csv.
+    let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let col = |name: &str| {
+        CSV_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .expect("a known column")
+    };
+    let last = rows.last().cloned().unwrap_or_default();
+    let get = |name: &str| last.get(col(name)).copied().unwrap_or(f64::NAN);
+    let wall = get("wall_seconds");
+    let env_steps = get("env_steps");
     let summary = Summary {
         name: cfg.run.name.clone(),
         seed,
         method: cfg.method,
-        fits: history.len(),
-        env_steps: last.env_steps,
-        final_return: last.episodic_return,
-        final_collisions_per_episode: last.collisions_per_episode,
-        final_distance: last.final_distance,
-        total_collisions: history
+        fits: rows.len(),
+        env_steps: env_steps as usize,
+        final_return: get("episodic_return"),
+        final_collisions_per_episode: get("collisions_per_episode"),
+        final_distance: get("final_distance"),
+        total_collisions: rows
             .iter()
-            .map(|m| m.collisions_per_episode * m.episodes as f64)
+            .map(|r| r[col("collisions_per_episode")] * r[col("episodes")])
             .sum(),
         wall_seconds: wall,
-        steps_per_second: last.env_steps as f64 / wall,
+        steps_per_second: env_steps / wall,
     };
     let json = serde_json::to_string_pretty(&summary).expect("the summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
-    Ok(dir)
+    drop(history);
+    Ok(())
 }
 
 fn nan_metrics() -> FitMetrics {

@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use std::sync::atomic::AtomicBool;
+
 use train::{CSV_COLUMNS, RunConfig, run};
 
 const TINY: &str = r#"
@@ -48,7 +50,13 @@ fn tiny_run_leaves_every_artefact() {
     )
     .unwrap();
     let mut seen = 0;
-    let dir = run(&cfg, "20260101T000000Z", |_| seen += 1).unwrap();
+    let dir = run(
+        &cfg,
+        "20260101T000000Z",
+        |_| seen += 1,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     assert_eq!(seen, 2);
     assert_eq!(dir, out.join("tiny__seed3__20260101T000000Z"));
     let resolved = RunConfig::load(&dir.join("config.toml"), &[]).unwrap();
@@ -77,7 +85,7 @@ fn tiny_run_leaves_every_artefact() {
     assert_eq!(summary["env_steps"], 400);
     // The same stamp again clashes instead of overwriting.
     assert!(matches!(
-        run(&cfg, "20260101T000000Z", |_| {}),
+        run(&cfg, "20260101T000000Z", |_| {}, &AtomicBool::new(false)),
         Err(train::TrainError::Clash(_))
     ));
     std::fs::remove_dir_all(&out).unwrap();

@@ -1,0 +1,94 @@
+//! A run interrupted after a fit and resumed from its checkpoint ends with the same metrics as an
+//! uninterrupted run with that seed.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use train::{CSV_COLUMNS, RunConfig, TrainError, resume, run};
+
+const TINY: &str = r#"
+[run]
+name = "resume"
+seed = 5
+fits = 3
+checkpoint_every = 0
+keep_checkpoints = 2
+
+[method]
+kind = "cep_ppo_fixed"
+sigma_h = 0.3
+
+[env]
+episode_steps = 100
+
+[ppo]
+steps_per_fit = 200
+num_envs = 2
+actor_hidden = [16]
+critic_hidden = [16]
+batch_actor = 64
+batch_critic = 64
+
+[prior.optimizer]
+samples = 64
+iterations = 2
+reuse_noise = true
+"#;
+
+/// The learning columns of metrics.csv (timings differ from run to run).
+fn learning_rows(dir: &std::path::Path) -> Vec<Vec<String>> {
+    let timing = [
+        "steps_per_second",
+        "env_seconds",
+        "composer_cpu_seconds",
+        "physics_cpu_seconds",
+        "inference_seconds",
+        "update_seconds",
+        "wall_seconds",
+    ];
+    let keep: Vec<usize> = (0..CSV_COLUMNS.len())
+        .filter(|&i| !timing.contains(&CSV_COLUMNS[i]))
+        .collect();
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| v[i].to_string()).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn interrupted_then_resumed_equals_uninterrupted() {
+    let out = std::env::temp_dir().join(format!("cep-rl-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let cfg = RunConfig::from_toml(
+        TINY,
+        &[format!("run.out_dir={:?}", out.display().to_string())],
+    )
+    .unwrap();
+    let whole = run(&cfg, "A", |_| {}, &AtomicBool::new(false)).unwrap();
+
+    let stop = AtomicBool::new(false);
+    let err = run(
+        &cfg,
+        "B",
+        |m| {
+            if m.fit == 0 {
+                stop.store(true, Ordering::SeqCst)
+            }
+        },
+        &stop,
+    )
+    .unwrap_err();
+    let TrainError::Interrupted { dir, fit } = err else {
+        panic!("{err}")
+    };
+    assert_eq!(fit, 1);
+    assert!(dir.join("checkpoints/fit_000001.ckpt").exists());
+    assert_eq!(learning_rows(&dir).len(), 1);
+    resume(&dir, |_| {}, &AtomicBool::new(false)).unwrap();
+    assert_eq!(learning_rows(&dir), learning_rows(&whole));
+    std::fs::remove_dir_all(&out).unwrap();
+}
