@@ -80,6 +80,26 @@ pub const CSV_COLUMNS: [&str; 23] = [
     "wall_seconds",
 ];
 
+/// TensorBoard scalars of a fit under CleanRL's names (charts/…, losses/…) plus ours.
+pub fn tensorboard_scalars(m: &FitMetrics) -> [(&'static str, f64); 14] {
+    [
+        ("charts/episodic_return", m.episodic_return),
+        ("charts/discounted_return", m.discounted_return),
+        ("charts/collisions_per_episode", m.collisions_per_episode),
+        ("charts/final_distance", m.final_distance),
+        ("charts/SPS", m.steps_per_second),
+        ("charts/mean_std", m.mean_std),
+        ("charts/mean_sigma_h", m.mean_sigma_h),
+        ("charts/episodes", m.episodes as f64),
+        ("losses/policy_loss", m.policy_loss),
+        ("losses/value_loss", m.value_loss),
+        ("losses/entropy", m.entropy),
+        ("losses/approx_kl", m.approx_kl),
+        ("losses/clipfrac", m.clip_fraction),
+        ("losses/explained_variance", m.explained_variance),
+    ]
+}
+
 fn csv_row(m: &FitMetrics, bc_loss: f64, wall: f64) -> String {
     let v = [
         m.fit as f64,
@@ -268,14 +288,20 @@ fn execute(
     };
     let first_fit = from.as_ref().map_or(0, |f| f.0);
     let mut history: Vec<FitMetrics> = Vec::new();
+    // One TensorBoard writer per run directory (tensorboard-rs: two opened in the same second
+    // overwrite each other); metrics.csv stays the source of truth.
+    let mut tb = tensorboard_rs::summary_writer::SummaryWriter::new(dir);
     let mut write_row = |m: &FitMetrics, bc_loss: f64| -> Result<(), TrainError> {
-        writeln!(
-            csv,
-            "{}",
-            csv_row(m, bc_loss, start.elapsed().as_secs_f64())
-        )
-        .map_err(io(&csv_path))?;
-        csv.flush().map_err(io(&csv_path))
+        let row = csv_row(m, bc_loss, start.elapsed().as_secs_f64());
+        writeln!(csv, "{row}").map_err(io(&csv_path))?;
+        csv.flush().map_err(io(&csv_path))?;
+        for (tag, v) in tensorboard_scalars(m) {
+            if v.is_finite() {
+                tb.add_scalar(tag, v as f32, m.env_steps);
+            }
+        }
+        tb.flush();
+        Ok(())
     };
 
     if cfg.method == Method::Prior {

@@ -79,6 +79,17 @@ fn tiny_run_leaves_every_artefact() {
     assert_eq!(ckpts, vec![std::ffi::OsString::from("fit_000002.ckpt")]);
     let ckpt = std::fs::read(dir.join("checkpoints/fit_000002.ckpt")).unwrap();
     assert_eq!(rl::Checkpoint::from_bytes(&ckpt).unwrap().fit, 2);
+    let events: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with("events.out.tfevents"))
+        .collect();
+    assert_eq!(events.len(), 1, "one TensorBoard event file: {events:?}");
+    let size = std::fs::metadata(dir.join(&events[0])).unwrap().len();
+    assert!(
+        size > 500,
+        "the event file holds the scalars ({size} bytes)"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["fits"], 2);
