@@ -169,6 +169,18 @@ impl Actor {
     }
 }
 
+impl Actor {
+    /// log σ as f64, one entry per action dimension.
+    pub fn log_std_values(&self) -> Vec<f64> {
+        let data = self.log_std.val().into_data();
+        data.try_to_vec::<f32>()
+            .expect("f32 log-std")
+            .iter()
+            .map(|&v| v as f64)
+            .collect()
+    }
+}
+
 /// The critic V_φ(s).
 #[derive(Module, Debug)]
 pub struct Critic {

@@ -562,16 +562,7 @@ where
             let t = Tensor::<2>::from_data(TensorData::new(x.to_vec(), [rows, obs_dim]), &inner);
             net.forward(t).into_data().try_to_vec::<f32>().expect("f32")
         };
-        let log_std: Vec<f64> = self
-            .actor
-            .log_std
-            .val()
-            .into_data()
-            .try_to_vec::<f32>()
-            .expect("f32")
-            .iter()
-            .map(|&v| v as f64)
-            .collect();
+        let log_std = self.actor.log_std_values();
         let std: Vec<f64> = log_std.iter().map(|l| l.exp()).collect();
         let mut obs_buf = Vec::with_capacity(t_max * n * obs_dim);
         let mut act_buf = Vec::with_capacity(t_max * n * act_dim);
@@ -825,15 +816,7 @@ where
             }
         }
         // Nothing from a poisoned update is kept.
-        let new_log_std: Vec<f64> = actor
-            .log_std
-            .val()
-            .into_data()
-            .try_to_vec::<f32>()
-            .expect("f32")
-            .iter()
-            .map(|&v| v as f64)
-            .collect();
+        let new_log_std = actor.log_std_values();
         check_finite("actor log-std", self.fit, &new_log_std)?;
         for (what, net) in [
             ("actor parameter", actor.mean.to_plain()),

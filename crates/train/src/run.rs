@@ -314,14 +314,12 @@ fn execute(
             let seed0 = seed
                 .wrapping_mul(1_000_003)
                 .wrapping_add((fit * cfg.ppo.num_envs) as u64);
-            let policy = |obs: &[f64]| {
-                prior
-                    .optimum(obs, seed)
-                    .expect("finite observation")
-                    .action
-                    .to_vec()
-            };
-            let r = roll_out(&mut env, policy, cfg.ppo.num_envs, seed0);
+            let r = roll_out(
+                &mut env,
+                prior_policy(&prior, seed),
+                cfg.ppo.num_envs,
+                seed0,
+            );
             let steps = r.obs.len() / env.observation_space().dim();
             let m = FitMetrics {
                 fit,
@@ -365,13 +363,7 @@ fn execute(
             _ if cfg.method == Method::BcPpo => {
                 let prior = prior()?;
                 let mut env = make_env(10_000)?;
-                let policy = |obs: &[f64]| {
-                    prior
-                        .optimum(obs, seed)
-                        .expect("finite observation")
-                        .action
-                        .to_vec()
-                };
+                let policy = prior_policy(&prior, seed);
                 let data = roll_out(&mut env, policy, cfg.bc.episodes, seed.wrapping_add(20_000));
                 let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
                 let bc_path = dir.join("bc_loss.csv");
@@ -453,6 +445,17 @@ fn execute(
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     drop(history);
     Ok(())
+}
+
+/// The prior's optimum as a policy (PuckHit's observations are always finite).
+fn prior_policy(prior: &PuckHitPrior, seed: u64) -> impl Fn(&[f64]) -> Vec<f64> + '_ {
+    move |obs| {
+        prior
+            .optimum(obs, seed)
+            .expect("finite observation")
+            .action
+            .to_vec()
+    }
 }
 
 fn nan_metrics() -> FitMetrics {
