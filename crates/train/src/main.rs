@@ -12,8 +12,15 @@ use train::{RunConfig, TrainError, resolve_config_path, resume, run, timestamp};
 
 /// Train a policy on PuckHit with one of the paper's methods, into runs/<name>__seed<k>__<time>/.
 #[derive(Parser, Debug)]
-#[command(version, about)]
+#[command(
+    version,
+    about,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
     /// A config file, or a bare name looked up in configs/ (`cep_ppo` or `cep_ppo.toml`).
     #[arg(long, required_unless_present = "resume")]
     config: Option<String>,
@@ -32,6 +39,19 @@ struct Cli {
     /// Sets a config key, validated like the file: `--set ppo.lr_actor=3e-4` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum Command {
+    /// Evaluates a run's last checkpoint: return, collisions and final distance of the
+    /// deterministic policy.
+    Eval {
+        /// The run directory.
+        run_dir: PathBuf,
+        /// Episodes to run.
+        #[arg(long, default_value_t = 10)]
+        episodes: usize,
+    },
 }
 
 fn load(cli: &Cli, arg: &str) -> Result<(PathBuf, RunConfig), String> {
@@ -58,6 +78,25 @@ fn load(cli: &Cli, arg: &str) -> Result<(PathBuf, RunConfig), String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(Command::Eval { run_dir, episodes }) = &cli.command {
+        return match train::evaluate(run_dir, *episodes) {
+            Ok(m) => {
+                println!(
+                    "{}: {} episodes, return {:.1}, collisions/episode {:.2}, final distance {:.3} m",
+                    run_dir.display(),
+                    m.episodes,
+                    m.episodic_return,
+                    m.collisions_per_episode,
+                    m.final_distance
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
     if cfg!(debug_assertions) {
         eprintln!(
             "warning: unoptimised build: burn runs ~100x slower; use `cargo run --release -p train -- ...`"

@@ -447,6 +447,46 @@ fn execute(
     Ok(())
 }
 
+/// Evaluates the run in `dir` with its last checkpoint: `episodes` episodes (seeds
+/// 1 000 000 + k, apart from training's) of the deterministic policy a_H = μ_θ(s) through the
+/// run's composer (the prior's optimum for `prior` runs).
+pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainError> {
+    let cfg = RunConfig::load(&dir.join("config.toml"), &[])
+        .map_err(|e| TrainError::Build(format!("{}: {e}", dir.join("config.toml").display())))?;
+    let seed = cfg.run.seed;
+    let build = |e: String| TrainError::Build(e);
+    let env = PuckHit::new(cfg.env.clone(), seed).map_err(|e| build(e.to_string()))?;
+    let prior = PuckHitPrior::new(cfg.prior.clone()).map_err(|e| build(e.to_string()))?;
+    let eval_seed = 1_000_000;
+    if cfg.method == Method::Prior {
+        let mut env = env;
+        return Ok(roll_out(&mut env, prior_policy(&prior, seed), episodes, eval_seed).metrics);
+    }
+    let path = latest_checkpoint(dir)?
+        .ok_or_else(|| build(format!("{} has no checkpoint to evaluate", dir.display())))?;
+    let ckpt = rl::Checkpoint::from_bytes(&fs::read(&path).map_err(io(&path))?)?;
+    // A one-env learner with the run's shapes, to load the networks into.
+    let mut ppo_cfg = cfg.ppo.clone();
+    ppo_cfg.num_envs = 1;
+    ppo_cfg.steps_per_fit = 1;
+    let p = cfg.method.uses_prior().then(|| prior.clone());
+    let probe = Composed::new(
+        PuckHit::new(cfg.env.clone(), seed).map_err(|e| build(e.to_string()))?,
+        cfg.method,
+        p.clone(),
+        seed,
+    );
+    let mut ppo = Ppo::new(vec![probe], ppo_cfg, seed)?;
+    ppo.restore(&ckpt)?;
+    let mean = ppo.actor().mean.to_plain();
+    let mut env = Composed::new(env, cfg.method, p, seed);
+    let policy = |obs: &[f64]| {
+        let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
+        mean.forward(&x, 1).iter().map(|&v| v as f64).collect()
+    };
+    Ok(roll_out(&mut env, policy, episodes, eval_seed).metrics)
+}
+
 /// The prior's optimum as a policy (PuckHit's observations are always finite).
 fn prior_policy(prior: &PuckHitPrior, seed: u64) -> impl Fn(&[f64]) -> Vec<f64> + '_ {
     move |obs| {

@@ -94,6 +94,11 @@ fn tiny_run_leaves_every_artefact() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["fits"], 2);
     assert_eq!(summary["env_steps"], 400);
+    // The checkpoint evaluates: CEP-PPO's deterministic policy keeps off the table too.
+    let eval = train::evaluate(&dir, 2).unwrap();
+    assert_eq!(eval.episodes, 2);
+    assert_eq!(eval.collisions_per_episode, 0.0);
+    assert!(eval.episodic_return.is_finite() && eval.final_distance.is_finite());
     // The same stamp again clashes instead of overwriting.
     assert!(matches!(
         run(&cfg, "20260101T000000Z", |_| {}, &AtomicBool::new(false)),
