@@ -3,6 +3,7 @@
 
 mod config;
 mod environment;
+pub mod kinematics;
 mod puck_hit;
 mod space;
 mod vec_env;
