@@ -97,7 +97,7 @@ impl Arm {
             .joints
             .iter()
             .zip(q)
-            .position(|(j, &v)| !(v.abs() <= j.limit))
+            .position(|(j, &v)| v.is_nan() || v.abs() > j.limit)
         {
             Some(joint) => Err(LimitError {
                 joint,
