@@ -2,6 +2,7 @@
 //! config, metrics.csv, checkpoints and a summary. The `train` binary is a thin CLI over it.
 
 mod config;
+pub mod reactive;
 mod run;
 
 pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
