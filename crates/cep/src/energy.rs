@@ -105,6 +105,19 @@ impl Energy for Quadratic {
         // E = c + Σ_i a_i (g_i - ½ H_ii a_i - Σ_{j>i} H_ij a_j): d(d+1)/2 + d products per sample.
         let d = self.g.len();
         let n = actions.len();
+        if d == 3 {
+            // The RL decision's size, unrolled so that the loop over samples vectorises.
+            let (h, g, c) = (&self.h, &self.g, self.c);
+            let (a0, a1, a2) = (actions.coord(0), actions.coord(1), actions.coord(2));
+            for (k, o) in out.iter_mut().enumerate().take(n) {
+                let (x, y, z) = (a0[k], a1[k], a2[k]);
+                let e = c + x * (g[0] - 0.5 * h[0] * x - h[1] * y - h[2] * z)
+                    + y * (g[1] - 0.5 * h[4] * y - h[5] * z)
+                    + z * (g[2] - 0.5 * h[8] * z);
+                *o += beta * e;
+            }
+            return;
+        }
         let mut start = 0;
         while start < n {
             let len = BLOCK.min(n - start);
