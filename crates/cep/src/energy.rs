@@ -109,9 +109,9 @@ impl Energy for Quadratic {
             // The RL decision's size, unrolled so that the loop over samples vectorises.
             let (h, g, c) = (&self.h, &self.g, self.c);
             let (a0, a1, a2) = (actions.coord(0), actions.coord(1), actions.coord(2));
-            for (k, o) in out.iter_mut().enumerate().take(n) {
-                let (x, y, z) = (a0[k], a1[k], a2[k]);
-                let e = c + x * (g[0] - 0.5 * h[0] * x - h[1] * y - h[2] * z)
+            for (((o, &x), &y), &z) in out[..n].iter_mut().zip(a0).zip(a1).zip(a2) {
+                let e = c
+                    + x * (g[0] - 0.5 * h[0] * x - h[1] * y - h[2] * z)
                     + y * (g[1] - 0.5 * h[4] * y - h[5] * z)
                     + z * (g[2] - 0.5 * h[8] * z);
                 *o += beta * e;
@@ -462,6 +462,21 @@ impl Energy for BoxBounds {
     }
 
     fn accumulate(&self, actions: Batch<'_>, _beta: f64, out: &mut [f64]) {
+        if self.low.len() == 3 {
+            // The RL decision's size: one pass over the samples.
+            let (a0, a1, a2) = (actions.coord(0), actions.coord(1), actions.coord(2));
+            let (lo, hi) = (&self.low, &self.high);
+            for (((o, &x), &y), &z) in out.iter_mut().zip(a0).zip(a1).zip(a2) {
+                let outside = (x < lo[0])
+                    | (x > hi[0])
+                    | (y < lo[1])
+                    | (y > hi[1])
+                    | (z < lo[2])
+                    | (z > hi[2]);
+                *o = if outside { f64::NEG_INFINITY } else { *o };
+            }
+            return;
+        }
         for (j, (lo, hi)) in self.low.iter().zip(&self.high).enumerate() {
             for (o, x) in out.iter_mut().zip(actions.coord(j)) {
                 let outside = (x < lo) | (x > hi);
