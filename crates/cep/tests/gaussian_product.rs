@@ -57,15 +57,7 @@ fn product_of_random_gaussians_matches_the_closed_form() {
 fn reusing_the_noise_across_iterations_still_converges() {
     let mut r = rng(10);
     for d in [3, 7] {
-        let mut tree = EnergyTree::new(d);
-        let mut terms = Vec::new();
-        for _ in 0..3 {
-            let mean = random_vec(&mut r, d, 1.0);
-            let cov = spd(&mut r, d, 0.05, 2.0);
-            tree.push(1.0, TaskMap::Identity, gaussian(&mean, &cov))
-                .unwrap();
-            terms.push((1.0, DMatrix::identity(d, d), vec![0.0; d], mean, cov));
-        }
+        let (tree, terms) = random_product(&mut r, d, 3);
         let cfg = cep::OptimizerConfig {
             reuse_noise: true,
             ..precise(1000, 40)
@@ -87,15 +79,7 @@ fn reusing_the_noise_across_iterations_still_converges() {
 fn reward_weighted_update_also_converges() {
     let mut r = rng(8);
     let d = 3;
-    let mut tree = EnergyTree::new(d);
-    let mut terms = Vec::new();
-    for _ in 0..3 {
-        let mean = random_vec(&mut r, d, 1.0);
-        let cov = spd(&mut r, d, 0.05, 2.0);
-        tree.push(1.0, TaskMap::Identity, gaussian(&mean, &cov))
-            .unwrap();
-        terms.push((1.0, DMatrix::identity(d, d), vec![0.0; d], mean, cov));
-    }
+    let (tree, terms) = random_product(&mut r, d, 3);
     let cfg = cep::OptimizerConfig {
         update: UpdateRule::RewardWeighted { temperature: 0.1 },
         ..precise(1000, 40)

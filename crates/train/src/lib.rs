@@ -7,6 +7,6 @@ mod run;
 
 pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
 pub use run::{
-    CSV_COLUMNS, Summary, TrainError, evaluate, latest_checkpoint, resume, run,
+    CSV_COLUMNS, Summary, TIMING_COLUMNS, TrainError, evaluate, latest_checkpoint, resume, run,
     tensorboard_scalars, timestamp, write_atomic,
 };

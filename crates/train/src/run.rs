@@ -100,6 +100,17 @@ pub fn tensorboard_scalars(m: &FitMetrics) -> [(&'static str, f64); 14] {
     ]
 }
 
+/// The columns of metrics.csv that measure time, which differ between otherwise identical runs.
+pub const TIMING_COLUMNS: [&str; 7] = [
+    "steps_per_second",
+    "env_seconds",
+    "composer_cpu_seconds",
+    "physics_cpu_seconds",
+    "inference_seconds",
+    "update_seconds",
+    "wall_seconds",
+];
+
 fn csv_row(m: &FitMetrics, bc_loss: f64, wall: f64) -> String {
     let v = [
         m.fit as f64,

@@ -1,13 +1,17 @@
 //! A tiny config trains end to end in seconds and leaves every artefact: the resolved config,
 //! metrics.csv with the documented columns and one row per fit, a checkpoint, summary.json.
 
+mod common;
+
 use std::path::PathBuf;
 
 use std::sync::atomic::AtomicBool;
 
 use train::{CSV_COLUMNS, RunConfig, run};
 
-const TINY: &str = r#"
+fn tiny() -> String {
+    [
+        r#"
 [run]
 name = "tiny"
 seed = 3
@@ -18,22 +22,11 @@ keep_checkpoints = 1
 [method]
 kind = "cep_ppo_learned"
 
-[env]
-episode_steps = 100
-
-[ppo]
-steps_per_fit = 200
-num_envs = 2
-actor_hidden = [16]
-critic_hidden = [16]
-batch_actor = 64
-batch_critic = 64
-
-[prior.optimizer]
-samples = 64
-iterations = 2
-reuse_noise = true
-"#;
+"#,
+        common::SMALL_LEARNER,
+    ]
+    .concat()
+}
 
 fn out_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("cep-rl-{tag}-{}", std::process::id()));
@@ -45,7 +38,7 @@ fn out_dir(tag: &str) -> PathBuf {
 fn tiny_run_leaves_every_artefact() {
     let out = out_dir("e2e");
     let cfg = RunConfig::from_toml(
-        TINY,
+        &tiny(),
         &[format!("run.out_dir={:?}", out.display().to_string())],
     )
     .unwrap();
@@ -111,7 +104,7 @@ fn tiny_run_leaves_every_artefact() {
 fn bad_configs_leave_no_run_directory() {
     let out = out_dir("bad");
     let err = RunConfig::from_toml(
-        TINY,
+        &tiny(),
         &[
             format!("run.out_dir={:?}", out.display().to_string()),
             "ppo.lr_actor=-1".into(),

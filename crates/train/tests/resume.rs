@@ -1,11 +1,15 @@
 //! A run interrupted after a fit and resumed from its checkpoint ends with the same metrics as an
 //! uninterrupted run with that seed.
 
+mod common;
+
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use train::{CSV_COLUMNS, RunConfig, TrainError, resume, run};
+use train::{CSV_COLUMNS, RunConfig, TIMING_COLUMNS, TrainError, resume, run};
 
-const TINY: &str = r#"
+fn tiny() -> String {
+    [
+        r#"
 [run]
 name = "resume"
 seed = 5
@@ -17,36 +21,16 @@ keep_checkpoints = 2
 kind = "cep_ppo_fixed"
 sigma_h = 0.3
 
-[env]
-episode_steps = 100
-
-[ppo]
-steps_per_fit = 200
-num_envs = 2
-actor_hidden = [16]
-critic_hidden = [16]
-batch_actor = 64
-batch_critic = 64
-
-[prior.optimizer]
-samples = 64
-iterations = 2
-reuse_noise = true
-"#;
+"#,
+        common::SMALL_LEARNER,
+    ]
+    .concat()
+}
 
 /// The learning columns of metrics.csv (timings differ from run to run).
 fn learning_rows(dir: &std::path::Path) -> Vec<Vec<String>> {
-    let timing = [
-        "steps_per_second",
-        "env_seconds",
-        "composer_cpu_seconds",
-        "physics_cpu_seconds",
-        "inference_seconds",
-        "update_seconds",
-        "wall_seconds",
-    ];
     let keep: Vec<usize> = (0..CSV_COLUMNS.len())
-        .filter(|&i| !timing.contains(&CSV_COLUMNS[i]))
+        .filter(|&i| !TIMING_COLUMNS.contains(&CSV_COLUMNS[i]))
         .collect();
     std::fs::read_to_string(dir.join("metrics.csv"))
         .unwrap()
@@ -64,7 +48,7 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     let out = std::env::temp_dir().join(format!("cep-rl-resume-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let cfg = RunConfig::from_toml(
-        TINY,
+        &tiny(),
         &[format!("run.out_dir={:?}", out.display().to_string())],
     )
     .unwrap();

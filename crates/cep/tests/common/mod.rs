@@ -43,6 +43,21 @@ pub fn precise(samples: usize, iterations: usize) -> OptimizerConfig {
 /// A Gaussian term behind a linear map: (β, J, b, μ, Σ).
 pub type Term = (f64, DMatrix<f64>, Vec<f64>, Vec<f64>, DMatrix<f64>);
 
+/// A tree of `k` unit-weight random Gaussians in `d` dimensions and its terms for
+/// [`least_squares`].
+pub fn random_product(rng: &mut StdRng, d: usize, k: usize) -> (cep::EnergyTree, Vec<Term>) {
+    let mut tree = cep::EnergyTree::new(d);
+    let mut terms = Vec::new();
+    for _ in 0..k {
+        let mean = random_vec(rng, d, 1.0);
+        let cov = spd(rng, d, 0.05, 2.0);
+        tree.push(1.0, cep::TaskMap::Identity, gaussian(&mean, &cov))
+            .unwrap();
+        terms.push((1.0, DMatrix::identity(d, d), vec![0.0; d], mean, cov));
+    }
+    (tree, terms)
+}
+
 /// argmax of Σ_k β_k E_k(J_k a + b_k) for Gaussian E_k: (Σ β JᵀPJ)⁻¹ Σ β JᵀP(μ - b).
 pub fn least_squares(terms: &[Term]) -> DVector<f64> {
     let d = terms[0].1.ncols();
