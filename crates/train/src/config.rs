@@ -20,7 +20,7 @@ pub struct ConfigError {
 }
 
 impl ConfigError {
-    fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
+    pub(crate) fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
         Self {
             key: key.into(),
             reason: reason.into(),
@@ -112,7 +112,11 @@ fn levenshtein(a: &str, b: &str) -> usize {
 
 /// Every key of `value` under `template`'s shape; tables whose template is a tagged enum
 /// (`kind`, `rule`) are left to serde, which names their fields itself.
-fn check_keys(value: &toml::Value, template: &toml::Value, path: &str) -> Result<(), ConfigError> {
+pub(crate) fn check_keys(
+    value: &toml::Value,
+    template: &toml::Value,
+    path: &str,
+) -> Result<(), ConfigError> {
     let (Some(table), Some(tmpl)) = (value.as_table(), template.as_table()) else {
         return Ok(());
     };
@@ -263,21 +267,7 @@ impl RunConfig {
                 "must be at least 1",
             ));
         }
-        if self.run.name.is_empty()
-            || !self
-                .run
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        {
-            return Err(ConfigError::new(
-                "run.name",
-                format!(
-                    "`{}` must be non-empty ASCII letters, digits, '_' or '-'",
-                    self.run.name
-                ),
-            ));
-        }
+        check_run_name("run.name", &self.run.name)?;
         if self.bc.epochs == 0
             || self.bc.batch == 0
             || self.bc.episodes == 0
@@ -294,6 +284,23 @@ impl RunConfig {
     /// The resolved config as TOML (what a run directory stores).
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("the config serialises")
+    }
+}
+
+/// `name` can name a run or sweep directory: non-empty ASCII letters, digits, '_', '-'; else
+/// the error names `key`.
+pub(crate) fn check_run_name(key: impl Into<String>, name: &str) -> Result<(), ConfigError> {
+    let valid = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if valid {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            key,
+            format!("`{name}` must be non-empty ASCII letters, digits, '_' or '-'"),
+        ))
     }
 }
 

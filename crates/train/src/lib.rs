@@ -1,12 +1,16 @@
 //! The user's entry point: run configs with validated keys, run directories with the resolved
-//! config, metrics.csv, checkpoints and a summary. The `train` binary is a thin CLI over it.
+//! config, metrics.csv, TensorBoard scalars, checkpoints and a summary; sweeps with their
+//! comparison figures and table. The `train` binary is a thin CLI over it.
 
 mod config;
+pub mod plot;
 pub mod reactive;
 mod run;
+mod sweep;
 
 pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
 pub use run::{
-    CSV_COLUMNS, Summary, TIMING_COLUMNS, TrainError, evaluate, latest_checkpoint, resume, run,
-    tensorboard_scalars, timestamp, write_atomic,
+    CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, TrainError, column, evaluate,
+    latest_checkpoint, render_episode, resume, run, timestamp, write_atomic,
 };
+pub use sweep::{Job, Member, Sweep, SweepFile, SweepSection, is_sweep, report, run_sweep};

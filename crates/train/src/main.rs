@@ -8,9 +8,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use rl::FitMetrics;
-use train::{RunConfig, TrainError, resolve_config_path, resume, run, timestamp};
+use train::{
+    Job, RunConfig, Sweep, TrainError, resolve_config_path, resume, run, run_sweep, timestamp,
+};
 
 /// Train a policy on PuckHit with one of the paper's methods, into runs/<name>__seed<k>__<time>/.
+///
+/// A sweep config (one with a [sweep] table and [[member]] entries, e.g. compare_baselines.toml)
+/// runs every member × seed in parallel into runs/<sweep>__<time>/ and writes returns.png,
+/// collisions.png and summary.md there.
 #[derive(Parser, Debug)]
 #[command(
     version,
@@ -51,6 +57,16 @@ enum Command {
         /// Episodes to run.
         #[arg(long, default_value_t = 10)]
         episodes: usize,
+        /// Also draws the first episode from above into this PNG (table, rims, target,
+        /// end-effector and puck paths).
+        #[arg(long, value_name = "OUT_PNG")]
+        render: Option<PathBuf>,
+    },
+    /// Regenerates a sweep's returns.png, collisions.png and summary.md from its runs'
+    /// metrics.csv.
+    Report {
+        /// The sweep directory (runs/<sweep>__<time>/).
+        sweep_dir: PathBuf,
     },
 }
 
@@ -76,26 +92,176 @@ fn load(cli: &Cli, arg: &str) -> Result<(PathBuf, RunConfig), String> {
     Ok((path, cfg))
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    if let Some(Command::Eval { run_dir, episodes }) = &cli.command {
-        return match train::evaluate(run_dir, *episodes) {
+/// The one line `--quiet` prints per fit.
+fn fit_line(m: &FitMetrics) -> String {
+    format!(
+        "fit {:>4} steps {:>9} return {:>9.1} collisions/ep {:>6.2} distance {:>6.3} sps {:>5.0}",
+        m.fit,
+        m.env_steps,
+        m.episodic_return,
+        m.collisions_per_episode,
+        m.final_distance,
+        m.steps_per_second
+    )
+}
+
+/// `train eval RUN_DIR [--render OUT_PNG]`.
+fn eval(run_dir: &Path, episodes: usize, render: Option<&Path>) -> ExitCode {
+    let print = |what: &str, m: &rl::EvalMetrics| {
+        println!(
+            "{}: {what}{} episode(s), return {:.1}, collisions/episode {:.2}, final distance {:.3} m",
+            run_dir.display(),
+            m.episodes,
+            m.episodic_return,
+            m.collisions_per_episode,
+            m.final_distance
+        );
+    };
+    match train::evaluate(run_dir, episodes) {
+        Ok(m) => print("", &m),
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    if let Some(out) = render {
+        match train::render_episode(run_dir, out) {
             Ok(m) => {
-                println!(
-                    "{}: {} episodes, return {:.1}, collisions/episode {:.2}, final distance {:.3} m",
-                    run_dir.display(),
-                    m.episodes,
-                    m.episodic_return,
-                    m.collisions_per_episode,
-                    m.final_distance
-                );
-                ExitCode::SUCCESS
+                print("rendered ", &m);
+                eprintln!("picture: {}", out.display());
             }
             Err(e) => {
                 eprintln!("error: {e}");
-                ExitCode::from(2)
+                return ExitCode::from(2);
             }
-        };
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+/// `train --config SWEEP`: every member × seed, then the report.
+fn sweep(cli: &Cli, path: &Path, stop: &AtomicBool) -> ExitCode {
+    if cli.seed.is_some() {
+        eprintln!(
+            "error: --seed: a sweep runs the seeds in its `sweep.seeds`; edit them in {}",
+            path.display()
+        );
+        return ExitCode::from(2);
+    }
+    let sweep = match Sweep::load(path, &cli.set, cli.out.as_deref()) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: invalid sweep {}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    };
+    eprintln!(
+        "sweep {}: {} runs ({} members × {} seeds), {} at a time",
+        sweep.file.sweep.name,
+        sweep.jobs.len(),
+        sweep.file.members.len(),
+        sweep.file.sweep.seeds.len(),
+        sweep.workers()
+    );
+    let quiet = cli.quiet;
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new(sweep.total_fits() as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "[{bar:30}] fits {pos}/{len} {msg} ({elapsed}, eta {eta})",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar
+    };
+    let on_fit = |job: &Job, m: &FitMetrics| {
+        let line = format!(
+            "{} seed {} {}",
+            job.cfg.run.name,
+            job.cfg.run.seed,
+            fit_line(m)
+        );
+        if quiet {
+            println!("{line}");
+        } else {
+            bar.inc(1);
+            bar.set_message(format!(
+                "| {} seed {}: steps {} return {:.1} collisions {:.2}",
+                job.cfg.run.name,
+                job.cfg.run.seed,
+                m.env_steps,
+                m.episodic_return,
+                m.collisions_per_episode
+            ));
+        }
+    };
+    let result = run_sweep(&sweep, &timestamp(), &on_fit, stop);
+    bar.finish_and_clear();
+    match result {
+        Ok(dir) => {
+            eprintln!(
+                "sweep directory: {0} (returns.png, collisions.png, summary.md)",
+                dir.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(TrainError::SweepInterrupted {
+            dir,
+            unfinished,
+            not_started,
+        }) => {
+            eprintln!(
+                "sweep {} interrupted: {} run(s) checkpointed, {not_started} not started",
+                dir.display(),
+                unfinished.len()
+            );
+            for run in unfinished {
+                eprintln!(
+                    "  resume with: cargo run --release -p train -- --resume {}",
+                    run.display()
+                );
+            }
+            eprintln!(
+                "then: cargo run --release -p train -- report {}",
+                dir.display()
+            );
+            ExitCode::from(130)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match &cli.command {
+        Some(Command::Eval {
+            run_dir,
+            episodes,
+            render,
+        }) => return eval(run_dir, *episodes, render.as_deref()),
+        Some(Command::Report { sweep_dir }) => {
+            return match train::report(sweep_dir) {
+                Ok(md) => {
+                    println!("{md}");
+                    eprintln!(
+                        "wrote {0}/returns.png, {0}/collisions.png, {0}/summary.md",
+                        sweep_dir.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            };
+        }
+        None => {}
     }
     if cfg!(debug_assertions) {
         eprintln!(
@@ -106,6 +272,12 @@ fn main() -> ExitCode {
     let flag = stop.clone();
     if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
         eprintln!("warning: Ctrl-C will not checkpoint: {e}");
+    }
+    if let Some(arg) = &cli.config {
+        let path = resolve_config_path(arg, Path::new("configs"));
+        if std::fs::read_to_string(&path).is_ok_and(|t| train::is_sweep(&t)) {
+            return sweep(&cli, &path, &stop);
+        }
     }
     let (fits, label) = match (&cli.resume, &cli.config) {
         (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
@@ -143,15 +315,7 @@ fn main() -> ExitCode {
     };
     let quiet = cli.quiet;
     let on_fit = |m: &FitMetrics| {
-        let line = format!(
-            "fit {:>4} steps {:>9} return {:>9.1} collisions/ep {:>6.2} distance {:>6.3} sps {:>5.0}",
-            m.fit,
-            m.env_steps,
-            m.episodic_return,
-            m.collisions_per_episode,
-            m.final_distance,
-            m.steps_per_second
-        );
+        let line = fit_line(m);
         if quiet {
             println!("{line}");
         } else {

@@ -35,6 +35,22 @@ pub enum TrainError {
     /// The config was rejected when building the run.
     #[error("{0}")]
     Build(String),
+    /// A figure could not be drawn or written.
+    #[error("plot {0}")]
+    Plot(String),
+    /// A sweep stopped on request: its running members checkpointed, some never started.
+    #[error(
+        "sweep interrupted: {} run(s) to resume, {not_started} not started",
+        unfinished.len()
+    )]
+    SweepInterrupted {
+        /// The sweep directory.
+        dir: PathBuf,
+        /// Run directories that stopped with a checkpoint (resume each with `--resume`).
+        unfinished: Vec<PathBuf>,
+        /// Runs that never started.
+        not_started: usize,
+    },
     /// Stopped on request (Ctrl-C) after a fit, with a checkpoint.
     #[error("interrupted after fit {fit}")]
     Interrupted {
@@ -80,24 +96,35 @@ pub const CSV_COLUMNS: [&str; 23] = [
     "wall_seconds",
 ];
 
-/// TensorBoard scalars of a fit under CleanRL's names (charts/…, losses/…) plus ours.
-pub fn tensorboard_scalars(m: &FitMetrics) -> [(&'static str, f64); 14] {
-    [
-        ("charts/episodic_return", m.episodic_return),
-        ("charts/discounted_return", m.discounted_return),
-        ("charts/collisions_per_episode", m.collisions_per_episode),
-        ("charts/final_distance", m.final_distance),
-        ("charts/SPS", m.steps_per_second),
-        ("charts/mean_std", m.mean_std),
-        ("charts/mean_sigma_h", m.mean_sigma_h),
-        ("charts/episodes", m.episodes as f64),
-        ("losses/policy_loss", m.policy_loss),
-        ("losses/value_loss", m.value_loss),
-        ("losses/entropy", m.entropy),
-        ("losses/approx_kl", m.approx_kl),
-        ("losses/clipfrac", m.clip_fraction),
-        ("losses/explained_variance", m.explained_variance),
-    ]
+/// TensorBoard tags, under CleanRL's names (charts/…, losses/…) plus ours, and the metrics.csv
+/// column each one logs: the event file holds, per fit, every finite value of these columns at
+/// step = env_steps.
+pub const TENSORBOARD_TAGS: [(&str, &str); 14] = [
+    ("charts/episodic_return", "episodic_return"),
+    ("charts/discounted_return", "discounted_return"),
+    ("charts/collisions_per_episode", "collisions_per_episode"),
+    ("charts/final_distance", "final_distance"),
+    ("charts/SPS", "steps_per_second"),
+    ("charts/mean_std", "mean_std"),
+    ("charts/mean_sigma_h", "mean_sigma_h"),
+    ("charts/episodes", "episodes"),
+    ("losses/policy_loss", "policy_loss"),
+    ("losses/value_loss", "value_loss"),
+    ("losses/entropy", "entropy"),
+    ("losses/approx_kl", "approx_kl"),
+    ("losses/clipfrac", "clip_fraction"),
+    ("losses/explained_variance", "explained_variance"),
+];
+
+/// Index of a metrics.csv column.
+///
+/// # Panics
+/// If `name` is not one of [`CSV_COLUMNS`] (a programmer error).
+pub fn column(name: &str) -> usize {
+    CSV_COLUMNS
+        .iter()
+        .position(|c| *c == name)
+        .unwrap_or_else(|| panic!("`{name}` is not a metrics.csv column"))
 }
 
 /// The columns of metrics.csv that measure time, which differ between otherwise identical runs.
@@ -111,8 +138,9 @@ pub const TIMING_COLUMNS: [&str; 7] = [
     "wall_seconds",
 ];
 
-fn csv_row(m: &FitMetrics, bc_loss: f64, wall: f64) -> String {
-    let v = [
+/// The values of one metrics.csv row, in [`CSV_COLUMNS`] order.
+fn csv_values(m: &FitMetrics, bc_loss: f64, wall: f64) -> [f64; CSV_COLUMNS.len()] {
+    [
         m.fit as f64,
         m.env_steps as f64,
         m.episodes as f64,
@@ -136,11 +164,7 @@ fn csv_row(m: &FitMetrics, bc_loss: f64, wall: f64) -> String {
         m.update_seconds,
         bc_loss,
         wall,
-    ];
-    v.iter()
-        .map(|x| x.to_string())
-        .collect::<Vec<_>>()
-        .join(",")
+    ]
 }
 
 /// UTC `YYYYMMDDTHHMMSSZ` of now.
@@ -303,10 +327,12 @@ fn execute(
     // overwrite each other); metrics.csv stays the source of truth.
     let mut tb = tensorboard_rs::summary_writer::SummaryWriter::new(dir);
     let mut write_row = |m: &FitMetrics, bc_loss: f64| -> Result<(), TrainError> {
-        let row = csv_row(m, bc_loss, start.elapsed().as_secs_f64());
-        writeln!(csv, "{row}").map_err(io(&csv_path))?;
+        let values = csv_values(m, bc_loss, start.elapsed().as_secs_f64());
+        let row: Vec<String> = values.iter().map(f64::to_string).collect();
+        writeln!(csv, "{}", row.join(",")).map_err(io(&csv_path))?;
         csv.flush().map_err(io(&csv_path))?;
-        for (tag, v) in tensorboard_scalars(m) {
+        for (tag, name) in TENSORBOARD_TAGS {
+            let v = values[column(name)];
             if v.is_finite() {
                 tb.add_scalar(tag, v as f32, m.env_steps);
             }
@@ -426,12 +452,7 @@ fn execute(
                 .collect()
         })
         .collect();
-    let col = |name: &str| {
-        CSV_COLUMNS
-            .iter()
-            .position(|c| *c == name)
-            .expect("a known column")
-    };
+    let col = column;
     let last = rows.last().cloned().unwrap_or_default();
     let get = |name: &str| last.get(col(name)).copied().unwrap_or(f64::NAN);
     let wall = get("wall_seconds");
@@ -458,20 +479,26 @@ fn execute(
     Ok(())
 }
 
-/// Evaluates the run in `dir` with its last checkpoint: `episodes` episodes (seeds
-/// 1 000 000 + k, apart from training's) of the deterministic policy a_H = μ_θ(s) through the
-/// run's composer (the prior's optimum for `prior` runs).
-pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainError> {
+/// Seed of the first evaluation episode (episode k uses this + k), apart from training's.
+const EVAL_SEED: u64 = 1_000_000;
+
+/// A deterministic policy from agent observations to agent actions.
+type Policy = Box<dyn Fn(&[f64]) -> Vec<f64>>;
+
+/// The run's env behind its composer, and its deterministic policy: a_H = μ_θ(s) from the last
+/// checkpoint (ignored by the `prior` method, whose env action is the prior's optimum).
+fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<PuckHit>, Policy), TrainError> {
     let cfg = RunConfig::load(&dir.join("config.toml"), &[])
         .map_err(|e| TrainError::Build(format!("{}: {e}", dir.join("config.toml").display())))?;
     let seed = cfg.run.seed;
     let build = |e: String| TrainError::Build(e);
-    let env = PuckHit::new(cfg.env.clone(), seed).map_err(|e| build(e.to_string()))?;
+    let new_env = || PuckHit::new(cfg.env.clone(), seed).map_err(|e| build(e.to_string()));
     let prior = PuckHitPrior::new(cfg.prior.clone()).map_err(|e| build(e.to_string()))?;
-    let eval_seed = 1_000_000;
+    let p = cfg.method.uses_prior().then(|| prior.clone());
     if cfg.method == Method::Prior {
-        let mut env = env;
-        return Ok(roll_out(&mut env, prior_policy(&prior, seed), episodes, eval_seed).metrics);
+        let env = Composed::new(new_env()?, cfg.method, p, seed);
+        let dim = env.action_space().dim();
+        return Ok((cfg, env, Box::new(move |_: &[f64]| vec![0.0; dim])));
     }
     let path = latest_checkpoint(dir)?
         .ok_or_else(|| build(format!("{} has no checkpoint to evaluate", dir.display())))?;
@@ -480,22 +507,56 @@ pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainErr
     let mut ppo_cfg = cfg.ppo.clone();
     ppo_cfg.num_envs = 1;
     ppo_cfg.steps_per_fit = 1;
-    let p = cfg.method.uses_prior().then(|| prior.clone());
-    let probe = Composed::new(
-        PuckHit::new(cfg.env.clone(), seed).map_err(|e| build(e.to_string()))?,
-        cfg.method,
-        p.clone(),
-        seed,
-    );
+    let probe = Composed::new(new_env()?, cfg.method, p.clone(), seed);
     let mut ppo = Ppo::new(vec![probe], ppo_cfg, seed)?;
     ppo.restore(&ckpt)?;
     let mean = ppo.actor().mean.to_plain();
-    let mut env = Composed::new(env, cfg.method, p, seed);
-    let policy = |obs: &[f64]| {
+    let env = Composed::new(new_env()?, cfg.method, p, seed);
+    let policy = move |obs: &[f64]| {
         let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
         mean.forward(&x, 1).iter().map(|&v| v as f64).collect()
     };
-    Ok(roll_out(&mut env, policy, episodes, eval_seed).metrics)
+    Ok((cfg, env, Box::new(policy)))
+}
+
+/// Evaluates the run in `dir` with its last checkpoint: `episodes` episodes (seeds
+/// 1 000 000 + k, apart from training's) of the deterministic policy a_H = μ_θ(s) through the
+/// run's composer (the prior's optimum for `prior` runs).
+pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainError> {
+    let (_, mut env, policy) = eval_setup(dir)?;
+    Ok(roll_out(&mut env, policy, episodes, EVAL_SEED).metrics)
+}
+
+/// Draws the first evaluation episode of the run in `dir` (the one [`evaluate`] starts with)
+/// from above into the PNG `out`: table, rims, target, end-effector and puck paths, table
+/// contacts. Returns that episode's metrics.
+pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainError> {
+    use env::obs_index::{EE_POS, PUCK_POS, TARGET};
+    let (cfg, mut env, policy) = eval_setup(dir)?;
+    let r = roll_out(&mut env, policy, 1, EVAL_SEED);
+    let dim = env.observation_space().dim();
+    let mut trace = crate::plot::EpisodeTrace::default();
+    // An end-effector centre this close to the table is a contact (the env's own test).
+    let contact_height = cfg.env.ee_radius + cfg.env.table_contact_tolerance;
+    for obs in r.obs.chunks_exact(dim) {
+        let ee = (obs[EE_POS], obs[EE_POS + 1]);
+        trace.ee.push(ee);
+        trace.puck.push((obs[PUCK_POS], obs[PUCK_POS + 1]));
+        trace.target = (obs[TARGET], obs[TARGET + 1]);
+        if obs[EE_POS + 2] <= contact_height {
+            trace.contacts.push(ee);
+        }
+    }
+    let title = format!(
+        "{} seed {}: return {:.1}, final distance {:.3} m, {} table contacts",
+        cfg.run.name,
+        cfg.run.seed,
+        r.metrics.episodic_return,
+        r.metrics.final_distance,
+        r.metrics.collisions_per_episode
+    );
+    crate::plot::episode_png(out, &title, &cfg.env, &trace)?;
+    Ok(r.metrics)
 }
 
 /// The prior's optimum as a policy (PuckHit's observations are always finite).

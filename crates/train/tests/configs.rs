@@ -1,19 +1,58 @@
-//! Every config in configs/ parses and validates as a run config.
+//! Every config in configs/ parses and validates: run configs as run configs, sweeps with every
+//! member × seed resolved.
 
 use std::path::Path;
 
-use train::RunConfig;
+use train::{RunConfig, Sweep, is_sweep};
 
 #[test]
 fn every_config_in_the_folder_validates() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
-    let mut n = 0;
+    let (mut runs, mut sweeps) = (0, Vec::new());
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        if is_sweep(&text) {
+            let sweep =
+                Sweep::load(&path, &[], None).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert_eq!(
+                sweep.jobs.len(),
+                sweep.file.members.len() * sweep.file.sweep.seeds.len()
+            );
+            sweeps.push(sweep);
+        } else {
             RunConfig::load(&path, &[]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            n += 1;
+            runs += 1;
         }
     }
-    assert!(n >= 6, "only {n} configs found in {}", dir.display());
+    assert!(
+        runs >= 6,
+        "only {runs} run configs found in {}",
+        dir.display()
+    );
+    let names: Vec<&str> = sweeps.iter().map(|s| s.file.sweep.name.as_str()).collect();
+    assert!(
+        names.contains(&"compare_baselines") && names.contains(&"ablation_sigma"),
+        "{names:?}"
+    );
+    // The ablation's fixed members differ only in σ_H, spanning more than a factor of 10.
+    let ablation = sweeps
+        .iter()
+        .find(|s| s.file.sweep.name == "ablation_sigma")
+        .unwrap();
+    let sigmas: Vec<f64> = ablation
+        .jobs
+        .iter()
+        .filter_map(|j| match j.cfg.method {
+            rl::Method::CepPpoFixed { sigma_h } => Some(sigma_h),
+            _ => None,
+        })
+        .collect();
+    let (lo, hi) = sigmas
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
+    assert!(hi / lo > 10.0, "σ_H values {sigmas:?}");
 }

@@ -1,5 +1,6 @@
 //! A tiny config trains end to end in seconds and leaves every artefact: the resolved config,
-//! metrics.csv with the documented columns and one row per fit, a checkpoint, summary.json.
+//! metrics.csv with the documented columns and one row per fit, TensorBoard scalars equal to
+//! the CSV's, a checkpoint, summary.json, and an evaluation picture.
 
 mod common;
 
@@ -26,6 +27,82 @@ kind = "cep_ppo_learned"
         common::SMALL_LEARNER,
     ]
     .concat()
+}
+
+/// A minimal TFRecord + protobuf reader: the (tag, step, simple_value) of every scalar in a
+/// TensorBoard event file. Records are `len: u64, crc(len): u32, data, crc(data): u32`; data is
+/// an `Event` (step = field 2, summary = field 5) whose `Summary` holds `Value`s (tag = field 1,
+/// simple_value = field 2).
+fn read_scalars(mut bytes: &[u8]) -> Vec<(String, i64, f32)> {
+    fn varint(b: &mut &[u8]) -> u64 {
+        let mut v = 0u64;
+        for shift in (0..64).step_by(7) {
+            let byte = b[0];
+            *b = &b[1..];
+            v |= u64::from(byte & 0x7f) << shift;
+            if byte & 0x80 == 0 {
+                break;
+            }
+        }
+        v
+    }
+    /// (field number, wire type, payload) of each field of a message.
+    fn fields(mut b: &[u8]) -> Vec<(u64, u64, Vec<u8>)> {
+        let mut out = Vec::new();
+        while !b.is_empty() {
+            let key = varint(&mut b);
+            let (field, wire) = (key >> 3, key & 7);
+            let payload = match wire {
+                0 => varint(&mut b).to_le_bytes().to_vec(),
+                1 => {
+                    let p = b[..8].to_vec();
+                    b = &b[8..];
+                    p
+                }
+                2 => {
+                    let n = varint(&mut b) as usize;
+                    let p = b[..n].to_vec();
+                    b = &b[n..];
+                    p
+                }
+                5 => {
+                    let p = b[..4].to_vec();
+                    b = &b[4..];
+                    p
+                }
+                w => panic!("unexpected wire type {w}"),
+            };
+            out.push((field, wire, payload));
+        }
+        out
+    }
+    let mut scalars = Vec::new();
+    while !bytes.is_empty() {
+        let len = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+        let data = &bytes[12..12 + len];
+        bytes = &bytes[12 + len + 4..];
+        let event = fields(data);
+        let step = event
+            .iter()
+            .find(|f| f.0 == 2)
+            .map_or(0, |f| i64::from_le_bytes(f.2[..8].try_into().unwrap()));
+        for summary in event.iter().filter(|f| f.0 == 5) {
+            for value in fields(&summary.2).into_iter().filter(|f| f.0 == 1) {
+                let value = fields(&value.2);
+                let tag = value.iter().find(|f| f.0 == 1).expect("a tag");
+                let simple = value
+                    .iter()
+                    .find(|f| f.0 == 2 && f.1 == 5)
+                    .expect("a scalar");
+                scalars.push((
+                    String::from_utf8(tag.2.clone()).unwrap(),
+                    step,
+                    f32::from_le_bytes(simple.2[..4].try_into().unwrap()),
+                ));
+            }
+        }
+    }
+    scalars
 }
 
 fn out_dir(tag: &str) -> PathBuf {
@@ -78,11 +155,23 @@ fn tiny_run_leaves_every_artefact() {
         .filter(|n| n.starts_with("events.out.tfevents"))
         .collect();
     assert_eq!(events.len(), 1, "one TensorBoard event file: {events:?}");
-    let size = std::fs::metadata(dir.join(&events[0])).unwrap().len();
-    assert!(
-        size > 500,
-        "the event file holds the scalars ({size} bytes)"
-    );
+    // Every finite value of every logged column is in the event file at step = env_steps, and
+    // nothing else is.
+    let scalars = read_scalars(&std::fs::read(dir.join(&events[0])).unwrap());
+    let mut expected = Vec::new();
+    for row in &rows {
+        for (tag, name) in train::TENSORBOARD_TAGS {
+            let v = row[train::column(name)];
+            if v.is_finite() {
+                expected.push((tag.to_string(), row[1] as i64, v as f32));
+            }
+        }
+    }
+    assert!(expected.len() >= 2 * 12, "{expected:?}");
+    let mut got = scalars.clone();
+    got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    expected.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert_eq!(got, expected);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["fits"], 2);
@@ -92,6 +181,20 @@ fn tiny_run_leaves_every_artefact() {
     assert_eq!(eval.episodes, 2);
     assert_eq!(eval.collisions_per_episode, 0.0);
     assert!(eval.episodic_return.is_finite() && eval.final_distance.is_finite());
+    let png = dir.join("episode.png");
+    let first = train::render_episode(&dir, &png).unwrap();
+    assert_eq!(first.episodes, 1);
+    let info = png::Decoder::new(std::fs::File::open(&png).unwrap())
+        .read_info()
+        .unwrap()
+        .info()
+        .clone();
+    assert_eq!(info.width, train::plot::EPISODE_WIDTH);
+    assert!(
+        info.height > 300 && info.height < info.width,
+        "{}",
+        info.height
+    );
     // The same stamp again clashes instead of overwriting.
     assert!(matches!(
         run(&cfg, "20260101T000000Z", |_| {}, &AtomicBool::new(false)),

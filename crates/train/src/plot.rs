@@ -1,0 +1,372 @@
+//! PNG figures with plotters and a bundled font (DejaVu Sans, see assets/DejaVuSans.LICENSE), so
+//! they render the same on any machine: training curves (mean ± std over seeds vs env steps, a
+//! horizontal reference line) and a top-down picture of one PuckHit episode.
+
+use std::path::Path;
+use std::sync::Once;
+
+use env::EnvConfig;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::run::TrainError;
+
+/// Pixel size of the training-curve figures.
+pub const CURVE_SIZE: (u32, u32) = (960, 600);
+
+/// Pixel width of the episode picture (its height follows the table's aspect ratio).
+pub const EPISODE_WIDTH: u32 = 1000;
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the bundled DejaVu Sans parses"));
+    });
+}
+
+/// One method's curve: the mean over seeds at each x, and the standard deviation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// Legend entry.
+    pub label: String,
+    /// Env steps of each point.
+    pub x: Vec<f64>,
+    /// Mean over seeds.
+    pub mean: Vec<f64>,
+    /// Standard deviation over seeds (0 for one seed).
+    pub std: Vec<f64>,
+}
+
+/// A horizontal reference line (the prior).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    /// Legend entry.
+    pub label: String,
+    /// Its height.
+    pub value: f64,
+}
+
+/// Colours by member order (matplotlib's tab10, which readers know from the paper's figures).
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+fn plot_err(path: &Path) -> impl Fn(String) -> TrainError + '_ {
+    move |e| TrainError::Plot(format!("{}: {e}", path.display()))
+}
+
+/// The y range covering every band and the reference, with a 5 % margin.
+fn y_range(curves: &[Curve], reference: Option<&Reference>) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for c in curves {
+        for (m, s) in c.mean.iter().zip(&c.std) {
+            if m.is_finite() {
+                let s = if s.is_finite() { *s } else { 0.0 };
+                lo = lo.min(m - s);
+                hi = hi.max(m + s);
+            }
+        }
+    }
+    if let Some(r) = reference.filter(|r| r.value.is_finite()) {
+        lo = lo.min(r.value);
+        hi = hi.max(r.value);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-6 * hi.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
+
+/// An env-step tick: 1.5M, 250k or 800, by the axis' extent.
+fn steps_label(x: f64, x_max: f64) -> String {
+    if x_max >= 2e6 {
+        format!("{:.1}M", x / 1e6)
+    } else if x_max >= 2e5 {
+        format!("{:.2}M", x / 1e6)
+    } else if x_max >= 2e3 {
+        format!("{:.0}k", x / 1e3)
+    } else {
+        format!("{x:.0}")
+    }
+}
+
+/// A tick value with `digits` decimals, never "-0.0".
+fn tick(v: f64, digits: usize) -> String {
+    let s = format!("{v:.digits$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
+/// Decimals for ticks over a range of this extent.
+fn decimals(extent: f64) -> usize {
+    match extent {
+        e if e >= 50.0 => 0,
+        e if e >= 5.0 => 1,
+        e if e >= 0.5 => 2,
+        _ => 3,
+    }
+}
+
+/// Writes a training-curve figure to `path` (PNG, [`CURVE_SIZE`]): one line per curve with its
+/// ±std band, the reference as a dashed horizontal line, labelled axes and a legend at
+/// `legend`. The file is written under a temporary name and renamed, so it is never
+/// half-written.
+pub fn curves_png(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    curves: &[Curve],
+    reference: Option<&Reference>,
+    legend: SeriesLabelPosition,
+) -> Result<(), TrainError> {
+    register_font();
+    let err = plot_err(path);
+    let x_max = curves
+        .iter()
+        .flat_map(|c| c.x.iter().copied())
+        .fold(1.0, f64::max);
+    let (y0, y1) = y_range(curves, reference);
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, CURVE_SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..x_max, y0..y1)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("environment steps")
+            .y_desc(y_label)
+            .x_label_formatter(&|x| steps_label(*x, x_max))
+            .y_label_formatter(&|y| tick(*y, decimals(y1 - y0)))
+            .label_style((FAMILY, 14))
+            .axis_desc_style((FAMILY, 16))
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for (k, c) in curves.iter().enumerate() {
+            let colour = PALETTE[k % PALETTE.len()];
+            let pts: Vec<(f64, f64, f64)> =
+                c.x.iter()
+                    .zip(&c.mean)
+                    .zip(&c.std)
+                    .filter(|((_, m), _)| m.is_finite())
+                    .map(|((x, m), s)| (*x, *m, if s.is_finite() { *s } else { 0.0 }))
+                    .collect();
+            if pts.iter().any(|p| p.2 > 0.0) {
+                let band: Vec<(f64, f64)> = pts
+                    .iter()
+                    .map(|p| (p.0, p.1 + p.2))
+                    .chain(pts.iter().rev().map(|p| (p.0, p.1 - p.2)))
+                    .collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        band,
+                        colour.mix(0.2).filled(),
+                    )))
+                    .map_err(|e| err(e.to_string()))?;
+            }
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().map(|p| (p.0, p.1)),
+                    colour.stroke_width(2),
+                ))
+                .map_err(|e| err(e.to_string()))?
+                .label(c.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
+                });
+        }
+        if let Some(r) = reference.filter(|r| r.value.is_finite()) {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(0.0, r.value), (x_max, r.value)],
+                    10,
+                    6,
+                    BLACK.stroke_width(2),
+                ))
+                .map_err(|e| err(e.to_string()))?
+                .label(r.label.clone())
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FAMILY, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(legend)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+}
+
+/// The paths of one episode seen from above, in metres on the table plane.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct EpisodeTrace {
+    /// End-effector (x, y) at each control step.
+    pub ee: Vec<(f64, f64)>,
+    /// Puck (x, y) at each control step.
+    pub puck: Vec<(f64, f64)>,
+    /// End-effector (x, y) at steps where it touched the table.
+    pub contacts: Vec<(f64, f64)>,
+    /// The target.
+    pub target: (f64, f64),
+}
+
+fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+    (0..48)
+        .map(|k| {
+            let t = k as f64 / 48.0 * std::f64::consts::TAU;
+            (c.0 + r * t.cos(), c.1 + r * t.sin())
+        })
+        .collect()
+}
+
+/// Writes a top-down picture of one episode (PNG, [`EPISODE_WIDTH`] wide): the table and its
+/// rims, the target region and target, the end-effector and puck paths with their start and end
+/// positions, and red dots where the end effector touched the table.
+pub fn episode_png(
+    path: &Path,
+    title: &str,
+    env: &EnvConfig,
+    trace: &EpisodeTrace,
+) -> Result<(), TrainError> {
+    register_font();
+    let err = plot_err(path);
+    let (hl, hw, rim) = (0.5 * env.table_length, 0.5 * env.table_width, env.rim_width);
+    let (x0, x1) = (-hl - rim - 0.05, hl + rim + 0.05);
+    let (y0, y1) = (-hw - rim - 0.05, hw + rim + 0.05);
+    // Equal scales on both axes: the plot area's aspect matches the table's.
+    let (label_w, label_h, caption, margin) = (60u32, 44u32, 40u32, 12u32);
+    let plot_w = EPISODE_WIDTH - label_w - 2 * margin;
+    let plot_h = (plot_w as f64 * (y1 - y0) / (x1 - x0)).round() as u32;
+    let size = (EPISODE_WIDTH, plot_h + label_h + caption + 2 * margin);
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 20))
+            .margin(margin)
+            .x_label_area_size(label_h)
+            .y_label_area_size(label_w)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .x_label_formatter(&|v| tick(*v, 1))
+            .y_label_formatter(&|v| tick(*v, 1))
+            .label_style((FAMILY, 13))
+            .axis_desc_style((FAMILY, 15))
+            .disable_mesh()
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let rims = RGBColor(90, 90, 90);
+        let rect = |a: (f64, f64), b: (f64, f64), s: ShapeStyle| Rectangle::new([a, b], s);
+        chart
+            .draw_series([
+                rect((-hl - rim, -hw - rim), (hl + rim, hw + rim), rims.filled()),
+                rect((-hl, -hw), (hl, hw), RGBColor(222, 236, 247).filled()),
+            ])
+            .map_err(|e| err(e.to_string()))?;
+        let t = &env.target;
+        chart
+            .draw_series(std::iter::once(rect(
+                (t.x[0], t.y[0]),
+                (t.x[1], t.y[1]),
+                RGBColor(44, 160, 44).mix(0.15).filled(),
+            )))
+            .map_err(|e| err(e.to_string()))?
+            .label("target region")
+            .legend(|(x, y)| {
+                Rectangle::new(
+                    [(x, y - 5), (x + 20, y + 5)],
+                    RGBColor(44, 160, 44).mix(0.3).filled(),
+                )
+            });
+        let green = RGBColor(44, 160, 44);
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle(trace.target, env.puck_radius),
+                green.filled(),
+            )))
+            .map_err(|e| err(e.to_string()))?
+            .label("target")
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, green.filled()));
+        let paths = [
+            (&trace.puck, RGBColor(31, 119, 180), "puck", env.puck_radius),
+            (
+                &trace.ee,
+                RGBColor(255, 127, 14),
+                "end effector",
+                env.ee_radius,
+            ),
+        ];
+        for (pts, colour, label, radius) in paths {
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
+                .map_err(|e| err(e.to_string()))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            if let (Some(&first), Some(&last)) = (pts.first(), pts.last()) {
+                chart
+                    .draw_series([
+                        Polygon::new(circle(first, radius), colour.mix(0.35).filled()),
+                        Polygon::new(circle(last, radius), colour.filled()),
+                    ])
+                    .map_err(|e| err(e.to_string()))?;
+            }
+        }
+        if !trace.contacts.is_empty() {
+            chart
+                .draw_series(
+                    trace
+                        .contacts
+                        .iter()
+                        .map(|&p| Circle::new(p, 3, RGBColor(214, 39, 40).filled())),
+                )
+                .map_err(|e| err(e.to_string()))?
+                .label("table contact")
+                .legend(|(x, y)| Circle::new((x + 10, y), 4, RGBColor(214, 39, 40).filled()));
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FAMILY, 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+}

@@ -1,0 +1,177 @@
+//! The `train` binary: bad configs and flags exit with code 2, name the offending key and leave
+//! no run directory; SIGINT mid-run checkpoints, exits 130 and the run resumes to the end.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn train() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_train"))
+}
+
+fn scratch(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cep-rl-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn tiny_config(dir: &Path, fits: usize) -> PathBuf {
+    let path = dir.join("tiny.toml");
+    let text = format!(
+        "[run]\nfits = {fits}\ncheckpoint_every = 0\n\n[method]\nkind = \"cep_ppo_fixed\"\nsigma_h = 0.3\n{}",
+        common::SMALL_LEARNER
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
+    let dir = scratch("bad");
+    let config = tiny_config(&dir, 2);
+    let config = config.to_str().unwrap();
+    let bad_file = dir.join("bad_section.toml");
+    std::fs::write(&bad_file, "[envv]\n").unwrap();
+    let bad_file = bad_file.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["--config", config, "--set", "ppo.lr_actor=-1"],
+            "ppo.lr_actor",
+        ),
+        (
+            vec!["--config", config, "--set", "ppo.lr_acotr=1e-3"],
+            "did you mean `ppo.lr_actor`",
+        ),
+        (
+            vec!["--config", config, "--set", "env.puck_mass=0"],
+            "env.puck_mass",
+        ),
+        (
+            vec!["--config", config, "--set", "ppo.gamma=1.5"],
+            "ppo.gamma",
+        ),
+        (vec!["--config", config, "--set", "ppo.clip=2"], "ppo.clip"),
+        (
+            vec!["--config", config, "--set", "prior.optimizer.samples=0"],
+            "prior.optimizer.samples",
+        ),
+        (vec!["--config", config, "--set", "run.fits=0"], "run.fits"),
+        (
+            vec!["--config", config, "--set", "run.name=a/b"],
+            "run.name",
+        ),
+        (
+            vec!["--config", config, "--set", "method.sigma_h=-1"],
+            "method.sigma_h",
+        ),
+        (
+            vec!["--config", config, "--set", "method.kind=\"sac\""],
+            "unknown variant `sac`",
+        ),
+        (vec!["--config", config, "--set", "noequals"], "KEY=VALUE"),
+        (vec!["--config", bad_file], "did you mean `env`"),
+        (vec!["--config", "no_such_config"], "no_such_config.toml"),
+        (vec!["--config", config, "--seed", "minus-one"], "--seed"),
+        (vec!["--config", config, "--bogus"], "--bogus"),
+        (vec![], "--config"),
+    ];
+    for (i, (args, needle)) in cases.iter().enumerate() {
+        let out = dir.join(format!("runs{i}"));
+        let output = train()
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: `{needle}` not in {stderr}"
+        );
+        assert!(!out.exists(), "{args:?} left {}", out.display());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn csv_rows(run: &Path) -> Vec<String> {
+    std::fs::read_to_string(run.join("metrics.csv"))
+        .unwrap_or_default()
+        .lines()
+        .skip(1)
+        .map(String::from)
+        .collect()
+}
+
+#[test]
+fn sigint_checkpoints_exits_130_and_the_run_resumes() {
+    let dir = scratch("sigint");
+    let fits = 400;
+    let config = tiny_config(&dir, fits);
+    let out = dir.join("runs");
+    let child = train()
+        .args(["--quiet", "--config"])
+        .arg(&config)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the first fit's row (the Ctrl-C handler is installed before the run starts).
+    let start = Instant::now();
+    let run = loop {
+        let run = std::fs::read_dir(&out)
+            .ok()
+            .and_then(|mut d| d.next())
+            .map(|e| e.unwrap().path());
+        if let Some(run) = run.filter(|r| !csv_rows(r).is_empty()) {
+            break run;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no fit within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("resume with"), "{stderr}");
+    // A loadable checkpoint at the fit metrics.csv ends on; every row complete.
+    let ckpt = train::latest_checkpoint(&run)
+        .unwrap()
+        .expect("a checkpoint");
+    let ckpt = rl::Checkpoint::from_bytes(&std::fs::read(&ckpt).unwrap()).unwrap();
+    let rows = csv_rows(&run);
+    assert!(ckpt.fit < fits, "stopped at fit {} of {fits}", ckpt.fit);
+    assert_eq!(rows.len(), ckpt.fit);
+    for row in &rows {
+        assert_eq!(row.split(',').count(), train::CSV_COLUMNS.len(), "{row}");
+    }
+    assert!(!run.join("summary.json").exists());
+    // Resuming finishes the run.
+    let output = train()
+        .arg("--quiet")
+        .arg("--resume")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(csv_rows(&run).len(), fits);
+    assert!(run.join("summary.json").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

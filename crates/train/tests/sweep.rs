@@ -1,0 +1,200 @@
+//! A tiny sweep runs every member × seed into its directory and writes returns.png,
+//! collisions.png (valid PNGs of the documented size) and summary.md; `report` regenerates the
+//! same bytes from the CSVs alone.
+
+mod common;
+
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::AtomicBool;
+
+use train::plot::CURVE_SIZE;
+use train::{Sweep, report, run_sweep};
+
+fn write_configs(dir: &Path) {
+    std::fs::create_dir_all(dir).unwrap();
+    for (file, method) in [
+        ("tiny_cep.toml", "kind = \"cep_ppo_fixed\"\nsigma_h = 0.3\n"),
+        ("tiny_ppo.toml", "kind = \"ppo\"\n"),
+        ("tiny_prior.toml", "kind = \"prior\"\n"),
+    ] {
+        let text = format!(
+            "[run]\nfits = 2\ncheckpoint_every = 1\n\n[method]\n{method}\n{}",
+            common::SMALL_LEARNER
+        );
+        std::fs::write(dir.join(file), text).unwrap();
+    }
+    std::fs::write(
+        dir.join("tiny_sweep.toml"),
+        r#"
+[sweep]
+seeds = [4, 5]
+parallel = 2
+
+[[member]]
+name = "cep"
+label = "CEP-PPO (σ_H = 0.3)"
+config = "tiny_cep"
+
+[[member]]
+name = "ppo"
+label = "PPO"
+config = "tiny_ppo.toml"
+
+[[member]]
+name = "prior"
+label = "prior"
+config = "tiny_prior"
+"#,
+    )
+    .unwrap();
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    // Not a blank canvas: the curves and text change many pixels.
+    let distinct: std::collections::HashSet<&[u8]> = buf[..info.buffer_size()]
+        .chunks(info.color_type.samples())
+        .collect();
+    assert!(
+        distinct.len() > 10,
+        "{}: {} colours",
+        path.display(),
+        distinct.len()
+    );
+    (info.width, info.height)
+}
+
+#[test]
+fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
+    let root = std::env::temp_dir().join(format!("cep-rl-sweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    write_configs(&root.join("configs"));
+    let out = root.join("runs");
+    let sweep = Sweep::load(&root.join("configs/tiny_sweep.toml"), &[], Some(&out)).unwrap();
+    assert_eq!(sweep.jobs.len(), 6);
+    assert_eq!(sweep.file.sweep.name, "tiny_sweep");
+    // Seed-major order: every member's first seed before any second seed.
+    let order: Vec<(String, u64)> = sweep
+        .jobs
+        .iter()
+        .map(|j| (j.cfg.run.name.clone(), j.cfg.run.seed))
+        .collect();
+    assert_eq!(order[0], ("cep".into(), 4));
+    assert_eq!(order[3], ("cep".into(), 5));
+    let fits = Mutex::new(0);
+    let dir = run_sweep(
+        &sweep,
+        "20260101T000000Z",
+        &|_, _| *fits.lock().unwrap() += 1,
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_eq!(*fits.lock().unwrap(), 12);
+    assert_eq!(dir, out.join("tiny_sweep__20260101T000000Z"));
+    for name in ["cep", "ppo", "prior"] {
+        for seed in [4, 5] {
+            let run = dir.join(format!("{name}__seed{seed}__20260101T000000Z"));
+            assert!(run.join("summary.json").is_file(), "{}", run.display());
+        }
+    }
+    for png in ["returns.png", "collisions.png"] {
+        assert_eq!(png_size(&dir.join(png)), CURVE_SIZE, "{png}");
+    }
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    for label in ["CEP-PPO (σ_H = 0.3)", "| PPO |", "| prior |"] {
+        assert!(summary.contains(label), "{label} missing from\n{summary}");
+    }
+    // CEP-PPO's row: 2 seeds, 2 fits, 0 training collisions.
+    let cep_row = summary
+        .lines()
+        .find(|l| l.starts_with("| CEP-PPO"))
+        .unwrap();
+    let cells: Vec<&str> = cep_row.split('|').map(str::trim).collect();
+    assert_eq!((cells[3], cells[4], cells[9]), ("2", "2", "0"), "{cep_row}");
+
+    // `report` regenerates the same three files from the CSVs, checkpoints gone.
+    let before: Vec<Vec<u8>> = ["returns.png", "collisions.png", "summary.md"]
+        .iter()
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .collect();
+    for f in ["returns.png", "collisions.png", "summary.md"] {
+        std::fs::remove_file(dir.join(f)).unwrap();
+    }
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let ckpts = entry.unwrap().path().join("checkpoints");
+        if ckpts.is_dir() {
+            std::fs::remove_dir_all(ckpts).unwrap();
+        }
+    }
+    let md = report(&dir).unwrap();
+    let after: Vec<Vec<u8>> = ["returns.png", "collisions.png", "summary.md"]
+        .iter()
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .collect();
+    assert_eq!(md.as_bytes(), &after[2][..]);
+    assert!(before == after, "report changed the figures or the table");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn bad_sweeps_name_the_key() {
+    let root = std::env::temp_dir().join(format!("cep-rl-badsweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    write_configs(&root);
+    let member = "[[member]]\nname = \"a\"\nconfig = \"tiny_ppo\"\n";
+    let cases = [
+        (
+            format!("[sweep]\nsedes = [1]\n{member}"),
+            "sweep.sedes",
+            "sweep.seeds",
+        ),
+        (
+            format!("[sweep]\nseeds = []\n{member}"),
+            "sweep.seeds",
+            "at least one",
+        ),
+        (
+            format!("[sweep]\nseeds = [1, 1]\n{member}"),
+            "sweep.seeds",
+            "twice",
+        ),
+        ("[sweep]\nseeds = [1]\n".to_string(), "member", "[[member]]"),
+        (
+            format!("[sweep]\n{member}{member}"),
+            "member[1].name",
+            "unique",
+        ),
+        (
+            "[sweep]\n[[member]]\nname = \"a\"\nconfig = \"nope\"\n".to_string(),
+            "member[0].config",
+            "cannot read",
+        ),
+        (
+            "[sweep]\n[[member]]\nname = \"a\"\nconfig = \"tiny_ppo\"\nlabl = \"x\"\n".into(),
+            "member.labl",
+            "member.label",
+        ),
+        (
+            "[sweep]\n[[member]]\nname = \"a\"\nconfig = \"tiny_ppo\"\nset = [\"ppo.clip=3\"]\n"
+                .into(),
+            "ppo.clip",
+            "member `a`",
+        ),
+        (
+            "[sweep]\nset = [\"ppo.lr_actr=1\"]\n[[member]]\nname = \"a\"\nconfig = \"tiny_ppo\"\n"
+                .into(),
+            "ppo.lr_actr",
+            "ppo.lr_actor",
+        ),
+    ];
+    for (text, key, hint) in cases {
+        let err = Sweep::from_toml(&text, "s", &root, &[], None).unwrap_err();
+        assert_eq!(err.key, key, "{text}\n{err}");
+        assert!(err.to_string().contains(hint), "{text}\n{err}");
+    }
+    std::fs::remove_dir_all(&root).unwrap();
+}
