@@ -78,6 +78,21 @@ impl Quadratic {
         self.c += other.c;
     }
 
+    /// The Gaussian whose log-density is this quadratic up to a constant: N(H⁻¹ g, H⁻¹), its
+    /// mean the quadratic's maximiser. `None` unless H is positive definite.
+    pub(crate) fn as_gaussian(&self) -> Option<(Vec<f64>, DMatrix<f64>)> {
+        let d = self.g.len();
+        let h = DMatrix::from_row_slice(d, d, &self.h);
+        let chol = h.cholesky()?;
+        let mean = chol.solve(&DVector::from_column_slice(&self.g));
+        let cov = chol.inverse();
+        // Symmetrise the rounding away so the covariance's own Cholesky succeeds.
+        let cov = (&cov + cov.transpose()) * 0.5;
+        mean.iter()
+            .all(|v| v.is_finite())
+            .then(|| (mean.as_slice().to_vec(), cov))
+    }
+
     /// β · Gaussian(J a + b) = -½ β (J a + b - μ)ᵀ P (J a + b - μ), P = Σ⁻¹.
     fn from_gaussian(g: &Gaussian, j: &DMatrix<f64>, bias: &[f64], beta: f64) -> Self {
         let m = g.mean.len();

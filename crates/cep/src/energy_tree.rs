@@ -4,6 +4,7 @@
 use crate::batch::Batch;
 use crate::energy::{Energy, HalfSpace, PulledBack, Quadratic};
 use crate::error::{CepError, check_range};
+use crate::optimizer::SearchDistribution;
 use crate::task_map::TaskMap;
 
 #[derive(Debug)]
@@ -91,6 +92,16 @@ impl EnergyTree {
         Ok(self)
     }
 
+    /// The product of the tree's Gaussian experts (its folded quadratic) as a search
+    /// distribution: N(H⁻¹ g, H⁻¹), whose mean maximises the tree wherever no hard constraint or
+    /// unfolded child is active — a natural start for the optimiser. `None` when the tree has no
+    /// folded Gaussian or their precision is singular (a Gaussian does not cover every
+    /// direction).
+    pub fn gaussian_proposal(&self) -> Option<SearchDistribution> {
+        let (mean, cov) = self.quadratic.as_ref()?.as_gaussian()?;
+        SearchDistribution::new(&mean, cov).ok()
+    }
+
     /// Whether the tree has no child (its energy is 0 everywhere).
     pub fn is_empty(&self) -> bool {
         self.terms.is_empty() && self.quadratic.is_none() && self.half_spaces.is_empty()
@@ -139,6 +150,45 @@ mod tests {
     use super::*;
     use crate::energy::{Gaussian, HalfSpace};
     use nalgebra::DMatrix;
+    #[test]
+    fn gaussian_proposal_is_the_closed_form_product() {
+        // N(1, 1) on a_0 + a_1 and N(0, 0.5) on a_1: the product's precision is
+        // [[1, 1], [1, 1 + 2]] and its mean solves H μ = [1, 1].
+        let j = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
+        let mut tree = EnergyTree::new(2);
+        assert!(tree.gaussian_proposal().is_none());
+        tree.push(
+            1.0,
+            TaskMap::linear(&j, None).unwrap(),
+            Gaussian::isotropic(&[1.0], 1.0).unwrap(),
+        )
+        .unwrap();
+        // One 1-D Gaussian leaves a direction free: no proposal.
+        assert!(tree.gaussian_proposal().is_none());
+        tree.push(
+            1.0,
+            TaskMap::selection(&[1], 2).unwrap(),
+            Gaussian::isotropic(&[0.0], 0.5).unwrap(),
+        )
+        .unwrap();
+        let p = tree.gaussian_proposal().unwrap();
+        let (mean, cov) = (p.mean, p.covariance);
+        assert!(
+            (mean[0] - 1.0).abs() < 1e-12 && mean[1].abs() < 1e-12,
+            "{mean:?}"
+        );
+        // H⁻¹ = [[3, -1], [-1, 1]] / 2.
+        let expected = DMatrix::from_row_slice(2, 2, &[1.5, -0.5, -0.5, 0.5]);
+        assert!((cov - expected).abs().max() < 1e-12);
+        // Its mean is the tree's maximiser: the energy's gradient vanishes there.
+        let e0 = tree.energy(&mean);
+        for k in 0..2 {
+            let mut a = mean.clone();
+            a[k] += 1e-4;
+            assert!(tree.energy(&a) < e0);
+        }
+    }
+
     #[test]
     fn nested_trees_multiply_betas() {
         let g = Gaussian::isotropic(&[1.0], 1.0).unwrap();

@@ -295,7 +295,7 @@ impl Optimizer {
     /// Maximises `energy` starting from `init`; `seed` fixes every sample.
     ///
     /// Sample 0 of each iteration is the current mean μ_i itself, so a converged search also
-    /// scores its centre.
+    /// scores its centre, and the mean of the last refit is scored after the last iteration.
     pub fn optimize(
         &self,
         energy: &dyn Energy,
@@ -489,6 +489,14 @@ impl Optimizer {
                 *m = s * new + (1.0 - s) * *m;
             }
             cov = new_cov * s + cov * (1.0 - s);
+        }
+        // The last refit's mean is a candidate too: it averages the elites' sampling noise away.
+        if let Some((e_best, action)) = &mut best {
+            let e = energy.energy(&mean);
+            if e > *e_best {
+                *e_best = e;
+                action.copy_from_slice(&mean);
+            }
         }
         if cfg.reuse_noise {
             *cached = Some(noise_key);

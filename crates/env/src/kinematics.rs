@@ -138,7 +138,19 @@ impl Arm {
     /// both in the base frame. Joints beyond `frame` do not move it (zero columns).
     pub fn jacobian(&self, q: &[f64], frame: usize) -> DMatrix<f64> {
         let frames = self.forward(q);
-        let p = frames[frame].translation.vector;
+        self.point_jacobian(&frames, frame, &frames[frame].translation.vector)
+    }
+
+    /// The 6 × dof geometric Jacobian of a point `p` (world coordinates) rigidly attached to
+    /// frame `frame`, from that configuration's [`Arm::forward`] `frames`: rows 0..3 the point's
+    /// linear velocity, rows 3..6 the frame's angular velocity, both in the base frame. Joints
+    /// after `frame` do not move it.
+    pub fn point_jacobian(
+        &self,
+        frames: &[Isometry3<f64>],
+        frame: usize,
+        p: &Vector3<f64>,
+    ) -> DMatrix<f64> {
         let mut j = DMatrix::zeros(6, self.dof());
         // Joint i turns about the z axis of frame i (the frame before it).
         for i in 0..frame.min(self.dof()) {

@@ -155,7 +155,7 @@ pub(crate) fn check_keys(
 }
 
 /// Sets `path = value` (a TOML literal, or a bare string) in `doc`, creating tables on the way.
-fn apply_override(doc: &mut toml::Value, assignment: &str) -> Result<(), ConfigError> {
+pub(crate) fn apply_override(doc: &mut toml::Value, assignment: &str) -> Result<(), ConfigError> {
     let (path, raw) = assignment.split_once('=').ok_or_else(|| {
         ConfigError::new(
             assignment,

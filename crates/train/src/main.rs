@@ -237,6 +237,84 @@ fn sweep(cli: &Cli, path: &Path, stop: &AtomicBool) -> ExitCode {
     }
 }
 
+/// `train --config reactive_3d.toml`: the reactive-motion benchmark.
+fn reactive(cli: &Cli, path: &Path) -> ExitCode {
+    use train::reactive::bench::{Bench, run_bench};
+    if cli.seed.is_some() {
+        eprintln!("error: --seed: set the benchmark's seed with --set reactive.seed=K");
+        return ExitCode::from(2);
+    }
+    let bench = match Bench::load(path, &cli.set, cli.out.as_deref()) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: invalid benchmark {}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    };
+    let r = &bench.cfg.reactive;
+    let total = r.methods.len() * bench.environments.len() * r.starts;
+    eprintln!(
+        "reactive benchmark {}: {} methods × {} environments × {} starts, {} s at {} Hz each",
+        r.name,
+        r.methods.len(),
+        bench.environments.len(),
+        r.starts,
+        r.duration_s,
+        r.rate_hz
+    );
+    let bar = if cli.quiet {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new(total as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "[{bar:30}] episodes {pos}/{len} {msg} ({elapsed}, eta {eta})",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar
+    };
+    let quiet = cli.quiet;
+    let on_episode = |ep: &train::reactive::bench::Episode| {
+        let line = format!(
+            "{} {} start {}: success {} collided {} error {:.3} m decision {:.0} µs",
+            ep.method.key(),
+            bench.environments[ep.environment].name,
+            ep.start,
+            ep.success,
+            ep.collided,
+            ep.position_error,
+            ep.decision_seconds * 1e6
+        );
+        if quiet {
+            println!("{line}");
+        } else {
+            bar.inc(1);
+            bar.set_message(line);
+        }
+    };
+    let result = run_bench(&bench, &timestamp(), &on_episode);
+    bar.finish_and_clear();
+    match result {
+        Ok(dir) => {
+            match std::fs::read_to_string(dir.join("results.md")) {
+                Ok(md) => println!("{md}"),
+                Err(e) => eprintln!("warning: {e}"),
+            }
+            eprintln!(
+                "run directory: {} (results.md, results.csv, episodes.csv, pictures/)",
+                dir.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match &cli.command {
@@ -275,8 +353,12 @@ fn main() -> ExitCode {
     }
     if let Some(arg) = &cli.config {
         let path = resolve_config_path(arg, Path::new("configs"));
-        if std::fs::read_to_string(&path).is_ok_and(|t| train::is_sweep(&t)) {
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        if train::is_sweep(&text) {
             return sweep(&cli, &path, &stop);
+        }
+        if train::reactive::bench::is_reactive(&text) {
+            return reactive(&cli, &path);
         }
     }
     let (fits, label) = match (&cli.resume, &cli.config) {

@@ -18,9 +18,11 @@ pub const CURVE_SIZE: (u32, u32) = (960, 600);
 pub const EPISODE_WIDTH: u32 = 1000;
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+/// The bundled font's family name.
+pub(crate) const FAMILY: &str = "sans-serif";
 
-fn register_font() {
+/// Registers the bundled font (once per process).
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)

@@ -1,0 +1,176 @@
+//! A picture of one reactive episode: side (x–z) and top (x–y) views of the obstacles, the
+//! target, the flange path and the arm's link capsules at the start, along the way and at the
+//! end.
+
+use std::path::Path;
+
+use env::kinematics::Arm;
+use plotters::prelude::*;
+
+use super::LINKS;
+use super::bench::{Environment, Episode, MethodName, Task};
+use crate::plot::{FAMILY, register_font};
+use crate::run::TrainError;
+
+/// Pixel size of the picture.
+pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
+
+/// Half-extent of each view, m (both views are 1.5 m square).
+const VIEW: f64 = 0.75;
+
+fn disc(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+    (0..40)
+        .map(|k| {
+            let t = k as f64 / 40.0 * std::f64::consts::TAU;
+            (c.0 + r * t.cos(), c.1 + r * t.sin())
+        })
+        .collect()
+}
+
+/// Writes the picture to `path` (PNG, [`PICTURE_SIZE`]); `trace` holds q along the episode.
+pub fn episode_png(
+    path: &Path,
+    env: &Environment,
+    task: Task,
+    method: MethodName,
+    episode: &Episode,
+    trace: &[Vec<f64>],
+    link_radius: f64,
+) -> Result<(), TrainError> {
+    register_font();
+    let err = |e: String| TrainError::Plot(format!("{}: {e}", path.display()));
+    let arm = Arm::kuka_lwr();
+    let poses: Vec<Vec<nalgebra::Vector3<f64>>> = trace
+        .iter()
+        .map(|q| {
+            arm.forward(q)
+                .iter()
+                .map(|f| f.translation.vector)
+                .collect()
+        })
+        .collect();
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, PICTURE_SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let title = format!(
+            "{} ({}, {}): start 0, {}{}, final error {:.3} m",
+            env.name,
+            match task {
+                Task::Position => "3-D",
+                Task::Pose => "6-D",
+            },
+            method.title(),
+            if episode.success {
+                "success"
+            } else {
+                "no success"
+            },
+            if episode.collided { ", collided" } else { "" },
+            episode.position_error
+        );
+        let root = root
+            .titled(&title, (FAMILY, 20))
+            .map_err(|e| err(e.to_string()))?;
+        let panels = root.split_evenly((1, 2));
+        // (panel, horizontal axis, vertical axis, their names, centre of the view)
+        let views = [
+            (0usize, 2usize, "x [m]", "z [m]", (0.3, 0.6), "side view"),
+            (0, 1, "x [m]", "y [m]", (0.3, 0.0), "top view"),
+        ];
+        for (panel, (h, v, h_name, v_name, centre, caption)) in panels.iter().zip(views) {
+            let mut chart = ChartBuilder::on(panel)
+                .caption(caption, (FAMILY, 16))
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(48)
+                .build_cartesian_2d(
+                    (centre.0 - VIEW)..(centre.0 + VIEW),
+                    (centre.1 - VIEW)..(centre.1 + VIEW),
+                )
+                .map_err(|e| err(e.to_string()))?;
+            chart
+                .configure_mesh()
+                .x_desc(h_name)
+                .y_desc(v_name)
+                .label_style((FAMILY, 12))
+                .axis_desc_style((FAMILY, 14))
+                .light_line_style(WHITE.mix(0.0))
+                .draw()
+                .map_err(|e| err(e.to_string()))?;
+            let px = |p: &nalgebra::Vector3<f64>| (p[h], p[v]);
+            // Pixels per metre of this panel, for capsule widths.
+            let plot_px = chart.plotting_area().dim_in_pixel().0 as f64;
+            let width = ((2.0 * link_radius) / (2.0 * VIEW) * plot_px).max(2.0) as u32;
+            let red = RGBColor(214, 39, 40);
+            chart
+                .draw_series(env.obstacles.iter().map(|o| {
+                    let c = nalgebra::Vector3::from(o.center);
+                    Polygon::new(disc(px(&c), o.radius), red.mix(0.55).filled())
+                }))
+                .map_err(|e| err(e.to_string()))?
+                .label("obstacles")
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, red.mix(0.55).filled()));
+            let target = nalgebra::Vector3::from(env.target);
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    disc(px(&target), 0.03),
+                    RGBColor(44, 160, 44).filled(),
+                )))
+                .map_err(|e| err(e.to_string()))?
+                .label("target")
+                .legend(|(x, y)| Circle::new((x + 10, y), 5, RGBColor(44, 160, 44).filled()));
+            let n = poses.len();
+            for (k, frames) in poses.iter().enumerate() {
+                let (style, w) = if k == 0 {
+                    (RGBColor(150, 150, 150).mix(0.8), width)
+                } else if k + 1 == n {
+                    (RGBColor(31, 119, 180).mix(0.9), width)
+                } else {
+                    (RGBColor(31, 119, 180).mix(0.15), 1)
+                };
+                for (l, &(a, b)) in LINKS.iter().enumerate() {
+                    let series = chart
+                        .draw_series(LineSeries::new(
+                            [px(&frames[a]), px(&frames[b])],
+                            style.stroke_width(w),
+                        ))
+                        .map_err(|e| err(e.to_string()))?;
+                    let label = match (k, l) {
+                        (0, 0) => Some("start pose"),
+                        (k, 0) if k + 1 == n => Some("final pose"),
+                        _ => None,
+                    };
+                    if let Some(label) = label {
+                        series.label(label).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], style.stroke_width(6))
+                        });
+                    }
+                }
+            }
+            chart
+                .draw_series(LineSeries::new(
+                    poses.iter().map(|f| px(&f[f.len() - 1])),
+                    RGBColor(255, 127, 14).stroke_width(2),
+                ))
+                .map_err(|e| err(e.to_string()))?
+                .label("flange path")
+                .legend(|(x, y)| {
+                    PathElement::new(
+                        vec![(x, y), (x + 20, y)],
+                        RGBColor(255, 127, 14).stroke_width(2),
+                    )
+                });
+            chart
+                .configure_series_labels()
+                .label_font((FAMILY, 12))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(|e| err(e.to_string()))?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+}
