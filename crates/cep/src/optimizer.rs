@@ -323,6 +323,7 @@ impl Optimizer {
             noise_key: cached,
             energies,
             scratch,
+            candidates,
             selected,
             kept,
         } = &mut guard;
@@ -429,46 +430,76 @@ impl Optimizer {
                 best = Some((e_best, action));
             }
 
-            // The samples the refit uses, gathered sample-major in sample order, and their
-            // weights (normalised to sum to 1).
-            selected.clear();
-            kept.clear();
-            let mut gather = |weight: &mut dyn FnMut(f64) -> f64| {
-                for (c, block) in samples.chunks(chunk * d).enumerate() {
-                    let len = block.len() / d;
-                    for (r, &e) in energies[c * chunk..c * chunk + len].iter().enumerate() {
-                        let w = weight(e);
-                        if w > 0.0 {
-                            kept.push(w);
-                            selected.extend((0..d).map(|i| block[i * len + r]));
-                        }
-                    }
-                }
-            };
+            // The samples the refit uses, gathered sample-major in sample order, into
+            // `selected`, and their weights into `kept` (normalised to sum to 1 below).
             match cfg.update {
                 UpdateRule::CrossEntropy { elite_fraction } => {
                     let m = ((elite_fraction * n as f64).ceil() as usize).clamp(1, feasible);
                     // The m-th largest energy; elites are those above it, then ties in order.
-                    // −∞ sorts lowest and m <= feasible, so the threshold is finite.
-                    // Selection on order-preserving integer keys: cheaper than float compares.
+                    // −∞ sorts lowest and m <= feasible, so the threshold is finite. Selection
+                    // runs on order-preserving integer keys (cheaper than float compares), and
+                    // first a pivot from a fixed subsample of 64 keys cuts the candidates to about
+                    // 2m: when at least m keys reach the pivot, the m largest are all among them,
+                    // so the elites are exactly those of a selection over all n.
+                    let stride = (n / 64).max(1);
                     scratch.clear();
-                    scratch.extend(energies.iter().map(|&e| sort_key(e)));
-                    let (_, &mut key, _) = scratch.select_nth_unstable(n - m);
-                    let threshold = from_sort_key(key);
-                    let above: usize = energies.iter().map(|&e| usize::from(e > threshold)).sum();
-                    let mut ties = m - above;
-                    gather(&mut |e| {
-                        if e > threshold {
-                            1.0
-                        } else if e == threshold && ties > 0 {
-                            ties -= 1;
-                            1.0
-                        } else {
-                            0.0
+                    scratch.extend(energies.iter().step_by(stride).map(|&e| sort_key(e)));
+                    let s = scratch.len();
+                    let rank = (2 * m * s).div_ceil(n).clamp(1, s);
+                    let (_, &mut pivot, _) = scratch.select_nth_unstable(s - rank);
+                    let pivot = from_sort_key(pivot);
+                    candidates.clear();
+                    for (k, &e) in energies.iter().enumerate() {
+                        if e >= pivot {
+                            candidates.push(k);
                         }
-                    });
+                    }
+                    if candidates.len() < m {
+                        candidates.clear();
+                        candidates.extend(0..n);
+                    }
+                    scratch.clear();
+                    scratch.extend(candidates.iter().map(|&k| sort_key(energies[k])));
+                    let c = scratch.len();
+                    let (_, &mut threshold, _) = scratch.select_nth_unstable(c - m);
+                    let threshold = from_sort_key(threshold);
+                    let above = candidates
+                        .iter()
+                        .filter(|&&k| energies[k] > threshold)
+                        .count();
+                    let mut ties = m - above;
+                    // Gathered sample-major in sample order (candidates are in index order).
+                    selected.clear();
+                    kept.clear();
+                    for &k in candidates.iter() {
+                        let e = energies[k];
+                        let elite = e > threshold || (e == threshold && ties > 0);
+                        if elite {
+                            if e == threshold {
+                                ties -= 1;
+                            }
+                            kept.push(1.0);
+                            let (c, r) = (k / chunk, k % chunk);
+                            let len = chunk.min(n - c * chunk);
+                            selected.extend((0..d).map(|i| samples[c * chunk * d + i * len + r]));
+                        }
+                    }
                 }
                 UpdateRule::RewardWeighted { temperature } => {
+                    selected.clear();
+                    kept.clear();
+                    let mut gather = |weight: &mut dyn FnMut(f64) -> f64| {
+                        for (c, block) in samples.chunks(chunk * d).enumerate() {
+                            let len = block.len() / d;
+                            for (r, &e) in energies[c * chunk..c * chunk + len].iter().enumerate() {
+                                let w = weight(e);
+                                if w > 0.0 {
+                                    kept.push(w);
+                                    selected.extend((0..d).map(|i| block[i * len + r]));
+                                }
+                            }
+                        }
+                    };
                     let finite = || energies.iter().copied().filter(|e| *e > f64::NEG_INFINITY);
                     let e_mean = finite().sum::<f64>() / feasible as f64;
                     let var = finite().map(|e| (e - e_mean).powi(2)).sum::<f64>() / feasible as f64;
@@ -528,6 +559,7 @@ struct Workspace {
     noise_key: Option<(u64, usize, usize, usize)>,
     energies: Vec<f64>,
     scratch: Vec<u64>,
+    candidates: Vec<usize>,
     selected: Vec<f64>,
     kept: Vec<f64>,
 }
