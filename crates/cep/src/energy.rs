@@ -98,6 +98,16 @@ impl Quadratic {
         let m = g.mean.len();
         let w = DMatrix::from_row_slice(m, m, &g.whiten);
         let p = w.transpose() * &w * beta;
+        if j.is_square() && j.ncols() == m && j.is_identity(0.0) && bias.iter().all(|b| *b == 0.0) {
+            // Behind the identity (the RL prior's experts): H = P, g = P μ, no products with J.
+            let mu = DVector::from_column_slice(&g.mean);
+            let grad = &p * &mu;
+            return Self {
+                h: p.transpose().as_slice().to_vec(),
+                g: grad.as_slice().to_vec(),
+                c: -0.5 * mu.dot(&grad),
+            };
+        }
         let r = DVector::from_iterator(m, g.mean.iter().zip(bias).map(|(mu, b)| mu - b));
         let pj = &p * j;
         let h = j.transpose() * &pj;

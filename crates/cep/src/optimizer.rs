@@ -398,9 +398,14 @@ impl Optimizer {
             // One pass: reject NaN and +∞, count the feasible, find the best energy.
             let (mut bad, mut feasible, mut e_best) = (false, 0usize, f64::NEG_INFINITY);
             for &e in energies.iter() {
-                bad |= e.is_nan() | (e == f64::INFINITY);
+                // `!(e < ∞)` holds exactly for NaN and +∞: one compare, and with the plain
+                // compare below (not f64::max's NaN handling) the loop stays branch-free.
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                {
+                    bad |= !(e < f64::INFINITY);
+                }
                 feasible += usize::from(e > f64::NEG_INFINITY);
-                e_best = e_best.max(e);
+                e_best = if e > e_best { e } else { e_best };
             }
             if bad {
                 let k = energies

@@ -253,8 +253,18 @@ impl PuckHitPrior {
 
     /// π_q(a | s) as an energy tree over the 3-D velocity, times N(a | μ_H, Σ_H) when given.
     pub fn tree(&self, obs: &[f64], high_level: Option<&Gaussian>) -> Result<EnergyTree, CepError> {
+        self.tree_with(obs, self.go_to(obs)?, high_level)
+    }
+
+    /// [`PuckHitPrior::tree`] with the Go-To expert already built.
+    fn tree_with(
+        &self,
+        obs: &[f64],
+        go_to: Gaussian,
+        high_level: Option<&Gaussian>,
+    ) -> Result<EnergyTree, CepError> {
         let mut tree = EnergyTree::new(3);
-        tree.push(self.cfg.beta, TaskMap::Identity, self.go_to(obs)?)?;
+        tree.push(self.cfg.beta, TaskMap::Identity, go_to)?;
         if let Some(table) = self.table_constraint(obs)? {
             tree.push(1.0, TaskMap::Identity, table)?;
         }
@@ -294,9 +304,9 @@ impl PuckHitPrior {
         high_level: Option<&Gaussian>,
         seed: u64,
     ) -> Result<PriorAction, CepError> {
-        let tree = self.tree(obs, high_level)?;
-        // Start from the closed-form product of the Gaussian experts (appendix: APF as CEP).
         let go_to = self.go_to(obs)?;
+        let tree = self.tree_with(obs, go_to.clone(), high_level)?;
+        // Start from the closed-form product of the Gaussian experts (appendix: APF as CEP).
         let mut experts = vec![(self.cfg.beta, &go_to)];
         if let Some(h) = high_level {
             experts.push((1.0, h));
