@@ -304,6 +304,12 @@ pub(crate) fn check_run_name(key: impl Into<String>, name: &str) -> Result<(), C
     }
 }
 
+/// Whether a config text has a top-level table `name` (`[sweep]`, `[reactive]`), which makes it a
+/// sweep or a benchmark rather than a run config.
+pub(crate) fn has_table(text: &str, name: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key(name))
+}
+
 /// A config given by path, or a bare name looked up in `configs_dir` (`cep_ppo` or
 /// `cep_ppo.toml`).
 pub fn resolve_config_path(arg: &str, configs_dir: &Path) -> PathBuf {

@@ -240,7 +240,9 @@ pub struct EpisodeTrace {
     pub target: (f64, f64),
 }
 
-fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+/// A circle of radius `r` around `c` as a 48-gon, in data coordinates (discs stay round on
+/// equal-scale axes).
+pub(crate) fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
     (0..48)
         .map(|k| {
             let t = k as f64 / 48.0 * std::f64::consts::TAU;

@@ -96,7 +96,7 @@ pub struct Sweep {
 
 /// Whether a config text is a sweep (has a top-level `[sweep]` table).
 pub fn is_sweep(text: &str) -> bool {
-    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("sweep"))
+    crate::config::has_table(text, "sweep")
 }
 
 impl Sweep {

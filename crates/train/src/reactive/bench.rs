@@ -236,7 +236,7 @@ pub struct Bench {
 
 /// Whether a config text is a reactive benchmark (has a top-level `[reactive]` table).
 pub fn is_reactive(text: &str) -> bool {
-    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("reactive"))
+    crate::config::has_table(text, "reactive")
 }
 
 impl Bench {

@@ -9,7 +9,7 @@ use plotters::prelude::*;
 
 use super::LINKS;
 use super::bench::{Environment, Episode, MethodName, Task};
-use crate::plot::{FAMILY, register_font};
+use crate::plot::{FAMILY, circle, register_font};
 use crate::run::TrainError;
 
 /// Pixel size of the picture.
@@ -17,15 +17,6 @@ pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
 
 /// Half-extent of each view, m (both views are 1.5 m square).
 const VIEW: f64 = 0.75;
-
-fn disc(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
-    (0..40)
-        .map(|k| {
-            let t = k as f64 / 40.0 * std::f64::consts::TAU;
-            (c.0 + r * t.cos(), c.1 + r * t.sin())
-        })
-        .collect()
-}
 
 /// Writes the picture to `path` (PNG, [`PICTURE_SIZE`]); `trace` holds q along the episode.
 pub fn episode_png(
@@ -106,7 +97,7 @@ pub fn episode_png(
             chart
                 .draw_series(env.obstacles.iter().map(|o| {
                     let c = nalgebra::Vector3::from(o.center);
-                    Polygon::new(disc(px(&c), o.radius), red.mix(0.55).filled())
+                    Polygon::new(circle(px(&c), o.radius), red.mix(0.55).filled())
                 }))
                 .map_err(|e| err(e.to_string()))?
                 .label("obstacles")
@@ -114,7 +105,7 @@ pub fn episode_png(
             let target = nalgebra::Vector3::from(env.target);
             chart
                 .draw_series(std::iter::once(Polygon::new(
-                    disc(px(&target), 0.03),
+                    circle(px(&target), 0.03),
                     RGBColor(44, 160, 44).filled(),
                 )))
                 .map_err(|e| err(e.to_string()))?
