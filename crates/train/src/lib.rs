@@ -13,4 +13,7 @@ pub use run::{
     CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, TrainError, column, evaluate,
     latest_checkpoint, render_episode, resume, run, timestamp, write_atomic,
 };
-pub use sweep::{Job, Member, Sweep, SweepFile, SweepSection, is_sweep, report, run_sweep};
+pub use sweep::{
+    Job, Member, Sweep, SweepFile, SweepSection, is_sweep, open_sweep, report, resume_sweep,
+    run_sweep,
+};

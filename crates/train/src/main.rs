@@ -32,7 +32,8 @@ struct Cli {
     /// A config file, or a bare name looked up in configs/ (`cep_ppo` or `cep_ppo.toml`).
     #[arg(long, required_unless_present = "resume")]
     config: Option<String>,
-    /// Continues the run in RUN_DIR from its last checkpoint (its config.toml is used).
+    /// Continues the run in RUN_DIR from its last checkpoint (its config.toml is used), or the
+    /// sweep in a sweep directory (finished runs kept, interrupted ones resumed, the rest run).
     #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["config", "seed", "out", "set"])]
     resume: Option<PathBuf>,
     /// Overrides `run.seed`.
@@ -141,21 +142,40 @@ fn eval(run_dir: &Path, episodes: usize, render: Option<&Path>) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// `train --config SWEEP`: every member × seed, then the report.
-fn sweep(cli: &Cli, path: &Path, stop: &AtomicBool) -> ExitCode {
-    if cli.seed.is_some() {
-        eprintln!(
-            "error: --seed: a sweep runs the seeds in its `sweep.seeds`; edit them in {}",
-            path.display()
-        );
-        return ExitCode::from(2);
-    }
-    let sweep = match Sweep::load(path, &cli.set, cli.out.as_deref()) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: invalid sweep {}: {e}", path.display());
-            return ExitCode::from(2);
+/// What a sweep command starts from.
+enum SweepFrom<'a> {
+    /// `--config SWEEP`.
+    Config(&'a Path),
+    /// `--resume SWEEP_DIR`.
+    Dir(&'a Path),
+}
+
+/// `train --config SWEEP` (every member × seed, then the report) or `train --resume SWEEP_DIR`.
+fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
+    let (sweep, resumed) = match from {
+        SweepFrom::Config(path) => {
+            if cli.seed.is_some() {
+                eprintln!(
+                    "error: --seed: a sweep runs the seeds in its `sweep.seeds`; edit them in {}",
+                    path.display()
+                );
+                return ExitCode::from(2);
+            }
+            match Sweep::load(path, &cli.set, cli.out.as_deref()) {
+                Ok(s) => (s, None),
+                Err(e) => {
+                    eprintln!("error: invalid sweep {}: {e}", path.display());
+                    return ExitCode::from(2);
+                }
+            }
         }
+        SweepFrom::Dir(dir) => match train::open_sweep(dir) {
+            Ok((s, stamp)) => (s, Some((dir, stamp))),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
     };
     eprintln!(
         "sweep {}: {} runs ({} members × {} seeds), {} at a time",
@@ -200,7 +220,10 @@ fn sweep(cli: &Cli, path: &Path, stop: &AtomicBool) -> ExitCode {
             ));
         }
     };
-    let result = run_sweep(&sweep, &timestamp(), &on_fit, stop);
+    let result = match &resumed {
+        Some((dir, stamp)) => train::resume_sweep(&sweep, dir, stamp, &on_fit, stop),
+        None => run_sweep(&sweep, &timestamp(), &on_fit, stop),
+    };
     bar.finish_and_clear();
     match result {
         Ok(dir) => {
@@ -220,16 +243,16 @@ fn sweep(cli: &Cli, path: &Path, stop: &AtomicBool) -> ExitCode {
                 dir.display(),
                 unfinished.len()
             );
+            eprintln!(
+                "resume the whole sweep with: cargo run --release -p train -- --resume {}",
+                dir.display()
+            );
             for run in unfinished {
                 eprintln!(
-                    "  resume with: cargo run --release -p train -- --resume {}",
+                    "  (or one run: cargo run --release -p train -- --resume {})",
                     run.display()
                 );
             }
-            eprintln!(
-                "then: cargo run --release -p train -- report {}",
-                dir.display()
-            );
             ExitCode::from(130)
         }
         Err(e) => {
@@ -357,11 +380,18 @@ fn main() -> ExitCode {
         let path = resolve_config_path(arg, Path::new("configs"));
         let text = std::fs::read_to_string(&path).unwrap_or_default();
         if train::is_sweep(&text) {
-            return sweep(&cli, &path, &stop);
+            return sweep(&cli, SweepFrom::Config(&path), &stop);
         }
         if train::reactive::bench::is_reactive(&text) {
             return reactive(&cli, &path);
         }
+    }
+    if let Some(dir) = cli
+        .resume
+        .as_deref()
+        .filter(|d| d.join("sweep.toml").is_file())
+    {
+        return sweep(&cli, SweepFrom::Dir(dir), &stop);
     }
     let (fits, label) = match (&cli.resume, &cli.config) {
         (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {

@@ -18,7 +18,7 @@ use crate::config::{ConfigError, RunConfig, check_keys, check_run_name, resolve_
 use plotters::chart::SeriesLabelPosition;
 
 use crate::plot::{Curve, Reference, curves_png};
-use crate::run::{CSV_COLUMNS, TrainError, column, run, write_atomic};
+use crate::run::{CSV_COLUMNS, TrainError, column, resume, run, write_atomic};
 
 /// `[sweep]`: what every member shares.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -188,10 +188,16 @@ impl Sweep {
                 ));
             }
         }
+        // Member configs are kept as resolved paths, so sweep.toml resumes from the same folder.
+        for m in &mut file.members {
+            m.config = resolve_config_path(&m.config, configs_dir)
+                .display()
+                .to_string();
+        }
         let mut jobs = Vec::new();
         for &seed in &file.sweep.seeds {
             for (i, m) in file.members.iter().enumerate() {
-                let path = resolve_config_path(&m.config, configs_dir);
+                let path = PathBuf::from(&m.config);
                 let member_text = fs::read_to_string(&path).map_err(|e| {
                     ConfigError::new(
                         format!("member[{i}].config"),
@@ -283,7 +289,55 @@ pub fn run_sweep(
     })?;
     let text = toml::to_string_pretty(&sweep.file).expect("the sweep serialises");
     write_atomic(&dir.join("sweep.toml"), text.as_bytes())?;
+    execute_jobs(sweep, &dir, stamp, on_fit, stop)
+}
 
+/// The sweep of a sweep directory and its time stamp, read back from its sweep.toml (which
+/// names the member configs by path: open it from the folder the sweep was started in).
+pub fn open_sweep(dir: &Path) -> Result<(Sweep, String), TrainError> {
+    let path = dir.join("sweep.toml");
+    let text = fs::read_to_string(&path).map_err(|source| TrainError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned());
+    let stamp = name
+        .as_deref()
+        .and_then(|n| n.rsplit_once("__"))
+        .map(|(_, stamp)| stamp.to_string())
+        .ok_or_else(|| {
+            TrainError::Build(format!(
+                "{} is not a sweep directory (<sweep>__<time>)",
+                dir.display()
+            ))
+        })?;
+    let sweep = Sweep::from_toml(&text, "sweep", Path::new("."), &[], Some(dir))
+        .map_err(|e| TrainError::Build(format!("{}: {e}", path.display())))?;
+    Ok((sweep, stamp))
+}
+
+/// Continues `sweep` (from [`open_sweep`]) in its directory `dir`: finished runs (with
+/// summary.json) are kept, interrupted ones resume from their last checkpoint, runs never
+/// started start; then the report is written. Stops on request like [`run_sweep`].
+pub fn resume_sweep(
+    sweep: &Sweep,
+    dir: &Path,
+    stamp: &str,
+    on_fit: &(dyn Fn(&Job, &FitMetrics) + Sync),
+    stop: &AtomicBool,
+) -> Result<PathBuf, TrainError> {
+    execute_jobs(sweep, dir, stamp, on_fit, stop)
+}
+
+/// Runs (or continues) every job of `sweep` inside `dir`, then the report.
+fn execute_jobs(
+    sweep: &Sweep,
+    dir: &Path,
+    stamp: &str,
+    on_fit: &(dyn Fn(&Job, &FitMetrics) + Sync),
+    stop: &AtomicBool,
+) -> Result<PathBuf, TrainError> {
+    let dir = dir.to_path_buf();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Result<PathBuf, TrainError>)>> = Mutex::new(Vec::new());
     std::thread::scope(|s| {
@@ -297,7 +351,15 @@ pub fn run_sweep(
                     let Some(job) = sweep.jobs.get(k) else { return };
                     let mut cfg = job.cfg.clone();
                     cfg.run.out_dir = dir.clone();
-                    let r = run(&cfg, stamp, |m| on_fit(job, m), stop);
+                    let run_dir =
+                        dir.join(format!("{}__seed{}__{stamp}", cfg.run.name, cfg.run.seed));
+                    let r = if run_dir.join("summary.json").is_file() {
+                        Ok(run_dir)
+                    } else if run_dir.is_dir() {
+                        resume(&run_dir, |m| on_fit(job, m), stop).map(|_| run_dir)
+                    } else {
+                        run(&cfg, stamp, |m| on_fit(job, m), stop)
+                    };
                     if let Err(e) = &r
                         && !matches!(e, TrainError::Interrupted { .. })
                     {

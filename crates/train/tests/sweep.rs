@@ -1,6 +1,7 @@
 //! A tiny sweep runs every member × seed into its directory and writes returns.png,
 //! collisions.png (valid PNGs of the documented size) and summary.md; `report` regenerates the
-//! same bytes from the CSVs alone.
+//! same bytes from the CSVs alone; an interrupted sweep resumes to the runs of an uninterrupted
+//! one.
 
 mod common;
 
@@ -195,6 +196,66 @@ fn bad_sweeps_name_the_key() {
         let err = Sweep::from_toml(&text, "s", &root, &[], None).unwrap_err();
         assert_eq!(err.key, key, "{text}\n{err}");
         assert!(err.to_string().contains(hint), "{text}\n{err}");
+    }
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+/// The learning columns of a run's metrics.csv (timings differ between identical runs).
+fn learning_rows(dir: &Path) -> Vec<Vec<String>> {
+    let keep: Vec<usize> = (0..train::CSV_COLUMNS.len())
+        .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
+        .collect();
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| v[i].to_string()).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_to_the_same_runs() {
+    use std::sync::atomic::Ordering;
+    let root = std::env::temp_dir().join(format!("cep-rl-sweep-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    write_configs(&root.join("configs"));
+    let out = root.join("runs");
+    let sweep = Sweep::load(&root.join("configs/tiny_sweep.toml"), &[], Some(&out)).unwrap();
+    let whole = run_sweep(&sweep, "A", &|_, _| {}, &AtomicBool::new(false)).unwrap();
+
+    let stop = AtomicBool::new(false);
+    let err = run_sweep(
+        &sweep,
+        "B",
+        &|_, _| stop.store(true, Ordering::SeqCst),
+        &stop,
+    )
+    .unwrap_err();
+    let train::TrainError::SweepInterrupted {
+        dir, not_started, ..
+    } = err
+    else {
+        panic!("{err}")
+    };
+    assert!(not_started >= 4, "{not_started} runs not started");
+    assert!(!dir.join("summary.md").exists());
+    let (again, stamp) = train::open_sweep(&dir).unwrap();
+    assert_eq!(stamp, "B");
+    assert_eq!(
+        again.jobs, sweep.jobs,
+        "sweep.toml reproduces every run config"
+    );
+    train::resume_sweep(&again, &dir, &stamp, &|_, _| {}, &AtomicBool::new(false)).unwrap();
+    assert!(dir.join("summary.md").is_file() && dir.join("returns.png").is_file());
+    for name in ["cep", "ppo", "prior"] {
+        for seed in [4, 5] {
+            let a = whole.join(format!("{name}__seed{seed}__A"));
+            let b = dir.join(format!("{name}__seed{seed}__B"));
+            assert_eq!(learning_rows(&b), learning_rows(&a), "{name} seed {seed}");
+        }
     }
     std::fs::remove_dir_all(&root).unwrap();
 }
