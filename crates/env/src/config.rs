@@ -111,7 +111,7 @@ pub struct EnvConfig {
     /// Penalty for each control step on which the end effector touches the table: r_T = -p
     /// (default: 1000.0; paper).
     pub table_penalty: f64,
-    /// Start volume of the end-effector centre (default: x ∈ [-0.9, -0.7], y ∈ [-0.3, 0.3],
+    /// Start volume of the end-effector centre (default: x ∈ [-0.85, -0.7], y ∈ [-0.3, 0.3],
     /// z ∈ [0.05, 0.15]; ours, the robot's side).
     pub ee_start: Volume,
     /// Start region of the puck centre (default: x ∈ [-0.55, -0.25], y ∈ [-0.3, 0.3]; ours).
@@ -157,7 +157,7 @@ impl Default for EnvConfig {
             distance_weight: 1.0,
             table_penalty: 1000.0,
             ee_start: Volume {
-                x: [-0.9, -0.7],
+                x: [-0.85, -0.7],
                 y: [-0.3, 0.3],
                 z: [0.05, 0.15],
             },
@@ -189,11 +189,15 @@ impl EnvConfig {
         ]
     }
 
-    /// Half extents `(x, y)` of the region the end-effector centre can reach.
+    /// Half extents `(x, y)` of the region the end-effector centre can reach: it stays a puck
+    /// diameter plus 5 mm off every rim, so a puck pinned between the end effector and a rim
+    /// always fits and is never squeezed through it (a kinematic body cannot be stopped by the
+    /// puck; reaching the rims let it push a pinned puck off the table).
     pub fn ee_reach(&self) -> [f64; 2] {
+        let margin = self.ee_radius + 2.0 * self.puck_radius + 0.005;
         [
-            0.5 * self.table_length - self.ee_radius,
-            0.5 * self.table_width - self.ee_radius,
+            0.5 * self.table_length - margin,
+            0.5 * self.table_width - margin,
         ]
     }
 
@@ -291,7 +295,7 @@ impl EnvConfig {
             return Err(ConfigError::new(
                 "ee_radius",
                 format!(
-                    "the end effector ({}) does not fit on the table",
+                    "the end effector ({}) plus a puck diameter off each rim does not fit on the table",
                     self.ee_radius
                 ),
             ));

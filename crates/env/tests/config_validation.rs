@@ -117,7 +117,7 @@ fn invalid_configs_name_their_field() {
         "ee_start.z",
         EnvConfig {
             ee_start: Volume {
-                x: [-0.9, -0.7],
+                x: [-0.85, -0.7],
                 y: [-0.3, 0.3],
                 z: [0.01, 0.1],
             },
