@@ -84,6 +84,10 @@ pub struct EnvConfig {
     pub puck_linear_damping: f64,
     /// Viscous damping of the puck's spin, in 1/s (default: 0.5; ours).
     pub puck_angular_damping: f64,
+    /// Cap on the puck's planar speed, m/s (default: 10; ours: a guard against solver artefacts,
+    /// above the ~4 m/s a 2 m/s end effector can give it and within the speeds the rims are
+    /// tested to stop).
+    pub puck_max_speed: f64,
     /// Gravitational acceleration used by the sliding friction (default: 9.81).
     pub gravity: f64,
     /// Radius of the end-effector sphere (default: 0.03; paper's IIWA striker tip).
@@ -144,6 +148,7 @@ impl Default for EnvConfig {
             puck_table_friction: 0.1,
             puck_linear_damping: 0.1,
             puck_angular_damping: 0.5,
+            puck_max_speed: 10.0,
             gravity: 9.81,
             ee_radius: 0.03,
             ee_restitution: 0.5,
@@ -221,6 +226,7 @@ impl EnvConfig {
                 "contact_prediction_distance",
                 self.contact_prediction_distance,
             ),
+            ("puck_max_speed", self.puck_max_speed),
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {

@@ -79,10 +79,31 @@ impl PointEndEffector {
         }
     }
 
-    /// Moves by `velocity * dt`, stopped by the table and the workspace walls; returns whether the
+    /// Moves by `velocity * dt`, stopped by the table, the workspace walls and the top of the
+    /// puck (centre `puck`, top face at `puck_top`, radius `puck_radius`); returns whether the
     /// sphere touches the table afterwards.
-    fn advance(&mut self, velocity: Vector, dt: f32) -> bool {
-        self.position = (self.position + velocity * dt).clamp(self.lo, self.hi);
+    ///
+    /// The puck's height is locked, so a sphere descending onto it cannot push it into the table:
+    /// rapier resolved that penetration through the contact's small horizontal component and
+    /// launched the puck at thousands of m/s. The sphere rests on the puck's top face and rounded
+    /// edge instead (as on a puck pressed against the table), and pushes it from the side.
+    fn advance(
+        &mut self,
+        velocity: Vector,
+        dt: f32,
+        puck: Vector,
+        puck_top: f32,
+        puck_radius: f32,
+        radius: f32,
+    ) -> bool {
+        let mut p = (self.position + velocity * dt).clamp(self.lo, self.hi);
+        let rho = ((p.x - puck.x).powi(2) + (p.y - puck.y).powi(2)).sqrt();
+        let over_edge = (rho - puck_radius).max(0.0);
+        if over_edge < radius {
+            let rest = puck_top + (radius * radius - over_edge * over_edge).sqrt();
+            p.z = p.z.max(rest.min(self.hi.z));
+        }
+        self.position = p;
         self.position.z <= self.contact_height
     }
 }
@@ -335,6 +356,44 @@ impl PuckHit {
         self.ee_velocity = Vector::ZERO;
     }
 
+    /// Guards against solver artefacts (rare: the sphere pressing the height-locked puck from
+    /// above has kicked it through a rim): the puck's planar speed is capped at `puck_max_speed`
+    /// (a 2 m/s end effector gives it at most ~(1 + e) times that), and a puck centre found past
+    /// a rim's inner face is put back on it with its normal velocity reflected at the rim
+    /// restitution, as a rim bounce would leave it.
+    fn guard_puck(&mut self) {
+        let cap = self.cfg.puck_max_speed as f32;
+        let [rx, ry] = self.cfg.puck_reach();
+        let (rx, ry) = (rx as f32, ry as f32);
+        let e = self.cfg.rim_restitution as f32;
+        let body = &mut self.world.bodies[self.puck];
+        let mut v = body.linvel();
+        let speed = v.length();
+        if speed > cap {
+            v *= cap / speed;
+        }
+        let mut p = body.translation();
+        let moved = p.x.abs() > rx || p.y.abs() > ry;
+        if p.x.abs() > rx {
+            p.x = p.x.clamp(-rx, rx);
+            if v.x * p.x > 0.0 {
+                v.x *= -e;
+            }
+        }
+        if p.y.abs() > ry {
+            p.y = p.y.clamp(-ry, ry);
+            if v.y * p.y > 0.0 {
+                v.y *= -e;
+            }
+        }
+        if moved {
+            body.set_translation(p, true);
+        }
+        if moved || speed > cap {
+            body.set_linvel(v, true);
+        }
+    }
+
     /// Coulomb sliding friction on the surface over one physics step: the planar speed drops by
     /// mu * g * dt, never below zero.
     fn apply_table_friction(&mut self) {
@@ -426,11 +485,20 @@ impl Env for PuckHit {
         let start = self.ee.position;
         let dt = self.cfg.sim_dt as f32;
         let mut touched = false;
+        let (puck_top, puck_radius, radius) = (
+            self.cfg.puck_height as f32,
+            self.cfg.puck_radius as f32,
+            self.cfg.ee_radius as f32,
+        );
         for _ in 0..self.cfg.substeps() {
-            touched |= self.ee.advance(command, dt);
+            let puck = self.world.bodies[self.puck].translation();
+            touched |= self
+                .ee
+                .advance(command, dt, puck, puck_top, puck_radius, radius);
             self.world.bodies[self.ee_body].set_next_kinematic_translation(self.ee.position);
             self.apply_table_friction();
             self.world.step();
+            self.guard_puck();
         }
         self.ee_velocity = (self.ee.position - start) / self.cfg.ctrl_dt as f32;
         self.t += 1;

@@ -1,7 +1,8 @@
-//! The end effector cannot squeeze the puck out of the table: driven at full speed into a puck
-//! resting against a rim (each of the four, and a corner) or pinning it from any angle, the puck
-//! stays inside the rims. (A kinematic sphere that could reach the rims pushed a pinned puck
-//! through them: CEP-PPO found this, the puck left the table and the distance term exploded.)
+//! The end effector cannot get the puck off the table: driven at full speed into a puck resting
+//! against a rim (each of the four, and a corner), landing on it, or sliding over it, the puck
+//! stays inside the rims and under the speed cap. (CEP-PPO's exploration found both ways out: a
+//! sphere that could reach the rims squeezed a pinned puck through them, and one pressing the
+//! height-locked puck from above made rapier kick it through a rim; returns fell to −10⁷.)
 
 use env::{Env, EnvConfig, PuckHit, obs_index};
 
@@ -48,6 +49,84 @@ fn a_pinned_puck_stays_on_the_table() {
                 assert!(
                     inside(&cfg, p),
                     "puck {puck:?} pushed along {dir:?} at height {height}: {p:?} after {step} steps"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn an_end_effector_landing_on_the_puck_does_not_launch_it() {
+    let cfg = EnvConfig::default();
+    let mut env = PuckHit::new(cfg.clone(), 0).unwrap();
+    let mut fastest = 0.0f64;
+    for (k, offset) in [0.0, 0.01, 0.02, 0.03, 0.04, 0.05].iter().enumerate() {
+        for v in [
+            [0.0, 0.0, -2.0],
+            [1.0, 0.5, -2.0],
+            [-2.0, 0.0, -1.0],
+            [0.3, -2.0, -2.0],
+        ] {
+            env.reset(Some(k as u64));
+            env.set_puck([0.1, 0.0], [0.0, 0.0]);
+            env.set_ee([0.1 + offset, 0.0, 0.12]);
+            for _ in 0..240 {
+                let s = env.step(&v).unwrap();
+                let p = [
+                    s.obs[obs_index::PUCK_POS],
+                    s.obs[obs_index::PUCK_POS + 1],
+                    s.obs[obs_index::PUCK_POS + 2],
+                ];
+                let vel = &s.obs[obs_index::PUCK_VEL..obs_index::PUCK_VEL + 2];
+                fastest = fastest.max(vel[0].hypot(vel[1]));
+                assert!(
+                    inside(&cfg, p),
+                    "offset {offset}, command {v:?}: puck at {p:?}"
+                );
+            }
+        }
+    }
+    // A 2 m/s sphere gives a puck at most ~2 (1 + e) v; anything far above is a solver artefact.
+    assert!(fastest < 10.0, "puck reached {fastest} m/s");
+}
+
+#[test]
+fn an_end_effector_sliding_over_the_puck_kicks_it_at_most_at_the_speed_cap() {
+    // The case CEP-PPO's exploration found: the sphere low over the puck, off its centre,
+    // drifting sideways and down. Before the end effector rested on the puck's top and the speed
+    // cap, rapier launched the puck at ~20 000 m/s through a rim.
+    let cfg = EnvConfig::default();
+    let mut env = PuckHit::new(cfg.clone(), 0).unwrap();
+    for (dx, dy) in [(0.0145, 0.0153), (0.02, 0.0), (0.0, -0.025), (0.03, 0.01)] {
+        for v in [
+            [-0.78, 0.0, -0.07],
+            [0.5, 0.5, -0.3],
+            [0.0, -1.0, -0.1],
+            [2.0, 0.0, -2.0],
+        ] {
+            env.reset(Some(7));
+            env.set_puck([-0.16, 0.35], [-0.6, 0.36]);
+            env.set_ee([
+                -0.16 - dx,
+                0.35 - dy,
+                cfg.puck_height + cfg.ee_radius + 0.002,
+            ]);
+            for step in 0..240 {
+                let s = env.step(&v).unwrap();
+                let p = [
+                    s.obs[obs_index::PUCK_POS],
+                    s.obs[obs_index::PUCK_POS + 1],
+                    s.obs[obs_index::PUCK_POS + 2],
+                ];
+                let vel = &s.obs[obs_index::PUCK_VEL..obs_index::PUCK_VEL + 2];
+                let speed = vel[0].hypot(vel[1]);
+                assert!(
+                    speed <= cfg.puck_max_speed + 1e-3,
+                    "{speed} m/s at step {step}"
+                );
+                assert!(
+                    inside(&cfg, p),
+                    "({dx}, {dy}) {v:?}: puck at {p:?} at step {step}"
                 );
             }
         }
