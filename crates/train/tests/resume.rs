@@ -5,7 +5,7 @@ mod common;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use train::{CSV_COLUMNS, RunConfig, TIMING_COLUMNS, TrainError, resume, run};
+use train::{RunConfig, TrainError, resume, run};
 
 fn tiny() -> String {
     [
@@ -25,22 +25,6 @@ sigma_h = 0.3
         common::SMALL_LEARNER,
     ]
     .concat()
-}
-
-/// The learning columns of metrics.csv (timings differ from run to run).
-fn learning_rows(dir: &std::path::Path) -> Vec<Vec<String>> {
-    let keep: Vec<usize> = (0..CSV_COLUMNS.len())
-        .filter(|&i| !TIMING_COLUMNS.contains(&CSV_COLUMNS[i]))
-        .collect();
-    std::fs::read_to_string(dir.join("metrics.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<&str> = l.split(',').collect();
-            keep.iter().map(|&i| v[i].to_string()).collect()
-        })
-        .collect()
 }
 
 #[test]
@@ -71,8 +55,8 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     };
     assert_eq!(fit, 1);
     assert!(dir.join("checkpoints/fit_000001.ckpt").exists());
-    assert_eq!(learning_rows(&dir).len(), 1);
+    assert_eq!(common::learning_rows(&dir).len(), 1);
     resume(&dir, |_| {}, &AtomicBool::new(false)).unwrap();
-    assert_eq!(learning_rows(&dir), learning_rows(&whole));
+    assert_eq!(common::learning_rows(&dir), common::learning_rows(&whole));
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -200,22 +200,6 @@ fn bad_sweeps_name_the_key() {
     std::fs::remove_dir_all(&root).unwrap();
 }
 
-/// The learning columns of a run's metrics.csv (timings differ between identical runs).
-fn learning_rows(dir: &Path) -> Vec<Vec<String>> {
-    let keep: Vec<usize> = (0..train::CSV_COLUMNS.len())
-        .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
-        .collect();
-    std::fs::read_to_string(dir.join("metrics.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let v: Vec<&str> = l.split(',').collect();
-            keep.iter().map(|&i| v[i].to_string()).collect()
-        })
-        .collect()
-}
-
 #[test]
 fn an_interrupted_sweep_resumes_to_the_same_runs() {
     use std::sync::atomic::Ordering;
@@ -254,7 +238,11 @@ fn an_interrupted_sweep_resumes_to_the_same_runs() {
         for seed in [4, 5] {
             let a = whole.join(format!("{name}__seed{seed}__A"));
             let b = dir.join(format!("{name}__seed{seed}__B"));
-            assert_eq!(learning_rows(&b), learning_rows(&a), "{name} seed {seed}");
+            assert_eq!(
+                common::learning_rows(&b),
+                common::learning_rows(&a),
+                "{name} seed {seed}"
+            );
         }
     }
     std::fs::remove_dir_all(&root).unwrap();

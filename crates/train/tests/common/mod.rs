@@ -18,3 +18,21 @@ samples = 64
 iterations = 2
 reuse_noise = true
 "#;
+
+/// The learning columns of a run's metrics.csv (the timing columns differ between identical
+/// runs).
+#[allow(dead_code)] // not every test binary that shares this module compares runs
+pub fn learning_rows(dir: &std::path::Path) -> Vec<Vec<String>> {
+    let keep: Vec<usize> = (0..train::CSV_COLUMNS.len())
+        .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
+        .collect();
+    std::fs::read_to_string(dir.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| v[i].to_string()).collect()
+        })
+        .collect()
+}
