@@ -6,6 +6,12 @@
 
 use env::{Env, EnvConfig, PuckHit, obs_index};
 
+/// The puck position in an observation.
+fn puck_of(obs: &[f64]) -> [f64; 3] {
+    let p = &obs[obs_index::PUCK_POS..obs_index::PUCK_POS + 3];
+    [p[0], p[1], p[2]]
+}
+
 fn inside(cfg: &EnvConfig, p: [f64; 3]) -> bool {
     p[0].abs() <= 0.5 * cfg.table_length - cfg.puck_radius + 1e-3
         && p[1].abs() <= 0.5 * cfg.table_width - cfg.puck_radius + 1e-3
@@ -41,11 +47,7 @@ fn a_pinned_puck_stays_on_the_table() {
             let v = [2.0 * dir[0] / norm, 2.0 * dir[1] / norm, 0.0];
             for step in 0..300 {
                 let s = env.step(&v).unwrap();
-                let p = [
-                    s.obs[obs_index::PUCK_POS],
-                    s.obs[obs_index::PUCK_POS + 1],
-                    s.obs[obs_index::PUCK_POS + 2],
-                ];
+                let p = puck_of(&s.obs);
                 assert!(
                     inside(&cfg, p),
                     "puck {puck:?} pushed along {dir:?} at height {height}: {p:?} after {step} steps"
@@ -72,11 +74,7 @@ fn an_end_effector_landing_on_the_puck_does_not_launch_it() {
             env.set_ee([0.1 + offset, 0.0, 0.12]);
             for _ in 0..240 {
                 let s = env.step(&v).unwrap();
-                let p = [
-                    s.obs[obs_index::PUCK_POS],
-                    s.obs[obs_index::PUCK_POS + 1],
-                    s.obs[obs_index::PUCK_POS + 2],
-                ];
+                let p = puck_of(&s.obs);
                 let vel = &s.obs[obs_index::PUCK_VEL..obs_index::PUCK_VEL + 2];
                 fastest = fastest.max(vel[0].hypot(vel[1]));
                 assert!(
@@ -113,11 +111,7 @@ fn an_end_effector_sliding_over_the_puck_kicks_it_at_most_at_the_speed_cap() {
             ]);
             for step in 0..240 {
                 let s = env.step(&v).unwrap();
-                let p = [
-                    s.obs[obs_index::PUCK_POS],
-                    s.obs[obs_index::PUCK_POS + 1],
-                    s.obs[obs_index::PUCK_POS + 2],
-                ];
+                let p = puck_of(&s.obs);
                 let vel = &s.obs[obs_index::PUCK_VEL..obs_index::PUCK_VEL + 2];
                 let speed = vel[0].hypot(vel[1]);
                 assert!(

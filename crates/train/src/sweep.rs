@@ -289,7 +289,7 @@ pub fn run_sweep(
     })?;
     let text = toml::to_string_pretty(&sweep.file).expect("the sweep serialises");
     write_atomic(&dir.join("sweep.toml"), text.as_bytes())?;
-    execute_jobs(sweep, &dir, stamp, on_fit, stop)
+    resume_sweep(sweep, &dir, stamp, on_fit, stop)
 }
 
 /// The sweep of a sweep directory and its time stamp, read back from its sweep.toml (which
@@ -316,21 +316,11 @@ pub fn open_sweep(dir: &Path) -> Result<(Sweep, String), TrainError> {
     Ok((sweep, stamp))
 }
 
-/// Continues `sweep` (from [`open_sweep`]) in its directory `dir`: finished runs (with
-/// summary.json) are kept, interrupted ones resume from their last checkpoint, runs never
-/// started start; then the report is written. Stops on request like [`run_sweep`].
+/// Runs or continues every job of `sweep` (from [`open_sweep`], or a new one) in its directory
+/// `dir`: finished runs (with summary.json) are kept, interrupted ones resume from their last
+/// checkpoint, runs never started start; then the report is written. Stops on request like
+/// [`run_sweep`].
 pub fn resume_sweep(
-    sweep: &Sweep,
-    dir: &Path,
-    stamp: &str,
-    on_fit: &(dyn Fn(&Job, &FitMetrics) + Sync),
-    stop: &AtomicBool,
-) -> Result<PathBuf, TrainError> {
-    execute_jobs(sweep, dir, stamp, on_fit, stop)
-}
-
-/// Runs (or continues) every job of `sweep` inside `dir`, then the report.
-fn execute_jobs(
     sweep: &Sweep,
     dir: &Path,
     stamp: &str,
