@@ -62,7 +62,12 @@ pub struct PpoConfig {
     pub max_grad_norm: f64,
     /// Normalise advantages per minibatch (default: true; CleanRL, SB3).
     pub normalize_advantages: bool,
-    /// Rewards are multiplied by this before GAE and the critic (default: 1.0: raw rewards).
+    /// Rewards are multiplied by this before GAE and the critic; the logged returns stay raw
+    /// (default: 1.0, raw rewards as in Mushroom-RL's PPO, the paper's). With the puck task's
+    /// −1000 table penalty next to a distance term below 4, raw returns reach −4·10⁴ and the
+    /// critic's loss 10⁶; 1e-3 brings both to order one. The actor does not see the scale
+    /// (advantages are normalised per minibatch); the critic's Adam steps are scale-free too,
+    /// but its output layer has to grow to the returns' size, which the scale spares it.
     pub reward_scale: f64,
 }
 

@@ -237,3 +237,37 @@ fn a_nan_observation_stops_training_and_keeps_nothing() {
     // last good one is fit 0's).
     assert!(ppo.checkpoint().is_err());
 }
+
+/// `ppo.reward_scale` multiplies the rewards the critic and GAE see, never the logged return:
+/// the first fit's rollout (taken before any update) is the same for every scale, and the critic's
+/// loss scales with the square of the factor (its targets are discounted sums of the rewards;
+/// the freshly initialised critic outputs ≈ 0). Caught if the scale is ignored, applied twice or
+/// applied to the logged episodes.
+#[test]
+fn reward_scale_scales_the_critic_targets_not_the_logged_return() {
+    let first_fit = |scale: f64| {
+        let envs = (0..4).map(Reach::new).collect();
+        let cfg = PpoConfig {
+            reward_scale: scale,
+            ..config(1)
+        };
+        Ppo::new(envs, cfg, 5).unwrap().fit().unwrap()
+    };
+    let raw = first_fit(1.0);
+    for scale in [0.1, 0.01] {
+        let m = first_fit(scale);
+        assert_eq!(m.episodic_return.to_bits(), raw.episodic_return.to_bits());
+        assert_eq!(
+            m.discounted_return.to_bits(),
+            raw.discounted_return.to_bits()
+        );
+        let ratio = m.value_loss / raw.value_loss;
+        let expected = scale * scale;
+        assert!(
+            ratio > expected / 5.0 && ratio < expected * 5.0,
+            "scale {scale}: value loss {} vs raw {} (ratio {ratio}, expected ≈ {expected})",
+            m.value_loss,
+            raw.value_loss
+        );
+    }
+}
