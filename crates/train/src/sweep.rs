@@ -689,6 +689,52 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             mean_std(&sps).0,
         );
     }
+    let _ = writeln!(
+        md,
+        "\n## Per run\n\nReturns are the mean over each fit's training episodes (the prior's: \
+         its evaluation episodes); \"best\" is the best fit, with its index; collisions count \
+         table contacts over every training episode of the run.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| member | seed | fits | first-fit return | best-fit return (fit) | final return | training collisions | fits with a collision |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for g in &groups {
+        for r in &g.runs {
+            let ret: Vec<f64> = r
+                .rows
+                .iter()
+                .map(|row| row[column("episodic_return")])
+                .collect();
+            let (best_fit, best) =
+                ret.iter()
+                    .copied()
+                    .enumerate()
+                    .fold(
+                        (0, f64::NEG_INFINITY),
+                        |b, (i, v)| if v > b.1 { (i, v) } else { b },
+                    );
+            let per_fit: Vec<f64> = r
+                .rows
+                .iter()
+                .map(|row| row[column("collisions_per_episode")] * row[column("episodes")])
+                .collect();
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.1} | {:.1} ({}) | {:.1} | {:.0} | {} |",
+                g.label,
+                r.seed,
+                r.rows.len(),
+                ret.first().copied().unwrap_or(f64::NAN),
+                best,
+                best_fit,
+                ret.last().copied().unwrap_or(f64::NAN),
+                per_fit.iter().sum::<f64>().round(),
+                per_fit.iter().filter(|&&c| c > 0.0).count(),
+            );
+        }
+    }
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     Ok(md)
 }

@@ -116,6 +116,47 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
         .unwrap();
     let cells: Vec<&str> = cep_row.split('|').map(str::trim).collect();
     assert_eq!((cells[3], cells[4], cells[9]), ("2", "2", "0"), "{cep_row}");
+    // The per-run table: one row per member × seed, its numbers read off that run's CSV.
+    let per_run: Vec<Vec<String>> = summary
+        .split("## Per run")
+        .nth(1)
+        .expect("a per-run table")
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| member"))
+        .map(|l| l.split('|').map(|c| c.trim().to_string()).collect())
+        .collect();
+    assert_eq!(per_run.len(), 6);
+    for row in &per_run {
+        let name = match row[1].as_str() {
+            l if l.starts_with("CEP-PPO") => "cep",
+            "PPO" => "ppo",
+            _ => "prior",
+        };
+        let run = dir.join(format!("{name}__seed{}__20260101T000000Z", row[2]));
+        let rows: Vec<Vec<f64>> = std::fs::read_to_string(run.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        let (ret, coll, eps) = (
+            train::column("episodic_return"),
+            train::column("collisions_per_episode"),
+            train::column("episodes"),
+        );
+        assert_eq!(row[3], rows.len().to_string());
+        assert_eq!(row[4], format!("{:.1}", rows[0][ret]), "{row:?}");
+        assert_eq!(
+            row[6],
+            format!("{:.1}", rows[rows.len() - 1][ret]),
+            "{row:?}"
+        );
+        let contacts: f64 = rows.iter().map(|r| r[coll] * r[eps]).sum();
+        assert_eq!(row[7], format!("{:.0}", contacts.round()), "{row:?}");
+        if name == "cep" {
+            assert_eq!((row[7].as_str(), row[8].as_str()), ("0", "0"), "{row:?}");
+        }
+    }
 
     // `report` regenerates the same three files from the CSVs, checkpoints gone.
     let before: Vec<Vec<u8>> = ["returns.png", "collisions.png", "summary.md"]
