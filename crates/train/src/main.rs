@@ -16,7 +16,7 @@ use train::{
 ///
 /// A sweep config (one with a [sweep] table and [[member]] entries, e.g. compare_baselines.toml)
 /// runs every member × seed in parallel into runs/<sweep>__<time>/ and writes returns.png,
-/// collisions.png and summary.md there. A reactive benchmark config (one with a [reactive]
+/// returns_zoom.png, collisions.png and summary.md there. A reactive benchmark config (one with a [reactive]
 /// table: reactive_3d.toml, reactive_6d.toml) runs RMP, APF and CEP on the KUKA LWR into
 /// runs/<name>__<time>/ (results.md, results.csv, episodes.csv, pictures/).
 #[derive(Parser, Debug)]
@@ -65,8 +65,8 @@ enum Command {
         #[arg(long, value_name = "OUT_PNG")]
         render: Option<PathBuf>,
     },
-    /// Regenerates a sweep's returns.png, collisions.png and summary.md from its runs'
-    /// metrics.csv.
+    /// Regenerates a sweep's returns.png, returns_zoom.png, collisions.png and summary.md from
+    /// its runs' metrics.csv.
     Report {
         /// The sweep directory (runs/<sweep>__<time>/).
         sweep_dir: PathBuf,
@@ -228,7 +228,7 @@ fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
     match result {
         Ok(dir) => {
             eprintln!(
-                "sweep directory: {0} (returns.png, collisions.png, summary.md)",
+                "sweep directory: {0} (returns.png, returns_zoom.png, collisions.png, summary.md)",
                 dir.display()
             );
             ExitCode::SUCCESS
@@ -353,7 +353,7 @@ fn main() -> ExitCode {
                 Ok(md) => {
                     println!("{md}");
                     eprintln!(
-                        "wrote {0}/returns.png, {0}/collisions.png, {0}/summary.md",
+                        "wrote {0}/returns.png, {0}/returns_zoom.png, {0}/collisions.png, {0}/summary.md",
                         sweep_dir.display()
                     );
                     ExitCode::SUCCESS

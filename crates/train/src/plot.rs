@@ -71,11 +71,14 @@ fn plot_err(path: &Path) -> impl Fn(String) -> TrainError + '_ {
 }
 
 /// The y range covering every band and the reference, with a 5 % margin.
-fn y_range(curves: &[Curve], reference: Option<&Reference>) -> (f64, f64) {
+/// The y extent of the curves (mean ± std) and the reference, padded 5 %; with `late_half`,
+/// of each curve's second half only.
+fn y_range(curves: &[Curve], reference: Option<&Reference>, late_half: bool) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for c in curves {
-        for (m, s) in c.mean.iter().zip(&c.std) {
+        let skip = if late_half { c.mean.len() / 2 } else { 0 };
+        for (m, s) in c.mean.iter().zip(&c.std).skip(skip) {
             if m.is_finite() {
                 let s = if s.is_finite() { *s } else { 0.0 };
                 lo = lo.min(m - s);
@@ -128,8 +131,10 @@ fn decimals(extent: f64) -> usize {
 
 /// Writes a training-curve figure to `path` (PNG, [`CURVE_SIZE`]): one line per curve with its
 /// ±std band, the reference as a dashed horizontal line, labelled axes and a legend at
-/// `legend`. The file is written under a temporary name and renamed, so it is never
-/// half-written.
+/// `legend`. With `late_half` the y axis spans only the second half of the curves (and the
+/// reference), and earlier points outside it are drawn on its frame: the zoom on where methods
+/// end when their first fits are orders of magnitude lower. The file is written under a
+/// temporary name and renamed, so it is never half-written.
 pub fn curves_png(
     path: &Path,
     title: &str,
@@ -137,6 +142,7 @@ pub fn curves_png(
     curves: &[Curve],
     reference: Option<&Reference>,
     legend: SeriesLabelPosition,
+    late_half: bool,
 ) -> Result<(), TrainError> {
     register_font();
     let err = plot_err(path);
@@ -144,7 +150,9 @@ pub fn curves_png(
         .iter()
         .flat_map(|c| c.x.iter().copied())
         .fold(1.0, f64::max);
-    let (y0, y1) = y_range(curves, reference);
+    let (y0, y1) = y_range(curves, reference, late_half);
+    // Points outside the axis (only with `late_half`) sit on its frame.
+    let clamp = |y: f64| y.clamp(y0, y1);
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, CURVE_SIZE).into_drawing_area();
@@ -179,8 +187,8 @@ pub fn curves_png(
             if pts.iter().any(|p| p.2 > 0.0) {
                 let band: Vec<(f64, f64)> = pts
                     .iter()
-                    .map(|p| (p.0, p.1 + p.2))
-                    .chain(pts.iter().rev().map(|p| (p.0, p.1 - p.2)))
+                    .map(|p| (p.0, clamp(p.1 + p.2)))
+                    .chain(pts.iter().rev().map(|p| (p.0, clamp(p.1 - p.2))))
                     .collect();
                 chart
                     .draw_series(std::iter::once(Polygon::new(
@@ -191,7 +199,7 @@ pub fn curves_png(
             }
             chart
                 .draw_series(LineSeries::new(
-                    pts.iter().map(|p| (p.0, p.1)),
+                    pts.iter().map(|p| (p.0, clamp(p.1))),
                     colour.stroke_width(2),
                 ))
                 .map_err(|e| err(e.to_string()))?

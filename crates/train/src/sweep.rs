@@ -1,8 +1,9 @@
 //! Sweeps: a config with a `[sweep]` table and `[[member]]` entries runs every member × seed as
 //! its own run (in parallel, up to the machine's cores) inside one sweep directory, then writes
 //! the comparison into it: returns.png, collisions.png (mean ± std over seeds vs env steps, the
-//! prior as a dashed reference line — the paper's pair of training-curve figures) and summary.md.
-//! [`report`] regenerates those three files from the runs' metrics.csv alone.
+//! prior as a dashed reference line — the paper's pair of training-curve figures),
+//! returns_zoom.png (the returns on the range of their second half) and summary.md. [`report`]
+//! regenerates those four files from the runs' metrics.csv alone.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -560,8 +561,9 @@ fn level(g: &Group, name: &str) -> f64 {
     mean_std(&v).0
 }
 
-/// Writes returns.png, collisions.png and summary.md into the sweep directory `dir` from the
-/// metrics.csv of its runs (and the labels in its sweep.toml); returns summary.md's text.
+/// Writes returns.png, returns_zoom.png (the y axis fitted to the curves' second half),
+/// collisions.png and summary.md into the sweep directory `dir` from the metrics.csv of its runs
+/// (and the labels in its sweep.toml); returns summary.md's text.
 pub fn report(dir: &Path) -> Result<String, TrainError> {
     let (name, groups) = groups(dir)?;
     let (learners, priors): (Vec<&Group>, Vec<&Group>) =
@@ -569,13 +571,22 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
     let prior = priors.first();
     // Returns rise and collisions fall as agents learn: each legend sits where the curves end
     // least often.
-    for (file, title, y_label, col, legend) in [
+    for (file, title, y_label, col, legend, late_half) in [
         (
             "returns.png",
             "Episodic return",
             "return per episode",
             "episodic_return",
             SeriesLabelPosition::LowerRight,
+            false,
+        ),
+        (
+            "returns_zoom.png",
+            "Episodic return, second half's range",
+            "return per episode (lower points on the frame)",
+            "episodic_return",
+            SeriesLabelPosition::LowerRight,
+            true,
         ),
         (
             "collisions.png",
@@ -583,6 +594,7 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             "table collisions per episode",
             "collisions_per_episode",
             SeriesLabelPosition::UpperRight,
+            false,
         ),
     ] {
         let curves: Vec<Curve> = learners.iter().map(|g| curve(g, col)).collect();
@@ -598,6 +610,7 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             &curves,
             reference.as_ref(),
             legend,
+            late_half,
         )?;
     }
 

@@ -12,6 +12,14 @@ use std::sync::atomic::AtomicBool;
 use train::plot::CURVE_SIZE;
 use train::{Sweep, report, run_sweep};
 
+/// What a sweep writes beside its runs, and `report` regenerates.
+const REPORT_FILES: [&str; 4] = [
+    "returns.png",
+    "returns_zoom.png",
+    "collisions.png",
+    "summary.md",
+];
+
 fn write_configs(dir: &Path) {
     std::fs::create_dir_all(dir).unwrap();
     for (file, method) in [
@@ -102,7 +110,7 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
             assert!(run.join("summary.json").is_file(), "{}", run.display());
         }
     }
-    for png in ["returns.png", "collisions.png"] {
+    for png in ["returns.png", "returns_zoom.png", "collisions.png"] {
         assert_eq!(png_size(&dir.join(png)), CURVE_SIZE, "{png}");
     }
     let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
@@ -158,12 +166,14 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
         }
     }
 
-    // `report` regenerates the same three files from the CSVs, checkpoints gone.
-    let before: Vec<Vec<u8>> = ["returns.png", "collisions.png", "summary.md"]
+    // `report` regenerates the same four files from the CSVs, checkpoints gone.
+    let before: Vec<Vec<u8>> = REPORT_FILES
         .iter()
         .map(|f| std::fs::read(dir.join(f)).unwrap())
         .collect();
-    for f in ["returns.png", "collisions.png", "summary.md"] {
+    // The zoom is its own figure: the second fit alone sets its axis.
+    assert_ne!(before[0], before[1]);
+    for f in REPORT_FILES {
         std::fs::remove_file(dir.join(f)).unwrap();
     }
     for entry in std::fs::read_dir(&dir).unwrap() {
@@ -173,11 +183,11 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
         }
     }
     let md = report(&dir).unwrap();
-    let after: Vec<Vec<u8>> = ["returns.png", "collisions.png", "summary.md"]
+    let after: Vec<Vec<u8>> = REPORT_FILES
         .iter()
         .map(|f| std::fs::read(dir.join(f)).unwrap())
         .collect();
-    assert_eq!(md.as_bytes(), &after[2][..]);
+    assert_eq!(md.as_bytes(), &after[3][..]);
     assert!(before == after, "report changed the figures or the table");
     std::fs::remove_dir_all(&root).unwrap();
 }
