@@ -71,16 +71,16 @@ fn plot_err(path: &Path) -> impl Fn(String) -> TrainError + '_ {
 }
 
 /// The y range covering every band and the reference, with a 5 % margin.
-/// The y extent of the curves (mean ± std) and the reference, padded 5 %; with `late_half`,
-/// of each curve's second half only.
-fn y_range(curves: &[Curve], reference: Option<&Reference>, late_half: bool) -> (f64, f64) {
+/// The y extent of the curves (mean ± std) and the reference, padded 5 %; with `late`, of each
+/// curve's mean over its last quarter only.
+fn y_range(curves: &[Curve], reference: Option<&Reference>, late: bool) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for c in curves {
-        let skip = if late_half { c.mean.len() / 2 } else { 0 };
+        let skip = if late { c.mean.len() * 3 / 4 } else { 0 };
         for (m, s) in c.mean.iter().zip(&c.std).skip(skip) {
             if m.is_finite() {
-                let s = if s.is_finite() { *s } else { 0.0 };
+                let s = if s.is_finite() && !late { *s } else { 0.0 };
                 lo = lo.min(m - s);
                 hi = hi.max(m + s);
             }
@@ -131,9 +131,9 @@ fn decimals(extent: f64) -> usize {
 
 /// Writes a training-curve figure to `path` (PNG, [`CURVE_SIZE`]): one line per curve with its
 /// ±std band, the reference as a dashed horizontal line, labelled axes and a legend at
-/// `legend`. With `late_half` the y axis spans only the second half of the curves (and the
-/// reference), and earlier points outside it are drawn on its frame: the zoom on where methods
-/// end when their first fits are orders of magnitude lower. The file is written under a
+/// `legend`. With `late` the y axis spans only the curves' means over their last quarter (and
+/// the reference), and points outside it are drawn on its frame: the zoom on where methods end
+/// when their first fits are orders of magnitude lower. The file is written under a
 /// temporary name and renamed, so it is never half-written.
 pub fn curves_png(
     path: &Path,
@@ -142,7 +142,7 @@ pub fn curves_png(
     curves: &[Curve],
     reference: Option<&Reference>,
     legend: SeriesLabelPosition,
-    late_half: bool,
+    late: bool,
 ) -> Result<(), TrainError> {
     register_font();
     let err = plot_err(path);
@@ -150,8 +150,8 @@ pub fn curves_png(
         .iter()
         .flat_map(|c| c.x.iter().copied())
         .fold(1.0, f64::max);
-    let (y0, y1) = y_range(curves, reference, late_half);
-    // Points outside the axis (only with `late_half`) sit on its frame.
+    let (y0, y1) = y_range(curves, reference, late);
+    // Points outside the axis (only with `late`) sit on its frame.
     let clamp = |y: f64| y.clamp(y0, y1);
     let tmp = path.with_extension("tmp.png");
     {

@@ -2,7 +2,7 @@
 //! its own run (in parallel, up to the machine's cores) inside one sweep directory, then writes
 //! the comparison into it: returns.png, collisions.png (mean ± std over seeds vs env steps, the
 //! prior as a dashed reference line — the paper's pair of training-curve figures),
-//! returns_zoom.png (the returns on the range of their second half) and summary.md. [`report`]
+//! returns_zoom.png (the returns on the range of their last quarter) and summary.md. [`report`]
 //! regenerates those four files from the runs' metrics.csv alone.
 
 use std::collections::BTreeMap;
@@ -561,7 +561,7 @@ fn level(g: &Group, name: &str) -> f64 {
     mean_std(&v).0
 }
 
-/// Writes returns.png, returns_zoom.png (the y axis fitted to the curves' second half),
+/// Writes returns.png, returns_zoom.png (the y axis fitted to the curves' last quarter),
 /// collisions.png and summary.md into the sweep directory `dir` from the metrics.csv of its runs
 /// (and the labels in its sweep.toml); returns summary.md's text.
 pub fn report(dir: &Path) -> Result<String, TrainError> {
@@ -571,7 +571,7 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
     let prior = priors.first();
     // Returns rise and collisions fall as agents learn: each legend sits where the curves end
     // least often.
-    for (file, title, y_label, col, legend, late_half) in [
+    for (file, title, y_label, col, legend, late) in [
         (
             "returns.png",
             "Episodic return",
@@ -582,8 +582,8 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
         ),
         (
             "returns_zoom.png",
-            "Episodic return, second half's range",
-            "return per episode (lower points on the frame)",
+            "Episodic return, zoom on the last quarter",
+            "return per episode (points outside on the frame)",
             "episodic_return",
             SeriesLabelPosition::LowerRight,
             true,
@@ -610,7 +610,7 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             &curves,
             reference.as_ref(),
             legend,
-            late_half,
+            late,
         )?;
     }
 
