@@ -14,6 +14,6 @@ pub use run::{
     latest_checkpoint, render_episode, resume, run, timestamp, write_atomic,
 };
 pub use sweep::{
-    Job, Member, Sweep, SweepFile, SweepSection, is_sweep, open_sweep, report, resume_sweep,
-    run_sweep,
+    Job, Member, REPORT_FILES, Sweep, SweepFile, SweepSection, is_sweep, open_sweep, report,
+    resume_sweep, run_sweep,
 };

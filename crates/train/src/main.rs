@@ -16,9 +16,9 @@ use train::{
 ///
 /// A sweep config (one with a [sweep] table and [[member]] entries, e.g. compare_baselines.toml)
 /// runs every member × seed in parallel into runs/<sweep>__<time>/ and writes returns.png,
-/// returns_zoom.png, collisions.png and summary.md there. A reactive benchmark config (one with a [reactive]
-/// table: reactive_3d.toml, reactive_6d.toml) runs RMP, APF and CEP on the KUKA LWR into
-/// runs/<name>__<time>/ (results.md, results.csv, episodes.csv, pictures/).
+/// returns_zoom.png, collisions.png and summary.md there. A reactive benchmark config (one with
+/// a [reactive] table: reactive_3d.toml, reactive_6d.toml) runs RMP, APF and CEP on the KUKA LWR
+/// into runs/<name>__<time>/ (results.md, results.csv, episodes.csv, pictures/).
 #[derive(Parser, Debug)]
 #[command(
     version,

@@ -550,6 +550,11 @@ fn curve(g: &Group, name: &str) -> Curve {
     c
 }
 
+/// Table-contact steps over a metrics row's training episodes.
+fn contacts(row: &[f64]) -> f64 {
+    row[column("collisions_per_episode")] * row[column("episodes")]
+}
+
 /// The prior's level of a column: its mean over every fit of every seed.
 fn level(g: &Group, name: &str) -> f64 {
     let col = column(name);
@@ -560,6 +565,14 @@ fn level(g: &Group, name: &str) -> f64 {
         .collect();
     mean_std(&v).0
 }
+
+/// What [`report`] writes into a sweep directory.
+pub const REPORT_FILES: [&str; 4] = [
+    "returns.png",
+    "returns_zoom.png",
+    "collisions.png",
+    "summary.md",
+];
 
 /// Writes returns.png, returns_zoom.png (the y axis fitted to the curves' last quarter),
 /// collisions.png and summary.md into the sweep directory `dir` from the metrics.csv of its runs
@@ -681,7 +694,7 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             .runs
             .iter()
             .flat_map(|r| r.rows.iter())
-            .map(|row| row[column("collisions_per_episode")] * row[column("episodes")])
+            .map(|row| contacts(row))
             .sum();
         let steps = last("env_steps");
         let walls = last("wall_seconds");
@@ -720,19 +733,13 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
                 .iter()
                 .map(|row| row[column("episodic_return")])
                 .collect();
-            let (best_fit, best) =
-                ret.iter()
-                    .copied()
-                    .enumerate()
-                    .fold(
-                        (0, f64::NEG_INFINITY),
-                        |b, (i, v)| if v > b.1 { (i, v) } else { b },
-                    );
-            let per_fit: Vec<f64> = r
-                .rows
+            let (best_fit, best) = ret
                 .iter()
-                .map(|row| row[column("collisions_per_episode")] * row[column("episodes")])
-                .collect();
+                .copied()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap_or((0, f64::NAN));
+            let per_fit: Vec<f64> = r.rows.iter().map(|row| contacts(row)).collect();
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {:.1} | {:.1} ({}) | {:.1} | {:.0} | {} |",

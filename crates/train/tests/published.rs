@@ -4,13 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
+use train::REPORT_FILES;
+
 const SWEEPS: [&str; 2] = ["compare_baselines", "ablation_sigma"];
-const REPORT_FILES: [&str; 4] = [
-    "returns.png",
-    "returns_zoom.png",
-    "collisions.png",
-    "summary.md",
-];
 
 fn docs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs")

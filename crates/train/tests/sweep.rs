@@ -10,15 +10,7 @@ use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
 
 use train::plot::CURVE_SIZE;
-use train::{Sweep, report, run_sweep};
-
-/// What a sweep writes beside its runs, and `report` regenerates.
-const REPORT_FILES: [&str; 4] = [
-    "returns.png",
-    "returns_zoom.png",
-    "collisions.png",
-    "summary.md",
-];
+use train::{REPORT_FILES, Sweep, report, run_sweep};
 
 fn write_configs(dir: &Path) {
     std::fs::create_dir_all(dir).unwrap();
