@@ -69,13 +69,21 @@ fn png_size(path: &Path) -> (u32, u32) {
     (info.width, info.height)
 }
 
-#[test]
-fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
-    let root = std::env::temp_dir().join(format!("cep-rl-sweep-{}", std::process::id()));
+/// A fresh temporary folder with the tiny sweep's configs, and the sweep loaded from it with its
+/// output under `<root>/runs`.
+fn tiny_sweep(tag: &str) -> (std::path::PathBuf, Sweep) {
+    let root = std::env::temp_dir().join(format!("cep-rl-sweep{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
     write_configs(&root.join("configs"));
     let out = root.join("runs");
     let sweep = Sweep::load(&root.join("configs/tiny_sweep.toml"), &[], Some(&out)).unwrap();
+    (root, sweep)
+}
+
+#[test]
+fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
+    let (root, sweep) = tiny_sweep("");
+    let out = root.join("runs");
     assert_eq!(sweep.jobs.len(), 6);
     assert_eq!(sweep.file.sweep.name, "tiny_sweep");
     // Seed-major order: every member's first seed before any second seed.
@@ -246,11 +254,7 @@ fn bad_sweeps_name_the_key() {
 #[test]
 fn an_interrupted_sweep_resumes_to_the_same_runs() {
     use std::sync::atomic::Ordering;
-    let root = std::env::temp_dir().join(format!("cep-rl-sweep-resume-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&root);
-    write_configs(&root.join("configs"));
-    let out = root.join("runs");
-    let sweep = Sweep::load(&root.join("configs/tiny_sweep.toml"), &[], Some(&out)).unwrap();
+    let (root, sweep) = tiny_sweep("-resume");
     let whole = run_sweep(&sweep, "A", &|_, _| {}, &AtomicBool::new(false)).unwrap();
 
     let stop = AtomicBool::new(false);
