@@ -9,8 +9,8 @@ use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
+use crate::error::RlError;
 use crate::policy::Actor;
-use crate::ppo::RlError;
 
 /// Behavioural-cloning settings (`[bc]` in a run config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

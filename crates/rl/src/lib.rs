@@ -3,17 +3,28 @@
 //! and `cep`; tensors appear only here.
 
 mod bc;
+mod checkpoint;
 mod composer;
+mod config;
+mod error;
 mod evaluation;
 mod gae;
+mod metrics;
 mod policy;
 mod ppo;
+mod rollout;
 mod stats;
+mod update;
 
 pub use bc::{BcConfig, behaviour_clone};
+pub use checkpoint::Checkpoint;
 pub use composer::{Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method, compose};
+pub use config::PpoConfig;
+pub use error::RlError;
 pub use evaluation::{EvalMetrics, Rollouts, roll_out};
 pub use gae::{Transition, gae};
+pub use metrics::FitMetrics;
 pub use policy::{Actor, Critic, Mlp, PlainMlp, clipped_surrogate, entropy, log_prob};
-pub use ppo::{Checkpoint, FitMetrics, Ppo, PpoConfig, RlError};
+pub use ppo::Ppo;
 pub use stats::StepStats;
+pub use update::{Batch, Learner, UpdateSeeds, UpdateStats, update};

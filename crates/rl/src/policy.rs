@@ -12,6 +12,75 @@ use nalgebra::DMatrix;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 
+/// tanh's odd rational approximation x·P(x²)/Q(x²) on [-7.905, 7.905] (±1 in f32 outside), with
+/// P of degree 6 and Q of degree 3 in x²: Eigen's `generic_fast_tanh_float`, a few ulp from the
+/// exact value. Odd coefficients of P from x¹ to x¹³, then Q's from x⁰ to x⁶.
+const TANH_CLAMP: f32 = 7.905_311;
+const TANH_P: [f32; 7] = [
+    4.893_524_6e-3,
+    6.372_619_3e-4,
+    1.485_722_4e-5,
+    5.122_297e-8,
+    -8.604_672e-11,
+    2.000_188e-13,
+    -2.760_768_5e-16,
+];
+const TANH_Q: [f32; 4] = [4.893_525e-3, 2.268_434_6e-3, 1.185_347_1e-4, 1.198_258_4e-6];
+
+/// The rational tanh of one value, in the same operation order as [`tanh`] on tensors (so the
+/// two agree to the bit).
+pub fn tanh_f32(x: f32) -> f32 {
+    let x = x.clamp(-TANH_CLAMP, TANH_CLAMP);
+    let x2 = x * x;
+    let mut p = TANH_P[6];
+    for c in TANH_P[..6].iter().rev() {
+        p = p * x2 + c;
+    }
+    let mut q = TANH_Q[3];
+    for c in TANH_Q[..3].iter().rev() {
+        q = q * x2 + c;
+    }
+    x * p / q
+}
+
+/// The rational tanh of a tensor and, when `slope`, its derivative 1 - y², in one pass over the
+/// values (burn's own `tanh` calls libm once per element, and its autodiff recomputes it in the
+/// backward pass: 70 % of an update; a composition of burn's arithmetic ops takes 28 passes).
+fn rational_tanh(x: Tensor<2>, slope: bool) -> (Tensor<2>, Option<Tensor<2>>) {
+    let (shape, device) = (x.dims(), x.device());
+    let mut values = x
+        .into_data()
+        .try_into_vec::<f32>()
+        .expect("f32 activations");
+    let slopes = slope.then(|| {
+        values
+            .iter_mut()
+            .map(|v| {
+                *v = tanh_f32(*v);
+                1.0 - *v * *v
+            })
+            .collect::<Vec<f32>>()
+    });
+    if slopes.is_none() {
+        values.iter_mut().for_each(|v| *v = tanh_f32(*v));
+    }
+    let tensor = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, shape), &device);
+    (tensor(values), slopes.map(tensor))
+}
+
+/// The activation: the rational tanh, with the derivative 1 - y² taken from the output. On an
+/// autodiff tensor the value is computed without autodiff and joined to the graph as
+/// x·s + (y - x·s) with s = 1 - y² constant: the value is y, the gradient s.
+pub fn tanh(x: Tensor<2>) -> Tensor<2> {
+    if !x.is_autodiff() {
+        return rational_tanh(x, false).0;
+    }
+    let (y, slope) = rational_tanh(x.clone().inner(), true);
+    let linear = x * slope.expect("slope requested").autodiff();
+    let offset = y - linear.clone().inner();
+    linear + offset.autodiff()
+}
+
 /// A tanh multilayer perceptron.
 #[derive(Module, Debug)]
 pub struct Mlp {
@@ -70,7 +139,7 @@ impl Mlp {
         for (k, layer) in self.layers.iter().enumerate() {
             x = layer.forward(x);
             if k < last {
-                x = x.tanh();
+                x = tanh(x);
             }
         }
         x
@@ -109,6 +178,11 @@ pub struct PlainMlp {
 }
 
 impl PlainMlp {
+    /// Input width.
+    pub fn input_dim(&self) -> usize {
+        self.layers.first().map_or(0, |l| l.0)
+    }
+
     /// Output width.
     pub fn output_dim(&self) -> usize {
         self.layers.last().map_or(0, |l| l.1)
@@ -129,7 +203,7 @@ impl PlainMlp {
                     }
                 }
                 if k < last {
-                    out.iter_mut().for_each(|v| *v = v.tanh());
+                    out.iter_mut().for_each(|v| *v = tanh_f32(*v));
                 }
             }
             cur = next;

@@ -61,11 +61,12 @@ impl Env for Reach {
     }
 }
 
-fn config(env_threads: usize) -> PpoConfig {
+fn config(env_threads: usize, concurrent_update: bool) -> PpoConfig {
     PpoConfig {
         steps_per_fit: 1600,
         num_envs: 4,
         env_threads,
+        concurrent_update,
         actor_hidden: vec![32, 32],
         critic_hidden: vec![32, 32],
         std0: 0.5,
@@ -81,8 +82,12 @@ fn config(env_threads: usize) -> PpoConfig {
 }
 
 fn train(fits: usize, env_threads: usize, seed: u64) -> Vec<FitMetrics> {
+    train_with(fits, config(env_threads, true), seed)
+}
+
+fn train_with(fits: usize, cfg: PpoConfig, seed: u64) -> Vec<FitMetrics> {
     let envs = (0..4).map(Reach::new).collect();
-    let mut ppo = Ppo::new(envs, config(env_threads), seed).unwrap();
+    let mut ppo = Ppo::new(envs, cfg, seed).unwrap();
     (0..fits).map(|_| ppo.fit().unwrap()).collect()
 }
 
@@ -104,25 +109,36 @@ fn ppo_improves_the_return() {
     assert!(metrics.last().unwrap().explained_variance > 0.5);
 }
 
+fn key(ms: &[FitMetrics]) -> Vec<u64> {
+    ms.iter()
+        .flat_map(|m| {
+            [
+                m.episodic_return,
+                m.policy_loss,
+                m.value_loss,
+                m.approx_kl,
+                m.clip_fraction,
+                m.entropy,
+                m.explained_variance,
+            ]
+        })
+        .map(f64::to_bits)
+        .collect()
+}
+
 #[test]
 fn same_seed_same_numbers_for_any_thread_count() {
-    let key = |ms: &[FitMetrics]| -> Vec<u64> {
-        ms.iter()
-            .flat_map(|m| {
-                [
-                    m.episodic_return,
-                    m.policy_loss,
-                    m.value_loss,
-                    m.approx_kl,
-                    m.entropy,
-                ]
-            })
-            .map(f64::to_bits)
-            .collect()
-    };
     let a = key(&train(2, 1, 3));
     assert_eq!(a, key(&train(2, 2, 3)));
     assert_ne!(a, key(&train(2, 1, 4)));
+}
+
+/// The actor's and the critic's epochs on two threads give the bits of one after the other.
+#[test]
+fn concurrent_update_gives_the_sequential_numbers() {
+    let sequential = key(&train_with(3, config(2, false), 5));
+    assert_eq!(sequential, key(&train_with(3, config(2, true), 5)));
+    assert_eq!(sequential, key(&train_with(3, config(1, true), 5)));
 }
 
 #[test]
@@ -140,13 +156,13 @@ fn restoring_a_checkpoint_continues_exactly() {
     };
     let uninterrupted = train(3, 2, 11);
     let envs = (0..4).map(Reach::new).collect();
-    let mut first = Ppo::new(envs, config(2), 11).unwrap();
+    let mut first = Ppo::new(envs, config(2, true), 11).unwrap();
     first.fit().unwrap();
     first.fit().unwrap();
     let blob = first.checkpoint().unwrap().to_bytes();
     drop(first);
     let envs = (0..4).map(|i| Reach::new(100 + i)).collect();
-    let mut resumed = Ppo::new(envs, config(1), 11).unwrap();
+    let mut resumed = Ppo::new(envs, config(1, true), 11).unwrap();
     resumed
         .restore(&rl::Checkpoint::from_bytes(&blob).unwrap())
         .unwrap();
@@ -159,7 +175,7 @@ fn restoring_a_checkpoint_continues_exactly() {
     assert!(rl::Checkpoint::from_bytes(&blob[..blob.len() - 1]).is_err());
     assert!(rl::Checkpoint::from_bytes(b"not a checkpoint").is_err());
     let envs = (0..4).map(Reach::new).collect();
-    let mut other = Ppo::new(envs, config(1), 12).unwrap();
+    let mut other = Ppo::new(envs, config(1, true), 12).unwrap();
     assert!(
         other
             .restore(&rl::Checkpoint::from_bytes(&blob).unwrap())
@@ -170,7 +186,7 @@ fn restoring_a_checkpoint_continues_exactly() {
         envs,
         PpoConfig {
             steps_per_fit: 100,
-            ..config(1)
+            ..config(1, true)
         },
         1,
     )
@@ -216,7 +232,7 @@ fn a_nan_observation_stops_training_and_keeps_nothing() {
             poison_after: 500,
         })
         .collect();
-    let mut ppo = Ppo::new(envs, config(1), 5).unwrap();
+    let mut ppo = Ppo::new(envs, config(1, true), 5).unwrap();
     ppo.fit().unwrap();
     let before = ppo.actor().mean.to_plain();
     let err = ppo.fit().unwrap_err();
@@ -249,7 +265,7 @@ fn reward_scale_scales_the_critic_targets_not_the_logged_return() {
         let envs = (0..4).map(Reach::new).collect();
         let cfg = PpoConfig {
             reward_scale: scale,
-            ..config(1)
+            ..config(1, true)
         };
         Ppo::new(envs, cfg, 5).unwrap().fit().unwrap()
     };

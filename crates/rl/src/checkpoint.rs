@@ -1,0 +1,143 @@
+//! The checkpoint format: a self-describing byte blob of both networks, both optimisers' states
+//! and the counters.
+
+use burn::prelude::*;
+
+use crate::error::RlError;
+use crate::update::Learner;
+
+/// Everything a learner needs to continue exactly: both networks, both optimisers' states and
+/// the counters. The learner's random streams are derived from (seed, fit), so no RNG state is
+/// stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// The run's seed.
+    pub seed: u64,
+    /// Fits completed.
+    pub fit: usize,
+    /// Env steps so far.
+    pub env_steps: usize,
+    actor: Vec<u8>,
+    critic: Vec<u8>,
+    actor_opt: Vec<u8>,
+    critic_opt: Vec<u8>,
+}
+
+fn record_error(e: burn::store::RecordError) -> RlError {
+    RlError::Checkpoint(e.to_string())
+}
+
+impl Checkpoint {
+    /// The learner's state after `fit` fits and `env_steps` steps of the run seeded `seed`.
+    pub(crate) fn take(
+        learner: &Learner,
+        seed: u64,
+        fit: usize,
+        env_steps: usize,
+    ) -> Result<Self, RlError> {
+        let record = |bytes: Result<burn::tensor::Bytes, _>| bytes.map(|b| b.to_vec());
+        Ok(Self {
+            seed,
+            fit,
+            env_steps,
+            actor: record(learner.actor.clone().into_record().into_bytes())
+                .map_err(record_error)?,
+            critic: record(learner.critic.clone().into_record().into_bytes())
+                .map_err(record_error)?,
+            actor_opt: record(learner.actor_opt.into_bytes()).map_err(record_error)?,
+            critic_opt: record(learner.critic_opt.into_bytes()).map_err(record_error)?,
+        })
+    }
+
+    /// `learner` with the networks and optimiser states of this checkpoint.
+    pub(crate) fn load_into(&self, learner: &Learner) -> Result<Learner, RlError> {
+        let bytes = |v: &[u8]| burn::tensor::Bytes::from_bytes_vec(v.to_vec());
+        let record =
+            |v: &[u8]| burn::store::ModuleRecord::from_bytes(bytes(v)).map_err(record_error);
+        Ok(Learner {
+            actor: learner
+                .actor
+                .clone()
+                .try_load_record(record(&self.actor)?)
+                .map_err(record_error)?,
+            critic: learner
+                .critic
+                .clone()
+                .try_load_record(record(&self.critic)?)
+                .map_err(record_error)?,
+            actor_opt: learner
+                .actor_opt
+                .clone()
+                .from_bytes(bytes(&self.actor_opt))
+                .map_err(record_error)?,
+            critic_opt: learner
+                .critic_opt
+                .clone()
+                .from_bytes(bytes(&self.critic_opt))
+                .map_err(record_error)?,
+        })
+    }
+}
+
+const CHECKPOINT_MAGIC: &[u8; 8] = b"CEPRLCK1";
+
+impl Checkpoint {
+    /// One self-describing byte blob: magic, counters, then four length-prefixed parts.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = CHECKPOINT_MAGIC.to_vec();
+        for v in [self.seed, self.fit as u64, self.env_steps as u64] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for part in [&self.actor, &self.critic, &self.actor_opt, &self.critic_opt] {
+            out.extend_from_slice(&(part.len() as u64).to_le_bytes());
+            out.extend_from_slice(part);
+        }
+        out
+    }
+
+    /// Parses [`Checkpoint::to_bytes`]; a truncated or foreign blob is an error, never a panic.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, RlError> {
+        let bad = |why: &str| RlError::Checkpoint(format!("not a cep-rl checkpoint: {why}"));
+        if bytes.get(..8) != Some(CHECKPOINT_MAGIC.as_slice()) {
+            return Err(bad("wrong magic bytes"));
+        }
+        let mut at = 8;
+        let mut word = || -> Result<u64, RlError> {
+            let w = bytes
+                .get(at..at + 8)
+                .ok_or_else(|| bad("truncated header"))?;
+            at += 8;
+            Ok(u64::from_le_bytes(w.try_into().expect("8 bytes")))
+        };
+        let (seed, fit, env_steps) = (word()?, word()? as usize, word()? as usize);
+        let mut parts = Vec::new();
+        for _ in 0..4 {
+            let len = bytes
+                .get(at..at + 8)
+                .ok_or_else(|| bad("truncated part length"))?;
+            let len = u64::from_le_bytes(len.try_into().expect("8 bytes")) as usize;
+            at += 8;
+            let part = bytes
+                .get(at..at.saturating_add(len))
+                .ok_or_else(|| bad("truncated part"))?;
+            parts.push(part.to_vec());
+            at += len;
+        }
+        if at != bytes.len() {
+            return Err(bad("trailing bytes"));
+        }
+        let critic_opt = parts.pop().expect("4 parts");
+        let actor_opt = parts.pop().expect("4 parts");
+        let critic = parts.pop().expect("4 parts");
+        let actor = parts.pop().expect("4 parts");
+        Ok(Self {
+            seed,
+            fit,
+            env_steps,
+            actor,
+            critic,
+            actor_opt,
+            critic_opt,
+        })
+    }
+}

@@ -1,0 +1,115 @@
+//! What one fit measured, and the running totals of each env's current episode.
+
+use serde::Serialize;
+
+/// What one fit measured (the train crate logs these under CleanRL's names).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct FitMetrics {
+    /// Fit index, from 0.
+    pub fit: usize,
+    /// Env steps so far, this fit included.
+    pub env_steps: usize,
+    /// Episodes that ended during this fit.
+    pub episodes: usize,
+    /// Mean undiscounted return of those episodes.
+    pub episodic_return: f64,
+    /// Mean discounted return (γ of the config).
+    pub discounted_return: f64,
+    /// Mean collisions per episode.
+    pub collisions_per_episode: f64,
+    /// Mean final task distance (PuckHit: puck to target, m); NaN when the env has none.
+    pub final_distance: f64,
+    /// Mean clipped-surrogate loss.
+    pub policy_loss: f64,
+    /// Mean critic loss, mean((V - R)²).
+    pub value_loss: f64,
+    /// Policy entropy after the update.
+    pub entropy: f64,
+    /// Mean approximate KL, mean((ρ - 1) - log ρ) (CleanRL).
+    pub approx_kl: f64,
+    /// Fraction of samples whose ratio was clipped.
+    pub clip_fraction: f64,
+    /// 1 - Var(R - V) / Var(R) over the fit's data.
+    pub explained_variance: f64,
+    /// Mean of the policy's σ over action dimensions.
+    pub mean_std: f64,
+    /// Mean σ_H of the composed actions (learned Σ_H); NaN for the other methods.
+    pub mean_sigma_h: f64,
+    /// Env steps per second over the whole fit.
+    pub steps_per_second: f64,
+    /// Wall seconds: stepping the envs (physics and composers, in parallel).
+    pub env_seconds: f64,
+    /// CPU seconds summed over envs inside composers.
+    pub composer_cpu_seconds: f64,
+    /// CPU seconds summed over envs inside the physics.
+    pub physics_cpu_seconds: f64,
+    /// Wall seconds of policy inference during the rollout.
+    pub inference_seconds: f64,
+    /// Wall seconds of the actor and critic updates.
+    pub update_seconds: f64,
+}
+
+/// Running totals of one env's current episode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct EpisodeTotals {
+    ret: f64,
+    discounted: f64,
+    discount: f64,
+    collisions: usize,
+}
+
+impl Default for EpisodeTotals {
+    fn default() -> Self {
+        Self {
+            ret: 0.0,
+            discounted: 0.0,
+            discount: 1.0,
+            collisions: 0,
+        }
+    }
+}
+
+impl EpisodeTotals {
+    /// Adds one step's reward (raw) and collision.
+    pub(crate) fn add(&mut self, reward: f64, collision: bool, gamma: f64) {
+        self.ret += reward;
+        self.discounted += self.discount * reward;
+        self.discount *= gamma;
+        self.collisions += usize::from(collision);
+    }
+}
+
+/// Sums over the episodes that ended during a fit.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct FitTotals {
+    episodes: usize,
+    ret: f64,
+    discounted: f64,
+    collisions: usize,
+    distance: f64,
+    distances: usize,
+}
+
+impl FitTotals {
+    /// Counts an ended episode and its final task distance, if the env has one.
+    pub(crate) fn end(&mut self, episode: &EpisodeTotals, distance: Option<f64>) {
+        self.episodes += 1;
+        self.ret += episode.ret;
+        self.discounted += episode.discounted;
+        self.collisions += episode.collisions;
+        if let Some(d) = distance {
+            self.distance += d;
+            self.distances += 1;
+        }
+    }
+
+    /// Writes the means into `m` (NaN where nothing was counted).
+    pub(crate) fn write(&self, m: &mut FitMetrics) {
+        let mean = |sum: f64, n: usize| if n > 0 { sum / n as f64 } else { f64::NAN };
+        m.episodes = self.episodes;
+        m.episodic_return = mean(self.ret, self.episodes);
+        m.discounted_return = mean(self.discounted, self.episodes);
+        m.collisions_per_episode = mean(self.collisions as f64, self.episodes);
+        m.final_distance = mean(self.distance, self.distances);
+    }
+}
