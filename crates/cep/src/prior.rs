@@ -69,7 +69,8 @@ pub struct PuckHitPriorConfig {
     /// (default: 1.0; ours).
     pub init_std_scale: f64,
     /// The optimiser (default: N = 1000, I = 3, cross-entropy with 10 % elites, noise reused
-    /// across iterations: the decision runs once per env step, and drawing normals dominates it).
+    /// across iterations: the decision runs once per env step, and drawing normals dominates it;
+    /// chunks scored on the calling thread, `parallel = false`).
     pub optimizer: OptimizerConfig,
 }
 
@@ -95,8 +96,12 @@ impl Default for PuckHitPriorConfig {
             },
             max_speed: 2.0,
             init_std_scale: 1.0,
+            // One core per decision: in training the VecEnv already steps the envs on every
+            // core, and rayon inside each decision oversubscribed them (a CEP-PPO fit went from
+            // 7 200–8 900 to 9 700–11 000 env steps/s without it; the bits do not depend on it).
             optimizer: OptimizerConfig {
                 reuse_noise: true,
+                parallel: false,
                 ..OptimizerConfig::default()
             },
         }

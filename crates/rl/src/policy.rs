@@ -29,6 +29,7 @@ const TANH_Q: [f32; 4] = [4.893_525e-3, 2.268_434_6e-3, 1.185_347_1e-4, 1.198_25
 
 /// The rational tanh of one value, in the same operation order as [`tanh`] on tensors (so the
 /// two agree to the bit).
+#[inline(always)]
 pub fn tanh_f32(x: f32) -> f32 {
     let x = x.clamp(-TANH_CLAMP, TANH_CLAMP);
     let x2 = x * x;
@@ -52,17 +53,20 @@ fn rational_tanh(x: Tensor<2>, slope: bool) -> (Tensor<2>, Option<Tensor<2>>) {
         .into_data()
         .try_into_vec::<f32>()
         .expect("f32 activations");
+    // pulp compiles the loops for the widest SIMD this CPU has (AVX-512 here), chosen at run time.
+    let arch = pulp::Arch::new();
     let slopes = slope.then(|| {
-        values
-            .iter_mut()
-            .map(|v| {
+        let mut slopes = vec![0.0f32; values.len()];
+        arch.dispatch(|| {
+            for (v, s) in values.iter_mut().zip(slopes.iter_mut()) {
                 *v = tanh_f32(*v);
-                1.0 - *v * *v
-            })
-            .collect::<Vec<f32>>()
+                *s = 1.0 - *v * *v;
+            }
+        });
+        slopes
     });
     if slopes.is_none() {
-        values.iter_mut().for_each(|v| *v = tanh_f32(*v));
+        arch.dispatch(|| values.iter_mut().for_each(|v| *v = tanh_f32(*v)));
     }
     let tensor = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, shape), &device);
     (tensor(values), slopes.map(tensor))
