@@ -3,20 +3,20 @@
 
 use serde::{Deserialize, Serialize};
 
-/// A config value that cannot be simulated. `field` is the dotted key inside the `[env]` section.
+/// A config value that cannot be simulated. `key` is the dotted key inside the `[env]` section.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid env config `{field}`: {reason}")]
-pub struct ConfigError {
+#[error("invalid env config `{key}`: {reason}")]
+pub struct EnvConfigError {
     /// Dotted path of the offending key, e.g. `puck_start.x`.
-    pub field: String,
+    pub key: String,
     /// What is wrong and what would be accepted.
     pub reason: String,
 }
 
-impl ConfigError {
-    fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+impl EnvConfigError {
+    fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
         Self {
-            field: field.into(),
+            key: key.into(),
             reason: reason.into(),
         }
     }
@@ -207,7 +207,7 @@ impl EnvConfig {
     }
 
     /// Checks that the configuration describes a scene that can be simulated.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub fn validate(&self) -> Result<(), EnvConfigError> {
         let positive = [
             ("table_length", self.table_length),
             ("table_width", self.table_width),
@@ -230,7 +230,7 @@ impl EnvConfig {
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
-                return Err(ConfigError::new(
+                return Err(EnvConfigError::new(
                     field,
                     format!("must be a finite number > 0, got {value}"),
                 ));
@@ -248,7 +248,7 @@ impl EnvConfig {
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(ConfigError::new(
+                return Err(EnvConfigError::new(
                     field,
                     format!("must be a finite number >= 0, got {value}"),
                 ));
@@ -259,14 +259,14 @@ impl EnvConfig {
             ("ee_restitution", self.ee_restitution),
         ] {
             if !(0.0..=1.0).contains(&value) {
-                return Err(ConfigError::new(
+                return Err(EnvConfigError::new(
                     field,
                     format!("must lie in [0, 1], got {value}"),
                 ));
             }
         }
         if self.rim_height <= self.puck_height {
-            return Err(ConfigError::new(
+            return Err(EnvConfigError::new(
                 "rim_height",
                 format!(
                     "must exceed puck_height ({}) or the puck flies over the rim, got {}",
@@ -276,7 +276,7 @@ impl EnvConfig {
         }
         let ratio = self.ctrl_dt / self.sim_dt;
         if ratio < 0.5 || (ratio - ratio.round()).abs() > 1e-6 {
-            return Err(ConfigError::new(
+            return Err(EnvConfigError::new(
                 "ctrl_dt",
                 format!(
                     "must be a whole multiple (>= 1) of sim_dt = {}, got {} ({ratio:.4} × sim_dt)",
@@ -285,20 +285,20 @@ impl EnvConfig {
             ));
         }
         if self.episode_steps == 0 {
-            return Err(ConfigError::new(
+            return Err(EnvConfigError::new(
                 "episode_steps",
                 "must be at least 1, got 0",
             ));
         }
         if self.solver_iterations == 0 {
-            return Err(ConfigError::new(
+            return Err(EnvConfigError::new(
                 "solver_iterations",
                 "must be at least 1, got 0",
             ));
         }
         let [ee_x, ee_y] = self.ee_reach();
         if ee_x <= 0.0 || ee_y <= 0.0 {
-            return Err(ConfigError::new(
+            return Err(EnvConfigError::new(
                 "ee_radius",
                 format!(
                     "the end effector ({}) plus a puck diameter off each rim does not fit on the table",
@@ -308,7 +308,7 @@ impl EnvConfig {
         }
         let lowest = self.ee_radius + self.table_contact_tolerance;
         if self.ee_max_height <= lowest {
-            return Err(ConfigError::new(
+            return Err(EnvConfigError::new(
                 "ee_max_height",
                 format!(
                     "must exceed ee_radius + table_contact_tolerance = {lowest}, got {}",
@@ -336,16 +336,16 @@ impl EnvConfig {
 }
 
 /// `range` must be ordered and inside `[lo, hi]`.
-fn check_range(field: &str, range: [f64; 2], lo: f64, hi: f64) -> Result<(), ConfigError> {
+fn check_range(field: &str, range: [f64; 2], lo: f64, hi: f64) -> Result<(), EnvConfigError> {
     let [a, b] = range;
     if !(a.is_finite() && b.is_finite() && a <= b) {
-        return Err(ConfigError::new(
+        return Err(EnvConfigError::new(
             field,
             format!("must be [min, max] with finite min <= max, got [{a}, {b}]"),
         ));
     }
     if a < lo || b > hi {
-        return Err(ConfigError::new(
+        return Err(EnvConfigError::new(
             field,
             format!("[{a}, {b}] leaves the reachable range [{lo:.4}, {hi:.4}] (off the table)"),
         ));

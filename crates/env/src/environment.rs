@@ -1,6 +1,7 @@
 //! The `Env` trait with Gymnasium's meaning: seeded `reset`, `step` returning
 //! `terminated` (the MDP ended) apart from `truncated` (the time limit).
 
+use crate::error::ActionError;
 use crate::space::BoxSpace;
 
 /// What one call to [`Env::step`] returns.
@@ -23,30 +24,6 @@ impl<I> Step<I> {
     pub fn done(&self) -> bool {
         self.terminated || self.truncated
     }
-}
-
-/// Why an env refused a step. The env's state is unchanged when this is returned.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ActionError {
-    /// The action has the wrong number of entries.
-    #[error("action has {got} entries, the action space has {expected}")]
-    WrongLength {
-        /// Dimension of the action space.
-        expected: usize,
-        /// Length of the action given.
-        got: usize,
-    },
-    /// An entry is NaN or infinite.
-    #[error("action[{index}] is {value}; every entry must be finite")]
-    NonFinite {
-        /// Index of the first offending entry.
-        index: usize,
-        /// Its value.
-        value: f64,
-    },
-    /// The episode ended (terminated or truncated) and `reset` has not been called since.
-    #[error("the episode is over; call reset before stepping again")]
-    NeedsReset,
 }
 
 /// A reinforcement-learning environment with continuous observations and actions.

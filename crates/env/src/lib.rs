@@ -3,13 +3,15 @@
 
 mod config;
 mod environment;
+mod error;
 pub mod kinematics;
 mod puck_hit;
 mod space;
 mod vec_env;
 
-pub use config::{ConfigError, EnvConfig, Region, Volume};
-pub use environment::{ActionError, Env, Step};
+pub use config::{EnvConfig, EnvConfigError, Region, Volume};
+pub use environment::{Env, Step};
+pub use error::ActionError;
 pub use puck_hit::{ACT_DIM, OBS_DIM, PuckHit, PuckHitInfo, obs_index};
 pub use space::BoxSpace;
 pub use vec_env::{VecEnv, VecStep, VecStepError};

@@ -5,8 +5,9 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
 
-use crate::config::{ConfigError, EnvConfig};
-use crate::environment::{ActionError, Env, Step};
+use crate::config::{EnvConfig, EnvConfigError};
+use crate::environment::{Env, Step};
+use crate::error::ActionError;
 use crate::space::BoxSpace;
 
 /// Observation dimension: x_ee, x_puck, x_ee - x_puck, v_puck, v_ee, x_target.
@@ -147,7 +148,7 @@ impl std::fmt::Debug for PuckHit {
 
 impl PuckHit {
     /// A validated env, reset with `seed`.
-    pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self, ConfigError> {
+    pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self, EnvConfigError> {
         cfg.validate()?;
         let obs_space = BoxSpace::symmetric(OBS_DIM, f64::INFINITY);
         let act_space = BoxSpace::symmetric(ACT_DIM, cfg.ee_max_speed);

@@ -1,6 +1,6 @@
 //! Box spaces: the dimensions and bounds of observations and actions (Gymnasium's `Box`).
 
-use crate::environment::ActionError;
+use crate::error::ActionError;
 
 /// A box in R^n: per-dimension `[low, high]` bounds, either of which may be infinite.
 #[derive(Debug, Clone, PartialEq)]

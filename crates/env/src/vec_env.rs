@@ -18,7 +18,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use crate::environment::{ActionError, Env};
+use crate::environment::Env;
+use crate::error::ActionError;
 
 /// A batch step of [`VecEnv`]: entry i belongs to env i.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,7 +4,7 @@ use env::{EnvConfig, PuckHit, Region, Volume};
 
 fn rejects(field: &str, cfg: EnvConfig) {
     let err = cfg.validate().expect_err(field);
-    assert_eq!(err.field, field, "wrong field named: {err}");
+    assert_eq!(err.key, field, "wrong key named: {err}");
     assert!(err.to_string().contains(field), "{err}");
     assert!(PuckHit::new(cfg, 0).is_err());
 }

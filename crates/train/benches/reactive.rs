@@ -10,7 +10,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use env::kinematics::Arm;
-use train::reactive::bench::{Bench, MethodName, run_episode, start_configuration};
+use train::reactive::bench::{Bench, run_episode, start_configuration};
+use train::reactive::scene::Controller;
 
 fn main() {
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
@@ -26,7 +27,7 @@ fn main() {
                 .expect("a start");
             // States along a CEP episode (q only: the velocity is recomputed by differences).
             let mut trace = Vec::new();
-            run_episode(cfg, MethodName::Cep, env, e, 0, &q0, Some((&mut trace, 50)))
+            run_episode(cfg, Controller::Cep, env, e, 0, &q0, Some((&mut trace, 50)))
                 .expect("the episode runs");
             let states: Vec<(Vec<f64>, Vec<f64>)> = trace
                 .windows(2)
@@ -40,21 +41,21 @@ fn main() {
                 })
                 .collect();
             let goal = env.goal(r.task);
-            for method in [MethodName::Cep, MethodName::Apf, MethodName::Rmp] {
+            for method in [Controller::Cep, Controller::Apf, Controller::Rmp] {
                 let mut best = f64::INFINITY;
                 for _ in 0..3 {
                     let start = Instant::now();
                     for (q, qd) in &states {
                         let a = match method {
-                            MethodName::Cep => cfg
+                            Controller::Cep => cfg
                                 .cep
                                 .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
                                 .expect("a decision"),
-                            MethodName::Apf => {
+                            Controller::Apf => {
                                 cfg.apf
                                     .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius)
                             }
-                            MethodName::Rmp => {
+                            Controller::Rmp => {
                                 cfg.rmp
                                     .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius)
                             }

@@ -234,7 +234,7 @@ impl RunConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.env
             .validate()
-            .map_err(|e| ConfigError::new(format!("env.{}", e.field), e.reason))?;
+            .map_err(|e| ConfigError::new(format!("env.{}", e.key), e.reason))?;
         self.ppo.validate().map_err(|e| match e {
             rl::RlError::Config { key, reason } => ConfigError::new(format!("ppo.{key}"), reason),
             other => ConfigError::new("ppo", other.to_string()),

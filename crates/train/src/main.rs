@@ -301,7 +301,7 @@ fn reactive(cli: &Cli, path: &Path) -> ExitCode {
         bar
     };
     let quiet = cli.quiet;
-    let on_episode = |ep: &train::reactive::bench::Episode| {
+    let on_episode = |ep: &train::reactive::scene::EpisodeOutcome| {
         let line = format!(
             "{} {} start {}: success {} collided {} error {:.3} m decision {:.0} µs",
             ep.method.key(),

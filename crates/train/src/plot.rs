@@ -9,7 +9,7 @@ use env::EnvConfig;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::run::TrainError;
+use crate::error::TrainError;
 
 /// Pixel size of the training-curve figures.
 pub const CURVE_SIZE: (u32, u32) = (960, 600);
@@ -66,8 +66,15 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
-fn plot_err(path: &Path) -> impl Fn(String) -> TrainError + '_ {
-    move |e| TrainError::Plot(format!("{}: {e}", path.display()))
+/// A figure that could not be drawn or written, with plotters' (or the file system's) error.
+pub(crate) fn plot_error(
+    path: &Path,
+    source: impl std::error::Error + Send + Sync + 'static,
+) -> TrainError {
+    TrainError::Plot {
+        path: path.to_path_buf(),
+        source: Box::new(source),
+    }
 }
 
 /// The y range covering every band and the reference, with a 5 % margin.
@@ -145,7 +152,6 @@ pub fn curves_png(
     late: bool,
 ) -> Result<(), TrainError> {
     register_font();
-    let err = plot_err(path);
     let x_max = curves
         .iter()
         .flat_map(|c| c.x.iter().copied())
@@ -156,14 +162,14 @@ pub fn curves_png(
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, CURVE_SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, (FAMILY, 24))
             .margin(16)
             .x_label_area_size(48)
             .y_label_area_size(80)
             .build_cartesian_2d(0.0..x_max, y0..y1)
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| plot_error(path, e))?;
         chart
             .configure_mesh()
             .x_desc("environment steps")
@@ -174,7 +180,7 @@ pub fn curves_png(
             .axis_desc_style((FAMILY, 16))
             .light_line_style(WHITE.mix(0.0))
             .draw()
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| plot_error(path, e))?;
         for (k, c) in curves.iter().enumerate() {
             let colour = PALETTE[k % PALETTE.len()];
             let pts: Vec<(f64, f64, f64)> =
@@ -195,14 +201,14 @@ pub fn curves_png(
                         band,
                         colour.mix(0.2).filled(),
                     )))
-                    .map_err(|e| err(e.to_string()))?;
+                    .map_err(|e| plot_error(path, e))?;
             }
             chart
                 .draw_series(LineSeries::new(
                     pts.iter().map(|p| (p.0, clamp(p.1))),
                     colour.stroke_width(2),
                 ))
-                .map_err(|e| err(e.to_string()))?
+                .map_err(|e| plot_error(path, e))?
                 .label(c.label.clone())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
@@ -216,7 +222,7 @@ pub fn curves_png(
                     6,
                     BLACK.stroke_width(2),
                 ))
-                .map_err(|e| err(e.to_string()))?
+                .map_err(|e| plot_error(path, e))?
                 .label(r.label.clone())
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2))
@@ -229,10 +235,10 @@ pub fn curves_png(
             .border_style(BLACK)
             .position(legend)
             .draw()
-            .map_err(|e| err(e.to_string()))?;
-        root.present().map_err(|e| err(e.to_string()))?;
+            .map_err(|e| plot_error(path, e))?;
+        root.present().map_err(|e| plot_error(path, e))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
 }
 
 /// The paths of one episode seen from above, in metres on the table plane.
@@ -269,7 +275,6 @@ pub fn episode_png(
     trace: &EpisodeTrace,
 ) -> Result<(), TrainError> {
     register_font();
-    let err = plot_err(path);
     let (hl, hw, rim) = (0.5 * env.table_length, 0.5 * env.table_width, env.rim_width);
     let (x0, x1) = (-hl - rim - 0.05, hl + rim + 0.05);
     let (y0, y1) = (-hw - rim - 0.05, hw + rim + 0.05);
@@ -281,14 +286,14 @@ pub fn episode_png(
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, (FAMILY, 20))
             .margin(margin)
             .x_label_area_size(label_h)
             .y_label_area_size(label_w)
             .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| plot_error(path, e))?;
         chart
             .configure_mesh()
             .x_desc("x [m]")
@@ -299,7 +304,7 @@ pub fn episode_png(
             .axis_desc_style((FAMILY, 15))
             .disable_mesh()
             .draw()
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| plot_error(path, e))?;
         let rims = RGBColor(90, 90, 90);
         let rect = |a: (f64, f64), b: (f64, f64), s: ShapeStyle| Rectangle::new([a, b], s);
         chart
@@ -307,7 +312,7 @@ pub fn episode_png(
                 rect((-hl - rim, -hw - rim), (hl + rim, hw + rim), rims.filled()),
                 rect((-hl, -hw), (hl, hw), RGBColor(222, 236, 247).filled()),
             ])
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| plot_error(path, e))?;
         let t = &env.target;
         chart
             .draw_series(std::iter::once(rect(
@@ -315,7 +320,7 @@ pub fn episode_png(
                 (t.x[1], t.y[1]),
                 RGBColor(44, 160, 44).mix(0.15).filled(),
             )))
-            .map_err(|e| err(e.to_string()))?
+            .map_err(|e| plot_error(path, e))?
             .label("target region")
             .legend(|(x, y)| {
                 Rectangle::new(
@@ -329,7 +334,7 @@ pub fn episode_png(
                 circle(trace.target, env.puck_radius),
                 green.filled(),
             )))
-            .map_err(|e| err(e.to_string()))?
+            .map_err(|e| plot_error(path, e))?
             .label("target")
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, green.filled()));
         let paths = [
@@ -344,7 +349,7 @@ pub fn episode_png(
         for (pts, colour, label, radius) in paths {
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
-                .map_err(|e| err(e.to_string()))?
+                .map_err(|e| plot_error(path, e))?
                 .label(label)
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
@@ -355,7 +360,7 @@ pub fn episode_png(
                         Polygon::new(circle(first, radius), colour.mix(0.35).filled()),
                         Polygon::new(circle(last, radius), colour.filled()),
                     ])
-                    .map_err(|e| err(e.to_string()))?;
+                    .map_err(|e| plot_error(path, e))?;
             }
         }
         if !trace.contacts.is_empty() {
@@ -366,7 +371,7 @@ pub fn episode_png(
                         .iter()
                         .map(|&p| Circle::new(p, 3, RGBColor(214, 39, 40).filled())),
                 )
-                .map_err(|e| err(e.to_string()))?
+                .map_err(|e| plot_error(path, e))?
                 .label("table contact")
                 .legend(|(x, y)| Circle::new((x + 10, y), 4, RGBColor(214, 39, 40).filled()));
         }
@@ -377,8 +382,8 @@ pub fn episode_png(
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperLeft)
             .draw()
-            .map_err(|e| err(e.to_string()))?;
-        root.present().map_err(|e| err(e.to_string()))?;
+            .map_err(|e| plot_error(path, e))?;
+        root.present().map_err(|e| plot_error(path, e))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
 }

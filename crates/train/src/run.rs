@@ -14,59 +14,7 @@ use rl::{Composed, FitMetrics, Method, Ppo, roll_out};
 use serde::Serialize;
 
 use crate::config::RunConfig;
-
-/// Why a run stopped.
-#[derive(Debug, thiserror::Error)]
-pub enum TrainError {
-    /// The run directory exists already (runs never overwrite).
-    #[error("run directory {0} already exists; runs never overwrite each other")]
-    Clash(PathBuf),
-    /// Reading or writing an output failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The error.
-        source: std::io::Error,
-    },
-    /// The learner stopped.
-    #[error(transparent)]
-    Rl(#[from] rl::RlError),
-    /// The config was rejected when building the run.
-    #[error("{0}")]
-    Build(String),
-    /// A figure could not be drawn or written.
-    #[error("plot {0}")]
-    Plot(String),
-    /// A sweep stopped on request: its running members checkpointed, some never started.
-    #[error(
-        "sweep interrupted: {} run(s) to resume, {not_started} not started",
-        unfinished.len()
-    )]
-    SweepInterrupted {
-        /// The sweep directory.
-        dir: PathBuf,
-        /// Run directories that stopped with a checkpoint (resume each with `--resume`).
-        unfinished: Vec<PathBuf>,
-        /// Runs that never started.
-        not_started: usize,
-    },
-    /// Stopped on request (Ctrl-C) after a fit, with a checkpoint.
-    #[error("interrupted after fit {fit}")]
-    Interrupted {
-        /// The run directory to resume.
-        dir: PathBuf,
-        /// Fits done.
-        fit: usize,
-    },
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
-    move |source| TrainError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
+use crate::error::{TrainError, io};
 
 /// The columns of metrics.csv, in order (CleanRL's names for the shared quantities live in the
 /// TensorBoard tags; the CSV keeps the field names).
@@ -275,8 +223,11 @@ pub fn resume(
     on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<RunConfig, TrainError> {
-    let cfg = RunConfig::load(&dir.join("config.toml"), &[])
-        .map_err(|e| TrainError::Build(format!("{}: {e}", dir.join("config.toml").display())))?;
+    let cfg =
+        RunConfig::load(&dir.join("config.toml"), &[]).map_err(|source| TrainError::Config {
+            path: dir.join("config.toml"),
+            source,
+        })?;
     let csv_path = dir.join("metrics.csv");
     let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
     let (fits_done, ckpt) = if cfg.method == Method::Prior {
@@ -315,12 +266,9 @@ fn execute(
     let ckpt_dir = dir.join("checkpoints");
     let start = Instant::now();
     let seed = cfg.run.seed;
-    let prior =
-        || PuckHitPrior::new(cfg.prior.clone()).map_err(|e| TrainError::Build(e.to_string()));
-    let make_env = |i: u64| {
-        PuckHit::new(cfg.env.clone(), seed.wrapping_add(i))
-            .map_err(|e| TrainError::Build(e.to_string()))
-    };
+    let prior = || PuckHitPrior::new(cfg.prior.clone()).map_err(TrainError::from);
+    let make_env =
+        |i: u64| PuckHit::new(cfg.env.clone(), seed.wrapping_add(i)).map_err(TrainError::from);
     let first_fit = from.as_ref().map_or(0, |f| f.0);
     let mut history: Vec<FitMetrics> = Vec::new();
     // One TensorBoard writer per run directory (tensorboard-rs: two opened in the same second
@@ -488,12 +436,15 @@ type Policy = Box<dyn Fn(&[f64]) -> Vec<f64>>;
 /// The run's env behind its composer, and its deterministic policy: a_H = μ_θ(s) from the last
 /// checkpoint (ignored by the `prior` method, whose env action is the prior's optimum).
 fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<PuckHit>, Policy), TrainError> {
-    let cfg = RunConfig::load(&dir.join("config.toml"), &[])
-        .map_err(|e| TrainError::Build(format!("{}: {e}", dir.join("config.toml").display())))?;
+    let cfg =
+        RunConfig::load(&dir.join("config.toml"), &[]).map_err(|source| TrainError::Config {
+            path: dir.join("config.toml"),
+            source,
+        })?;
     let seed = cfg.run.seed;
     let build = |e: String| TrainError::Build(e);
-    let new_env = || PuckHit::new(cfg.env.clone(), seed).map_err(|e| build(e.to_string()));
-    let prior = PuckHitPrior::new(cfg.prior.clone()).map_err(|e| build(e.to_string()))?;
+    let new_env = || PuckHit::new(cfg.env.clone(), seed).map_err(TrainError::from);
+    let prior = PuckHitPrior::new(cfg.prior.clone())?;
     let p = cfg.method.uses_prior().then(|| prior.clone());
     if cfg.method == Method::Prior {
         let env = Composed::new(new_env()?, cfg.method, p, seed);

@@ -18,8 +18,9 @@ use serde::{Deserialize, Serialize};
 use crate::config::{ConfigError, RunConfig, check_keys, check_run_name, resolve_config_path};
 use plotters::chart::SeriesLabelPosition;
 
+use crate::error::TrainError;
 use crate::plot::{Curve, Reference, curves_png};
-use crate::run::{CSV_COLUMNS, TrainError, column, resume, run, write_atomic};
+use crate::run::{CSV_COLUMNS, column, resume, run, write_atomic};
 
 /// `[sweep]`: what every member shares.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -312,8 +313,13 @@ pub fn open_sweep(dir: &Path) -> Result<(Sweep, String), TrainError> {
                 dir.display()
             ))
         })?;
-    let sweep = Sweep::from_toml(&text, "sweep", Path::new("."), &[], Some(dir))
-        .map_err(|e| TrainError::Build(format!("{}: {e}", path.display())))?;
+    let sweep =
+        Sweep::from_toml(&text, "sweep", Path::new("."), &[], Some(dir)).map_err(|source| {
+            TrainError::Config {
+                path: path.to_path_buf(),
+                source,
+            }
+        })?;
     Ok((sweep, stamp))
 }
 
@@ -431,8 +437,10 @@ fn read_run(dir: &Path) -> Result<Option<(RunConfig, RunRows)>, TrainError> {
     if !cfg_path.is_file() || !csv_path.is_file() {
         return Ok(None);
     }
-    let cfg = RunConfig::load(&cfg_path, &[])
-        .map_err(|e| TrainError::Build(format!("{}: {e}", cfg_path.display())))?;
+    let cfg = RunConfig::load(&cfg_path, &[]).map_err(|source| TrainError::Config {
+        path: cfg_path.to_path_buf(),
+        source,
+    })?;
     let text = fs::read_to_string(&csv_path).map_err(|source| TrainError::Io {
         path: csv_path.clone(),
         source,

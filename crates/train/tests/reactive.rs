@@ -6,9 +6,8 @@ use std::path::Path;
 
 use env::kinematics::Arm;
 use nalgebra::{Rotation3, Vector3};
-use train::reactive::bench::{
-    Bench, MethodName, Task, run_bench, run_episode, start_configuration,
-};
+use train::reactive::bench::{Bench, run_bench, run_episode, start_configuration};
+use train::reactive::scene::{Controller, Task};
 use train::reactive::{
     Apf, Goal, Kinematics, ReactiveCep, Rmp, Sphere, clearance, in_collision, orientation_error,
     proximities,
@@ -143,7 +142,7 @@ fn cep_passes_one_obstacle_without_touching_it_and_reaches_a_pose() {
     let r = &bench.cfg.reactive;
     // Start 2 of the benchmark, past the sphere to the target pose.
     let q0 = start_configuration(&arm, &bench.cfg.start, env, r.link_radius, r.seed, 2).unwrap();
-    let ep = run_episode(&bench.cfg, MethodName::Cep, env, 0, 2, &q0, None).unwrap();
+    let ep = run_episode(&bench.cfg, Controller::Cep, env, 0, 2, &q0, None).unwrap();
     assert!(!ep.collided && ep.min_clearance > 0.0, "{ep:?}");
     assert!(ep.success, "{ep:?}");
     assert!(ep.orientation_error < r.orientation_tolerance, "{ep:?}");

@@ -22,57 +22,16 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use env::kinematics::Arm;
-use nalgebra::Rotation3;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Apf, Goal, Kinematics, ReactiveCep, Rmp, Sphere, clearance, goal_errors};
+use super::scene::{Controller, EpisodeOutcome, Scene, Task};
+use super::{Apf, Kinematics, ReactiveCep, Rmp, clearance, goal_errors};
 use crate::config::{ConfigError, check_keys, check_run_name};
-use crate::run::{TrainError, write_atomic};
-
-/// Position-only (3-D) or full pose (6-D) Go-To.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Task {
-    /// The flange's position (the paper's "3D GoTo").
-    Position,
-    /// Position and orientation (the paper's "6D GoTo").
-    Pose,
-}
-
-/// A controller of the comparison.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MethodName {
-    /// Riemannian motion policies.
-    Rmp,
-    /// Artificial potential fields.
-    Apf,
-    /// Composable energy policies.
-    Cep,
-}
-
-impl MethodName {
-    /// The config and CSV key (`rmp`, `apf`, `cep`).
-    pub fn key(&self) -> &'static str {
-        match self {
-            Self::Rmp => "rmp",
-            Self::Apf => "apf",
-            Self::Cep => "cep",
-        }
-    }
-
-    /// The name in tables.
-    pub fn title(&self) -> &'static str {
-        match self {
-            Self::Rmp => "Riemannian Motion Policies",
-            Self::Apf => "Artificial Potential Fields",
-            Self::Cep => "Composable Energy Policies",
-        }
-    }
-}
+use crate::error::TrainError;
+use crate::run::write_atomic;
 
 /// `[reactive]`: the protocol.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -99,7 +58,7 @@ pub struct ReactiveSection {
     /// Radius of the link capsules, m (default: 0.06).
     pub link_radius: f64,
     /// Methods, in table order (default: rmp, apf, cep, the paper's order).
-    pub methods: Vec<MethodName>,
+    pub methods: Vec<Controller>,
     /// Environment files, relative to this config's folder, in table order.
     pub environments: Vec<String>,
     /// Parent folder of the run directory (default: "runs").
@@ -119,7 +78,7 @@ impl Default for ReactiveSection {
             orientation_tolerance: 0.1,
             max_acceleration: 50.0,
             link_radius: 0.06,
-            methods: vec![MethodName::Rmp, MethodName::Apf, MethodName::Cep],
+            methods: vec![Controller::Rmp, Controller::Apf, Controller::Cep],
             environments: Vec::new(),
             out_dir: PathBuf::from("runs"),
         }
@@ -151,64 +110,6 @@ impl Default for StartRegion {
     }
 }
 
-/// One environment file: a target pose and obstacles.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Environment {
-    /// Name in tables ("1 Obstacle").
-    pub name: String,
-    /// Target flange position, m (base frame).
-    pub target: [f64; 3],
-    /// Target flange orientation for the pose task: roll, pitch, yaw about the base x, y, z
-    /// axes, rad.
-    pub target_rpy: [f64; 3],
-    /// The spheres.
-    #[serde(rename = "obstacle", default)]
-    pub obstacles: Vec<Sphere>,
-}
-
-impl Environment {
-    /// The goal for `task`.
-    pub fn goal(&self, task: Task) -> Goal {
-        let [r, p, y] = self.target_rpy;
-        Goal {
-            position: self.target,
-            orientation: (task == Task::Pose).then(|| Rotation3::from_euler_angles(r, p, y)),
-        }
-    }
-
-    /// Checks coordinates and radii, naming the field under `key`.
-    fn validate(&self, key: &str) -> Result<(), ConfigError> {
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !finite(&self.target) || !finite(&self.target_rpy) {
-            return Err(ConfigError::new(
-                format!("{key}.target"),
-                "target and target_rpy must be finite",
-            ));
-        }
-        let reach = nalgebra::Vector3::from(self.target) - nalgebra::Vector3::new(0.0, 0.0, 0.3105);
-        if reach.norm() > 0.85 {
-            return Err(ConfigError::new(
-                format!("{key}.target"),
-                format!(
-                    "{:?} is {:.3} m from the shoulder; the LWR reaches 0.868 m, keep it within 0.85",
-                    self.target,
-                    reach.norm()
-                ),
-            ));
-        }
-        for (i, o) in self.obstacles.iter().enumerate() {
-            if !(finite(&o.center) && o.radius.is_finite() && o.radius > 0.0) {
-                return Err(ConfigError::new(
-                    format!("{key}.obstacle[{i}]"),
-                    "center must be finite and radius > 0",
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
 /// A whole benchmark config (reactive_3d.toml, reactive_6d.toml).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -231,7 +132,7 @@ pub struct Bench {
     /// The config.
     pub cfg: BenchConfig,
     /// Its environments, in table order.
-    pub environments: Vec<Environment>,
+    pub environments: Vec<Scene>,
 }
 
 /// Whether a config text is a reactive benchmark (has a top-level `[reactive]` table).
@@ -279,7 +180,7 @@ impl Bench {
                 let text = fs::read_to_string(&path).map_err(|e| {
                     ConfigError::new(&key, format!("cannot read {}: {e}", path.display()))
                 })?;
-                let env: Environment = toml::from_str(&text).map_err(|e| {
+                let env: Scene = toml::from_str(&text).map_err(|e| {
                     ConfigError::new(&key, format!("{}: {}", path.display(), e.message()))
                 })?;
                 env.validate(&key)?;
@@ -388,7 +289,7 @@ impl BenchConfig {
 pub fn start_configuration(
     arm: &Arm,
     region: &StartRegion,
-    env: &Environment,
+    env: &Scene,
     link_radius: f64,
     seed: u64,
     k: usize,
@@ -416,40 +317,17 @@ pub fn start_configuration(
     )))
 }
 
-/// One episode's outcome.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Episode {
-    /// The method.
-    pub method: MethodName,
-    /// Environment index.
-    pub environment: usize,
-    /// Start index.
-    pub start: usize,
-    /// Reached the tolerance at the end without a collision.
-    pub success: bool,
-    /// Any capsule intersected an obstacle at some step.
-    pub collided: bool,
-    /// Final flange position error, m.
-    pub position_error: f64,
-    /// Final orientation error, rad (0 for the position task).
-    pub orientation_error: f64,
-    /// Smallest capsule–obstacle gap over the episode, m.
-    pub min_clearance: f64,
-    /// Mean wall time of one controller decision, s.
-    pub decision_seconds: f64,
-}
-
 /// Runs one episode; `trace` receives q every `trace_every` steps (and the last).
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode(
     cfg: &BenchConfig,
-    method: MethodName,
-    env: &Environment,
+    method: Controller,
+    env: &Scene,
     env_index: usize,
     start: usize,
     q0: &[f64],
     mut trace: Option<(&mut Vec<Vec<f64>>, usize)>,
-) -> Result<Episode, TrainError> {
+) -> Result<EpisodeOutcome, TrainError> {
     let arm = Arm::kuka_lwr();
     let r = &cfg.reactive;
     let goal = env.goal(r.task);
@@ -467,14 +345,14 @@ pub fn run_episode(
         }
         let t0 = Instant::now();
         let qdd = match method {
-            MethodName::Cep => cfg
-                .cep
-                .action(&arm, &q, &qd, &goal, &env.obstacles, r.link_radius, r.seed)
-                .map_err(|e| TrainError::Build(format!("CEP at step {step}: {e}")))?,
-            MethodName::Apf => cfg
+            Controller::Cep => {
+                cfg.cep
+                    .action(&arm, &q, &qd, &goal, &env.obstacles, r.link_radius, r.seed)?
+            }
+            Controller::Apf => cfg
                 .apf
                 .action(&arm, &q, &qd, &goal, &env.obstacles, r.link_radius),
-            MethodName::Rmp => cfg
+            Controller::Rmp => cfg
                 .rmp
                 .action(&arm, &q, &qd, &goal, &env.obstacles, r.link_radius),
         };
@@ -499,7 +377,7 @@ pub fn run_episode(
     let (position_error, orientation_error) = goal_errors(&Kinematics::new(&arm, &q), &goal);
     let reached = position_error <= r.position_tolerance
         && (r.task == Task::Position || orientation_error <= r.orientation_tolerance);
-    Ok(Episode {
+    Ok(EpisodeOutcome {
         method,
         environment: env_index,
         start,
@@ -518,7 +396,7 @@ pub fn run_episode(
 pub fn run_bench(
     bench: &Bench,
     stamp: &str,
-    on_episode: &(dyn Fn(&Episode) + Sync),
+    on_episode: &(dyn Fn(&EpisodeOutcome) + Sync),
 ) -> Result<PathBuf, TrainError> {
     let cfg = &bench.cfg;
     let r = &cfg.reactive;
@@ -558,14 +436,14 @@ pub fn run_bench(
     );
     write_atomic(&dir.join("config.toml"), resolved.as_bytes())?;
 
-    let jobs: Vec<(MethodName, usize, usize)> = r
+    let jobs: Vec<(Controller, usize, usize)> = r
         .methods
         .iter()
         .flat_map(|&m| {
             (0..bench.environments.len()).flat_map(move |e| (0..r.starts).map(move |k| (m, e, k)))
         })
         .collect();
-    let episodes: Vec<Episode> = jobs
+    let episodes: Vec<EpisodeOutcome> = jobs
         .par_iter()
         .map(|&(m, e, k)| {
             let ep = run_episode(cfg, m, &bench.environments[e], e, k, &starts[e][k], None)?;
@@ -639,10 +517,10 @@ pub fn slug(name: &str) -> String {
 }
 
 /// results.md (the paper's table layout plus errors and decision times) and results.csv.
-fn tables(bench: &Bench, episodes: &[Episode]) -> (String, String) {
+fn tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
     let r = &bench.cfg.reactive;
     let envs = &bench.environments;
-    let of = |m: MethodName, e: usize| {
+    let of = |m: Controller, e: usize| {
         episodes
             .iter()
             .filter(move |x| x.method == m && x.environment == e)
@@ -686,11 +564,11 @@ fn tables(bench: &Bench, episodes: &[Episode]) -> (String, String) {
     for &m in &r.methods {
         let _ = write!(md, "| {} |", m.title());
         for (e, env) in envs.iter().enumerate() {
-            let eps: Vec<&Episode> = of(m, e).collect();
+            let eps: Vec<&EpisodeOutcome> = of(m, e).collect();
             let n = eps.len();
             let succ = eps.iter().filter(|x| x.success).count();
             let coll = eps.iter().filter(|x| x.collided).count();
-            let mean = |f: &dyn Fn(&Episode) -> f64| {
+            let mean = |f: &dyn Fn(&EpisodeOutcome) -> f64| {
                 eps.iter().map(|x| f(x)).sum::<f64>() / n.max(1) as f64
             };
             let pos = mean(&|x| x.position_error);

@@ -15,6 +15,7 @@
 mod baselines;
 pub mod bench;
 mod picture;
+pub mod scene;
 
 use cep::{
     ApproachLimit, CepError, EnergyTree, Gaussian, Optimizer, OptimizerConfig, Outcome,

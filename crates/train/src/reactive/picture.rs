@@ -8,9 +8,9 @@ use env::kinematics::Arm;
 use plotters::prelude::*;
 
 use super::LINKS;
-use super::bench::{Environment, Episode, MethodName, Task};
-use crate::plot::{FAMILY, circle, register_font};
-use crate::run::TrainError;
+use super::scene::{Controller, EpisodeOutcome, Scene, Task};
+use crate::error::TrainError;
+use crate::plot::{FAMILY, circle, plot_error, register_font};
 
 /// Pixel size of the picture.
 pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
@@ -21,15 +21,14 @@ const VIEW: f64 = 0.75;
 /// Writes the picture to `path` (PNG, [`PICTURE_SIZE`]); `trace` holds q along the episode.
 pub fn episode_png(
     path: &Path,
-    env: &Environment,
+    env: &Scene,
     task: Task,
-    method: MethodName,
-    episode: &Episode,
+    method: Controller,
+    episode: &EpisodeOutcome,
     trace: &[Vec<f64>],
     link_radius: f64,
 ) -> Result<(), TrainError> {
     register_font();
-    let err = |e: String| TrainError::Plot(format!("{}: {e}", path.display()));
     let arm = Arm::kuka_lwr();
     let poses: Vec<Vec<nalgebra::Vector3<f64>>> = trace
         .iter()
@@ -43,7 +42,7 @@ pub fn episode_png(
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, PICTURE_SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
         let title = format!(
             "{} ({}, {}): start 0, {}{}, final error {:.3} m",
             env.name,
@@ -62,7 +61,7 @@ pub fn episode_png(
         );
         let root = root
             .titled(&title, (FAMILY, 20))
-            .map_err(|e| err(e.to_string()))?;
+            .map_err(|e| plot_error(path, e))?;
         let panels = root.split_evenly((1, 2));
         // (panel, horizontal axis, vertical axis, their names, centre of the view)
         let views = [
@@ -79,7 +78,7 @@ pub fn episode_png(
                     (centre.0 - VIEW)..(centre.0 + VIEW),
                     (centre.1 - VIEW)..(centre.1 + VIEW),
                 )
-                .map_err(|e| err(e.to_string()))?;
+                .map_err(|e| plot_error(path, e))?;
             chart
                 .configure_mesh()
                 .x_desc(h_name)
@@ -88,7 +87,7 @@ pub fn episode_png(
                 .axis_desc_style((FAMILY, 14))
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
-                .map_err(|e| err(e.to_string()))?;
+                .map_err(|e| plot_error(path, e))?;
             let px = |p: &nalgebra::Vector3<f64>| (p[h], p[v]);
             // Pixels per metre of this panel, for capsule widths.
             let plot_px = chart.plotting_area().dim_in_pixel().0 as f64;
@@ -99,7 +98,7 @@ pub fn episode_png(
                     let c = nalgebra::Vector3::from(o.center);
                     Polygon::new(circle(px(&c), o.radius), red.mix(0.55).filled())
                 }))
-                .map_err(|e| err(e.to_string()))?
+                .map_err(|e| plot_error(path, e))?
                 .label("obstacles")
                 .legend(move |(x, y)| Circle::new((x + 10, y), 5, red.mix(0.55).filled()));
             let target = nalgebra::Vector3::from(env.target);
@@ -108,7 +107,7 @@ pub fn episode_png(
                     circle(px(&target), 0.03),
                     RGBColor(44, 160, 44).filled(),
                 )))
-                .map_err(|e| err(e.to_string()))?
+                .map_err(|e| plot_error(path, e))?
                 .label("target")
                 .legend(|(x, y)| Circle::new((x + 10, y), 5, RGBColor(44, 160, 44).filled()));
             let n = poses.len();
@@ -126,7 +125,7 @@ pub fn episode_png(
                             [px(&frames[a]), px(&frames[b])],
                             style.stroke_width(w),
                         ))
-                        .map_err(|e| err(e.to_string()))?;
+                        .map_err(|e| plot_error(path, e))?;
                     let label = match (k, l) {
                         (0, 0) => Some("start pose"),
                         (k, 0) if k + 1 == n => Some("final pose"),
@@ -144,7 +143,7 @@ pub fn episode_png(
                     poses.iter().map(|f| px(&f[f.len() - 1])),
                     RGBColor(255, 127, 14).stroke_width(2),
                 ))
-                .map_err(|e| err(e.to_string()))?
+                .map_err(|e| plot_error(path, e))?
                 .label("flange path")
                 .legend(|(x, y)| {
                     PathElement::new(
@@ -159,9 +158,9 @@ pub fn episode_png(
                 .border_style(BLACK)
                 .position(SeriesLabelPosition::UpperRight)
                 .draw()
-                .map_err(|e| err(e.to_string()))?;
+                .map_err(|e| plot_error(path, e))?;
         }
-        root.present().map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| plot_error(path, e))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+    std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
 }

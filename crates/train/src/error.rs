@@ -1,0 +1,78 @@
+//! Why a run, a sweep, a report or a benchmark stopped.
+
+use std::path::{Path, PathBuf};
+
+use crate::config::ConfigError;
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// The run directory exists already (runs never overwrite).
+    #[error("run directory {0} already exists; runs never overwrite each other")]
+    Clash(PathBuf),
+    /// Reading or writing an output failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The learner stopped.
+    #[error(transparent)]
+    Rl(#[from] rl::RlError),
+    /// A run's or a sweep's config file was rejected.
+    #[error("{path}: {source}")]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// The offending key and what is accepted.
+        source: ConfigError,
+    },
+    /// The env could not be built from its config.
+    #[error(transparent)]
+    Env(#[from] env::EnvConfigError),
+    /// The prior could not be built, or it failed on a state.
+    #[error(transparent)]
+    Prior(#[from] cep::CepError),
+    /// A file or directory is not what the command needs (no checkpoint, not a sweep
+    /// directory, a metrics.csv of another version, no start clear of the obstacles…).
+    #[error("{0}")]
+    Build(String),
+    /// A figure could not be drawn or written.
+    #[error("plot {path}: {source}")]
+    Plot {
+        /// The figure.
+        path: PathBuf,
+        /// plotters' error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A sweep stopped on request: its running members checkpointed, some never started.
+    #[error(
+        "sweep interrupted: {} run(s) to resume, {not_started} not started",
+        unfinished.len()
+    )]
+    SweepInterrupted {
+        /// The sweep directory.
+        dir: PathBuf,
+        /// Run directories that stopped with a checkpoint (resume each with `--resume`).
+        unfinished: Vec<PathBuf>,
+        /// Runs that never started.
+        not_started: usize,
+    },
+    /// Stopped on request (Ctrl-C) after a fit, with a checkpoint.
+    #[error("interrupted after fit {fit}")]
+    Interrupted {
+        /// The run directory to resume.
+        dir: PathBuf,
+        /// Fits done.
+        fit: usize,
+    },
+}
+
+pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
+    move |source| TrainError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
