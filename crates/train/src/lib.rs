@@ -12,8 +12,8 @@ mod sweep;
 pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
 pub use error::TrainError;
 pub use run::{
-    CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, column, evaluate, latest_checkpoint,
-    render_episode, resume, run, timestamp, write_atomic,
+    CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, evaluate,
+    latest_checkpoint, render_episode, resume, run, timestamp, write_atomic,
 };
 pub use sweep::{
     Job, Member, REPORT_FILES, Sweep, SweepFile, SweepSection, is_sweep, open_sweep, report,

@@ -65,8 +65,8 @@ enum Command {
         #[arg(long, value_name = "OUT_PNG")]
         render: Option<PathBuf>,
     },
-    /// Regenerates a sweep's returns.png, returns_zoom.png, collisions.png and summary.md from
-    /// its runs' metrics.csv.
+    /// Regenerates a sweep's returns.png, returns_zoom.png, collisions.png and summary.md, and
+    /// each run's summary.json, from its runs' metrics.csv.
     Report {
         /// The sweep directory (runs/<sweep>__<time>/).
         sweep_dir: PathBuf,

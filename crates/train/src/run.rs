@@ -264,18 +264,34 @@ fn execute(
         .open(&csv_path)
         .map_err(io(&csv_path))?;
     let ckpt_dir = dir.join("checkpoints");
+    // Wall time is cumulative across resumes: a resumed run continues from the last kept row.
+    let wall_before = match from {
+        Some(_) => {
+            let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+            let walls: Vec<f64> = text
+                .lines()
+                .skip(1)
+                .filter_map(|l| l.split(',').nth(column("wall_seconds"))?.parse().ok())
+                .collect();
+            if walls.is_empty() {
+                0.0
+            } else {
+                cumulative_wall(&walls)
+            }
+        }
+        None => 0.0,
+    };
     let start = Instant::now();
     let seed = cfg.run.seed;
     let prior = || PuckHitPrior::new(cfg.prior.clone()).map_err(TrainError::from);
     let make_env =
         |i: u64| PuckHit::new(cfg.env.clone(), seed.wrapping_add(i)).map_err(TrainError::from);
     let first_fit = from.as_ref().map_or(0, |f| f.0);
-    let mut history: Vec<FitMetrics> = Vec::new();
     // One TensorBoard writer per run directory (tensorboard-rs: two opened in the same second
     // overwrite each other); metrics.csv stays the source of truth.
     let mut tb = tensorboard_rs::summary_writer::SummaryWriter::new(dir);
     let mut write_row = |m: &FitMetrics, bc_loss: f64| -> Result<(), TrainError> {
-        let values = csv_values(m, bc_loss, start.elapsed().as_secs_f64());
+        let values = csv_values(m, bc_loss, wall_before + start.elapsed().as_secs_f64());
         let row: Vec<String> = values.iter().map(f64::to_string).collect();
         writeln!(csv, "{}", row.join(",")).map_err(io(&csv_path))?;
         csv.flush().map_err(io(&csv_path))?;
@@ -318,7 +334,6 @@ fn execute(
             };
             write_row(&m, f64::NAN)?;
             on_fit(&m);
-            history.push(m);
             if stop.load(Ordering::SeqCst) && fit + 1 < cfg.run.fits {
                 return Err(TrainError::Interrupted {
                     dir: dir.to_path_buf(),
@@ -364,7 +379,6 @@ fn execute(
             let m = ppo.fit()?;
             write_row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
             on_fit(&m);
-            history.push(m);
             let last = fit + 1 == cfg.run.fits;
             let interrupted = stop.load(Ordering::SeqCst) && !last;
             let due = cfg.run.checkpoint_every > 0 && (fit + 1) % cfg.run.checkpoint_every == 0;
@@ -389,7 +403,15 @@ fn execute(
         }
     }
 
-    // The summary covers the whole run: earlier rows come from metrics.csv.
+    write_summary(cfg, dir)?;
+    Ok(())
+}
+
+/// Writes the run's summary.json from its config and its whole metrics.csv (so a resumed run's
+/// summary covers the fits before the resume too), and returns it.
+pub(crate) fn write_summary(cfg: &RunConfig, dir: &Path) -> Result<Summary, TrainError> {
+    let seed = cfg.run.seed;
+    let csv_path = dir.join("metrics.csv");
     let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
     let rows: Vec<Vec<f64>> = text
         .lines()
@@ -403,7 +425,12 @@ fn execute(
     let col = column;
     let last = rows.last().cloned().unwrap_or_default();
     let get = |name: &str| last.get(col(name)).copied().unwrap_or(f64::NAN);
-    let wall = get("wall_seconds");
+    let wall = cumulative_wall(
+        &rows
+            .iter()
+            .map(|r| r[col("wall_seconds")])
+            .collect::<Vec<_>>(),
+    );
     let env_steps = get("env_steps");
     let summary = Summary {
         name: cfg.run.name.clone(),
@@ -423,8 +450,26 @@ fn execute(
     };
     let json = serde_json::to_string_pretty(&summary).expect("the summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
-    drop(history);
-    Ok(())
+    Ok(summary)
+}
+
+/// The wall seconds of a run from its metrics.csv `wall_seconds` column: the last value, where
+/// each drop (a resume before the column was made cumulative restarted it from zero) adds the
+/// value before it.
+///
+/// ```
+/// assert_eq!(train::cumulative_wall(&[10.0, 20.0, 30.0]), 30.0);
+/// // resumed after the second fit by a version that restarted the clock
+/// assert_eq!(train::cumulative_wall(&[10.0, 20.0, 12.0, 25.0]), 45.0);
+/// ```
+pub fn cumulative_wall(walls: &[f64]) -> f64 {
+    let mut offset = 0.0;
+    for w in walls.windows(2) {
+        if w[1] < w[0] {
+            offset += w[0];
+        }
+    }
+    offset + walls.last().copied().unwrap_or(f64::NAN)
 }
 
 /// Seed of the first evaluation episode (episode k uses this + k), apart from training's.

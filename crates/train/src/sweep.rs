@@ -20,7 +20,7 @@ use plotters::chart::SeriesLabelPosition;
 
 use crate::error::TrainError;
 use crate::plot::{Curve, Reference, curves_png};
-use crate::run::{CSV_COLUMNS, column, resume, run, write_atomic};
+use crate::run::{CSV_COLUMNS, column, cumulative_wall, resume, run, write_atomic, write_summary};
 
 /// `[sweep]`: what every member shares.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -499,6 +499,8 @@ fn groups(dir: &Path) -> Result<(String, Vec<Group>), TrainError> {
     let mut by_name: BTreeMap<String, Group> = BTreeMap::new();
     for entry in entries {
         if let Some((cfg, rows)) = read_run(&entry)? {
+            // Each run's summary.json is regenerated from its metrics.csv with the rest.
+            write_summary(&cfg, &entry)?;
             by_name
                 .entry(cfg.run.name.clone())
                 .or_insert_with(|| Group {
@@ -583,8 +585,9 @@ pub const REPORT_FILES: [&str; 4] = [
 ];
 
 /// Writes returns.png, returns_zoom.png (the y axis fitted to the curves' last quarter),
-/// collisions.png and summary.md into the sweep directory `dir` from the metrics.csv of its runs
-/// (and the labels in its sweep.toml); returns summary.md's text.
+/// collisions.png and summary.md into the sweep directory `dir`, and each run's summary.json into
+/// its run directory, from the metrics.csv of its runs (and the labels in its sweep.toml);
+/// returns summary.md's text.
 pub fn report(dir: &Path) -> Result<String, TrainError> {
     let (name, groups) = groups(dir)?;
     let (learners, priors): (Vec<&Group>, Vec<&Group>) =
@@ -705,7 +708,14 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             .map(|row| contacts(row))
             .sum();
         let steps = last("env_steps");
-        let walls = last("wall_seconds");
+        let walls: Vec<f64> = g
+            .runs
+            .iter()
+            .map(|r| {
+                let column = column("wall_seconds");
+                cumulative_wall(&r.rows.iter().map(|row| row[column]).collect::<Vec<_>>())
+            })
+            .collect();
         let sps: Vec<f64> = steps.iter().zip(&walls).map(|(s, w)| s / w).collect();
         let _ = writeln!(
             md,

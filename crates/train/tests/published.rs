@@ -1,6 +1,6 @@
 //! The results published under docs/ are what `train report` makes of their committed CSVs: both
-//! sweeps' figures and tables regenerate byte for byte (and docs/figures holds the same
-//! figures), and every training episode of every CEP-PPO run is free of table contacts.
+//! sweeps' figures and tables and every run's summary.json regenerate byte for byte (and
+//! docs/figures holds the same figures), and every training episode of every CEP-PPO run is free of table contacts.
 
 use std::path::{Path, PathBuf};
 
@@ -36,7 +36,25 @@ fn committed_sweeps_regenerate_their_figures_and_tables() {
         for f in REPORT_FILES {
             std::fs::remove_file(tmp.join(f)).unwrap();
         }
+        let runs: Vec<PathBuf> = std::fs::read_dir(&committed)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.join("summary.json").is_file())
+            .collect();
+        assert!(runs.len() >= 10, "{sweep}: {} runs", runs.len());
+        for run in &runs {
+            std::fs::remove_file(tmp.join(run.file_name().unwrap()).join("summary.json")).unwrap();
+        }
         train::report(&tmp).unwrap();
+        for run in &runs {
+            let name = run.file_name().unwrap();
+            assert!(
+                std::fs::read(tmp.join(name).join("summary.json")).unwrap()
+                    == std::fs::read(run.join("summary.json")).unwrap(),
+                "{sweep}/{}/summary.json differs",
+                name.to_string_lossy()
+            );
+        }
         for f in REPORT_FILES {
             let again = std::fs::read(tmp.join(f)).unwrap();
             assert!(

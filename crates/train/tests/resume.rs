@@ -58,5 +58,32 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     assert_eq!(common::learning_rows(&dir).len(), 1);
     resume(&dir, |_| {}, &AtomicBool::new(false)).unwrap();
     assert_eq!(common::learning_rows(&dir), common::learning_rows(&whole));
+    // Wall time runs on across the resume: it never drops, and by the last row it covers every
+    // fit's measured env, inference and update time, the interrupted part's included.
+    let rows = common::rows(&dir);
+    let col = |name: &str| {
+        rows.iter()
+            .map(|r| r[train::column(name)])
+            .collect::<Vec<f64>>()
+    };
+    let wall = col("wall_seconds");
+    assert!(
+        wall.windows(2).all(|w| w[1] >= w[0]),
+        "wall time dropped: {wall:?}"
+    );
+    let measured: f64 = ["env_seconds", "inference_seconds", "update_seconds"]
+        .iter()
+        .map(|c| col(c).iter().sum::<f64>())
+        .sum();
+    assert!(*wall.last().unwrap() >= measured, "{wall:?} < {measured}");
+    for (c, v) in col("steps_per_second").iter().enumerate() {
+        assert!(v.is_finite() && *v > 0.0, "steps_per_second row {c}: {v}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        summary["wall_seconds"].as_f64().unwrap(),
+        *wall.last().unwrap()
+    );
     std::fs::remove_dir_all(&out).unwrap();
 }
