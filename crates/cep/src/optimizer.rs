@@ -122,6 +122,12 @@ impl OptimizerConfig {
             )?,
         }
         check_range(
+            "smoothing",
+            self.smoothing,
+            self.smoothing > 0.0 && self.smoothing <= 1.0,
+            "(0, 1]: 0 would never move the search",
+        )?;
+        check_range(
             "min_std",
             self.min_std,
             self.min_std > 0.0,

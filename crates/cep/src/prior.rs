@@ -29,7 +29,9 @@ pub mod obs_layout {
     pub const DIM: usize = 18;
 }
 
-/// Constants of the PuckHit prior (`[prior]` in a run config). Geometry must match the env's.
+/// Constants of the PuckHit prior (`[prior]` in a run config). Geometry must match the env's: a
+/// run config takes `ee_radius`, `table_height` and `max_speed` from `[env]` (and rejects
+/// different values).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PuckHitPriorConfig {

@@ -68,6 +68,19 @@ fn bad_inputs_are_typed_errors() {
         }),
         "temperature"
     );
+    for smoothing in [0.0, -0.2, 1.5, f64::NAN] {
+        assert_eq!(
+            out_of_range(OptimizerConfig { smoothing, ..d() }),
+            "smoothing"
+        );
+    }
+    assert!(
+        Optimizer::new(OptimizerConfig {
+            smoothing: 1.0,
+            ..d()
+        })
+        .is_ok()
+    );
     let mut tree = EnergyTree::new(1);
     assert!(matches!(
         tree.push(

@@ -19,6 +19,9 @@ pub enum ActionError {
         /// Its value.
         value: f64,
     },
+    /// A wrapper that turns the agent's action into the env's (an action composer) failed.
+    #[error("the action composer failed: {0}")]
+    Composer(String),
     /// The episode ended (terminated or truncated) and `reset` has not been called since.
     #[error("the episode is over; call reset before stepping again")]
     NeedsReset,

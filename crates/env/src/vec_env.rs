@@ -269,11 +269,6 @@ impl<E: Env + Send + 'static> VecEnv<E> {
         })
     }
 
-    /// Number of threads stepping the envs, the caller's included.
-    pub fn threads(&self) -> usize {
-        self.shared.chunks.len()
-    }
-
     /// Runs `f` on env `i`.
     ///
     /// # Panics

@@ -4,9 +4,19 @@
 
 use std::time::Instant;
 
-use cep::{CepError, Gaussian, PuckHitPrior};
+use cep::{Gaussian, PuckHitPrior};
 use env::{ActionError, BoxSpace, Env, Step};
 use serde::{Deserialize, Serialize};
+
+use crate::error::ComposeError;
+
+// The prior reads the observation at the env's indices: one layout, checked at compile time.
+const _: () = assert!(
+    cep::obs_layout::EE_POS == env::obs_index::EE_POS
+        && cep::obs_layout::PUCK_POS == env::obs_index::PUCK_POS
+        && cep::obs_layout::TARGET == env::obs_index::TARGET
+        && cep::obs_layout::DIM == env::OBS_DIM
+);
 
 /// How the agent's action becomes the env's action.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -48,24 +58,28 @@ impl Method {
 pub const LOG_SIGMA_H_RANGE: (f64, f64) = (-6.907_755_278_982_137, 4.605_170_185_988_092);
 
 /// The env action for agent action `a_h` at observation `obs`.
+///
+/// # Errors
+/// [`ComposeError::MissingPrior`] when the method composes with a prior and `prior` is `None`;
+/// [`ComposeError::Prior`] when the prior fails (a non-finite input).
 pub fn compose(
     method: Method,
     prior: Option<&PuckHitPrior>,
     obs: &[f64],
     a_h: &[f64],
     seed: u64,
-) -> Result<Vec<f64>, CepError> {
-    let prior = || prior.expect("methods with a prior are built with one");
+) -> Result<Vec<f64>, ComposeError> {
+    let prior = || prior.ok_or(ComposeError::MissingPrior(method));
     Ok(match method {
         Method::Ppo | Method::BcPpo => a_h.to_vec(),
-        Method::Prior => prior().optimum(obs, seed)?.action.to_vec(),
+        Method::Prior => prior()?.optimum(obs, seed)?.action.to_vec(),
         Method::ResidualPpo => {
-            let a_star = prior().optimum(obs, seed)?.action;
+            let a_star = prior()?.optimum(obs, seed)?.action;
             a_star.iter().zip(a_h).map(|(a, r)| a + r).collect()
         }
         Method::CepPpoFixed { sigma_h } => {
             let high = Gaussian::isotropic(a_h, sigma_h * sigma_h)?;
-            prior().compose(obs, &high, seed)?.action.to_vec()
+            prior()?.compose(obs, &high, seed)?.action.to_vec()
         }
         Method::CepPpoLearned => {
             let d = a_h.len() / 2;
@@ -75,7 +89,7 @@ pub fn compose(
                 .map(|l| (2.0 * l.clamp(lo, hi)).exp())
                 .collect();
             let high = Gaussian::diagonal(&a_h[..d], &var)?;
-            prior().compose(obs, &high, seed)?.action.to_vec()
+            prior()?.compose(obs, &high, seed)?.action.to_vec()
         }
     })
 }
@@ -130,11 +144,6 @@ impl<E: Env> Composed<E> {
             obs,
         }
     }
-
-    /// The wrapped env.
-    pub fn inner(&self) -> &E {
-        &self.inner
-    }
 }
 
 impl<E: Env> Env for Composed<E> {
@@ -156,7 +165,6 @@ impl<E: Env> Env for Composed<E> {
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
         self.act_space.check(action)?;
         let start = Instant::now();
-        // The prior only fails on a non-finite observation, which the env never produces.
         let env_action = compose(
             self.method,
             self.prior.as_ref(),
@@ -164,10 +172,7 @@ impl<E: Env> Env for Composed<E> {
             action,
             self.seed,
         )
-        .map_err(|_| ActionError::NonFinite {
-            index: 0,
-            value: f64::NAN,
-        })?;
+        .map_err(|e| ActionError::Composer(e.to_string()))?;
         let composed = Instant::now();
         let sigma_h = matches!(self.method, Method::CepPpoLearned).then(|| {
             let d = action.len() / 2;

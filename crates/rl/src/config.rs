@@ -21,8 +21,9 @@ pub struct PpoConfig {
     pub critic_hidden: Vec<usize>,
     /// Initial policy standard deviation (default: 1.0; paper "std0").
     pub std0: f64,
-    /// Gain of the actor's orthogonal output layer (default: 0.01; CleanRL). Residual PPO uses
-    /// 0: its residual mean starts at exactly zero.
+    /// Gain of the actor's orthogonal output layer (default: 0.01; CleanRL). A residual PPO run
+    /// config defaults to 0 instead (the residual mean starts at exactly zero; the run's
+    /// config.toml records it).
     pub actor_out_gain: f64,
     /// Adam learning rate of the actor (default: 1e-4; paper).
     pub lr_actor: f64,

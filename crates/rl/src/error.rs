@@ -1,7 +1,12 @@
-//! The learner's errors.
+//! The learner's and the composers' errors.
+
+use cep::CepError;
+use env::VecStepError;
+
+use crate::composer::Method;
 
 /// Why training stopped.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum RlError {
     /// A config value is out of range.
     #[error("invalid ppo config `{key}`: {reason}")]
@@ -23,8 +28,22 @@ pub enum RlError {
     },
     /// The env refused an action.
     #[error("env step failed: {0}")]
-    Env(String),
+    Env(#[from] VecStepError),
+    /// The env worker threads could not be started.
+    #[error("starting the env threads: {0}")]
+    Threads(#[source] std::io::Error),
     /// A checkpoint cannot be taken or read.
     #[error("checkpoint: {0}")]
     Checkpoint(String),
+}
+
+/// Why a composer could not turn a_H into an env action.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ComposeError {
+    /// The method composes with a prior and none was given.
+    #[error("{0:?} composes with a prior, and none was given")]
+    MissingPrior(Method),
+    /// The prior failed (a non-finite observation or a_H, or an invalid Σ_H).
+    #[error(transparent)]
+    Prior(#[from] CepError),
 }

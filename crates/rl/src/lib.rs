@@ -20,7 +20,7 @@ pub use bc::{BcConfig, behaviour_clone};
 pub use checkpoint::Checkpoint;
 pub use composer::{Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method, compose};
 pub use config::PpoConfig;
-pub use error::RlError;
+pub use error::{ComposeError, RlError};
 pub use evaluation::{EvalMetrics, Rollouts, roll_out};
 pub use gae::{Transition, gae};
 pub use metrics::FitMetrics;

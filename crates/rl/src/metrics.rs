@@ -47,6 +47,10 @@ pub struct FitMetrics {
     pub inference_seconds: f64,
     /// Wall seconds of the actor and critic updates.
     pub update_seconds: f64,
+    /// Each named reward term ([`StepStats::reward_terms`](crate::StepStats::reward_terms))
+    /// summed over the fit's steps, per ended episode: they add up to `episodic_return` when
+    /// every episode ends inside the fit.
+    pub reward_terms: Vec<(&'static str, f64)>,
 }
 
 /// Running totals of one env's current episode.
@@ -80,7 +84,7 @@ impl EpisodeTotals {
 }
 
 /// Sums over the episodes that ended during a fit.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct FitTotals {
     episodes: usize,
     ret: f64,
@@ -88,6 +92,7 @@ pub(crate) struct FitTotals {
     collisions: usize,
     distance: f64,
     distances: usize,
+    terms: Vec<(&'static str, f64)>,
 }
 
 impl FitTotals {
@@ -103,6 +108,16 @@ impl FitTotals {
         }
     }
 
+    /// Adds one step's reward terms.
+    pub(crate) fn add_terms(&mut self, terms: &[(&'static str, f64)]) {
+        for &(name, v) in terms {
+            match self.terms.iter_mut().find(|t| t.0 == name) {
+                Some(t) => t.1 += v,
+                None => self.terms.push((name, v)),
+            }
+        }
+    }
+
     /// Writes the means into `m` (NaN where nothing was counted).
     pub(crate) fn write(&self, m: &mut FitMetrics) {
         let mean = |sum: f64, n: usize| if n > 0 { sum / n as f64 } else { f64::NAN };
@@ -111,5 +126,10 @@ impl FitTotals {
         m.discounted_return = mean(self.discounted, self.episodes);
         m.collisions_per_episode = mean(self.collisions as f64, self.episodes);
         m.final_distance = mean(self.distance, self.distances);
+        m.reward_terms = self
+            .terms
+            .iter()
+            .map(|&(name, sum)| (name, mean(sum, self.episodes)))
+            .collect();
     }
 }

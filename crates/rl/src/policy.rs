@@ -1,6 +1,7 @@
 //! The actor (a Gaussian with a state-independent learnable log-std) and the critic, as burn
-//! modules, orthogonally initialised from the run's RNG, plus a plain-Rust copy of their forward
-//! pass for batched rollout inference.
+//! modules, orthogonally initialised from the run's RNG; their tanh; and a plain-Rust copy of
+//! their forward pass for evaluation and parameter checks (the rollout runs burn's batched
+//! forward, faster at 30 rows: docs/benchmarks.md).
 //!
 //! # Shapes
 //! Observations are `[batch, obs_dim]`, actions `[batch, act_dim]`, values `[batch, 1]`.
@@ -173,8 +174,9 @@ impl Mlp {
     }
 }
 
-/// The forward pass of an [`Mlp`] in plain Rust: a batch of a few dozen rows runs faster than a
-/// burn graph for the rollout's per-step inference.
+/// The forward pass of an [`Mlp`] in plain Rust, for one observation at a time (evaluation, the
+/// finiteness probe after an update); the same bits as burn's forward up to gemm's summation
+/// order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlainMlp {
     /// (d_in, d_out, W row-major [d_in, d_out], b).

@@ -91,8 +91,7 @@ where
                 .with_grad_clipping(clipping.clone())
                 .init()
         };
-        let mut venv =
-            VecEnv::new(envs, cfg.env_threads).map_err(|e| RlError::Env(e.to_string()))?;
+        let mut venv = VecEnv::new(envs, cfg.env_threads).map_err(RlError::Threads)?;
         let obs = venv.reset(seed.wrapping_mul(1_000_003));
         let episodes = vec![EpisodeTotals::default(); cfg.num_envs];
         Ok(Self {
@@ -306,10 +305,7 @@ where
                 r.log_probs.push((log_norm - 0.5 * sq) as f32);
             }
             let t1 = Instant::now();
-            let step = self
-                .venv
-                .step(&actions)
-                .map_err(|e| RlError::Env(e.to_string()))?;
+            let step = self.venv.step(&actions)?;
             m.env_seconds += t1.elapsed().as_secs_f64();
             for i in 0..n {
                 let info = &step.infos[i];
@@ -328,6 +324,7 @@ where
                 if let (false, Some(f)) = (step.terminated[i], &step.final_obs[i]) {
                     r.finals.push((t * n + i, to_f32(f)));
                 }
+                totals.add_terms(&info.reward_terms());
                 let ep = &mut self.episodes[i];
                 ep.add(step.rewards[i], info.collision(), self.cfg.gamma);
                 if ended {

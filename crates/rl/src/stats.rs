@@ -16,6 +16,11 @@ pub trait StepStats {
     fn timings(&self) -> Option<(f64, f64)>;
     /// The composer's σ_H on this step, for learned Σ_H.
     fn sigma_h(&self) -> Option<f64>;
+    /// The step's reward split into named terms that sum to it (PuckHit: distance, table), for
+    /// logging; none by default.
+    fn reward_terms(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
 }
 
 impl StepStats for PuckHitInfo {
@@ -34,6 +39,10 @@ impl StepStats for PuckHitInfo {
     fn sigma_h(&self) -> Option<f64> {
         None
     }
+
+    fn reward_terms(&self) -> Vec<(&'static str, f64)> {
+        PuckHitInfo::reward_terms(self).to_vec()
+    }
 }
 
 impl<I: StepStats> StepStats for ComposedInfo<I> {
@@ -51,6 +60,10 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
 
     fn sigma_h(&self) -> Option<f64> {
         self.sigma_h
+    }
+
+    fn reward_terms(&self) -> Vec<(&'static str, f64)> {
+        self.inner.reward_terms()
     }
 }
 

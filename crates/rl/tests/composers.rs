@@ -1,5 +1,6 @@
 //! The composers' limits (paper): Σ_H → 0 gives μ_H when it is feasible, Σ_H → ∞ gives the prior
-//! optimum; residual PPO at initialisation returns exactly the prior action.
+//! optimum; residual PPO adds a_H to the prior's optimum, and at initialisation returns exactly
+//! the prior action.
 
 use cep::{PuckHitPrior, PuckHitPriorConfig};
 use env::{Env, EnvConfig, PuckHit};
@@ -79,6 +80,37 @@ fn tiny_sigma_h_gives_mu_h_and_huge_sigma_h_gives_the_prior() {
     assert_eq!(checked, 40);
 }
 
+/// a = a* + a_H for any residual a_H, and through the composed env the step the inner env takes
+/// is that sum.
+#[test]
+fn residual_adds_the_agent_action_to_the_prior_optimum() {
+    let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+    let mut rng = StdRng::seed_from_u64(9);
+    for obs in states(10) {
+        let a_h: Vec<f64> = (0..3).map(|_| rng.random_range(-0.5..0.5)).collect();
+        let a_star = prior.optimum(&obs, 3).unwrap().action;
+        let a = compose(Method::ResidualPpo, Some(&prior), &obs, &a_h, 3).unwrap();
+        for j in 0..3 {
+            assert_eq!(a[j], a_star[j] + a_h[j]);
+            assert!(a_h[j] != 0.0 && a[j] != a_star[j]);
+        }
+    }
+    let mut env = rl::Composed::new(
+        PuckHit::new(EnvConfig::default(), 0).unwrap(),
+        Method::ResidualPpo,
+        Some(prior.clone()),
+        3,
+    );
+    let obs = env.reset(Some(5));
+    let a_h = [0.3, -0.2, 0.1];
+    let step = env.step(&a_h).unwrap();
+    let a_star = prior.optimum(&obs, 3).unwrap().action;
+    let expected: Vec<f64> = (0..3).map(|j| a_star[j] + a_h[j]).collect();
+    assert_eq!(step.info.env_action, expected);
+}
+
+/// With the output gain residual runs default to (0), the residual mean is zero and the first
+/// actions are the prior's.
 #[test]
 fn residual_at_initialisation_is_exactly_the_prior() {
     let cfg = PpoConfig {
@@ -100,4 +132,21 @@ fn residual_at_initialisation_is_exactly_the_prior() {
         let a = compose(Method::ResidualPpo, Some(&prior), &obs, &mu, 3).unwrap();
         assert_eq!(a, prior.optimum(&obs, 3).unwrap().action.to_vec());
     }
+}
+
+/// A method that composes with a prior, asked without one, is an error naming the method.
+#[test]
+fn composing_without_a_prior_is_an_error() {
+    let obs = states(1).remove(0);
+    for method in [Method::Prior, Method::ResidualPpo, Method::CepPpoLearned] {
+        let a_h = vec![0.1; method.agent_dim(3)];
+        assert_eq!(
+            compose(method, None, &obs, &a_h, 0),
+            Err(rl::ComposeError::MissingPrior(method))
+        );
+    }
+    assert_eq!(
+        compose(Method::Ppo, None, &obs, &[0.1; 3], 0),
+        Ok(vec![0.1; 3])
+    );
 }

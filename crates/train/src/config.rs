@@ -216,9 +216,42 @@ impl RunConfig {
         let template =
             toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
         check_keys(&doc, &template, "")?;
-        let cfg: RunConfig = doc
+        let given = |section: &str, key: &str| doc.get(section).and_then(|t| t.get(key)).is_some();
+        let gain_given = given("ppo", "actor_out_gain");
+        let geometry_given = ["ee_radius", "max_speed", "table_height"].map(|k| given("prior", k));
+        let mut cfg: RunConfig = doc
             .try_into()
             .map_err(|e: toml::de::Error| ConfigError::new("config", e.to_string()))?;
+        // Residual PPO's own default: the residual mean starts at exactly zero, so the first
+        // actions are the prior's. Resolved here so the run directory's config.toml says it.
+        if cfg.method == Method::ResidualPpo && !gain_given {
+            cfg.ppo.actor_out_gain = 0.0;
+        }
+        // The prior's geometry is the env's: taken from [env] unless given, and then it must agree.
+        let env_geometry = [
+            ("ee_radius", "env.ee_radius", cfg.env.ee_radius),
+            ("max_speed", "env.ee_max_speed", cfg.env.ee_max_speed),
+            ("table_height", "the table surface, z", 0.0),
+        ];
+        for ((key, source, value), given) in env_geometry.into_iter().zip(geometry_given) {
+            let slot = match key {
+                "ee_radius" => &mut cfg.prior.ee_radius,
+                "max_speed" => &mut cfg.prior.max_speed,
+                _ => &mut cfg.prior.table_height,
+            };
+            if !given {
+                *slot = value;
+            } else if *slot != value {
+                return Err(ConfigError::new(
+                    format!("prior.{key}"),
+                    format!(
+                        "{} differs from {source} = {value}: the prior's geometry is the env's; \
+                         leave prior.{key} out to take it from there",
+                        *slot
+                    ),
+                ));
+            }
+        }
         cfg.validate()?;
         Ok(cfg)
     }

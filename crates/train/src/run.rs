@@ -301,6 +301,12 @@ fn execute(
                 tb.add_scalar(tag, v as f32, m.env_steps);
             }
         }
+        // The named reward terms, TensorBoard only (metrics.csv keeps its columns).
+        for (name, v) in &m.reward_terms {
+            if v.is_finite() {
+                tb.add_scalar(&format!("rewards/{name}"), *v as f32, m.env_steps);
+            }
+        }
         tb.flush();
         Ok(())
     };
@@ -342,10 +348,7 @@ fn execute(
             }
         }
     } else {
-        let mut ppo_cfg = cfg.ppo.clone();
-        if cfg.method == Method::ResidualPpo {
-            ppo_cfg.actor_out_gain = 0.0; // the residual starts at exactly the prior's action
-        }
+        let ppo_cfg = cfg.ppo.clone();
         let envs = (0..ppo_cfg.num_envs as u64)
             .map(|i| {
                 let p = if cfg.method.uses_prior() {

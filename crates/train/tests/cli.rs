@@ -58,6 +58,10 @@ fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
             vec!["--config", config, "--set", "prior.optimizer.samples=0"],
             "prior.optimizer.samples",
         ),
+        (
+            vec!["--config", config, "--set", "prior.optimizer.smoothing=0"],
+            "prior.optimizer.smoothing",
+        ),
         (vec!["--config", config, "--set", "run.fits=0"], "run.fits"),
         (
             vec!["--config", config, "--set", "run.name=a/b"],

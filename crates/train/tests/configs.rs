@@ -62,3 +62,26 @@ fn every_config_in_the_folder_validates() {
         .fold((f64::INFINITY, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
     assert!(hi / lo > 10.0, "σ_H values {sigmas:?}");
 }
+
+/// The prior's geometry follows the env's: `--set env.ee_max_speed=1` moves the prior's action
+/// box with it, and a prior value that contradicts the env is rejected naming the key.
+#[test]
+fn the_prior_takes_its_geometry_from_the_env() {
+    let cfg = train::RunConfig::from_toml(
+        "",
+        &["env.ee_max_speed=1".into(), "env.ee_radius=0.025".into()],
+    )
+    .unwrap();
+    assert_eq!(cfg.prior.max_speed, 1.0);
+    assert_eq!(cfg.prior.ee_radius, 0.025);
+    assert_eq!(cfg.prior.table_height, 0.0);
+    // The same values given twice agree; a different one is an error.
+    train::RunConfig::from_toml(
+        "[env]\nee_radius = 0.025\n[prior]\nee_radius = 0.025\n",
+        &[],
+    )
+    .unwrap();
+    let err = train::RunConfig::from_toml("[prior]\nmax_speed = 3.0\n", &[]).unwrap_err();
+    assert_eq!(err.key, "prior.max_speed");
+    assert!(err.reason.contains("env.ee_max_speed = 2"), "{err}");
+}

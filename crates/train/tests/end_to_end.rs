@@ -30,7 +30,8 @@ kind = "cep_ppo_learned"
 }
 
 /// A minimal TFRecord + protobuf reader: the (tag, step, simple_value) of every scalar in a
-/// TensorBoard event file. Records are `len: u64, crc(len): u32, data, crc(data): u32`; data is
+/// TensorBoard event file, each record's two checksums checked. Records are `len: u64,
+/// crc(len): u32, data, crc(data): u32`; data is
 /// an `Event` (step = field 2, summary = field 5) whose `Summary` holds `Value`s (tag = field 1,
 /// simple_value = field 2).
 fn read_scalars(mut bytes: &[u8]) -> Vec<(String, i64, f32)> {
@@ -76,10 +77,33 @@ fn read_scalars(mut bytes: &[u8]) -> Vec<(String, i64, f32)> {
         }
         out
     }
+    /// TFRecord's masked CRC-32C (Castagnoli, reflected polynomial 0x82F63B78).
+    fn masked_crc(data: &[u8]) -> u32 {
+        let mut crc = !0u32;
+        for &byte in data {
+            crc ^= u32::from(byte);
+            for _ in 0..8 {
+                crc = if crc & 1 == 1 {
+                    (crc >> 1) ^ 0x82F6_3B78
+                } else {
+                    crc >> 1
+                };
+            }
+        }
+        let crc = !crc;
+        crc.rotate_right(15).wrapping_add(0xa282_ead8)
+    }
+    let word = |b: &[u8]| u32::from_le_bytes(b[..4].try_into().unwrap());
     let mut scalars = Vec::new();
     while !bytes.is_empty() {
         let len = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+        assert_eq!(
+            word(&bytes[8..12]),
+            masked_crc(&bytes[..8]),
+            "length checksum"
+        );
         let data = &bytes[12..12 + len];
+        assert_eq!(word(&bytes[12 + len..]), masked_crc(data), "data checksum");
         bytes = &bytes[12 + len + 4..];
         let event = fields(data);
         let step = event
@@ -168,7 +192,31 @@ fn tiny_run_leaves_every_artefact() {
         }
     }
     assert!(expected.len() >= 2 * 12, "{expected:?}");
-    let mut got = scalars.clone();
+    // The named reward terms are logged too, and per episode they add up to its return (each
+    // env runs exactly one episode per fit here).
+    let (terms, mut got): (Vec<_>, Vec<_>) = scalars
+        .iter()
+        .cloned()
+        .partition(|s| s.0.starts_with("rewards/"));
+    for row in &rows {
+        let step = row[1] as i64;
+        let of = |tag: &str| {
+            terms
+                .iter()
+                .find(|t| t.0 == tag && t.1 == step)
+                .map(|t| t.2)
+        };
+        let (distance, table) = (
+            of("rewards/distance").unwrap(),
+            of("rewards/table").unwrap(),
+        );
+        let ret = row[train::column("episodic_return")];
+        assert!(distance < 0.0 && table <= 0.0, "{distance} {table}");
+        assert!(
+            ((distance + table) as f64 - ret).abs() < 1e-3 * ret.abs(),
+            "{distance} + {table} vs {ret}"
+        );
+    }
     got.sort_by(|a, b| a.partial_cmp(b).unwrap());
     expected.sort_by(|a, b| a.partial_cmp(b).unwrap());
     assert_eq!(got, expected);
@@ -201,19 +249,4 @@ fn tiny_run_leaves_every_artefact() {
         Err(train::TrainError::Clash(_))
     ));
     std::fs::remove_dir_all(&out).unwrap();
-}
-
-#[test]
-fn bad_configs_leave_no_run_directory() {
-    let out = out_dir("bad");
-    let err = RunConfig::from_toml(
-        &tiny(),
-        &[
-            format!("run.out_dir={:?}", out.display().to_string()),
-            "ppo.lr_actor=-1".into(),
-        ],
-    )
-    .unwrap_err();
-    assert_eq!(err.key, "ppo.lr_actor");
-    assert!(!out.exists());
 }
