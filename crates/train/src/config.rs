@@ -207,21 +207,13 @@ fn path_of(section: &str, name: &str) -> String {
 impl RunConfig {
     /// Parses `text` (a file's contents) with `overrides` (`KEY=VALUE`) applied, then validates.
     pub fn from_toml(text: &str, overrides: &[String]) -> Result<Self, ConfigError> {
-        let mut doc: toml::Value = toml::from_str::<toml::Table>(text)
-            .map(toml::Value::Table)
-            .map_err(|e| ConfigError::new("toml", e.to_string()))?;
-        for o in overrides {
-            apply_override(&mut doc, o)?;
-        }
         let template =
             toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
-        check_keys(&doc, &template, "")?;
+        let doc = parse_config(text, overrides, &template)?;
         let given = |section: &str, key: &str| doc.get(section).and_then(|t| t.get(key)).is_some();
         let gain_given = given("ppo", "actor_out_gain");
         let geometry_given = ["ee_radius", "max_speed", "table_height"].map(|k| given("prior", k));
-        let mut cfg: RunConfig = doc
-            .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::new("config", e.to_string()))?;
+        let mut cfg: RunConfig = into_config(doc, "config")?;
         // Residual PPO's own default: the residual mean starts at exactly zero, so the first
         // actions are the prior's. Resolved here so the run directory's config.toml says it.
         if cfg.method == Method::ResidualPpo && !gain_given {
@@ -258,9 +250,7 @@ impl RunConfig {
 
     /// Reads and validates a config file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path.display().to_string(), e.to_string()))?;
-        Self::from_toml(&text, overrides)
+        Self::from_toml(&read_config(path)?, overrides)
     }
 
     /// Checks every value, naming the key and the accepted range.
@@ -339,6 +329,40 @@ pub(crate) fn check_run_name(key: impl Into<String>, name: &str) -> Result<(), C
 
 /// Whether a config text has a top-level table `name` (`[sweep]`, `[reactive]`), which makes it a
 /// sweep or a benchmark rather than a run config.
+/// The one TOML loader of run, sweep and benchmark configs, in three steps their `from_toml`
+/// share: [`read_config`] (a file's text, the error naming the file), [`parse_config`] (the
+/// document with `--set` overrides applied and its keys checked against `template`, the
+/// serialised defaults) and [`into_config`] (the typed config).
+pub(crate) fn read_config(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path)
+        .map_err(|e| ConfigError::new(path.display().to_string(), e.to_string()))
+}
+
+/// See [`read_config`].
+pub(crate) fn parse_config(
+    text: &str,
+    overrides: &[String],
+    template: &toml::Value,
+) -> Result<toml::Value, ConfigError> {
+    let mut doc: toml::Value = toml::from_str::<toml::Table>(text)
+        .map(toml::Value::Table)
+        .map_err(|e| ConfigError::new("toml", e.to_string()))?;
+    for o in overrides {
+        apply_override(&mut doc, o)?;
+    }
+    check_keys(&doc, template, "")?;
+    Ok(doc)
+}
+
+/// See [`read_config`]; a value of the wrong type is an error under `key`.
+pub(crate) fn into_config<T: serde::de::DeserializeOwned>(
+    doc: toml::Value,
+    key: &str,
+) -> Result<T, ConfigError> {
+    doc.try_into()
+        .map_err(|e: toml::de::Error| ConfigError::new(key, e.message().to_string()))
+}
+
 pub(crate) fn has_table(text: &str, name: &str) -> bool {
     toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key(name))
 }

@@ -95,6 +95,27 @@ fn load(cli: &Cli, arg: &str) -> Result<(PathBuf, RunConfig), String> {
     Ok((path, cfg))
 }
 
+/// A progress bar over `len` `unit`s (hidden with `--quiet`, whose callers print lines instead).
+fn progress_bar(quiet: bool, len: usize, unit: &str, prefix: Option<String>) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let template = format!(
+        "{}[{{bar:30}}] {unit} {{pos}}/{{len}} {{msg}} ({{elapsed}}, eta {{eta}})",
+        if prefix.is_some() { "{prefix} " } else { "" }
+    );
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template(&template)
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    if let Some(p) = prefix {
+        bar.set_prefix(p);
+    }
+    bar
+}
+
 /// The one line `--quiet` prints per fit.
 fn fit_line(m: &FitMetrics) -> String {
     format!(
@@ -186,19 +207,7 @@ fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
         sweep.workers()
     );
     let quiet = cli.quiet;
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::new(sweep.total_fits() as u64);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "[{bar:30}] fits {pos}/{len} {msg} ({elapsed}, eta {eta})",
-            )
-            .expect("a valid template")
-            .progress_chars("=> "),
-        );
-        bar
-    };
+    let bar = progress_bar(quiet, sweep.total_fits(), "fits", None);
     let on_fit = |job: &Job, m: &FitMetrics| {
         let line = format!(
             "{} seed {} {}",
@@ -287,19 +296,7 @@ fn reactive(cli: &Cli, path: &Path) -> ExitCode {
         r.duration_s,
         r.rate_hz
     );
-    let bar = if cli.quiet {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::new(total as u64);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "[{bar:30}] episodes {pos}/{len} {msg} ({elapsed}, eta {eta})",
-            )
-            .expect("a valid template")
-            .progress_chars("=> "),
-        );
-        bar
-    };
+    let bar = progress_bar(cli.quiet, total, "episodes", None);
     let quiet = cli.quiet;
     let on_episode = |ep: &train::reactive::scene::EpisodeOutcome| {
         let line = format!(
@@ -393,9 +390,10 @@ fn main() -> ExitCode {
     {
         return sweep(&cli, SweepFrom::Dir(dir), &stop);
     }
-    let (fits, label) = match (&cli.resume, &cli.config) {
+    // The config is parsed once: a new run's here, a resumed run's by `resume` itself.
+    let (fits, label, new_run) = match (&cli.resume, &cli.config) {
         (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
-            Ok(c) => (c.run.fits, format!("resuming {}", dir.display())),
+            Ok(c) => (c.run.fits, format!("resuming {}", dir.display()), None),
             Err(e) => {
                 eprintln!("error: {}: {e}", dir.display());
                 return ExitCode::from(2);
@@ -405,6 +403,7 @@ fn main() -> ExitCode {
             Ok((_, c)) => (
                 c.run.fits,
                 format!("{}: {:?}, seed {}", c.run.name, c.method, c.run.seed),
+                Some(c),
             ),
             Err(e) => {
                 eprintln!("error: {e}");
@@ -413,20 +412,7 @@ fn main() -> ExitCode {
         },
         (None, None) => unreachable!("clap requires --config or --resume"),
     };
-    let bar = if cli.quiet {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::new(fits as u64);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{prefix} [{bar:30}] fit {pos}/{len} {msg} ({elapsed}, eta {eta})",
-            )
-            .expect("a valid template")
-            .progress_chars("=> "),
-        );
-        bar.set_prefix(label);
-        bar
-    };
+    let bar = progress_bar(cli.quiet, fits, "fit", Some(label));
     let quiet = cli.quiet;
     let on_fit = |m: &FitMetrics| {
         let line = fit_line(m);
@@ -440,12 +426,9 @@ fn main() -> ExitCode {
             ));
         }
     };
-    let result = match (&cli.resume, &cli.config) {
-        (Some(dir), _) => resume(dir, on_fit, &stop).map(|_| dir.clone()),
-        (None, Some(arg)) => {
-            let (_, cfg) = load(&cli, arg).expect("validated above");
-            run(&cfg, &timestamp(), on_fit, &stop)
-        }
+    let result = match (&cli.resume, new_run) {
+        (_, Some(cfg)) => run(&cfg, &timestamp(), on_fit, &stop),
+        (Some(dir), None) => resume(dir, on_fit, &stop).map(|_| dir.clone()),
         (None, None) => unreachable!("clap requires --config or --resume"),
     };
     bar.finish_and_clear();

@@ -15,7 +15,10 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use rl::{FitMetrics, Method};
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ConfigError, RunConfig, check_keys, check_run_name, resolve_config_path};
+use crate::config::{
+    ConfigError, RunConfig, check_keys, check_run_name, into_config, parse_config, read_config,
+    resolve_config_path,
+};
 use plotters::chart::SeriesLabelPosition;
 
 use crate::error::TrainError;
@@ -113,15 +116,13 @@ impl Sweep {
         overrides: &[String],
         out_dir: Option<&Path>,
     ) -> Result<Self, ConfigError> {
-        let doc: toml::Value = toml::from_str::<toml::Table>(text)
-            .map(toml::Value::Table)
-            .map_err(|e| ConfigError::new("toml", e.to_string()))?;
         let template = toml::Value::try_from(SweepFile {
             sweep: SweepSection::default(),
             members: Vec::new(),
         })
         .expect("the sweep template serialises");
-        check_keys(&doc, &template, "")?;
+        // `--set` applies to the members, not to the sweep file.
+        let doc = parse_config(text, &[], &template)?;
         if let Some(sweep) = doc.get("sweep") {
             check_keys(sweep, &template["sweep"], "sweep")?;
         }
@@ -140,9 +141,7 @@ impl Sweep {
         {
             check_keys(m, &member_tmpl, "member")?;
         }
-        let mut file: SweepFile = doc
-            .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::new("sweep", e.message().to_string()))?;
+        let mut file: SweepFile = into_config(doc, "sweep")?;
         if file.sweep.name.is_empty() {
             file.sweep.name = stem.to_string();
         }
@@ -243,8 +242,7 @@ impl Sweep {
         overrides: &[String],
         out_dir: Option<&Path>,
     ) -> Result<Self, ConfigError> {
-        let text = fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path.display().to_string(), e.to_string()))?;
+        let text = read_config(path)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("sweep");
         let dir = path.parent().unwrap_or(Path::new("."));
         Self::from_toml(&text, stem, dir, overrides, out_dir)

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::scene::{Controller, EpisodeOutcome, Scene, Task};
 use super::{Apf, Kinematics, ReactiveCep, Rmp, clearance, goal_errors};
-use crate::config::{ConfigError, check_keys, check_run_name};
+use crate::config::{ConfigError, check_run_name, into_config, parse_config, read_config};
 use crate::error::TrainError;
 use crate::run::write_atomic;
 
@@ -150,18 +150,10 @@ impl Bench {
         overrides: &[String],
         out_dir: Option<&Path>,
     ) -> Result<Self, ConfigError> {
-        let mut doc: toml::Value = toml::from_str::<toml::Table>(text)
-            .map(toml::Value::Table)
-            .map_err(|e| ConfigError::new("toml", e.to_string()))?;
-        for o in overrides {
-            crate::config::apply_override(&mut doc, o)?;
-        }
         let template =
             toml::Value::try_from(BenchConfig::default()).expect("the default config serialises");
-        check_keys(&doc, &template, "")?;
-        let mut cfg: BenchConfig = doc
-            .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::new("config", e.message().to_string()))?;
+        let mut cfg: BenchConfig =
+            into_config(parse_config(text, overrides, &template)?, "config")?;
         if cfg.reactive.name.is_empty() {
             cfg.reactive.name = stem.to_string();
         }
@@ -196,8 +188,7 @@ impl Bench {
         overrides: &[String],
         out_dir: Option<&Path>,
     ) -> Result<Self, ConfigError> {
-        let text = fs::read_to_string(path)
-            .map_err(|e| ConfigError::new(path.display().to_string(), e.to_string()))?;
+        let text = read_config(path)?;
         let stem = path
             .file_stem()
             .and_then(|s| s.to_str())
