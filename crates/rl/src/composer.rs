@@ -4,11 +4,9 @@
 
 use std::time::Instant;
 
-use cep::{Gaussian, PuckHitPrior};
+use cep::{CepError, Gaussian, PuckHitPrior};
 use env::{ActionError, BoxSpace, Env, Step};
 use serde::{Deserialize, Serialize};
-
-use crate::error::ComposeError;
 
 // The prior reads the observation at the env's indices: one layout, checked at compile time.
 const _: () = assert!(
@@ -52,6 +50,17 @@ impl Method {
     pub fn uses_prior(&self) -> bool {
         !matches!(self, Self::Ppo | Self::BcPpo)
     }
+}
+
+/// Why a composer could not turn a_H into an env action.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ComposeError {
+    /// The method composes with a prior and none was given.
+    #[error("{0:?} composes with a prior, and none was given")]
+    MissingPrior(Method),
+    /// The prior failed (a non-finite observation or a_H, or an invalid Σ_H).
+    #[error(transparent)]
+    Prior(#[from] CepError),
 }
 
 /// Bounds on log σ_H of [`Method::CepPpoLearned`]: σ_H ∈ [1e-3, 1e2] m/s keeps Σ_H invertible.

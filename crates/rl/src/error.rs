@@ -1,9 +1,6 @@
-//! The learner's and the composers' errors.
+//! The learner's errors.
 
-use cep::CepError;
 use env::VecStepError;
-
-use crate::composer::Method;
 
 /// Why training stopped.
 #[derive(Debug, thiserror::Error)]
@@ -35,15 +32,4 @@ pub enum RlError {
     /// A checkpoint cannot be taken or read.
     #[error("checkpoint: {0}")]
     Checkpoint(String),
-}
-
-/// Why a composer could not turn a_H into an env action.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ComposeError {
-    /// The method composes with a prior and none was given.
-    #[error("{0:?} composes with a prior, and none was given")]
-    MissingPrior(Method),
-    /// The prior failed (a non-finite observation or a_H, or an invalid Σ_H).
-    #[error(transparent)]
-    Prior(#[from] CepError),
 }

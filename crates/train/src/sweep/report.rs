@@ -1,0 +1,397 @@
+//! A sweep's report: figures and summary.md from its runs' metrics.csv.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use rl::Method;
+
+use crate::config::RunConfig;
+use plotters::chart::SeriesLabelPosition;
+
+use super::SweepFile;
+use crate::error::TrainError;
+use crate::plot::{Curve, Reference, curves_png};
+use crate::run::{CSV_COLUMNS, column, cumulative_wall, write_atomic, write_summary};
+
+/// One run's rows, read back from its directory.
+struct RunRows {
+    seed: u64,
+    rows: Vec<Vec<f64>>,
+}
+
+/// One member's runs.
+struct Group {
+    label: String,
+    method: Method,
+    runs: Vec<RunRows>,
+}
+
+/// Mean and sample standard deviation (n − 1; 0 for one value).
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var.sqrt())
+}
+
+/// How a method reads in tables.
+fn method_name(m: &Method) -> String {
+    match m {
+        Method::Ppo => "PPO".into(),
+        Method::CepPpoFixed { sigma_h } => format!("CEP-PPO, fixed σ_H = {sigma_h}"),
+        Method::CepPpoLearned => "CEP-PPO, learned Σ_H".into(),
+        Method::ResidualPpo => "residual PPO".into(),
+        Method::BcPpo => "BC + PPO".into(),
+        Method::Prior => "prior a* (no learning)".into(),
+    }
+}
+
+fn read_run(dir: &Path) -> Result<Option<(RunConfig, RunRows)>, TrainError> {
+    let (cfg_path, csv_path) = (dir.join("config.toml"), dir.join("metrics.csv"));
+    if !cfg_path.is_file() || !csv_path.is_file() {
+        return Ok(None);
+    }
+    let cfg = RunConfig::load(&cfg_path, &[]).map_err(|source| TrainError::Config {
+        path: cfg_path.to_path_buf(),
+        source,
+    })?;
+    let text = fs::read_to_string(&csv_path).map_err(|source| TrainError::Io {
+        path: csv_path.clone(),
+        source,
+    })?;
+    let mut lines = text.lines();
+    if lines.next() != Some(CSV_COLUMNS.join(",").as_str()) {
+        return Err(TrainError::Build(format!(
+            "{}: the header is not this version's metrics.csv columns",
+            csv_path.display()
+        )));
+    }
+    let rows = lines
+        .enumerate()
+        .map(|(i, l)| {
+            let row: Vec<f64> = l
+                .split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect();
+            if row.len() == CSV_COLUMNS.len() {
+                Ok(row)
+            } else {
+                Err(TrainError::Build(format!(
+                    "{}: row {} has {} values, expected {}",
+                    csv_path.display(),
+                    i + 1,
+                    row.len(),
+                    CSV_COLUMNS.len()
+                )))
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let seed = cfg.run.seed;
+    Ok(Some((cfg, RunRows { seed, rows })))
+}
+
+/// The sweep's members with their runs, in sweep.toml's order (runs of other names after them,
+/// by name).
+fn groups(dir: &Path) -> Result<(String, Vec<Group>), TrainError> {
+    let sweep_path = dir.join("sweep.toml");
+    let file: Option<SweepFile> = match fs::read_to_string(&sweep_path) {
+        Ok(text) => Some(
+            toml::from_str(&text)
+                .map_err(|e| TrainError::Build(format!("{}: {e}", sweep_path.display())))?,
+        ),
+        Err(_) => None,
+    };
+    let mut entries: Vec<PathBuf> = fs::read_dir(dir)
+        .map_err(|source| TrainError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    entries.sort();
+    let mut by_name: BTreeMap<String, Group> = BTreeMap::new();
+    for entry in entries {
+        if let Some((cfg, rows)) = read_run(&entry)? {
+            // Each run's summary.json is regenerated from its metrics.csv with the rest.
+            write_summary(&cfg, &entry)?;
+            by_name
+                .entry(cfg.run.name.clone())
+                .or_insert_with(|| Group {
+                    label: cfg.run.name.clone(),
+                    method: cfg.method,
+                    runs: Vec::new(),
+                })
+                .runs
+                .push(rows);
+        }
+    }
+    let mut out = Vec::new();
+    let name = match &file {
+        Some(f) => {
+            for m in &f.members {
+                if let Some(mut g) = by_name.remove(&m.name) {
+                    g.label = m.label.clone();
+                    out.push(g);
+                }
+            }
+            f.sweep.name.clone()
+        }
+        None => dir
+            .file_name()
+            .map_or("sweep".into(), |n| n.to_string_lossy().into_owned()),
+    };
+    out.extend(by_name.into_values());
+    for g in &mut out {
+        g.runs.sort_by_key(|r| r.seed);
+    }
+    if out.is_empty() {
+        return Err(TrainError::Build(format!(
+            "{} holds no run directories (config.toml + metrics.csv) to report",
+            dir.display()
+        )));
+    }
+    Ok((name, out))
+}
+
+/// A column's curve over the fits every seed of the group has reached.
+fn curve(g: &Group, name: &str) -> Curve {
+    let n = g.runs.iter().map(|r| r.rows.len()).min().unwrap_or(0);
+    let (steps, col) = (column("env_steps"), column(name));
+    let mut c = Curve {
+        label: g.label.clone(),
+        x: Vec::with_capacity(n),
+        mean: Vec::with_capacity(n),
+        std: Vec::with_capacity(n),
+    };
+    for i in 0..n {
+        let v: Vec<f64> = g.runs.iter().map(|r| r.rows[i][col]).collect();
+        let (m, s) = mean_std(&v);
+        c.x.push(g.runs[0].rows[i][steps]);
+        c.mean.push(m);
+        c.std.push(s);
+    }
+    c
+}
+
+/// Table-contact steps over a metrics row's training episodes.
+fn contacts(row: &[f64]) -> f64 {
+    row[column("collisions_per_episode")] * row[column("episodes")]
+}
+
+/// The prior's level of a column: its mean over every fit of every seed.
+fn level(g: &Group, name: &str) -> f64 {
+    let col = column(name);
+    let v: Vec<f64> = g
+        .runs
+        .iter()
+        .flat_map(|r| r.rows.iter().map(move |row| row[col]))
+        .collect();
+    mean_std(&v).0
+}
+
+/// What [`report`] writes into a sweep directory.
+pub const REPORT_FILES: [&str; 4] = [
+    "returns.png",
+    "returns_zoom.png",
+    "collisions.png",
+    "summary.md",
+];
+
+/// Writes returns.png, returns_zoom.png (the y axis fitted to the curves' last quarter),
+/// collisions.png and summary.md into the sweep directory `dir`, and each run's summary.json into
+/// its run directory, from the metrics.csv of its runs (and the labels in its sweep.toml);
+/// returns summary.md's text.
+pub fn report(dir: &Path) -> Result<String, TrainError> {
+    let (name, groups) = groups(dir)?;
+    let (learners, priors): (Vec<&Group>, Vec<&Group>) =
+        groups.iter().partition(|g| g.method != Method::Prior);
+    let prior = priors.first();
+    // Returns rise and collisions fall as agents learn: each legend sits where the curves end
+    // least often.
+    for (file, title, y_label, col, legend, late) in [
+        (
+            "returns.png",
+            "Episodic return",
+            "return per episode",
+            "episodic_return",
+            SeriesLabelPosition::LowerRight,
+            false,
+        ),
+        (
+            "returns_zoom.png",
+            "Episodic return, zoom on the last quarter",
+            "return per episode (points outside on the frame)",
+            "episodic_return",
+            SeriesLabelPosition::LowerRight,
+            true,
+        ),
+        (
+            "collisions.png",
+            "Table collisions",
+            "table collisions per episode",
+            "collisions_per_episode",
+            SeriesLabelPosition::UpperRight,
+            false,
+        ),
+    ] {
+        let curves: Vec<Curve> = learners.iter().map(|g| curve(g, col)).collect();
+        let reference = prior.map(|g| Reference {
+            label: g.label.clone(),
+            value: level(g, col),
+        });
+        let title = format!("{name}: {title} (mean ± std over seeds)");
+        curves_png(
+            &dir.join(file),
+            &title,
+            y_label,
+            &curves,
+            reference.as_ref(),
+            legend,
+            late,
+        )?;
+    }
+
+    let mut md = String::new();
+    let seeds: Vec<String> = groups
+        .iter()
+        .flat_map(|g| g.runs.iter().map(|r| r.seed))
+        .collect::<std::collections::BTreeSet<_>>()
+        .iter()
+        .map(u64::to_string)
+        .collect();
+    let _ = writeln!(md, "# Sweep `{name}`\n");
+    let _ = writeln!(
+        md,
+        "{} members × seeds {{{}}}. \"Final\" is the last fit's training episodes, mean ± std \
+         (n − 1) over seeds; training collisions count table contacts over every training \
+         episode of every seed; the prior's row averages all its evaluation episodes. \
+         Regenerate with `cargo run --release -p train -- report SWEEP_DIR`.\n",
+        groups.len(),
+        seeds.join(", "),
+    );
+    let _ = writeln!(
+        md,
+        "| member | method | seeds | fits | env steps | final return | final collisions / episode | final distance [m] | training collisions | wall time [s] | steps/s |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let pm = |v: &[f64], digits: usize| {
+        let (m, s) = mean_std(v);
+        format!("{m:.digits$} ± {s:.digits$}")
+    };
+    for g in &groups {
+        let last = |name: &str| -> Vec<f64> {
+            g.runs
+                .iter()
+                .filter_map(|r| r.rows.last().map(|row| row[column(name)]))
+                .collect()
+        };
+        let is_prior = g.method == Method::Prior;
+        let pick = |name: &str| {
+            if is_prior {
+                g.runs
+                    .iter()
+                    .map(|r| {
+                        mean_std(
+                            &r.rows
+                                .iter()
+                                .map(|row| row[column(name)])
+                                .collect::<Vec<_>>(),
+                        )
+                        .0
+                    })
+                    .collect()
+            } else {
+                last(name)
+            }
+        };
+        let fits: Vec<usize> = g.runs.iter().map(|r| r.rows.len()).collect();
+        let (fmin, fmax) = (
+            fits.iter().min().copied().unwrap_or(0),
+            fits.iter().max().copied().unwrap_or(0),
+        );
+        let fits = if fmin == fmax {
+            fmin.to_string()
+        } else {
+            format!("{fmin}–{fmax}")
+        };
+        let collisions: f64 = g
+            .runs
+            .iter()
+            .flat_map(|r| r.rows.iter())
+            .map(|row| contacts(row))
+            .sum();
+        let steps = last("env_steps");
+        let walls: Vec<f64> = g
+            .runs
+            .iter()
+            .map(|r| {
+                let column = column("wall_seconds");
+                cumulative_wall(&r.rows.iter().map(|row| row[column]).collect::<Vec<_>>())
+            })
+            .collect();
+        let sps: Vec<f64> = steps.iter().zip(&walls).map(|(s, w)| s / w).collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.0} | {} | {} | {} | {:.0} | {:.0} | {:.0} |",
+            g.label,
+            method_name(&g.method),
+            g.runs.len(),
+            fits,
+            mean_std(&steps).0,
+            pm(&pick("episodic_return"), 1),
+            pm(&pick("collisions_per_episode"), 3),
+            pm(&pick("final_distance"), 3),
+            collisions.round(),
+            mean_std(&walls).0,
+            mean_std(&sps).0,
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n## Per run\n\nReturns are the mean over each fit's training episodes (the prior's: \
+         its evaluation episodes); \"best\" is the best fit, with its index; collisions count \
+         table contacts over every training episode of the run.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| member | seed | fits | first-fit return | best-fit return (fit) | final return | training collisions | fits with a collision |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for g in &groups {
+        for r in &g.runs {
+            let ret: Vec<f64> = r
+                .rows
+                .iter()
+                .map(|row| row[column("episodic_return")])
+                .collect();
+            let (best_fit, best) = ret
+                .iter()
+                .copied()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap_or((0, f64::NAN));
+            let per_fit: Vec<f64> = r.rows.iter().map(|row| contacts(row)).collect();
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.1} | {:.1} ({}) | {:.1} | {:.0} | {} |",
+                g.label,
+                r.seed,
+                r.rows.len(),
+                ret.first().copied().unwrap_or(f64::NAN),
+                best,
+                best_fit,
+                ret.last().copied().unwrap_or(f64::NAN),
+                per_fit.iter().sum::<f64>().round(),
+                per_fit.iter().filter(|&&c| c > 0.0).count(),
+            );
+        }
+    }
+    write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+    Ok(md)
+}
