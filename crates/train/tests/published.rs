@@ -107,3 +107,140 @@ fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
     // compare_baselines: 2 CEP-PPO members × 3 seeds; ablation_sigma: 4 × 3.
     assert_eq!(runs, 18);
 }
+
+/// Mean and sample standard deviation, computed here apart from the report's own.
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, var.sqrt())
+}
+
+/// The member table of each committed summary.md agrees with its runs' metrics.csv: seeds,
+/// fits, and the mean ± std of the last fit's return, collisions and distance, recomputed from
+/// the CSVs here, and the wall time (cumulative over resumes) and steps/s means.
+#[test]
+fn summary_tables_are_the_means_and_stds_of_the_runs() {
+    let col = train::column;
+    for sweep in SWEEPS {
+        let dir = docs().join("results").join(sweep);
+        let file: toml::Table =
+            toml::from_str(&std::fs::read_to_string(dir.join("sweep.toml")).unwrap()).unwrap();
+        let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+        let mut checked = 0;
+        for member in file["member"].as_array().unwrap() {
+            let (name, label) = (
+                member["name"].as_str().unwrap(),
+                member["label"].as_str().unwrap(),
+            );
+            let mut lasts = Vec::new();
+            let mut walls = Vec::new();
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let run = entry.unwrap().path();
+                let Ok(cfg) = std::fs::read_to_string(run.join("config.toml")) else {
+                    continue;
+                };
+                let cfg: toml::Table = toml::from_str(&cfg).unwrap();
+                // The prior's row averages over its evaluation fits instead.
+                if cfg["run"]["name"].as_str() != Some(name)
+                    || cfg["method"]["kind"].as_str() == Some("prior")
+                {
+                    continue;
+                }
+                let rows: Vec<Vec<f64>> = std::fs::read_to_string(run.join("metrics.csv"))
+                    .unwrap()
+                    .lines()
+                    .skip(1)
+                    .map(|l| {
+                        l.split(',')
+                            .map(|v| v.parse().unwrap_or(f64::NAN))
+                            .collect()
+                    })
+                    .collect();
+                let wall: Vec<f64> = rows.iter().map(|r| r[col("wall_seconds")]).collect();
+                walls.push(train::cumulative_wall(&wall));
+                lasts.push(rows.last().unwrap().clone());
+            }
+            let row = summary
+                .lines()
+                .find(|l| l.starts_with(&format!("| {label} |")))
+                .unwrap_or_else(|| panic!("{sweep}: no summary row for {label}"));
+            let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+            if lasts.is_empty() {
+                continue;
+            }
+            let stat = |name: &str, digits: usize| {
+                let (m, s) = mean_std(&lasts.iter().map(|r| r[col(name)]).collect::<Vec<_>>());
+                format!("{m:.digits$} ± {s:.digits$}")
+            };
+            assert_eq!(cells[3], lasts.len().to_string(), "{sweep} {label}: seeds");
+            assert_eq!(
+                cells[6],
+                stat("episodic_return", 1),
+                "{sweep} {label}: return"
+            );
+            assert_eq!(
+                cells[7],
+                stat("collisions_per_episode", 3),
+                "{sweep} {label}"
+            );
+            assert_eq!(
+                cells[8],
+                stat("final_distance", 3),
+                "{sweep} {label}: distance"
+            );
+            let wall = mean_std(&walls).0;
+            assert_eq!(
+                cells[10],
+                format!("{wall:.0}"),
+                "{sweep} {label}: wall time"
+            );
+            let steps = lasts[0][col("env_steps")];
+            let sps = mean_std(&walls.iter().map(|w| steps / w).collect::<Vec<_>>()).0;
+            assert_eq!(cells[11], format!("{sps:.0}"), "{sweep} {label}: steps/s");
+            checked += 1;
+        }
+        assert!(checked >= 4, "{sweep}: {checked} members checked");
+    }
+}
+
+/// The published reactive tables' results.csv is the aggregate of their episodes.csv: per
+/// method and environment the number of starts, successes and collisions, and the mean errors
+/// and decision time, recomputed here.
+#[test]
+fn reactive_results_aggregate_their_episodes() {
+    let table = |path: PathBuf| -> Vec<Vec<String>> {
+        std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    for task in ["3d", "6d"] {
+        let dir = docs().join("reactive").join(task);
+        let episodes = table(dir.join("episodes.csv"));
+        let results = table(dir.join("results.csv"));
+        assert_eq!(results.len(), 18, "{task}: 3 methods × 6 environments");
+        for r in &results {
+            let eps: Vec<&Vec<String>> = episodes
+                .iter()
+                .filter(|e| e[0] == r[0] && e[1] == r[1])
+                .collect();
+            let num = |e: &Vec<String>, i: usize| e[i].parse::<f64>().unwrap();
+            let sum = |i: usize| eps.iter().map(|e| num(e, i)).sum::<f64>();
+            let n = eps.len() as f64;
+            let what = format!("{task} {} {}", r[0], r[1]);
+            assert_eq!(r[2].parse::<f64>().unwrap(), n, "{what}: starts");
+            assert_eq!(r[3].parse::<f64>().unwrap(), sum(3), "{what}: successes");
+            assert_eq!(r[4].parse::<f64>().unwrap(), sum(4), "{what}: collisions");
+            for (col, ep_col) in [(5, 5), (6, 6), (7, 8)] {
+                let (got, want) = (r[col].parse::<f64>().unwrap(), sum(ep_col) / n);
+                assert!(
+                    (got - want).abs() <= 1e-9 * want.abs().max(1e-12),
+                    "{what}: column {col} {got} vs {want}"
+                );
+            }
+        }
+    }
+}
