@@ -103,6 +103,46 @@ pub fn compose(
     })
 }
 
+/// What a composer has measured since it was built: the learner reads the difference between
+/// two of these (the end of a fit and the end of the one before) instead of adding up steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ComposerTotals {
+    /// Steps composed.
+    pub steps: u64,
+    /// CPU seconds spent composing.
+    pub compose_seconds: f64,
+    /// CPU seconds spent stepping the inner env.
+    pub physics_seconds: f64,
+    /// Sum over steps of the mean σ_H over the action dimensions (learned Σ_H only).
+    pub sigma_h_sum: f64,
+    /// Steps that had a σ_H (learned Σ_H only).
+    pub sigma_h_steps: u64,
+}
+
+impl ComposerTotals {
+    /// What was measured after `earlier` (totals of the same composer).
+    pub fn since(&self, earlier: &Self) -> Self {
+        Self {
+            steps: self.steps - earlier.steps,
+            compose_seconds: self.compose_seconds - earlier.compose_seconds,
+            physics_seconds: self.physics_seconds - earlier.physics_seconds,
+            sigma_h_sum: self.sigma_h_sum - earlier.sigma_h_sum,
+            sigma_h_steps: self.sigma_h_steps - earlier.sigma_h_steps,
+        }
+    }
+
+    /// The sum of two composers' totals.
+    pub fn plus(&self, other: &Self) -> Self {
+        Self {
+            steps: self.steps + other.steps,
+            compose_seconds: self.compose_seconds + other.compose_seconds,
+            physics_seconds: self.physics_seconds + other.physics_seconds,
+            sigma_h_sum: self.sigma_h_sum + other.sigma_h_sum,
+            sigma_h_steps: self.sigma_h_steps + other.sigma_h_steps,
+        }
+    }
+}
+
 /// What a composed step adds to the inner env's info.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComposedInfo<I> {
@@ -110,12 +150,10 @@ pub struct ComposedInfo<I> {
     pub inner: I,
     /// The env action the composer chose.
     pub env_action: Vec<f64>,
-    /// Seconds spent composing.
-    pub compose_seconds: f64,
-    /// Seconds spent stepping the inner env.
-    pub physics_seconds: f64,
-    /// Mean σ_H over the action dimensions, for learned Σ_H.
+    /// Mean σ_H over the action dimensions on this step, for learned Σ_H.
     pub sigma_h: Option<f64>,
+    /// The composer's totals after this step.
+    pub totals: ComposerTotals,
 }
 
 /// An env seen through a composer: its action is a_H.
@@ -126,6 +164,7 @@ pub struct Composed<E: Env> {
     seed: u64,
     act_space: BoxSpace,
     obs: Vec<f64>,
+    totals: ComposerTotals,
 }
 
 impl<E: Env> Composed<E> {
@@ -151,7 +190,13 @@ impl<E: Env> Composed<E> {
             seed,
             act_space,
             obs,
+            totals: ComposerTotals::default(),
         }
+    }
+
+    /// What the composer has measured since it was built.
+    pub fn totals(&self) -> ComposerTotals {
+        self.totals
     }
 }
 
@@ -193,7 +238,14 @@ impl<E: Env> Env for Composed<E> {
                 / d as f64
         });
         let step = self.inner.step(&env_action)?;
-        let physics_seconds = composed.elapsed().as_secs_f64();
+        let t = &mut self.totals;
+        t.steps += 1;
+        t.compose_seconds += (composed - start).as_secs_f64();
+        t.physics_seconds += composed.elapsed().as_secs_f64();
+        if let Some(s) = sigma_h {
+            t.sigma_h_sum += s;
+            t.sigma_h_steps += 1;
+        }
         self.obs = step.obs.clone();
         Ok(Step {
             obs: step.obs,
@@ -203,9 +255,8 @@ impl<E: Env> Env for Composed<E> {
             info: ComposedInfo {
                 inner: step.info,
                 env_action,
-                compose_seconds: (composed - start).as_secs_f64(),
-                physics_seconds,
                 sigma_h,
+                totals: self.totals,
             },
         })
     }

@@ -18,7 +18,9 @@ mod update;
 
 pub use bc::{BcConfig, behaviour_clone};
 pub use checkpoint::Checkpoint;
-pub use composer::{ComposeError, Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method, compose};
+pub use composer::{
+    ComposeError, Composed, ComposedInfo, ComposerTotals, LOG_SIGMA_H_RANGE, Method, compose,
+};
 pub use config::PpoConfig;
 pub use error::RlError;
 pub use evaluation::{EvalMetrics, Rollouts, roll_out};

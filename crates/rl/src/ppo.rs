@@ -12,6 +12,7 @@ use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::checkpoint::Checkpoint;
+use crate::composer::ComposerTotals;
 use crate::config::PpoConfig;
 use crate::error::RlError;
 use crate::metrics::{EpisodeTotals, FitMetrics, FitTotals};
@@ -39,6 +40,8 @@ pub struct Ppo<E: Env + Send + 'static> {
     device: Device,
     obs: Vec<f64>,
     episodes: Vec<EpisodeTotals>,
+    /// Each env's composer totals at the end of the last fit.
+    composer_seen: Vec<ComposerTotals>,
     fit: usize,
     env_steps: usize,
 }
@@ -94,6 +97,7 @@ where
         let mut venv = VecEnv::new(envs, cfg.env_threads).map_err(RlError::Threads)?;
         let obs = venv.reset(seed.wrapping_mul(1_000_003));
         let episodes = vec![EpisodeTotals::default(); cfg.num_envs];
+        let cfg_envs = cfg.num_envs;
         Ok(Self {
             learner: Learner {
                 actor,
@@ -107,6 +111,7 @@ where
             device,
             obs,
             episodes,
+            composer_seen: vec![ComposerTotals::default(); cfg_envs],
             fit: 0,
             env_steps: 0,
         })
@@ -282,7 +287,7 @@ where
             act_dim,
         };
         let mut totals = FitTotals::default();
-        let (mut sigma_sum, mut sigma_count) = (0.0, 0usize);
+        let mut composers: Vec<Option<ComposerTotals>> = vec![None; n];
         for t in 0..steps {
             check_finite("observation", self.fit, &self.obs)?;
             let t0 = Instant::now();
@@ -307,16 +312,8 @@ where
             let t1 = Instant::now();
             let step = self.venv.step(&actions)?;
             m.env_seconds += t1.elapsed().as_secs_f64();
-            for i in 0..n {
-                let info = &step.infos[i];
-                if let Some((c, p)) = info.timings() {
-                    m.composer_cpu_seconds += c;
-                    m.physics_cpu_seconds += p;
-                }
-                if let Some(s) = info.sigma_h() {
-                    sigma_sum += s;
-                    sigma_count += 1;
-                }
+            for (i, info) in step.infos.iter().enumerate() {
+                composers[i] = info.composer_totals();
                 let ended = step.terminated[i] || step.truncated[i];
                 r.rewards.push(step.rewards[i] * self.cfg.reward_scale);
                 r.terminated.push(step.terminated[i]);
@@ -338,8 +335,18 @@ where
         }
         r.last_obs = to_f32(&self.obs);
         totals.write(m);
-        m.mean_sigma_h = if sigma_count > 0 {
-            sigma_sum / sigma_count as f64
+        // The composers keep their own totals: this fit's share is their change since the last.
+        let mut fit_totals = ComposerTotals::default();
+        for (seen, now) in self.composer_seen.iter_mut().zip(&composers) {
+            if let Some(now) = now {
+                fit_totals = fit_totals.plus(&now.since(seen));
+                *seen = *now;
+            }
+        }
+        m.composer_cpu_seconds = fit_totals.compose_seconds;
+        m.physics_cpu_seconds = fit_totals.physics_seconds;
+        m.mean_sigma_h = if fit_totals.sigma_h_steps > 0 {
+            fit_totals.sigma_h_sum / fit_totals.sigma_h_steps as f64
         } else {
             f64::NAN
         };

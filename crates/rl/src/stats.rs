@@ -2,7 +2,7 @@
 
 use env::PuckHitInfo;
 
-use crate::composer::ComposedInfo;
+use crate::composer::{ComposedInfo, ComposerTotals};
 
 /// Per-step quantities the per-fit metrics aggregate.
 pub trait StepStats {
@@ -11,11 +11,11 @@ pub trait StepStats {
     /// A task distance to report at the end of an episode (PuckHit: puck to target), if the env
     /// has one.
     fn distance(&self) -> Option<f64>;
-    /// CPU seconds this step spent (composing, stepping the physics), when a composer measured
-    /// them.
-    fn timings(&self) -> Option<(f64, f64)>;
-    /// The composer's σ_H on this step, for learned Σ_H.
-    fn sigma_h(&self) -> Option<f64>;
+    /// The totals of the composer that produced this step, if one did: it keeps its own timings
+    /// and σ_H, and the learner reports their change over each fit (none by default).
+    fn composer_totals(&self) -> Option<ComposerTotals> {
+        None
+    }
     /// The step's reward split into named terms that sum to it (PuckHit: distance, table), for
     /// logging; none by default.
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
@@ -32,14 +32,6 @@ impl StepStats for PuckHitInfo {
         Some(self.puck_target_distance)
     }
 
-    fn timings(&self) -> Option<(f64, f64)> {
-        None
-    }
-
-    fn sigma_h(&self) -> Option<f64> {
-        None
-    }
-
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
         PuckHitInfo::reward_terms(self).to_vec()
     }
@@ -54,12 +46,8 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
         self.inner.distance()
     }
 
-    fn timings(&self) -> Option<(f64, f64)> {
-        Some((self.compose_seconds, self.physics_seconds))
-    }
-
-    fn sigma_h(&self) -> Option<f64> {
-        self.sigma_h
+    fn composer_totals(&self) -> Option<ComposerTotals> {
+        Some(self.totals)
     }
 
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
@@ -74,14 +62,6 @@ impl StepStats for () {
     }
 
     fn distance(&self) -> Option<f64> {
-        None
-    }
-
-    fn timings(&self) -> Option<(f64, f64)> {
-        None
-    }
-
-    fn sigma_h(&self) -> Option<f64> {
         None
     }
 }

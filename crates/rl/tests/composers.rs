@@ -150,3 +150,46 @@ fn composing_without_a_prior_is_an_error() {
         Ok(vec![0.1; 3])
     );
 }
+
+/// A composer keeps its own totals: steps, CPU seconds and σ_H summed since it was built,
+/// through resets; the learner reads their change over a fit.
+#[test]
+fn the_composer_totals_its_own_steps_and_sigma_h() {
+    let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+    let mut env = rl::Composed::new(
+        PuckHit::new(EnvConfig::default(), 0).unwrap(),
+        Method::CepPpoLearned,
+        Some(prior),
+        1,
+    );
+    env.reset(Some(2));
+    let log_half = 0.5f64.ln();
+    let a_h = [0.1, 0.0, 0.0, log_half, log_half, log_half];
+    for _ in 0..3 {
+        env.step(&a_h).unwrap();
+    }
+    let earlier = env.totals();
+    assert_eq!(earlier.steps, 3);
+    assert_eq!(earlier.sigma_h_steps, 3);
+    assert!((earlier.sigma_h_sum - 1.5).abs() < 1e-12, "{earlier:?}");
+    assert!(earlier.compose_seconds > 0.0 && earlier.physics_seconds > 0.0);
+    env.reset(Some(3));
+    let last = env.step(&a_h).unwrap();
+    env.step(&a_h).unwrap();
+    assert_eq!(
+        last.info.totals.steps, 4,
+        "the info carries the totals after its step"
+    );
+    let fit = env.totals().since(&earlier);
+    assert_eq!((fit.steps, fit.sigma_h_steps), (2, 2));
+    assert!((fit.sigma_h_sum - 1.0).abs() < 1e-12);
+    // Plain PPO has no σ_H.
+    let mut plain = rl::Composed::new(
+        PuckHit::new(EnvConfig::default(), 0).unwrap(),
+        Method::Ppo,
+        None,
+        1,
+    );
+    plain.step(&[0.1, 0.0, 0.0]).unwrap();
+    assert_eq!((plain.totals().steps, plain.totals().sigma_h_steps), (1, 0));
+}
