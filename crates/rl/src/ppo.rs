@@ -272,20 +272,7 @@ where
             .iter()
             .map(|l| -l - 0.5 * (2.0 * std::f64::consts::PI).ln())
             .sum();
-        let rows = steps * n;
-        let mut r = Rollout {
-            envs: n,
-            obs: Vec::with_capacity(rows * obs_dim),
-            actions: Vec::with_capacity(rows * act_dim),
-            log_probs: Vec::with_capacity(rows),
-            rewards: Vec::with_capacity(rows),
-            terminated: Vec::with_capacity(rows),
-            ended: Vec::with_capacity(rows),
-            finals: Vec::new(),
-            last_obs: Vec::new(),
-            obs_dim,
-            act_dim,
-        };
+        let mut r = Rollout::with_capacity(n, steps, obs_dim, act_dim);
         let mut totals = FitTotals::default();
         let mut composers: Vec<Option<ComposerTotals>> = vec![None; n];
         for t in 0..steps {
@@ -335,14 +322,7 @@ where
         }
         r.last_obs = to_f32(&self.obs);
         totals.write(m);
-        // The composers keep their own totals: this fit's share is their change since the last.
-        let mut fit_totals = ComposerTotals::default();
-        for (seen, now) in self.composer_seen.iter_mut().zip(&composers) {
-            if let Some(now) = now {
-                fit_totals = fit_totals.plus(&now.since(seen));
-                *seen = *now;
-            }
-        }
+        let fit_totals = self.composers_since_last_fit(&composers);
         m.composer_cpu_seconds = fit_totals.compose_seconds;
         m.physics_cpu_seconds = fit_totals.physics_seconds;
         m.mean_sigma_h = if fit_totals.sigma_h_steps > 0 {
@@ -351,5 +331,18 @@ where
             f64::NAN
         };
         Ok(r)
+    }
+
+    /// The composers keep their own totals: this fit's share is their change since the last fit
+    /// (`now` holds each env's totals after its last step, `None` without a composer).
+    fn composers_since_last_fit(&mut self, now: &[Option<ComposerTotals>]) -> ComposerTotals {
+        let mut fit = ComposerTotals::default();
+        for (seen, now) in self.composer_seen.iter_mut().zip(now) {
+            if let Some(now) = now {
+                fit = fit.plus(&now.since(seen));
+                *seen = *now;
+            }
+        }
+        fit
     }
 }

@@ -38,6 +38,26 @@ pub(crate) struct Rollout {
     pub act_dim: usize,
 }
 
+impl Rollout {
+    /// An empty rollout with room for `steps` steps of `envs` envs.
+    pub fn with_capacity(envs: usize, steps: usize, obs_dim: usize, act_dim: usize) -> Self {
+        let rows = steps * envs;
+        Self {
+            envs,
+            obs: Vec::with_capacity(rows * obs_dim),
+            actions: Vec::with_capacity(rows * act_dim),
+            log_probs: Vec::with_capacity(rows),
+            rewards: Vec::with_capacity(rows),
+            terminated: Vec::with_capacity(rows),
+            ended: Vec::with_capacity(rows),
+            finals: Vec::new(),
+            last_obs: Vec::new(),
+            obs_dim,
+            act_dim,
+        }
+    }
+}
+
 /// Rows per critic forward when valuing a rollout (bounds the activations' memory).
 const VALUE_CHUNK: usize = 8192;
 
