@@ -363,11 +363,8 @@ fn main() -> ExitCode {
         }
         None => {}
     }
-    if cfg!(debug_assertions) {
-        eprintln!(
-            "warning: unoptimised build: burn runs ~100x slower; use `cargo run --release -p train -- ...`"
-        );
-    }
+    // No "unoptimised build" warning: the dev profile builds every dependency optimised, and
+    // a dev-profile run trains at the release binary's speed (docs/benchmarks.md).
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
