@@ -26,7 +26,9 @@ pub use error::RlError;
 pub use evaluation::{EvalMetrics, Rollouts, roll_out};
 pub use gae::{Transition, gae};
 pub use metrics::FitMetrics;
-pub use policy::{Actor, Critic, Mlp, PlainMlp, clipped_surrogate, entropy, log_prob};
+pub use policy::{
+    Actor, Critic, Mlp, PlainMlp, clipped_surrogate, entropy, log_prob, tanh, tanh_f32,
+};
 pub use ppo::Ppo;
 pub use stats::StepStats;
 pub use update::{Batch, Learner, UpdateSeeds, UpdateStats, update};

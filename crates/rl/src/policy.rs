@@ -75,7 +75,8 @@ fn rational_tanh(x: Tensor<2>, slope: bool) -> (Tensor<2>, Option<Tensor<2>>) {
 
 /// The activation: the rational tanh, with the derivative 1 - y² taken from the output. On an
 /// autodiff tensor the value is computed without autodiff and joined to the graph as
-/// x·s + (y - x·s) with s = 1 - y² constant: the value is y, the gradient s.
+/// x·s + (y - x·s) with s = 1 - y² constant: the value is y (to within an ulp of the rounding),
+/// the gradient s.
 pub fn tanh(x: Tensor<2>) -> Tensor<2> {
     if !x.is_autodiff() {
         return rational_tanh(x, false).0;
