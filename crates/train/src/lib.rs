@@ -13,7 +13,7 @@ pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
 pub use error::TrainError;
 pub use run::{
     CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, evaluate,
-    latest_checkpoint, render_episode, resume, run, timestamp, write_atomic,
+    latest_checkpoint, metrics_rows, render_episode, resume, run, timestamp, write_atomic,
 };
 pub use sweep::{
     Job, Member, REPORT_FILES, Sweep, SweepFile, SweepSection, is_sweep, open_sweep, report,

@@ -268,10 +268,9 @@ fn execute(
     let wall_before = match from {
         Some(_) => {
             let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
-            let walls: Vec<f64> = text
-                .lines()
-                .skip(1)
-                .filter_map(|l| l.split(',').nth(column("wall_seconds"))?.parse().ok())
+            let walls: Vec<f64> = metrics_rows(&text)
+                .iter()
+                .map(|r| r[column("wall_seconds")])
                 .collect();
             if walls.is_empty() {
                 0.0
@@ -410,21 +409,26 @@ fn execute(
     Ok(())
 }
 
-/// Writes the run's summary.json from its config and its whole metrics.csv (so a resumed run's
-/// summary covers the fits before the resume too), and returns it.
-pub(crate) fn write_summary(cfg: &RunConfig, dir: &Path) -> Result<Summary, TrainError> {
-    let seed = cfg.run.seed;
-    let csv_path = dir.join("metrics.csv");
-    let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
-    let rows: Vec<Vec<f64>> = text
-        .lines()
+/// The rows of a metrics.csv text (header skipped), in [`CSV_COLUMNS`] order; an empty or
+/// unparsable cell is NaN.
+pub fn metrics_rows(text: &str) -> Vec<Vec<f64>> {
+    text.lines()
         .skip(1)
         .map(|l| {
             l.split(',')
                 .map(|v| v.parse().unwrap_or(f64::NAN))
                 .collect()
         })
-        .collect();
+        .collect()
+}
+
+/// Writes the run's summary.json from its config and its whole metrics.csv (so a resumed run's
+/// summary covers the fits before the resume too), and returns it.
+pub(crate) fn write_summary(cfg: &RunConfig, dir: &Path) -> Result<Summary, TrainError> {
+    let seed = cfg.run.seed;
+    let csv_path = dir.join("metrics.csv");
+    let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+    let rows = metrics_rows(&text);
     let col = column;
     let last = rows.last().cloned().unwrap_or_default();
     let get = |name: &str| last.get(col(name)).copied().unwrap_or(f64::NAN);

@@ -147,16 +147,8 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
                 {
                     continue;
                 }
-                let rows: Vec<Vec<f64>> = std::fs::read_to_string(run.join("metrics.csv"))
-                    .unwrap()
-                    .lines()
-                    .skip(1)
-                    .map(|l| {
-                        l.split(',')
-                            .map(|v| v.parse().unwrap_or(f64::NAN))
-                            .collect()
-                    })
-                    .collect();
+                let rows =
+                    train::metrics_rows(&std::fs::read_to_string(run.join("metrics.csv")).unwrap());
                 let wall: Vec<f64> = rows.iter().map(|r| r[col("wall_seconds")]).collect();
                 walls.push(train::cumulative_wall(&wall));
                 lasts.push(rows.last().unwrap().clone());

@@ -13,7 +13,7 @@ use plotters::chart::SeriesLabelPosition;
 use super::SweepFile;
 use crate::error::TrainError;
 use crate::plot::{Curve, Reference, curves_png};
-use crate::run::{CSV_COLUMNS, column, cumulative_wall, write_atomic, write_summary};
+use crate::run::{CSV_COLUMNS, column, cumulative_wall, metrics_rows, write_atomic, write_summary};
 
 /// One run's rows, read back from its directory.
 struct RunRows {
@@ -64,20 +64,16 @@ fn read_run(dir: &Path) -> Result<Option<(RunConfig, RunRows)>, TrainError> {
         path: csv_path.clone(),
         source,
     })?;
-    let mut lines = text.lines();
-    if lines.next() != Some(CSV_COLUMNS.join(",").as_str()) {
+    if text.lines().next() != Some(CSV_COLUMNS.join(",").as_str()) {
         return Err(TrainError::Build(format!(
             "{}: the header is not this version's metrics.csv columns",
             csv_path.display()
         )));
     }
-    let rows = lines
+    let rows = metrics_rows(&text)
+        .into_iter()
         .enumerate()
-        .map(|(i, l)| {
-            let row: Vec<f64> = l
-                .split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect();
+        .map(|(i, row)| {
             if row.len() == CSV_COLUMNS.len() {
                 Ok(row)
             } else {

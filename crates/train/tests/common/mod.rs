@@ -38,16 +38,7 @@ pub fn learning_rows(dir: &std::path::Path) -> Vec<Vec<String>> {
 }
 
 /// Every metrics.csv row of a run directory as numbers, in [`train::CSV_COLUMNS`] order.
-#[allow(dead_code)] // read by the resume test only
+#[allow(dead_code)] // read by the resume and methods tests
 pub fn rows(dir: &std::path::Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(dir.join("metrics.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect()
+    train::metrics_rows(&std::fs::read_to_string(dir.join("metrics.csv")).unwrap())
 }
