@@ -45,6 +45,86 @@ pub struct Volume {
     pub z: [f64; 2],
 }
 
+/// What drives the end effector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Robot {
+    /// The paper's setting: a KUKA LBR iiwa 14 R820 in rapier (reduced-coordinate multibody),
+    /// its striker tracking the Cartesian velocity command through damped least squares and
+    /// force-limited joint velocity motors ([`IiwaConfig`]).
+    #[default]
+    Iiwa,
+    /// A fast abstraction, not the paper's setting: a kinematic sphere that follows the clipped
+    /// command exactly inside the workspace box, stopped by the table at a height threshold.
+    Point,
+}
+
+impl Robot {
+    /// The name used in config files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Robot::Iiwa => "iiwa",
+            Robot::Point => "point",
+        }
+    }
+}
+
+/// The arm and its Cartesian velocity tracking (`[env.iiwa]`; used when `robot = "iiwa"`).
+///
+/// Each control step maps the commanded striker velocity v to joint velocities by damped least
+/// squares on the striker's position Jacobian J, q̇ = J⁺v + (I − J⁺J) q̇₀ with
+/// J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹; the null-space term q̇₀ turns the striker towards vertical and pulls the
+/// joints towards `nominal_posture`. q̇ is scaled down uniformly to the joint velocity limits,
+/// and rapier's joint velocity motors, bounded by KUKA's joint torques, track it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IiwaConfig {
+    /// Position of the robot base (m, table coordinates) (default: [-1.15, 0, -0.1]; ours: behind
+    /// the table's short edge on the robot's side as in the paper's figure, 0.13 m behind the
+    /// rim, its foot 0.1 m below the surface like the PyBullet anchor's).
+    pub base: [f64; 3],
+    /// Joint angles (rad) the null-space term pulls towards; the posture every reset starts
+    /// its inverse kinematics from (default: [0, 0.6, 0, -1.6, 0, 0.94, 0]; ours: the striker
+    /// vertical about 0.5 m in front of the base, elbow up).
+    pub nominal_posture: [f64; 7],
+    /// Damping λ of the least squares (m) (default: 0.02; ours: negligible error in the
+    /// workspace, bounded joint speeds at full stretch).
+    pub dls_damping: f64,
+    /// Gain turning the striker axis towards vertical, rad/s per rad of tilt (default: 10).
+    pub orientation_gain: f64,
+    /// Gain pulling the joints towards `nominal_posture`, 1/s (default: 0.5).
+    pub posture_gain: f64,
+    /// Damping of rapier's acceleration-based velocity motors, 1/s: the higher, the stiffer the
+    /// tracking, up to the joint torque limits (default: 1e5: rapier softens the motor by a
+    /// factor 1 + 1/(d·dt), here 1.0024).
+    pub motor_damping: f64,
+    /// Largest change of a commanded joint velocity per second, rad/s² (default: 10; ours, in
+    /// the range measured on the iiwa 14: torque-limited joints otherwise get dragged past
+    /// their velocity limits by the others' sudden accelerations).
+    pub max_joint_acceleration: f64,
+    /// Deceleration (m/s²) at which the tracking law lets the striker approach the table and
+    /// the workspace walls (`ee_reach`, `ee_max_height`): a command towards one is cut to
+    /// √(2 a h) at a gap h (default: 1; ours: at 5 the arm, velocity-controlled and
+    /// torque-limited, still landed fast enough for the table contact to drag a joint past its
+    /// velocity limit; at 1 the striker comes down at most 0.3 m/s from 5 cm up).
+    pub floor_deceleration: f64,
+}
+
+impl Default for IiwaConfig {
+    fn default() -> Self {
+        Self {
+            base: [-1.15, 0.0, -0.1],
+            nominal_posture: [0.0, 0.6, 0.0, -1.6, 0.0, 0.94, 0.0],
+            dls_damping: 0.02,
+            orientation_gain: 10.0,
+            posture_gain: 0.5,
+            motor_damping: 1.0e5,
+            max_joint_acceleration: 25.0,
+            floor_deceleration: 1.0,
+        }
+    }
+}
+
 /// Configuration of the puck-hitting task (`[env]` in a run config).
 ///
 /// The table surface is the plane z = 0, centred at the origin; the robot stands at x < 0 and the
@@ -52,6 +132,15 @@ pub struct Volume {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EnvConfig {
+    /// What drives the end effector (default: `iiwa`, the paper's setting; `point` is a fast
+    /// kinematic abstraction).
+    pub robot: Robot,
+    /// The arm and its tracking (`[env.iiwa]`).
+    pub iiwa: IiwaConfig,
+    /// With the iiwa: a contact of any arm link with the table top also counts as a table
+    /// collision (r_T) (default: false, the paper's r_T penalises the striker; link contacts are
+    /// counted either way).
+    pub penalise_links: bool,
     /// Inner length of the playing surface along x (default: 1.96; air-hockey literature, the
     /// standard table of the air-hockey challenge).
     pub table_length: f64,
@@ -75,20 +164,17 @@ pub struct EnvConfig {
     pub puck_height: f64,
     /// Puck mass (default: 0.013; air-hockey literature, a 13 g puck).
     pub puck_mass: f64,
-    /// Coulomb sliding-friction coefficient between puck and surface: a deceleration of
-    /// `puck_table_friction * gravity` opposite the planar velocity (default: 0.1; ours, an
-    /// unpowered table, so that a 1.5 m/s hit carries the puck about a metre).
+    /// Coulomb friction coefficient of the table surface in rapier's contact model (combined
+    /// with the others by taking the smaller; a puck sliding on it decelerates at
+    /// `puck_table_friction * gravity`) (default: 0.1; ours, an unpowered table, so that a
+    /// 1.5 m/s hit carries the puck about a metre).
     pub puck_table_friction: f64,
-    /// Viscous damping of the puck's linear velocity, in 1/s: dv/dt = -c v (default: 0.1; ours,
-    /// air drag).
+    /// Viscous damping of the puck's linear velocity, in 1/s: dv/dt = -c v (default: 0; air drag
+    /// on a 13 g puck is ~0.05 v² m/s², small against the table's friction).
     pub puck_linear_damping: f64,
     /// Viscous damping of the puck's spin, in 1/s (default: 0.5; ours).
     pub puck_angular_damping: f64,
-    /// Cap on the puck's planar speed, m/s (default: 10; ours: a guard against solver artefacts,
-    /// above the ~4 m/s a 2 m/s end effector can give it and within the speeds the rims are
-    /// tested to stop).
-    pub puck_max_speed: f64,
-    /// Gravitational acceleration used by the sliding friction (default: 9.81).
+    /// Gravitational acceleration, along −z (default: 9.81).
     pub gravity: f64,
     /// Radius of the end-effector sphere (default: 0.03; paper's IIWA striker tip).
     pub ee_radius: f64,
@@ -99,10 +185,12 @@ pub struct EnvConfig {
     /// Bound on each component of the commanded end-effector velocity; actions are clipped to
     /// `[-ee_max_speed, ee_max_speed]` (default: 2.0 m/s; ours, a fast striker).
     pub ee_max_speed: f64,
-    /// Highest allowed end-effector centre above the surface (default: 0.3; ours, the workspace).
+    /// Highest allowed end-effector centre above the surface (default: 0.3; ours, the
+    /// workspace: the point robot is clamped to it, the iiwa's tracking law brakes before it).
     pub ee_max_height: f64,
-    /// The end effector touches the table when its lowest point is at most this far above the
-    /// surface (default: 1e-4; ours).
+    /// A contact point between the table top and a body counts as touching when the gap rapier
+    /// reports is at most this (m); for the point robot, when the sphere's lowest point is at
+    /// most this far above the surface (default: 1e-4; ours).
     pub table_contact_tolerance: f64,
     /// Physics step (default: 1/240; PyBullet's default step, the paper's simulator).
     pub sim_dt: f64,
@@ -115,10 +203,12 @@ pub struct EnvConfig {
     /// Penalty for each control step on which the end effector touches the table: r_T = -p
     /// (default: 1000.0; paper).
     pub table_penalty: f64,
-    /// Start volume of the end-effector centre (default: x ∈ [-0.85, -0.7], y ∈ [-0.3, 0.3],
-    /// z ∈ [0.05, 0.15]; ours, the robot's side).
+    /// Start volume of the end-effector centre (default: x ∈ [-0.65, -0.55], y ∈ [-0.2, 0.2],
+    /// z ∈ [0.05, 0.15]; ours, the robot's side, inside the iiwa's comfortable reach with the
+    /// striker vertical: 0.45 to 0.62 m from the base).
     pub ee_start: Volume,
-    /// Start region of the puck centre (default: x ∈ [-0.55, -0.25], y ∈ [-0.3, 0.3]; ours).
+    /// Start region of the puck centre (default: x ∈ [-0.5, -0.4], y ∈ [-0.15, 0.15]; ours: the
+    /// striker reaches behind and through it, at most 0.72 m from the base).
     pub puck_start: Region,
     /// Region the target is drawn from (default: x ∈ [0.4, 0.8], y ∈ [-0.35, 0.35]; ours, the far
     /// half).
@@ -135,6 +225,9 @@ pub struct EnvConfig {
 impl Default for EnvConfig {
     fn default() -> Self {
         Self {
+            robot: Robot::Iiwa,
+            iiwa: IiwaConfig::default(),
+            penalise_links: false,
             table_length: 1.96,
             table_width: 1.02,
             table_thickness: 0.05,
@@ -146,9 +239,8 @@ impl Default for EnvConfig {
             puck_height: 0.0049,
             puck_mass: 0.013,
             puck_table_friction: 0.1,
-            puck_linear_damping: 0.1,
+            puck_linear_damping: 0.0,
             puck_angular_damping: 0.5,
-            puck_max_speed: 10.0,
             gravity: 9.81,
             ee_radius: 0.03,
             ee_restitution: 0.5,
@@ -162,13 +254,13 @@ impl Default for EnvConfig {
             distance_weight: 1.0,
             table_penalty: 1000.0,
             ee_start: Volume {
-                x: [-0.85, -0.7],
-                y: [-0.3, 0.3],
+                x: [-0.65, -0.55],
+                y: [-0.2, 0.2],
                 z: [0.05, 0.15],
             },
             puck_start: Region {
-                x: [-0.55, -0.25],
-                y: [-0.3, 0.3],
+                x: [-0.5, -0.4],
+                y: [-0.15, 0.15],
             },
             target: Region {
                 x: [0.4, 0.8],
@@ -226,7 +318,6 @@ impl EnvConfig {
                 "contact_prediction_distance",
                 self.contact_prediction_distance,
             ),
-            ("puck_max_speed", self.puck_max_speed),
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -316,6 +407,7 @@ impl EnvConfig {
                 ),
             ));
         }
+        self.validate_iiwa()?;
         let [puck_x, puck_y] = self.puck_reach();
         check_range("ee_start.x", self.ee_start.x, -ee_x, ee_x)?;
         check_range("ee_start.y", self.ee_start.y, -ee_y, ee_y)?;
@@ -331,6 +423,56 @@ impl EnvConfig {
         check_range("puck_start.y", self.puck_start.y, -puck_y, puck_y)?;
         check_range("target.x", self.target.x, -puck_x, puck_x)?;
         check_range("target.y", self.target.y, -puck_y, puck_y)?;
+        Ok(())
+    }
+}
+
+impl EnvConfig {
+    fn validate_iiwa(&self) -> Result<(), EnvConfigError> {
+        let iiwa = &self.iiwa;
+        if let Some(i) = iiwa.base.iter().position(|v| !v.is_finite()) {
+            return Err(EnvConfigError::new(
+                format!("iiwa.base[{i}]"),
+                format!("must be a finite position (m), got {}", iiwa.base[i]),
+            ));
+        }
+        let arm = crate::kinematics::Arm::kuka_iiwa14();
+        for (i, (&q, joint)) in iiwa.nominal_posture.iter().zip(&arm.joints).enumerate() {
+            if !(q.is_finite() && q.abs() < joint.limit) {
+                return Err(EnvConfigError::new(
+                    format!("iiwa.nominal_posture[{i}]"),
+                    format!(
+                        "must lie inside joint {}'s limits ±{:.4} rad, got {q}",
+                        i + 1,
+                        joint.limit
+                    ),
+                ));
+            }
+        }
+        for (field, value) in [
+            ("iiwa.dls_damping", iiwa.dls_damping),
+            ("iiwa.motor_damping", iiwa.motor_damping),
+            ("iiwa.max_joint_acceleration", iiwa.max_joint_acceleration),
+            ("iiwa.floor_deceleration", iiwa.floor_deceleration),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(EnvConfigError::new(
+                    field,
+                    format!("must be a finite number > 0, got {value}"),
+                ));
+            }
+        }
+        for (field, value) in [
+            ("iiwa.orientation_gain", iiwa.orientation_gain),
+            ("iiwa.posture_gain", iiwa.posture_gain),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(EnvConfigError::new(
+                    field,
+                    format!("must be a finite number >= 0, got {value}"),
+                ));
+            }
+        }
         Ok(())
     }
 }

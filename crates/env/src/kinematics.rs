@@ -1,5 +1,5 @@
 //! Serial-arm kinematics from Denavit–Hartenberg parameters: forward kinematics of every link
-//! frame and their 6×n geometric Jacobians, for the 7-dof KUKA LWR (and later the IIWA).
+//! frame and their 6×n geometric Jacobians, for the 7-dof KUKA LWR 4+ and LBR iiwa 14 R820.
 
 use nalgebra::{DMatrix, Isometry3, Matrix4, Rotation3, Translation3, UnitQuaternion, Vector3};
 
@@ -73,8 +73,16 @@ impl Arm {
         let alpha = [
             FRAC_PI_2, -FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, 0.0,
         ];
-        let limit = [2.967, 2.094, 2.967, 2.094, 2.967, 2.094, 2.967];
-        let joints = (0..7)
+        Self::from_d_alpha(
+            &d,
+            &alpha,
+            &[2.967, 2.094, 2.967, 2.094, 2.967, 2.094, 2.967],
+        )
+    }
+
+    /// A chain with a = 0 and no angle offsets, from its d, α and limits.
+    fn from_d_alpha(d: &[f64], alpha: &[f64], limit: &[f64]) -> Self {
+        let joints = (0..d.len())
             .map(|i| DhJoint {
                 a: 0.0,
                 alpha: alpha[i],
@@ -84,6 +92,22 @@ impl Arm {
             })
             .collect();
         Self { joints }
+    }
+
+    /// The KUKA LBR iiwa 14 R820 in classic DH parameters, with KUKA's joint directions (A2 and
+    /// A6 about +y, A4 about −y of the zero posture, where the arm points straight up): d = 0.36,
+    /// 0, 0.42, 0, 0.40, 0, 0.126 m (KUKA's spec sheet: base to shoulder, shoulder to elbow, elbow
+    /// to wrist, wrist to flange), α = −π/2, π/2, π/2, −π/2, −π/2, π/2, 0, a = 0; joint limits
+    /// ±170°, ±120°, ±170°, ±120°, ±170°, ±120°, ±175° (spec sheet). Frame 7 is the flange, its z
+    /// axis the tool axis. The same chain as `crates/env/robots/iiwa14.urdf` (tested).
+    pub fn kuka_iiwa14() -> Self {
+        use std::f64::consts::FRAC_PI_2;
+        let d = [0.36, 0.0, 0.42, 0.0, 0.40, 0.0, 0.126];
+        let alpha = [
+            -FRAC_PI_2, FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2, 0.0,
+        ];
+        let limit = [170.0f64, 120.0, 170.0, 120.0, 170.0, 120.0, 175.0].map(f64::to_radians);
+        Self::from_d_alpha(&d, &alpha, &limit)
     }
 
     /// Number of joints.

@@ -4,12 +4,13 @@
 mod config;
 mod environment;
 mod error;
+pub mod iiwa;
 pub mod kinematics;
 mod puck_hit;
 mod space;
 mod vec_env;
 
-pub use config::{EnvConfig, EnvConfigError, Region, Volume};
+pub use config::{EnvConfig, EnvConfigError, IiwaConfig, Region, Robot, Volume};
 pub use environment::{Env, Step};
 pub use error::ActionError;
 pub use puck_hit::{ACT_DIM, OBS_DIM, PuckHit, PuckHitInfo, obs_index};

@@ -5,9 +5,12 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
 
-use crate::config::{EnvConfig, EnvConfigError};
+use nalgebra::Vector3;
+
+use crate::config::{EnvConfig, EnvConfigError, Robot};
 use crate::environment::{Env, Step};
 use crate::error::ActionError;
+use crate::iiwa::{self, Iiwa};
 use crate::space::BoxSpace;
 
 /// Observation dimension: x_ee, x_puck, x_ee - x_puck, v_puck, v_ee, x_target.
@@ -31,15 +34,21 @@ pub mod obs_index {
     pub const TARGET: usize = 15;
 }
 
-/// Diagnostics of one PuckHit step: the reward's named terms and the collision flag.
+/// Diagnostics of one PuckHit step: the reward's named terms and which bodies touched the table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PuckHitInfo {
     /// Distance term, -distance_weight ||x_puck - x_target||^2.
     pub reward_distance: f64,
-    /// Table term r_T: -table_penalty on a contact step, else 0.
+    /// Table term r_T: -table_penalty on a collision step, else 0.
     pub reward_table: f64,
-    /// The end effector touched the table during this control step.
+    /// A table collision in the sense of r_T: the striker touched the table top during this
+    /// control step (with `env.penalise_links`, also any arm link).
     pub table_collision: bool,
+    /// The striker (the end effector) touched the table top during this control step.
+    pub striker_contact: bool,
+    /// Bit i − 1 set: arm link i (1..=7, link 7 with the striker rod) touched the table top
+    /// during this control step; always 0 for the point robot.
+    pub link_contacts: u8,
     /// ||x_puck - x_target|| after the step (m).
     pub puck_target_distance: f64,
 }
@@ -52,12 +61,33 @@ impl PuckHitInfo {
             ("table", self.reward_table),
         ]
     }
+
+    /// An arm link touched the table top during this control step.
+    pub fn link_collision(&self) -> bool {
+        self.link_contacts != 0
+    }
+
+    /// The names of the bodies that touched the table top: `striker`, `link_1` .. `link_7`.
+    pub fn touching(&self) -> Vec<&'static str> {
+        const LINKS: [&str; 7] = [
+            "link_1", "link_2", "link_3", "link_4", "link_5", "link_6", "link_7",
+        ];
+        let mut names = Vec::new();
+        if self.striker_contact {
+            names.push("striker");
+        }
+        names.extend(
+            LINKS
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| self.link_contacts & (1 << i) != 0)
+                .map(|(_, n)| *n),
+        );
+        names
+    }
 }
 
-/// The end effector as a point that integrates its commanded velocity inside the workspace box.
-///
-/// This is the seam where a simulated arm tracking the Cartesian command will plug in: the env only
-/// asks it for the next position and whether it touched the table.
+/// The point robot: a sphere that integrates its commanded velocity inside the workspace box.
 #[derive(Debug, Clone, Copy)]
 struct PointEndEffector {
     position: Vector,
@@ -81,13 +111,13 @@ impl PointEndEffector {
     }
 
     /// Moves by `velocity * dt`, stopped by the table, the workspace walls and the top of the
-    /// puck (centre `puck`, top face at `puck_top`, radius `puck_radius`); returns whether the
-    /// sphere touches the table afterwards.
+    /// puck (top face at `puck_top`, radius `puck_radius`); returns whether the mallet touches
+    /// the table afterwards.
     ///
-    /// The puck's height is locked, so a sphere descending onto it cannot push it into the table:
-    /// rapier resolved that penetration through the contact's small horizontal component and
-    /// launched the puck at thousands of m/s. The sphere rests on the puck's top face and rounded
-    /// edge instead (as on a puck pressed against the table), and pushes it from the side.
+    /// A kinematic body is not force-limited: coming down onto the puck it would press it into
+    /// the table without bound. A mallet whose flat bottom (the centre less `radius`) was above
+    /// the puck's top rests on it while it overlaps the puck; from the side it pushes it
+    /// through rapier's contacts.
     fn advance(
         &mut self,
         velocity: Vector,
@@ -97,36 +127,53 @@ impl PointEndEffector {
         puck_radius: f32,
         radius: f32,
     ) -> bool {
+        let above = self.position.z - radius >= puck_top - 1e-4;
         let mut p = (self.position + velocity * dt).clamp(self.lo, self.hi);
         let rho = ((p.x - puck.x).powi(2) + (p.y - puck.y).powi(2)).sqrt();
-        let over_edge = (rho - puck_radius).max(0.0);
-        if over_edge < radius {
-            let rest = puck_top + (radius * radius - over_edge * over_edge).sqrt();
-            p.z = p.z.max(rest.min(self.hi.z));
+        if above && rho < puck_radius + radius {
+            p.z = p.z.max((puck_top + radius).min(self.hi.z));
         }
         self.position = p;
         self.position.z <= self.contact_height
     }
 }
 
+/// What drives the end effector in the current world.
+#[derive(Debug, Clone)]
+enum Driver {
+    Point {
+        ee: PointEndEffector,
+        body: RigidBodyHandle,
+    },
+    Iiwa(Box<Iiwa>),
+}
+
 const TABLE_GROUP: Group = Group::GROUP_1;
 const RIM_GROUP: Group = Group::GROUP_2;
 const PUCK_GROUP: Group = Group::GROUP_3;
 const EE_GROUP: Group = Group::GROUP_4;
+const LINK_GROUP: Group = Group::GROUP_5;
+const PUCK_RIM_GROUP: Group = Group::GROUP_6;
+
+fn groups(member: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(member, filter, InteractionTestMode::And)
+}
 
 /// The puck-hitting environment (paper: "Prior Based Policies for RL").
 ///
-/// The table surface is z = 0. The puck slides in the plane (its height is fixed, its spin free);
-/// sliding friction and air drag act on it as configured, rims bounce it with the configured
-/// restitution, and continuous collision detection keeps it from tunnelling. The end effector is a
-/// kinematic sphere: it follows the clipped velocity command, cannot enter the table or leave the
-/// workspace, and pushes the puck through rapier contacts.
+/// The table surface is z = 0, its top a collider; rims bound it. The puck is a dynamic cylinder
+/// resting on the table under gravity: its sliding friction and its bounces come from rapier's
+/// contact model (the configured friction and restitution coefficients), continuous collision
+/// detection keeps it from tunnelling. The end effector is, by `env.robot`, the mallet sphere of
+/// a simulated KUKA LBR iiwa 14 (the default: the arm tracks the velocity command with its own
+/// lag, limits and torques, and any of its bodies can touch the table and the puck) or a
+/// kinematic point that follows the clipped command exactly.
 pub struct PuckHit {
     cfg: EnvConfig,
     world: PhysicsWorld,
     puck: RigidBodyHandle,
-    ee_body: RigidBodyHandle,
-    ee: PointEndEffector,
+    table_top: ColliderHandle,
+    driver: Driver,
     ee_velocity: Vector,
     target: [f64; 3],
     rng: StdRng,
@@ -138,6 +185,7 @@ pub struct PuckHit {
 impl std::fmt::Debug for PuckHit {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("PuckHit")
+            .field("robot", &self.cfg.robot)
             .field("t", &self.t)
             .field("ee", &self.ee_position())
             .field("puck", &self.puck_position())
@@ -147,17 +195,20 @@ impl std::fmt::Debug for PuckHit {
 }
 
 impl PuckHit {
-    /// A validated env, reset with `seed`.
+    /// A validated env, reset with `seed`. With the iiwa, every corner of `ee_start` must be
+    /// reachable with the striker vertical.
     pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self, EnvConfigError> {
         cfg.validate()?;
         let obs_space = BoxSpace::symmetric(OBS_DIM, f64::INFINITY);
         let act_space = BoxSpace::symmetric(ACT_DIM, cfg.ee_max_speed);
-        let ee = PointEndEffector::new(&cfg, Vector::new(0.0, 0.0, cfg.ee_max_height as f32));
         let mut env = Self {
             world: PhysicsWorld::new(),
             puck: RigidBodyHandle::invalid(),
-            ee_body: RigidBodyHandle::invalid(),
-            ee,
+            table_top: ColliderHandle::invalid(),
+            driver: Driver::Point {
+                ee: PointEndEffector::new(&cfg, Vector::ZERO),
+                body: RigidBodyHandle::invalid(),
+            },
             ee_velocity: Vector::ZERO,
             target: [0.0; 3],
             rng: StdRng::seed_from_u64(seed),
@@ -166,8 +217,42 @@ impl PuckHit {
             act_space,
             cfg,
         };
+        if env.cfg.robot == Robot::Iiwa {
+            env.check_reach()?;
+        }
         env.reset(Some(seed));
         Ok(env)
+    }
+
+    /// Every corner of the end effector's start volume is reachable, striker vertical.
+    fn check_reach(&mut self) -> Result<(), EnvConfigError> {
+        let v = self.cfg.ee_start;
+        self.build_world(
+            Vector::new(v.x[0] as f32, v.y[0] as f32, v.z[1] as f32),
+            [self.cfg.puck_start.x[0], self.cfg.puck_start.y[0]],
+        );
+        let Driver::Iiwa(arm) = &self.driver else {
+            unreachable!("built for the iiwa")
+        };
+        for corner in 0..8 {
+            let p = Vector3::new(
+                v.x[corner & 1],
+                v.y[(corner >> 1) & 1],
+                v.z[(corner >> 2) & 1],
+            );
+            if arm.inverse_kinematics(p).is_none() {
+                return Err(EnvConfigError {
+                    key: "ee_start".into(),
+                    reason: format!(
+                        "corner ({:.3}, {:.3}, {:.3}) m is out of the iiwa's reach from its base \
+                         at {:?} with the striker vertical; move the volume towards the base or \
+                         the base (iiwa.base) towards it",
+                        p.x, p.y, p.z, self.cfg.iiwa.base
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The configuration this env runs.
@@ -190,14 +275,62 @@ impl PuckHit {
         to_f64(self.world.bodies[self.puck].linvel())
     }
 
-    /// End-effector centre (m).
-    pub fn ee_position(&self) -> [f64; 3] {
-        to_f64(self.ee.position)
+    /// The puck's axis (unit): (0, 0, 1) while it lies flat.
+    pub fn puck_axis(&self) -> [f64; 3] {
+        // rapier's cylinder runs along y; the collider turns it onto z.
+        let body = &self.world.bodies[self.puck];
+        to_f64(body.rotation() * Vector::Y)
     }
 
-    /// End-effector velocity realised over the last control period (m/s).
+    /// End-effector centre (m).
+    pub fn ee_position(&self) -> [f64; 3] {
+        match &self.driver {
+            Driver::Point { ee, .. } => to_f64(ee.position),
+            Driver::Iiwa(arm) => to_f64(arm.striker_state(&self.world).0),
+        }
+    }
+
+    /// End-effector velocity (m/s): the simulated striker's (iiwa), or the displacement over
+    /// the last control period (point).
     pub fn ee_velocity(&self) -> [f64; 3] {
         to_f64(self.ee_velocity)
+    }
+
+    /// Joint angles (rad) of the iiwa; `None` for the point robot.
+    pub fn joint_positions(&self) -> Option<[f64; iiwa::DOF]> {
+        match &self.driver {
+            Driver::Iiwa(arm) => Some(arm.q(&self.world)),
+            Driver::Point { .. } => None,
+        }
+    }
+
+    /// Joint velocities (rad/s) of the iiwa; `None` for the point robot.
+    pub fn joint_velocities(&self) -> Option<[f64; iiwa::DOF]> {
+        match &self.driver {
+            Driver::Iiwa(arm) => Some(arm.qd(&self.world)),
+            Driver::Point { .. } => None,
+        }
+    }
+
+    /// World poses of the iiwa's links 0..=7 as (translation, rotation as a quaternion
+    /// [x, y, z, w]); `None` for the point robot.
+    pub fn link_poses(&self) -> Option<Vec<([f64; 3], [f64; 4])>> {
+        match &self.driver {
+            Driver::Iiwa(arm) => Some(
+                arm.links
+                    .iter()
+                    .map(|&h| {
+                        let p = self.world.bodies[h].position();
+                        let r = p.rotation;
+                        (
+                            to_f64(p.translation),
+                            [r.x as f64, r.y as f64, r.z as f64, r.w as f64],
+                        )
+                    })
+                    .collect(),
+            ),
+            Driver::Point { .. } => None,
+        }
     }
 
     /// Target position (m), at the height of the puck centre.
@@ -205,18 +338,18 @@ impl PuckHit {
         self.target
     }
 
-    /// Places the puck at `(x, y)` with planar velocity `(vx, vy)`, for scripted scenarios.
-    /// The position is clamped to the reachable surface.
+    /// Places the puck flat on the surface at `(x, y)` with planar velocity `(vx, vy)`, for
+    /// scripted scenarios. The position is clamped to the surface inside the rims.
     pub fn set_puck(&mut self, position: [f64; 2], velocity: [f64; 2]) {
         let [rx, ry] = self.cfg.puck_reach();
         let z = 0.5 * self.cfg.puck_height;
         let body = &mut self.world.bodies[self.puck];
-        body.set_translation(
-            Vector::new(
+        body.set_position(
+            Pose::from_translation(Vector::new(
                 position[0].clamp(-rx, rx) as f32,
                 position[1].clamp(-ry, ry) as f32,
                 z as f32,
-            ),
+            )),
             true,
         );
         body.set_linvel(
@@ -226,19 +359,41 @@ impl PuckHit {
         body.set_angvel(Vector::ZERO, true);
     }
 
-    /// Places the end effector at `position` (clamped to the workspace), at rest.
-    pub fn set_ee(&mut self, position: [f64; 3]) {
+    /// Places the end effector at `position`, at rest: the point robot clamped to its
+    /// workspace; the iiwa by inverse kinematics from its nominal posture, striker vertical
+    /// (where it cannot reach, as close as it gets). Returns the position reached.
+    pub fn set_ee(&mut self, position: [f64; 3]) -> [f64; 3] {
         let p = Vector::new(position[0] as f32, position[1] as f32, position[2] as f32);
-        self.ee.position = p.clamp(self.ee.lo, self.ee.hi);
+        match &mut self.driver {
+            Driver::Point { ee, body } => {
+                ee.position = p.clamp(ee.lo, ee.hi);
+                self.world.bodies[*body].set_translation(ee.position, true);
+            }
+            Driver::Iiwa(arm) => {
+                let q = arm.inverse_kinematics_or_closest(Vector3::from(position));
+                arm.set_posture(&mut self.world, &q);
+            }
+        }
         self.ee_velocity = Vector::ZERO;
-        self.world.bodies[self.ee_body].set_translation(self.ee.position, true);
+        self.ee_position()
+    }
+
+    /// Puts the iiwa's joints at `q` (rad) at rest, for scripted scenarios; `false` (nothing
+    /// done) for the point robot.
+    pub fn set_joint_positions(&mut self, q: &[f64; iiwa::DOF]) -> bool {
+        let Driver::Iiwa(arm) = &mut self.driver else {
+            return false;
+        };
+        arm.set_posture(&mut self.world, q);
+        self.ee_velocity = Vector::ZERO;
+        true
     }
 
     /// Builds the scene from scratch, so that a reset never depends on what happened before.
     fn build_world(&mut self, ee_start: Vector, puck_start: [f64; 2]) {
         let cfg = &self.cfg;
         let mut world = PhysicsWorld::new();
-        world.gravity = Vector::ZERO; // the puck is planar; its sliding friction is applied below
+        world.gravity = Vector::new(0.0, 0.0, -cfg.gravity as f32);
         world.integration_parameters.dt = cfg.sim_dt as f32;
         world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
         world.integration_parameters.normalized_prediction_distance =
@@ -250,17 +405,20 @@ impl PuckHit {
         let (hl, hw) = (0.5 * cfg.table_length as f32, 0.5 * cfg.table_width as f32);
         let thickness = cfg.table_thickness as f32;
         let table = world.insert_body(RigidBodyBuilder::fixed());
-        let top = ColliderBuilder::cuboid(hl, hw, 0.5 * thickness)
-            .translation(Vector::new(0.0, 0.0, -0.5 * thickness))
-            .collision_groups(InteractionGroups::new(
-                TABLE_GROUP,
-                Group::NONE,
-                InteractionTestMode::And,
-            ));
-        world.insert_collider(top, Some(table));
+        let top = ColliderBuilder::cuboid(
+            hl + cfg.rim_width as f32,
+            hw + cfg.rim_width as f32,
+            0.5 * thickness,
+        )
+        .translation(Vector::new(0.0, 0.0, -0.5 * thickness))
+        .friction(cfg.puck_table_friction as f32)
+        .friction_combine_rule(CoefficientCombineRule::Min)
+        .restitution(0.0)
+        .collision_groups(groups(TABLE_GROUP, PUCK_GROUP | EE_GROUP | LINK_GROUP));
+        let table_top = world.insert_collider(top, Some(table));
 
         let (rim_w, rim_h) = (cfg.rim_width as f32, cfg.rim_height as f32);
-        let rim_groups = InteractionGroups::new(RIM_GROUP, PUCK_GROUP, InteractionTestMode::And);
+        let rim_groups = groups(RIM_GROUP, PUCK_RIM_GROUP | EE_GROUP | LINK_GROUP);
         // Long rims along x (at y = ±hw) cover the corners; short rims sit between them.
         let rims = [
             (
@@ -301,114 +459,101 @@ impl PuckHit {
                 puck_start[1] as f32,
                 0.5 * cfg.puck_height as f32,
             ))
-            .enabled_translations(true, true, false)
-            .enabled_rotations(false, false, true)
             .linear_damping(cfg.puck_linear_damping as f32)
             .angular_damping(cfg.puck_angular_damping as f32)
             .can_sleep(false)
             .ccd_enabled(true);
-        // Two colliders share the puck body. Against the striker, a cylinder (rapier's run along
-        // y: a quarter turn about x stands it on the table) carries the mass. Against the rims, a
-        // massless ball of the same radius at the same centre: the rims are vertical walls taller
-        // than the puck, so its planar contacts are exactly the cylinder's, and parry's
-        // cylinder–cuboid contact misses fast approaches (the puck passed through a rim at 3.7 m/s).
-        // Rapier's CCD skips a ball that moves less than half its diameter per step, so the
-        // speculative contact distance (`contact_prediction_distance`) catches those hits.
+        // Two colliders share the puck body. Against the table, the striker and the arm, a
+        // cylinder (rapier's runs along y: a quarter turn about x lays it flat) carries the
+        // mass. Against the rims, a massless ball of the same radius at the same centre: the
+        // rims are vertical walls taller than the puck, so while it lies flat its contacts
+        // with them are exactly the cylinder's, and parry's cylinder–cuboid contact misses
+        // fast approaches (the puck passed through a rim at 3.7 m/s). Rapier's CCD skips a
+        // ball that moves less than half its diameter per step, so the speculative contact
+        // distance (`contact_prediction_distance`) catches those hits.
         let puck_collider =
             ColliderBuilder::cylinder(0.5 * cfg.puck_height as f32, cfg.puck_radius as f32)
                 .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
                 .mass(cfg.puck_mass as f32)
                 .restitution(0.0)
                 .friction(1.0)
-                .collision_groups(InteractionGroups::new(
-                    PUCK_GROUP,
-                    EE_GROUP,
-                    InteractionTestMode::And,
-                ));
+                .collision_groups(groups(PUCK_GROUP, TABLE_GROUP | EE_GROUP | LINK_GROUP));
         let puck_rim_collider = ColliderBuilder::ball(cfg.puck_radius as f32)
             .density(0.0)
             .restitution(0.0)
             .friction(1.0)
-            .collision_groups(InteractionGroups::new(
-                PUCK_GROUP,
-                RIM_GROUP,
-                InteractionTestMode::And,
-            ));
-        let (puck, _) = world.insert(puck_body, puck_rim_collider);
-        world.insert_collider(puck_collider, Some(puck));
+            .collision_groups(groups(PUCK_RIM_GROUP, RIM_GROUP));
+        let (puck, _) = world.insert(puck_body, puck_collider);
+        world.insert_collider(puck_rim_collider, Some(puck));
 
-        let ee_body = RigidBodyBuilder::kinematic_position_based().translation(ee_start);
-        let ee_collider = ColliderBuilder::ball(cfg.ee_radius as f32)
+        // The mallet: a vertical cylinder of the configured radius and as tall as it is wide,
+        // centred on the end effector, so its lowest point is where the configured sphere's
+        // would be. A sphere cannot push a 4.9 mm puck: its contact sits on the sphere's
+        // underside, the normal 64° below horizontal, and it pins the puck to the table (a
+        // sphere driven at 1 m/s moved the puck at 0.06 m/s); the cylinder's side pushes level.
+        let striker = ColliderBuilder::cylinder(cfg.ee_radius as f32, cfg.ee_radius as f32)
+            .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
             .restitution(cfg.ee_restitution as f32)
             .restitution_combine_rule(CoefficientCombineRule::Max)
             .friction(cfg.ee_friction as f32)
-            .friction_combine_rule(CoefficientCombineRule::Min)
-            .collision_groups(InteractionGroups::new(
-                EE_GROUP,
-                PUCK_GROUP,
-                InteractionTestMode::And,
-            ));
-        let (ee_body, _) = world.insert(ee_body, ee_collider);
+            .friction_combine_rule(CoefficientCombineRule::Min);
+        let driver = match cfg.robot {
+            Robot::Point => {
+                let body = RigidBodyBuilder::kinematic_position_based().translation(ee_start);
+                let striker = striker.collision_groups(groups(EE_GROUP, PUCK_GROUP));
+                let (body, _) = world.insert(body, striker);
+                Driver::Point {
+                    ee: PointEndEffector::new(cfg, ee_start),
+                    body,
+                }
+            }
+            Robot::Iiwa => {
+                let striker = striker
+                    .density(0.0)
+                    .collision_groups(groups(EE_GROUP, TABLE_GROUP | RIM_GROUP | PUCK_GROUP));
+                let links = groups(LINK_GROUP, TABLE_GROUP | RIM_GROUP | PUCK_GROUP);
+                let mut arm =
+                    Iiwa::insert(&mut world, cfg, &cfg.iiwa.nominal_posture, links, striker);
+                let q = arm.inverse_kinematics_or_closest(to_vector3(ee_start));
+                arm.set_posture(&mut world, &q);
+                Driver::Iiwa(Box::new(arm))
+            }
+        };
 
         self.world = world;
         self.puck = puck;
-        self.ee_body = ee_body;
-        self.ee = PointEndEffector::new(cfg, ee_start);
+        self.table_top = table_top;
+        self.driver = driver;
         self.ee_velocity = Vector::ZERO;
     }
 
-    /// Guards against solver artefacts (rare: the sphere pressing the height-locked puck from
-    /// above has kicked it through a rim): the puck's planar speed is capped at `puck_max_speed`
-    /// (a 2 m/s end effector gives it at most ~(1 + e) times that), and a puck centre found past
-    /// a rim's inner face is put back on it with its normal velocity reflected at the rim
-    /// restitution, as a rim bounce would leave it.
-    fn guard_puck(&mut self) {
-        let cap = self.cfg.puck_max_speed as f32;
-        let [rx, ry] = self.cfg.puck_reach();
-        let (rx, ry) = (rx as f32, ry as f32);
-        let e = self.cfg.rim_restitution as f32;
-        let body = &mut self.world.bodies[self.puck];
-        let mut v = body.linvel();
-        let speed = v.length();
-        if speed > cap {
-            v *= cap / speed;
-        }
-        let mut p = body.translation();
-        let moved = p.x.abs() > rx || p.y.abs() > ry;
-        if p.x.abs() > rx {
-            p.x = p.x.clamp(-rx, rx);
-            if v.x * p.x > 0.0 {
-                v.x *= -e;
+    /// Which bodies touch the table top now: (striker, link bits).
+    fn table_contacts(&self) -> (bool, u8) {
+        let tol = self.cfg.table_contact_tolerance as f32;
+        let Driver::Iiwa(arm) = &self.driver else {
+            return (false, 0);
+        };
+        let (mut striker, mut links) = (false, 0u8);
+        for pair in self.world.narrow_phase.contact_pairs_with(self.table_top) {
+            let touching = pair
+                .manifolds()
+                .iter()
+                .any(|m| m.points.iter().any(|p| p.dist <= tol));
+            if !touching {
+                continue;
+            }
+            let other = if pair.collider1 == self.table_top {
+                pair.collider2
+            } else {
+                pair.collider1
+            };
+            if other == arm.striker {
+                striker = true;
+            } else if let Some(&(link, _)) = arm.link_colliders.iter().find(|(_, c)| *c == other) {
+                links |= 1 << (link - 1);
             }
         }
-        if p.y.abs() > ry {
-            p.y = p.y.clamp(-ry, ry);
-            if v.y * p.y > 0.0 {
-                v.y *= -e;
-            }
-        }
-        if moved {
-            body.set_translation(p, true);
-        }
-        if moved || speed > cap {
-            body.set_linvel(v, true);
-        }
-    }
-
-    /// Coulomb sliding friction on the surface over one physics step: the planar speed drops by
-    /// mu * g * dt, never below zero.
-    fn apply_table_friction(&mut self) {
-        let decel = (self.cfg.puck_table_friction * self.cfg.gravity * self.cfg.sim_dt) as f32;
-        if decel == 0.0 {
-            return;
-        }
-        let body = &mut self.world.bodies[self.puck];
-        let v = body.linvel();
-        let speed = v.length();
-        if speed > 0.0 {
-            let scale = (speed - decel).max(0.0) / speed;
-            body.set_linvel(v * scale, true);
-        }
+        (striker, links)
     }
 
     fn observation(&self) -> Vec<f64> {
@@ -427,6 +572,10 @@ impl PuckHit {
 
 fn to_f64(v: Vector) -> [f64; 3] {
     [v.x as f64, v.y as f64, v.z as f64]
+}
+
+fn to_vector3(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
 fn sample(rng: &mut StdRng, [lo, hi]: [f64; 2]) -> f64 {
@@ -478,42 +627,63 @@ impl Env for PuckHit {
         if self.t >= self.cfg.episode_steps {
             return Err(ActionError::NeedsReset);
         }
-        let command = Vector::new(
-            self.act_space.clip(0, action[0]) as f32,
-            self.act_space.clip(1, action[1]) as f32,
-            self.act_space.clip(2, action[2]) as f32,
-        );
-        let start = self.ee.position;
+        let command = [0, 1, 2].map(|i| self.act_space.clip(i, action[i]));
+        let command_f32 = Vector::new(command[0] as f32, command[1] as f32, command[2] as f32);
         let dt = self.cfg.sim_dt as f32;
-        let mut touched = false;
-        let (puck_top, puck_radius, radius) = (
+        let (puck_height, puck_radius, radius) = (
             self.cfg.puck_height as f32,
             self.cfg.puck_radius as f32,
             self.cfg.ee_radius as f32,
         );
-        for _ in 0..self.cfg.substeps() {
-            let puck = self.world.bodies[self.puck].translation();
-            touched |= self
-                .ee
-                .advance(command, dt, puck, puck_top, puck_radius, radius);
-            self.world.bodies[self.ee_body].set_next_kinematic_translation(self.ee.position);
-            self.apply_table_friction();
-            self.world.step();
-            self.guard_puck();
+        let (mut striker, mut links) = (false, 0u8);
+        if let Driver::Iiwa(arm) = &mut self.driver {
+            let [rx, ry] = self.cfg.ee_reach();
+            let workspace = [
+                [-rx, -ry, self.cfg.ee_radius],
+                [rx, ry, self.cfg.ee_max_height],
+            ];
+            arm.command(
+                &mut self.world,
+                Vector3::from(command),
+                self.cfg.ctrl_dt,
+                workspace,
+            );
         }
-        self.ee_velocity = (self.ee.position - start) / self.cfg.ctrl_dt as f32;
+        let start = match &self.driver {
+            Driver::Point { ee, .. } => ee.position,
+            Driver::Iiwa(_) => Vector::ZERO,
+        };
+        for _ in 0..self.cfg.substeps() {
+            if let Driver::Point { ee, body } = &mut self.driver {
+                let puck = self.world.bodies[self.puck].translation();
+                let top = puck.z + 0.5 * puck_height;
+                striker |= ee.advance(command_f32, dt, puck, top, puck_radius, radius);
+                self.world.bodies[*body].set_next_kinematic_translation(ee.position);
+            }
+            self.world.step();
+            let (s, l) = self.table_contacts();
+            striker |= s;
+            links |= l;
+        }
+        self.ee_velocity = match &self.driver {
+            Driver::Point { ee, .. } => (ee.position - start) / self.cfg.ctrl_dt as f32,
+            Driver::Iiwa(arm) => arm.striker_state(&self.world).1,
+        };
         self.t += 1;
 
+        let collision = striker || (self.cfg.penalise_links && links != 0);
         let puck = self.puck_position();
         let d2: f64 = (0..3).map(|i| (puck[i] - self.target[i]).powi(2)).sum();
         let info = PuckHitInfo {
             reward_distance: -self.cfg.distance_weight * d2,
-            reward_table: if touched {
+            reward_table: if collision {
                 -self.cfg.table_penalty
             } else {
                 0.0
             },
-            table_collision: touched,
+            table_collision: collision,
+            striker_contact: striker,
+            link_contacts: links,
             puck_target_distance: d2.sqrt(),
         };
         Ok(Step {
@@ -568,7 +738,11 @@ mod tests {
 
     #[test]
     fn actions_are_clipped_to_the_speed_bound() {
-        let mut env = PuckHit::new(EnvConfig::default(), 1).unwrap();
+        let cfg = EnvConfig {
+            robot: Robot::Point,
+            ..EnvConfig::default()
+        };
+        let mut env = PuckHit::new(cfg, 1).unwrap();
         env.set_ee([0.0, 0.0, 0.2]);
         let step = env.step(&[100.0, -100.0, 0.0]).unwrap();
         let v = &step.obs[obs_index::EE_VEL..obs_index::EE_VEL + 3];

@@ -1,7 +1,7 @@
 //! The 18-D observation is x_ee, x_puck, x_ee - x_puck, v_puck, v_ee, x_target, checked against
 //! the simulator's own state.
 
-use env::{Env, EnvConfig, OBS_DIM, PuckHit, obs_index};
+use env::{Env, EnvConfig, OBS_DIM, PuckHit, Robot, obs_index};
 
 fn block(obs: &[f64], start: usize) -> [f64; 3] {
     [obs[start], obs[start + 1], obs[start + 2]]
@@ -9,38 +9,51 @@ fn block(obs: &[f64], start: usize) -> [f64; 3] {
 
 #[test]
 fn observation_blocks_match_the_simulator_state() {
-    let mut env = PuckHit::new(EnvConfig::default(), 8).unwrap();
-    assert_eq!(env.observation_space().dim(), OBS_DIM);
-    let obs = env.reset(Some(8));
-    assert_eq!(block(&obs, obs_index::EE_VEL), [0.0; 3]);
-    env.set_puck([0.1, -0.2], [0.4, 0.25]);
-    env.set_ee([-0.3, 0.1, 0.1]);
-    for _ in 0..10 {
-        let step = env.step(&[0.5, -0.25, 0.2]).unwrap();
-        let obs = step.obs;
-        assert_eq!(obs.len(), OBS_DIM);
-        let (ee, puck) = (env.ee_position(), env.puck_position());
-        assert_eq!(block(&obs, obs_index::EE_POS), ee);
-        assert_eq!(block(&obs, obs_index::PUCK_POS), puck);
-        let rel = block(&obs, obs_index::EE_MINUS_PUCK);
-        for i in 0..3 {
-            assert_eq!(rel[i], ee[i] - puck[i]);
+    for robot in [Robot::Point, Robot::Iiwa] {
+        let cfg = EnvConfig {
+            robot,
+            ..EnvConfig::default()
+        };
+        let mut env = PuckHit::new(cfg, 8).unwrap();
+        assert_eq!(env.observation_space().dim(), OBS_DIM);
+        let obs = env.reset(Some(8));
+        assert_eq!(block(&obs, obs_index::EE_VEL), [0.0; 3]);
+        env.set_puck([0.1, -0.2], [0.4, 0.25]);
+        env.set_ee([-0.6, 0.1, 0.1]);
+        for k in 0..30 {
+            let step = env.step(&[0.5, -0.25, 0.2]).unwrap();
+            let obs = step.obs;
+            assert_eq!(obs.len(), OBS_DIM);
+            let (ee, puck) = (env.ee_position(), env.puck_position());
+            assert_eq!(block(&obs, obs_index::EE_POS), ee);
+            assert_eq!(block(&obs, obs_index::PUCK_POS), puck);
+            let rel = block(&obs, obs_index::EE_MINUS_PUCK);
+            for i in 0..3 {
+                assert_eq!(rel[i], ee[i] - puck[i]);
+            }
+            assert_eq!(block(&obs, obs_index::PUCK_VEL), env.puck_velocity());
+            let v_ee = block(&obs, obs_index::EE_VEL);
+            assert_eq!(v_ee, env.ee_velocity());
+            // The point follows the command at once; the arm's striker after its ramp-up.
+            let tol = if robot == Robot::Point { 1e-4 } else { 0.03 };
+            if robot == Robot::Point || k >= 20 {
+                for (got, want) in v_ee.iter().zip([0.5, -0.25, 0.2]) {
+                    assert!(
+                        (got - want).abs() < tol,
+                        "{robot:?} step {k}: v_ee {v_ee:?}"
+                    );
+                }
+            }
+            assert_eq!(block(&obs, obs_index::TARGET), env.target());
+            // The puck is sliding in +x, +y (slowing at μg) and has not been hit.
+            let v = env.puck_velocity();
+            assert!(v[0] > 0.2 && v[1] > 0.1 && v[2].abs() < 1e-3, "{v:?}");
         }
-        assert_eq!(block(&obs, obs_index::PUCK_VEL), env.puck_velocity());
-        let v_ee = block(&obs, obs_index::EE_VEL);
-        assert_eq!(v_ee, env.ee_velocity());
-        for (got, want) in v_ee.iter().zip([0.5, -0.25, 0.2]) {
-            assert!((got - want).abs() < 1e-4, "v_ee {v_ee:?}");
-        }
-        assert_eq!(block(&obs, obs_index::TARGET), env.target());
-        // The puck is sliding in +x, +y and has not been hit.
-        let v = env.puck_velocity();
-        assert!(v[0] > 0.3 && v[1] > 0.15 && v[2] == 0.0, "{v:?}");
+        let cfg = env.config().clone();
+        let t = env.target();
+        assert!(t[0] >= cfg.target.x[0] && t[0] <= cfg.target.x[1]);
+        assert!(t[1] >= cfg.target.y[0] && t[1] <= cfg.target.y[1]);
     }
-    let cfg = env.config().clone();
-    let t = env.target();
-    assert!(t[0] >= cfg.target.x[0] && t[0] <= cfg.target.x[1]);
-    assert!(t[1] >= cfg.target.y[0] && t[1] <= cfg.target.y[1]);
 }
 
 #[test]

@@ -1,11 +1,18 @@
-//! Commanding the end effector into the table: it stops on the surface, and each contact step is
-//! flagged and penalised exactly once.
+//! The point robot commanded into the table: it stops on the surface, and each contact step is
+//! flagged and penalised exactly once. (The iiwa's contacts: tests/iiwa.rs.)
 
-use env::{Env, EnvConfig, PuckHit};
+use env::{Env, EnvConfig, PuckHit, Robot};
+
+fn point() -> EnvConfig {
+    EnvConfig {
+        robot: Robot::Point,
+        ..EnvConfig::default()
+    }
+}
 
 #[test]
 fn pressing_down_stays_on_the_surface_and_is_penalised_per_step() {
-    let cfg = EnvConfig::default();
+    let cfg = point();
     let (radius, penalty, dt) = (cfg.ee_radius, cfg.table_penalty, cfg.ctrl_dt);
     let mut env = PuckHit::new(cfg.clone(), 5).unwrap();
     env.set_puck([0.5, 0.3], [0.0, 0.0]);
@@ -41,7 +48,7 @@ fn pressing_down_stays_on_the_surface_and_is_penalised_per_step() {
 
 #[test]
 fn hovering_just_above_the_surface_is_not_a_collision() {
-    let cfg = EnvConfig::default();
+    let cfg = point();
     let mut env = PuckHit::new(cfg.clone(), 5).unwrap();
     env.set_ee([-0.5, 0.0, cfg.ee_radius + 5.0 * cfg.table_contact_tolerance]);
     for _ in 0..50 {

@@ -17,6 +17,9 @@ pub struct FitMetrics {
     pub discounted_return: f64,
     /// Mean collisions per episode.
     pub collisions_per_episode: f64,
+    /// Mean steps per episode on which a robot link touched the table
+    /// ([`StepStats::link_collision`](crate::StepStats::link_collision)).
+    pub link_collisions_per_episode: f64,
     /// Mean final task distance (PuckHit: puck to target, m); NaN when the env has none.
     pub final_distance: f64,
     /// Mean clipped-surrogate loss.
@@ -60,6 +63,7 @@ pub(crate) struct EpisodeTotals {
     discounted: f64,
     discount: f64,
     collisions: usize,
+    link_collisions: usize,
 }
 
 impl Default for EpisodeTotals {
@@ -69,17 +73,19 @@ impl Default for EpisodeTotals {
             discounted: 0.0,
             discount: 1.0,
             collisions: 0,
+            link_collisions: 0,
         }
     }
 }
 
 impl EpisodeTotals {
-    /// Adds one step's reward (raw) and collision.
-    pub(crate) fn add(&mut self, reward: f64, collision: bool, gamma: f64) {
+    /// Adds one step's reward (raw) and collisions (table, links).
+    pub(crate) fn add(&mut self, reward: f64, [collision, link]: [bool; 2], gamma: f64) {
         self.ret += reward;
         self.discounted += self.discount * reward;
         self.discount *= gamma;
         self.collisions += usize::from(collision);
+        self.link_collisions += usize::from(link);
     }
 }
 
@@ -90,6 +96,7 @@ pub(crate) struct FitTotals {
     ret: f64,
     discounted: f64,
     collisions: usize,
+    link_collisions: usize,
     distance: f64,
     distances: usize,
     terms: Vec<(&'static str, f64)>,
@@ -102,6 +109,7 @@ impl FitTotals {
         self.ret += episode.ret;
         self.discounted += episode.discounted;
         self.collisions += episode.collisions;
+        self.link_collisions += episode.link_collisions;
         if let Some(d) = distance {
             self.distance += d;
             self.distances += 1;
@@ -125,6 +133,7 @@ impl FitTotals {
         m.episodic_return = mean(self.ret, self.episodes);
         m.discounted_return = mean(self.discounted, self.episodes);
         m.collisions_per_episode = mean(self.collisions as f64, self.episodes);
+        m.link_collisions_per_episode = mean(self.link_collisions as f64, self.episodes);
         m.final_distance = mean(self.distance, self.distances);
         m.reward_terms = self
             .terms

@@ -310,7 +310,11 @@ where
                 }
                 totals.add_terms(&info.reward_terms());
                 let ep = &mut self.episodes[i];
-                ep.add(step.rewards[i], info.collision(), self.cfg.gamma);
+                ep.add(
+                    step.rewards[i],
+                    [info.collision(), info.link_collision()],
+                    self.cfg.gamma,
+                );
                 if ended {
                     totals.end(ep, info.distance());
                     *ep = EpisodeTotals::default();

@@ -8,6 +8,11 @@ use crate::composer::{ComposedInfo, ComposerTotals};
 pub trait StepStats {
     /// The step counts as a collision (PuckHit: the end effector touched the table).
     fn collision(&self) -> bool;
+    /// A robot link other than the end effector touched the table (PuckHit's iiwa); counted
+    /// apart from [`StepStats::collision`] (none by default).
+    fn link_collision(&self) -> bool {
+        false
+    }
     /// A task distance to report at the end of an episode (PuckHit: puck to target), if the env
     /// has one.
     fn distance(&self) -> Option<f64>;
@@ -28,6 +33,10 @@ impl StepStats for PuckHitInfo {
         self.table_collision
     }
 
+    fn link_collision(&self) -> bool {
+        PuckHitInfo::link_collision(self)
+    }
+
     fn distance(&self) -> Option<f64> {
         Some(self.puck_target_distance)
     }
@@ -40,6 +49,10 @@ impl StepStats for PuckHitInfo {
 impl<I: StepStats> StepStats for ComposedInfo<I> {
     fn collision(&self) -> bool {
         self.inner.collision()
+    }
+
+    fn link_collision(&self) -> bool {
+        self.inner.link_collision()
     }
 
     fn distance(&self) -> Option<f64> {

@@ -23,8 +23,11 @@ fn mse(actor: &Actor, obs: &[f64], actions: &[f64]) -> f64 {
 fn cloning_fits_the_prior() {
     let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
     let mut env = PuckHit::new(
+        // The point robot, which follows a* exactly: on the iiwa the prior's striker rides the
+        // table (docs/results.md), and this test is about cloning, not contacts.
         EnvConfig {
             episode_steps: 700,
+            robot: env::Robot::Point,
             ..EnvConfig::default()
         },
         0,

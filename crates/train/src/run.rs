@@ -18,7 +18,7 @@ use crate::error::{TrainError, io};
 
 /// The columns of metrics.csv, in order (CleanRL's names for the shared quantities live in the
 /// TensorBoard tags; the CSV keeps the field names).
-pub const CSV_COLUMNS: [&str; 23] = [
+pub const CSV_COLUMNS: [&str; 24] = [
     "fit",
     "env_steps",
     "episodes",
@@ -42,15 +42,20 @@ pub const CSV_COLUMNS: [&str; 23] = [
     "update_seconds",
     "bc_loss",
     "wall_seconds",
+    "link_collisions_per_episode",
 ];
 
 /// TensorBoard tags, under CleanRL's names (charts/…, losses/…) plus ours, and the metrics.csv
 /// column each one logs: the event file holds, per fit, every finite value of these columns at
 /// step = env_steps.
-pub const TENSORBOARD_TAGS: [(&str, &str); 14] = [
+pub const TENSORBOARD_TAGS: [(&str, &str); 15] = [
     ("charts/episodic_return", "episodic_return"),
     ("charts/discounted_return", "discounted_return"),
     ("charts/collisions_per_episode", "collisions_per_episode"),
+    (
+        "charts/link_collisions_per_episode",
+        "link_collisions_per_episode",
+    ),
     ("charts/final_distance", "final_distance"),
     ("charts/SPS", "steps_per_second"),
     ("charts/mean_std", "mean_std"),
@@ -112,6 +117,7 @@ fn csv_values(m: &FitMetrics, bc_loss: f64, wall: f64) -> [f64; CSV_COLUMNS.len(
         m.update_seconds,
         bc_loss,
         wall,
+        m.link_collisions_per_episode,
     ]
 }
 
@@ -405,7 +411,7 @@ fn execute(
         }
     }
 
-    write_summary(cfg, dir)?;
+    write_summary((&cfg.run.name, cfg.run.seed, cfg.method), dir)?;
     Ok(())
 }
 
@@ -424,8 +430,10 @@ pub fn metrics_rows(text: &str) -> Vec<Vec<f64>> {
 
 /// Writes the run's summary.json from its config and its whole metrics.csv (so a resumed run's
 /// summary covers the fits before the resume too), and returns it.
-pub(crate) fn write_summary(cfg: &RunConfig, dir: &Path) -> Result<Summary, TrainError> {
-    let seed = cfg.run.seed;
+pub(crate) fn write_summary(
+    (name, seed, method): (&str, u64, Method),
+    dir: &Path,
+) -> Result<Summary, TrainError> {
     let csv_path = dir.join("metrics.csv");
     let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
     let rows = metrics_rows(&text);
@@ -440,9 +448,9 @@ pub(crate) fn write_summary(cfg: &RunConfig, dir: &Path) -> Result<Summary, Trai
     );
     let env_steps = get("env_steps");
     let summary = Summary {
-        name: cfg.run.name.clone(),
+        name: name.to_string(),
         seed,
-        method: cfg.method,
+        method,
         fits: rows.len(),
         env_steps: env_steps as usize,
         final_return: get("episodic_return"),

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 
 use rl::Method;
 
-use crate::config::RunConfig;
 use plotters::chart::SeriesLabelPosition;
 
 use super::SweepFile;
@@ -51,30 +50,52 @@ fn method_name(m: &Method) -> String {
     }
 }
 
-fn read_run(dir: &Path) -> Result<Option<(RunConfig, RunRows)>, TrainError> {
+/// What a report needs of a run's config.toml: its name, seed and method. Read alone, so that
+/// runs of earlier versions (whose `[env]` keys changed) still report.
+#[derive(Debug, serde::Deserialize)]
+struct RunIdentity {
+    run: RunIdentitySection,
+    method: Method,
+}
+
+#[derive(Debug, serde::Deserialize)]
+struct RunIdentitySection {
+    name: String,
+    seed: u64,
+}
+
+fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
     let (cfg_path, csv_path) = (dir.join("config.toml"), dir.join("metrics.csv"));
     if !cfg_path.is_file() || !csv_path.is_file() {
         return Ok(None);
     }
-    let cfg = RunConfig::load(&cfg_path, &[]).map_err(|source| TrainError::Config {
-        path: cfg_path.to_path_buf(),
+    let text = fs::read_to_string(&cfg_path).map_err(|source| TrainError::Io {
+        path: cfg_path.clone(),
         source,
     })?;
+    let cfg: RunIdentity = toml::from_str(&text)
+        .map_err(|e| TrainError::Build(format!("{}: {e}", cfg_path.display())))?;
     let text = fs::read_to_string(&csv_path).map_err(|source| TrainError::Io {
         path: csv_path.clone(),
         source,
     })?;
-    if text.lines().next() != Some(CSV_COLUMNS.join(",").as_str()) {
+    // Earlier versions wrote a prefix of today's columns; the ones they lack read as NaN.
+    let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
+    if header.is_empty()
+        || header.len() > CSV_COLUMNS.len()
+        || header != CSV_COLUMNS[..header.len()]
+    {
         return Err(TrainError::Build(format!(
-            "{}: the header is not this version's metrics.csv columns",
+            "{}: the header is not this version's metrics.csv columns (or a prefix of them)",
             csv_path.display()
         )));
     }
     let rows = metrics_rows(&text)
         .into_iter()
         .enumerate()
-        .map(|(i, row)| {
-            if row.len() == CSV_COLUMNS.len() {
+        .map(|(i, mut row)| {
+            if row.len() == header.len() {
+                row.resize(CSV_COLUMNS.len(), f64::NAN);
                 Ok(row)
             } else {
                 Err(TrainError::Build(format!(
@@ -82,7 +103,7 @@ fn read_run(dir: &Path) -> Result<Option<(RunConfig, RunRows)>, TrainError> {
                     csv_path.display(),
                     i + 1,
                     row.len(),
-                    CSV_COLUMNS.len()
+                    header.len()
                 )))
             }
         })
@@ -115,7 +136,7 @@ fn groups(dir: &Path) -> Result<(String, Vec<Group>), TrainError> {
     for entry in entries {
         if let Some((cfg, rows)) = read_run(&entry)? {
             // Each run's summary.json is regenerated from its metrics.csv with the rest.
-            write_summary(&cfg, &entry)?;
+            write_summary((&cfg.run.name, cfg.run.seed, cfg.method), &entry)?;
             by_name
                 .entry(cfg.run.name.clone())
                 .or_insert_with(|| Group {
