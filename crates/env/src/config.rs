@@ -108,6 +108,10 @@ pub struct IiwaConfig {
     /// torque-limited, still landed fast enough for the table contact to drag a joint past its
     /// velocity limit; at 1 the striker comes down at most 0.3 m/s from 5 cm up).
     pub floor_deceleration: f64,
+    /// The tracking law commands joint speeds up to this fraction of KUKA's velocity limits
+    /// (default: 0.95; ours: contacts and the other joints' accelerations carry a torque-limited
+    /// joint a few percent past its command, which must stay inside the hardware limit).
+    pub velocity_limit_fraction: f64,
 }
 
 impl Default for IiwaConfig {
@@ -121,6 +125,7 @@ impl Default for IiwaConfig {
             motor_damping: 1.0e5,
             max_joint_acceleration: 25.0,
             floor_deceleration: 1.0,
+            velocity_limit_fraction: 0.95,
         }
     }
 }
@@ -213,7 +218,9 @@ pub struct EnvConfig {
     /// Region the target is drawn from (default: x ∈ [0.4, 0.8], y ∈ [-0.35, 0.35]; ours, the far
     /// half).
     pub target: Region,
-    /// Velocity-solver iterations of rapier (default: 4; rapier's default).
+    /// Solver iterations of rapier per physics step, each a substep that also rebuilds the arm's
+    /// mass matrix (default: 2; ours: rapier's default of 4 ran the iiwa scene at 24 700
+    /// steps/s against 41 700 at 2, and every physics test in crates/env/tests passes at 2).
     pub solver_iterations: usize,
     /// Gap below which rapier creates a (speculative) contact (default: 0.05; ours: above the
     /// 4.2 cm a 10 m/s puck travels in one 1/240 s step, so a rim hit is resolved before the puck
@@ -266,7 +273,7 @@ impl Default for EnvConfig {
                 x: [0.4, 0.8],
                 y: [-0.35, 0.35],
             },
-            solver_iterations: 4,
+            solver_iterations: 2,
             contact_prediction_distance: 0.05,
         }
     }
@@ -461,6 +468,13 @@ impl EnvConfig {
                     format!("must be a finite number > 0, got {value}"),
                 ));
             }
+        }
+        let fraction = iiwa.velocity_limit_fraction;
+        if !(fraction > 0.0 && fraction <= 1.0) {
+            return Err(EnvConfigError::new(
+                "iiwa.velocity_limit_fraction",
+                format!("must lie in (0, 1], got {fraction}"),
+            ));
         }
         for (field, value) in [
             ("iiwa.orientation_gain", iiwa.orientation_gain),

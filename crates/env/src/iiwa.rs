@@ -251,7 +251,7 @@ impl Iiwa {
         let eye = SMatrix::<f64, DOF, DOF>::identity();
         // Joint velocities in units of their limits (q̇ = S u): the pseudo-inverses then spread
         // motion over the joints in proportion to what each can do.
-        let limits = Vec7::from(model().velocity);
+        let limits = Vec7::from(model().velocity) * self.cfg.velocity_limit_fraction;
         let s = SMatrix::<f64, DOF, DOF>::from_diagonal(&limits);
         // Priority 1, the striker velocity: damped least squares on the position Jacobian.
         let jp = t.jp * s;

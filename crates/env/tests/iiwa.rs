@@ -207,7 +207,7 @@ fn joints_stay_inside_their_limits_under_random_commands() {
                 pos[i]
             );
             assert!(
-                qd[i].abs() <= vel[i] * 1.02,
+                qd[i].abs() <= vel[i] + 1e-3,
                 "step {k}: joint {i} at {} rad/s past ±{}",
                 qd[i],
                 vel[i]
