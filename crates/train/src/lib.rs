@@ -7,6 +7,7 @@ mod error;
 pub mod plot;
 pub mod reactive;
 mod run;
+pub mod stats;
 mod sweep;
 
 pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
@@ -16,6 +17,6 @@ pub use run::{
     latest_checkpoint, metrics_rows, render_episode, resume, run, timestamp, write_atomic,
 };
 pub use sweep::{
-    Job, Member, REPORT_FILES, Sweep, SweepFile, SweepSection, is_sweep, open_sweep, report,
-    resume_sweep, run_sweep,
+    Job, Member, REPORT_FILES, STATISTICS_COLUMNS, Sweep, SweepFile, SweepSection, is_sweep,
+    open_sweep, report, resume_sweep, run_sweep,
 };

@@ -16,7 +16,7 @@ use train::{
 ///
 /// A sweep config (one with a [sweep] table and [[member]] entries, e.g. compare_baselines.toml)
 /// runs every member × seed in parallel into runs/<sweep>__<time>/ and writes returns.png,
-/// returns_zoom.png, collisions.png and summary.md there. A reactive benchmark config (one with
+/// returns_zoom.png, collisions.png, profiles.png, statistics.csv and summary.md there. A reactive benchmark config (one with
 /// a [reactive] table: reactive_3d.toml, reactive_6d.toml) runs RMP, APF and CEP on the KUKA LWR
 /// into runs/<name>__<time>/ (results.md, results.csv, episodes.csv, pictures/).
 #[derive(Parser, Debug)]
@@ -65,7 +65,8 @@ enum Command {
         #[arg(long, value_name = "OUT_PNG")]
         render: Option<PathBuf>,
     },
-    /// Regenerates a sweep's returns.png, returns_zoom.png, collisions.png and summary.md, and
+    /// Regenerates a sweep's returns.png, returns_zoom.png, collisions.png, profiles.png,
+    /// statistics.csv and summary.md, and
     /// each run's summary.json, from its runs' metrics.csv.
     Report {
         /// The sweep directory (runs/<sweep>__<time>/).
@@ -237,8 +238,9 @@ fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
     match result {
         Ok(dir) => {
             eprintln!(
-                "sweep directory: {0} (returns.png, returns_zoom.png, collisions.png, summary.md)",
-                dir.display()
+                "sweep directory: {0} ({1})",
+                dir.display(),
+                train::REPORT_FILES.join(", ")
             );
             ExitCode::SUCCESS
         }
@@ -350,8 +352,9 @@ fn main() -> ExitCode {
                 Ok(md) => {
                     println!("{md}");
                     eprintln!(
-                        "wrote {0}/returns.png, {0}/returns_zoom.png, {0}/collisions.png, {0}/summary.md",
-                        sweep_dir.display()
+                        "wrote {0}/{{{1}}}",
+                        sweep_dir.display(),
+                        train::REPORT_FILES.join(",")
                     );
                     ExitCode::SUCCESS
                 }

@@ -241,6 +241,72 @@ pub fn curves_png(
     std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
 }
 
+/// Performance profiles: for each member, the fraction of its runs whose score exceeds each
+/// threshold (a step curve), with `x_label` naming the score.
+pub fn profiles_png(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    thresholds: &[f64],
+    profiles: &[(String, Vec<f64>)],
+) -> Result<(), TrainError> {
+    register_font();
+    let (x0, x1) = match (thresholds.first(), thresholds.last()) {
+        (Some(&a), Some(&b)) if b > a => (a, b),
+        (Some(&a), _) => (a - 1.0, a + 1.0),
+        _ => (0.0, 1.0),
+    };
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, CURVE_SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, 0.0..1.05)
+            .map_err(|e| plot_error(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc("fraction of runs above τ")
+            .x_label_formatter(&|x| tick(*x, decimals(x1 - x0)))
+            .y_label_formatter(&|y| tick(*y, 2))
+            .label_style((FAMILY, 14))
+            .axis_desc_style((FAMILY, 16))
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| plot_error(path, e))?;
+        for (k, (label, fractions)) in profiles.iter().enumerate() {
+            let colour = PALETTE[k % PALETTE.len()];
+            // A step curve: each fraction holds until the next threshold.
+            let pts: Vec<(f64, f64)> = thresholds
+                .windows(2)
+                .zip(fractions)
+                .flat_map(|(w, &f)| [(w[0], f), (w[1], f)])
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
+                .map_err(|e| plot_error(path, e))?
+                .label(label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FAMILY, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerLeft)
+            .draw()
+            .map_err(|e| plot_error(path, e))?;
+        root.present().map_err(|e| plot_error(path, e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
+}
+
 /// The paths of one episode seen from above, in metres on the table plane.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct EpisodeTrace {

@@ -17,9 +17,11 @@ use crate::config::{
 
 mod report;
 mod runner;
+mod statistics;
 
 pub use report::{REPORT_FILES, report};
 pub use runner::{open_sweep, resume_sweep, run_sweep};
+pub use statistics::STATISTICS_COLUMNS;
 
 /// `[sweep]`: what every member shares.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -15,16 +15,16 @@ use crate::plot::{Curve, Reference, curves_png};
 use crate::run::{CSV_COLUMNS, column, cumulative_wall, metrics_rows, write_atomic, write_summary};
 
 /// One run's rows, read back from its directory.
-struct RunRows {
-    seed: u64,
-    rows: Vec<Vec<f64>>,
+pub(super) struct RunRows {
+    pub(super) seed: u64,
+    pub(super) rows: Vec<Vec<f64>>,
 }
 
 /// One member's runs.
-struct Group {
-    label: String,
-    method: Method,
-    runs: Vec<RunRows>,
+pub(super) struct Group {
+    pub(super) label: String,
+    pub(super) method: Method,
+    pub(super) runs: Vec<RunRows>,
 }
 
 /// Mean and sample standard deviation (n − 1; 0 for one value).
@@ -197,7 +197,7 @@ fn curve(g: &Group, name: &str) -> Curve {
 }
 
 /// Table-contact steps over a metrics row's training episodes.
-fn contacts(row: &[f64]) -> f64 {
+pub(super) fn contacts(row: &[f64]) -> f64 {
     row[column("collisions_per_episode")] * row[column("episodes")]
 }
 
@@ -213,15 +213,18 @@ fn level(g: &Group, name: &str) -> f64 {
 }
 
 /// What [`report`] writes into a sweep directory.
-pub const REPORT_FILES: [&str; 4] = [
+pub const REPORT_FILES: [&str; 6] = [
     "returns.png",
     "returns_zoom.png",
     "collisions.png",
+    "profiles.png",
+    "statistics.csv",
     "summary.md",
 ];
 
 /// Writes returns.png, returns_zoom.png (the y axis fitted to the curves' last quarter),
-/// collisions.png and summary.md into the sweep directory `dir`, and each run's summary.json into
+/// collisions.png, profiles.png, statistics.csv and summary.md (with its statistics section,
+/// [`crate::stats`]) into the sweep directory `dir`, and each run's summary.json into
 /// its run directory, from the metrics.csv of its runs (and the labels in its sweep.toml);
 /// returns summary.md's text.
 pub fn report(dir: &Path) -> Result<String, TrainError> {
@@ -409,6 +412,7 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             );
         }
     }
+    md.push_str(&super::statistics::statistics(dir, &name, &groups)?);
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     Ok(md)
 }

@@ -1,0 +1,217 @@
+//! The report's statistics section (rliable's protocol, [`crate::stats`]): per member the mean
+//! and IQM of three per-run scores with 95 % stratified-bootstrap intervals, the probability of
+//! improvement between every pair of members with its interval, performance profiles of the
+//! final return (`profiles.png`), all of it also in `statistics.csv`.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::report::{Group, contacts};
+use crate::error::TrainError;
+use crate::plot::profiles_png;
+use crate::run::{column, write_atomic};
+use crate::stats::{self, Interval, RESAMPLES};
+
+/// The columns of statistics.csv.
+pub const STATISTICS_COLUMNS: [&str; 8] = [
+    "score",
+    "statistic",
+    "member",
+    "versus",
+    "runs",
+    "estimate",
+    "ci_low",
+    "ci_high",
+];
+
+/// A per-run score: its name, how it reads in tables, and whether higher is better.
+struct Score {
+    name: &'static str,
+    label: &'static str,
+    higher_is_better: bool,
+    of: fn(&[Vec<f64>]) -> f64,
+}
+
+fn final_return(rows: &[Vec<f64>]) -> f64 {
+    rows.last()
+        .map_or(f64::NAN, |r| r[column("episodic_return")])
+}
+
+/// The mean return over the last quarter of the run's fits (at least one).
+fn last_quarter_return(rows: &[Vec<f64>]) -> f64 {
+    let k = rows.len().div_ceil(4).max(1).min(rows.len());
+    let tail: Vec<f64> = rows[rows.len() - k..]
+        .iter()
+        .map(|r| r[column("episodic_return")])
+        .collect();
+    stats::mean(&tail)
+}
+
+fn training_collisions(rows: &[Vec<f64>]) -> f64 {
+    rows.iter().map(|r| contacts(r)).sum()
+}
+
+const SCORES: [Score; 3] = [
+    Score {
+        name: "final_return",
+        label: "final-fit return",
+        higher_is_better: true,
+        of: final_return,
+    },
+    Score {
+        name: "last_quarter_return",
+        label: "mean return over the last quarter of fits",
+        higher_is_better: true,
+        of: last_quarter_return,
+    },
+    Score {
+        name: "training_collisions",
+        label: "training collisions (table-contact steps over all training episodes)",
+        higher_is_better: false,
+        of: training_collisions,
+    },
+];
+
+fn csv_row(out: &mut String, fields: [&str; 5], ci: &Interval) {
+    let _ = writeln!(
+        out,
+        "{},{},{},{},{},{:?},{:?},{:?}",
+        fields[0], fields[1], fields[2], fields[3], fields[4], ci.estimate, ci.low, ci.high
+    );
+}
+
+/// n choose k.
+fn binomial(n: usize, k: usize) -> u64 {
+    (1..=k as u64).fold(1, |acc, i| acc * (n as u64 + 1 - i) / i)
+}
+
+/// Writes statistics.csv and profiles.png into `dir` and returns summary.md's section.
+pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<String, TrainError> {
+    let mut md = String::new();
+    let mut csv = STATISTICS_COLUMNS.join(",") + "\n";
+    let n = groups.iter().map(|g| g.runs.len()).min().unwrap_or(0);
+    let _ = writeln!(
+        md,
+        "\n## Statistics\n\nAgarwal et al. 2021 (rliable): per member, the mean and the \
+         interquartile mean (IQM: the mean after cutting ⌊n/4⌋ runs from each end; with fewer \
+         than 4 runs, the mean) of each score over its runs, with 95 % percentile intervals \
+         from {RESAMPLES} bootstrap resamples of the runs (seeded; one task, so the stratified \
+         bootstrap resamples runs); the probability of improvement P(X better than Y) between \
+         members with its interval (both samples resampled); performance profiles of the \
+         final-fit return in profiles.png. All of it is in statistics.csv. With {n} runs a \
+         member the bootstrap sees only those {n} values: when every run of X beats every run \
+         of Y, P = 1 and its interval is [1, 1], yet an exact permutation test of {n} against \
+         {n} runs cannot go below p = {:.3} (one-sided); read \"separated\" as \"the \
+         runs do not overlap\", not as significance.\n",
+        1.0 / binomial(2 * n, n) as f64,
+    );
+    for (si, score) in SCORES.iter().enumerate() {
+        let samples: Vec<Vec<f64>> = groups
+            .iter()
+            .map(|g| g.runs.iter().map(|r| (score.of)(&r.rows)).collect())
+            .collect();
+        let _ = writeln!(
+            md,
+            "### {}\n\n| member | runs | mean [95 % CI] | IQM [95 % CI] |\n|---|---|---|---|",
+            score.label
+        );
+        let digits = if score.higher_is_better { 1 } else { 0 };
+        for (gi, (g, xs)) in groups.iter().zip(&samples).enumerate() {
+            let seed = (si * 1000 + gi) as u64;
+            let mean = stats::bootstrap(xs, stats::mean, RESAMPLES, seed);
+            let iqm = stats::bootstrap(xs, stats::iqm, RESAMPLES, seed + 500);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} |",
+                g.label,
+                xs.len(),
+                mean.show(digits),
+                iqm.show(digits)
+            );
+            let n = xs.len().to_string();
+            csv_row(&mut csv, [score.name, "mean", &g.label, "", &n], &mean);
+            csv_row(&mut csv, [score.name, "iqm", &g.label, "", &n], &iqm);
+        }
+        let better = if score.higher_is_better {
+            "higher"
+        } else {
+            "fewer"
+        };
+        let _ = writeln!(
+            md,
+            "\nP(X better than Y), better = {better}; 0.5 is a tie, and an interval that holds \
+             0.5 does not separate the two:\n\n| X | Y | P(X better than Y) [95 % CI] |\n|---|---|---|"
+        );
+        for i in 0..groups.len() {
+            for j in i + 1..groups.len() {
+                let (x, y) = if score.higher_is_better {
+                    (samples[i].clone(), samples[j].clone())
+                } else {
+                    let neg = |v: &[f64]| v.iter().map(|c| -c).collect::<Vec<_>>();
+                    (neg(&samples[i]), neg(&samples[j]))
+                };
+                let seed = (si * 1_000_000 + i * 1000 + j) as u64;
+                let p = stats::bootstrap_improvement(&x, &y, RESAMPLES, seed);
+                let separated = if p.low > 0.5 || p.high < 0.5 {
+                    " (separated)"
+                } else {
+                    ""
+                };
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {}{separated} |",
+                    groups[i].label,
+                    groups[j].label,
+                    p.show(2)
+                );
+                let n = format!("{}/{}", x.len(), y.len());
+                csv_row(
+                    &mut csv,
+                    [
+                        score.name,
+                        "probability_of_improvement",
+                        &groups[i].label,
+                        &groups[j].label,
+                        &n,
+                    ],
+                    &p,
+                );
+            }
+        }
+        let _ = writeln!(md);
+    }
+    // Performance profiles of the final return over the range every run's score spans.
+    let finals: Vec<Vec<f64>> = groups
+        .iter()
+        .map(|g| g.runs.iter().map(|r| final_return(&r.rows)).collect())
+        .collect();
+    let all: Vec<f64> = finals
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let (lo, hi) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let pad = 0.02 * (hi - lo).max(1.0);
+    let thresholds: Vec<f64> = (0..=200)
+        .map(|k| (lo - pad) + (hi - lo + 2.0 * pad) * k as f64 / 200.0)
+        .collect();
+    let profiles: Vec<(String, Vec<f64>)> = groups
+        .iter()
+        .zip(&finals)
+        .map(|(g, xs)| (g.label.clone(), stats::performance_profile(xs, &thresholds)))
+        .collect();
+    profiles_png(
+        &dir.join("profiles.png"),
+        &format!("{name}: performance profiles of the final-fit return"),
+        "final-fit return threshold τ",
+        &thresholds,
+        &profiles,
+    )?;
+    write_atomic(&dir.join("statistics.csv"), csv.as_bytes())?;
+    Ok(md)
+}
