@@ -17,6 +17,6 @@ pub use run::{
     latest_checkpoint, metrics_rows, render_episode, resume, run, timestamp, write_atomic,
 };
 pub use sweep::{
-    Job, Member, REPORT_FILES, STATISTICS_COLUMNS, Sweep, SweepFile, SweepSection, is_sweep,
-    open_sweep, report, resume_sweep, run_sweep,
+    Job, JobOutcome, Member, REPORT_FILES, STATISTICS_COLUMNS, SlurmSection, Sweep, SweepFile,
+    SweepSection, is_sweep, open_sweep, plan_sweep, report, resume_sweep, run_job, run_sweep,
 };

@@ -65,6 +65,28 @@ enum Command {
         #[arg(long, value_name = "OUT_PNG")]
         render: Option<PathBuf>,
     },
+    /// Lays a sweep out for a Slurm job array without running it: the sweep directory with one
+    /// resolved config per member × seed (jobs/), jobs.tsv and sbatch.sh (resources from the
+    /// sweep file's `[slurm]` table). Submit with `sbatch SWEEP_DIR/sbatch.sh`.
+    Plan {
+        /// The sweep config (a path, or a bare name looked up in configs/).
+        config: String,
+        /// Sets a key of every member's run config, as with a local sweep (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Overrides `sweep.out_dir`, the parent folder of the sweep directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Runs job K of a planned sweep directory (what array task K runs, K =
+    /// $SLURM_ARRAY_TASK_ID) exactly as the local runner would: resumes a stopped attempt from
+    /// its checkpoint, leaves a finished run alone.
+    Job {
+        /// The sweep directory `train plan` made.
+        sweep_dir: PathBuf,
+        /// The job index (jobs.tsv's first column).
+        index: usize,
+    },
     /// Regenerates a sweep's returns.png, returns_zoom.png, collisions.png, profiles.png,
     /// statistics.csv and summary.md, and
     /// each run's summary.json, from its runs' metrics.csv.
@@ -339,6 +361,67 @@ fn reactive(cli: &Cli, path: &Path) -> ExitCode {
     }
 }
 
+/// `train plan`: the sweep directory of a job array.
+fn plan(config: &str, set: &[String], out: Option<&Path>) -> ExitCode {
+    let path = resolve_config_path(config, Path::new("configs"));
+    let sweep = match Sweep::load(&path, set, out) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: invalid sweep {}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    };
+    match train::plan_sweep(&sweep, &timestamp()) {
+        Ok(dir) => {
+            println!("{}", dir.display());
+            eprintln!(
+                "planned {n} jobs ({m} members × {s} seeds) in {d}: jobs.tsv, jobs/, sbatch.sh\n\
+                 submit with: sbatch {d}/sbatch.sh\nthen: cargo run --release -p train -- report {d}",
+                n = sweep.jobs.len(),
+                m = sweep.file.members.len(),
+                s = sweep.file.sweep.seeds.len(),
+                d = dir.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `train job`: one array task.
+fn job(dir: &Path, index: usize, stop: &AtomicBool) -> ExitCode {
+    // One line per fit: a task's output goes to its Slurm log file, not a terminal.
+    let on_fit = |m: &FitMetrics| println!("job {index} {}", fit_line(m));
+    match train::run_job(dir, index, &on_fit, stop) {
+        Ok(train::JobOutcome::AlreadyFinished(run)) => {
+            eprintln!("job {index}: {} had finished; nothing to do", run.display());
+            ExitCode::SUCCESS
+        }
+        Ok(train::JobOutcome::Finished(run)) => {
+            eprintln!("job {index}: finished {}", run.display());
+            ExitCode::SUCCESS
+        }
+        Err(TrainError::Interrupted { dir, .. }) => {
+            eprintln!(
+                "job {index}: stopped with a checkpoint in {}; run the job again to resume",
+                dir.display()
+            );
+            ExitCode::from(130)
+        }
+        Err(e @ (TrainError::Config { .. } | TrainError::Build(_))) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match &cli.command {
@@ -347,6 +430,8 @@ fn main() -> ExitCode {
             episodes,
             render,
         }) => return eval(run_dir, *episodes, render.as_deref()),
+        Some(Command::Plan { config, set, out }) => return plan(config, set, out.as_deref()),
+        Some(Command::Job { .. }) => {}
         Some(Command::Report { sweep_dir }) => {
             return match train::report(sweep_dir) {
                 Ok(md) => {
@@ -372,6 +457,9 @@ fn main() -> ExitCode {
     let flag = stop.clone();
     if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
         eprintln!("warning: Ctrl-C will not checkpoint: {e}");
+    }
+    if let Some(Command::Job { sweep_dir, index }) = &cli.command {
+        return job(sweep_dir, *index, &stop);
     }
     if let Some(arg) = &cli.config {
         let path = resolve_config_path(arg, Path::new("configs"));

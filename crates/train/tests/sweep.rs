@@ -12,45 +12,6 @@ use std::sync::atomic::AtomicBool;
 use train::plot::CURVE_SIZE;
 use train::{REPORT_FILES, Sweep, report, run_sweep};
 
-fn write_configs(dir: &Path) {
-    std::fs::create_dir_all(dir).unwrap();
-    for (file, method) in [
-        ("tiny_cep.toml", "kind = \"cep_ppo_fixed\"\nsigma_h = 0.3\n"),
-        ("tiny_ppo.toml", "kind = \"ppo\"\n"),
-        ("tiny_prior.toml", "kind = \"prior\"\n"),
-    ] {
-        let text = format!(
-            "[run]\nfits = 2\ncheckpoint_every = 1\n\n[method]\n{method}\n{}",
-            common::SMALL_LEARNER
-        );
-        std::fs::write(dir.join(file), text).unwrap();
-    }
-    std::fs::write(
-        dir.join("tiny_sweep.toml"),
-        r#"
-[sweep]
-seeds = [4, 5]
-parallel = 2
-
-[[member]]
-name = "cep"
-label = "CEP-PPO (σ_H = 0.3)"
-config = "tiny_cep"
-
-[[member]]
-name = "ppo"
-label = "PPO"
-config = "tiny_ppo.toml"
-
-[[member]]
-name = "prior"
-label = "prior"
-config = "tiny_prior"
-"#,
-    )
-    .unwrap();
-}
-
 fn png_size(path: &Path) -> (u32, u32) {
     let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
     let mut reader = decoder.read_info().unwrap();
@@ -74,7 +35,7 @@ fn png_size(path: &Path) -> (u32, u32) {
 fn tiny_sweep(tag: &str) -> (std::path::PathBuf, Sweep) {
     let root = std::env::temp_dir().join(format!("cep-rl-sweep{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
-    write_configs(&root.join("configs"));
+    common::write_tiny_sweep(&root.join("configs"));
     let out = root.join("runs");
     let sweep = Sweep::load(&root.join("configs/tiny_sweep.toml"), &[], Some(&out)).unwrap();
     (root, sweep)
@@ -129,6 +90,9 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
         .split("## Per run")
         .nth(1)
         .expect("a per-run table")
+        .split("## Statistics")
+        .next()
+        .expect("text before the statistics")
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| member"))
         .map(|l| l.split('|').map(|c| c.trim().to_string()).collect())
@@ -166,7 +130,7 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
         }
     }
 
-    // `report` regenerates the same four files from the CSVs, checkpoints gone.
+    // `report` regenerates the same files from the CSVs, checkpoints gone.
     let before: Vec<Vec<u8>> = REPORT_FILES
         .iter()
         .map(|f| std::fs::read(dir.join(f)).unwrap())
@@ -187,7 +151,11 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
         .iter()
         .map(|f| std::fs::read(dir.join(f)).unwrap())
         .collect();
-    assert_eq!(md.as_bytes(), &after[3][..]);
+    let summary_md = REPORT_FILES
+        .iter()
+        .position(|f| *f == "summary.md")
+        .unwrap();
+    assert_eq!(md.as_bytes(), &after[summary_md][..]);
     assert!(before == after, "report changed the figures or the table");
     std::fs::remove_dir_all(&root).unwrap();
 }
@@ -196,7 +164,7 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
 fn bad_sweeps_name_the_key() {
     let root = std::env::temp_dir().join(format!("cep-rl-badsweep-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&root);
-    write_configs(&root);
+    common::write_tiny_sweep(&root);
     let member = "[[member]]\nname = \"a\"\nconfig = \"tiny_ppo\"\n";
     let cases = [
         (

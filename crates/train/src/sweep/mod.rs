@@ -17,10 +17,12 @@ use crate::config::{
 
 mod report;
 mod runner;
+mod slurm;
 mod statistics;
 
 pub use report::{REPORT_FILES, report};
 pub use runner::{open_sweep, resume_sweep, run_sweep};
+pub use slurm::{JobOutcome, SlurmSection, plan_sweep, run_job};
 pub use statistics::STATISTICS_COLUMNS;
 
 /// `[sweep]`: what every member shares.
@@ -77,6 +79,9 @@ pub struct SweepFile {
     /// `[[member]]`, in legend order.
     #[serde(rename = "member", default)]
     pub members: Vec<Member>,
+    /// `[slurm]`: what `train plan` writes into the job array's sbatch script.
+    #[serde(default)]
+    pub slurm: SlurmSection,
 }
 
 /// One run of a sweep.
@@ -117,12 +122,16 @@ impl Sweep {
         let template = toml::Value::try_from(SweepFile {
             sweep: SweepSection::default(),
             members: Vec::new(),
+            slurm: SlurmSection::default(),
         })
         .expect("the sweep template serialises");
         // `--set` applies to the members, not to the sweep file.
         let doc = parse_config(text, &[], &template)?;
         if let Some(sweep) = doc.get("sweep") {
             check_keys(sweep, &template["sweep"], "sweep")?;
+        }
+        if let Some(slurm) = doc.get("slurm") {
+            check_keys(slurm, &template["slurm"], "slurm")?;
         }
         let member_tmpl = toml::Value::try_from(Member {
             name: String::new(),

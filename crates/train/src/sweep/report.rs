@@ -18,6 +18,8 @@ use crate::run::{CSV_COLUMNS, column, cumulative_wall, metrics_rows, write_atomi
 pub(super) struct RunRows {
     pub(super) seed: u64,
     pub(super) rows: Vec<Vec<f64>>,
+    /// The fits its config asks for (0 where an old config does not say).
+    pub(super) fits: usize,
 }
 
 /// One member's runs.
@@ -62,6 +64,8 @@ struct RunIdentity {
 struct RunIdentitySection {
     name: String,
     seed: u64,
+    #[serde(default)]
+    fits: usize,
 }
 
 fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
@@ -108,13 +112,15 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
             }
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let seed = cfg.run.seed;
-    Ok(Some((cfg, RunRows { seed, rows })))
+    let (seed, fits) = (cfg.run.seed, cfg.run.fits);
+    Ok(Some((cfg, RunRows { seed, rows, fits })))
 }
 
 /// The sweep's members with their runs, in sweep.toml's order (runs of other names after them,
 /// by name).
-fn groups(dir: &Path) -> Result<(String, Vec<Group>), TrainError> {
+/// The sweep's name, its members with their runs, and a line for each member × seed of its
+/// sweep.toml whose run is missing or has fewer fits than its config asks for.
+fn groups(dir: &Path) -> Result<(String, Vec<Group>, Vec<String>), TrainError> {
     let sweep_path = dir.join("sweep.toml");
     let file: Option<SweepFile> = match fs::read_to_string(&sweep_path) {
         Ok(text) => Some(
@@ -148,6 +154,26 @@ fn groups(dir: &Path) -> Result<(String, Vec<Group>), TrainError> {
                 .push(rows);
         }
     }
+    let mut missing = Vec::new();
+    if let Some(f) = &file {
+        for seed in &f.sweep.seeds {
+            for m in &f.members {
+                let run = by_name
+                    .get(&m.name)
+                    .and_then(|g| g.runs.iter().find(|r| r.seed == *seed));
+                match run {
+                    None => missing.push(format!("{} seed {seed}: missing", m.name)),
+                    Some(r) if r.rows.len() < r.fits => missing.push(format!(
+                        "{} seed {seed}: unfinished, {} of {} fits",
+                        m.name,
+                        r.rows.len(),
+                        r.fits
+                    )),
+                    Some(_) => {}
+                }
+            }
+        }
+    }
     let mut out = Vec::new();
     let name = match &file {
         Some(f) => {
@@ -173,7 +199,7 @@ fn groups(dir: &Path) -> Result<(String, Vec<Group>), TrainError> {
             dir.display()
         )));
     }
-    Ok((name, out))
+    Ok((name, out, missing))
 }
 
 /// A column's curve over the fits every seed of the group has reached.
@@ -228,7 +254,7 @@ pub const REPORT_FILES: [&str; 6] = [
 /// its run directory, from the metrics.csv of its runs (and the labels in its sweep.toml);
 /// returns summary.md's text.
 pub fn report(dir: &Path) -> Result<String, TrainError> {
-    let (name, groups) = groups(dir)?;
+    let (name, groups, missing) = groups(dir)?;
     let (learners, priors): (Vec<&Group>, Vec<&Group>) =
         groups.iter().partition(|g| g.method != Method::Prior);
     let prior = priors.first();
@@ -295,6 +321,19 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
         groups.len(),
         seeds.join(", "),
     );
+    if !missing.is_empty() {
+        let _ = writeln!(
+            md,
+            "**Incomplete: {} of the sweep's runs are missing or unfinished** (finish them with \
+             `train job SWEEP_DIR K`, `sbatch SWEEP_DIR/sbatch.sh` or `train --resume \
+             SWEEP_DIR`):\n",
+            missing.len()
+        );
+        for line in &missing {
+            let _ = writeln!(md, "- {line}");
+        }
+        let _ = writeln!(md);
+    }
     let _ = writeln!(
         md,
         "| member | method | seeds | fits | env steps | final return | final collisions / episode | final distance [m] | training collisions | wall time [s] | steps/s |"

@@ -69,6 +69,30 @@ pub fn open_sweep(dir: &Path) -> Result<(Sweep, String), TrainError> {
     Ok((sweep, stamp))
 }
 
+/// One job of a sweep in its directory `dir`: a finished run (with summary.json) is kept, an
+/// interrupted one resumes from its last checkpoint, a run never started starts. The local
+/// runner and `train job` (a Slurm array task) both go through here, so they write the same
+/// run directory for the same config and seed. Returns the run directory and whether the run
+/// had finished before.
+pub(crate) fn run_or_resume(
+    cfg: &crate::config::RunConfig,
+    dir: &Path,
+    stamp: &str,
+    on_fit: &dyn Fn(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<(PathBuf, bool), TrainError> {
+    let mut cfg = cfg.clone();
+    cfg.run.out_dir = dir.to_path_buf();
+    let run_dir = dir.join(format!("{}__seed{}__{stamp}", cfg.run.name, cfg.run.seed));
+    if run_dir.join("summary.json").is_file() {
+        Ok((run_dir, true))
+    } else if run_dir.is_dir() {
+        resume(&run_dir, on_fit, stop).map(|_| (run_dir, false))
+    } else {
+        run(&cfg, stamp, on_fit, stop).map(|d| (d, false))
+    }
+}
+
 /// Runs or continues every job of `sweep` (from [`open_sweep`], or a new one) in its directory
 /// `dir`: finished runs (with summary.json) are kept, interrupted ones resume from their last
 /// checkpoint, runs never started start; then the report is written. Stops on request like
@@ -92,17 +116,8 @@ pub fn resume_sweep(
                     }
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     let Some(job) = sweep.jobs.get(k) else { return };
-                    let mut cfg = job.cfg.clone();
-                    cfg.run.out_dir = dir.clone();
-                    let run_dir =
-                        dir.join(format!("{}__seed{}__{stamp}", cfg.run.name, cfg.run.seed));
-                    let r = if run_dir.join("summary.json").is_file() {
-                        Ok(run_dir)
-                    } else if run_dir.is_dir() {
-                        resume(&run_dir, |m| on_fit(job, m), stop).map(|_| run_dir)
-                    } else {
-                        run(&cfg, stamp, |m| on_fit(job, m), stop)
-                    };
+                    let r = run_or_resume(&job.cfg, &dir, stamp, &|m| on_fit(job, m), stop)
+                        .map(|(run_dir, _)| run_dir);
                     if let Err(e) = &r
                         && !matches!(e, TrainError::Interrupted { .. })
                     {

@@ -42,3 +42,45 @@ pub fn learning_rows(dir: &std::path::Path) -> Vec<Vec<String>> {
 pub fn rows(dir: &std::path::Path) -> Vec<Vec<f64>> {
     train::metrics_rows(&std::fs::read_to_string(dir.join("metrics.csv")).unwrap())
 }
+
+/// Writes tiny_cep.toml, tiny_ppo.toml, tiny_prior.toml and tiny_sweep.toml (those three
+/// members × seeds 4 and 5) into `dir`.
+#[allow(dead_code)] // used by the sweep and job-array tests
+pub fn write_tiny_sweep(dir: &std::path::Path) {
+    std::fs::create_dir_all(dir).unwrap();
+    for (file, method) in [
+        ("tiny_cep.toml", "kind = \"cep_ppo_fixed\"\nsigma_h = 0.3\n"),
+        ("tiny_ppo.toml", "kind = \"ppo\"\n"),
+        ("tiny_prior.toml", "kind = \"prior\"\n"),
+    ] {
+        let text = format!(
+            "[run]\nfits = 2\ncheckpoint_every = 1\n\n[method]\n{method}\n{}",
+            SMALL_LEARNER
+        );
+        std::fs::write(dir.join(file), text).unwrap();
+    }
+    std::fs::write(
+        dir.join("tiny_sweep.toml"),
+        r#"
+[sweep]
+seeds = [4, 5]
+parallel = 2
+
+[[member]]
+name = "cep"
+label = "CEP-PPO (σ_H = 0.3)"
+config = "tiny_cep"
+
+[[member]]
+name = "ppo"
+label = "PPO"
+config = "tiny_ppo.toml"
+
+[[member]]
+name = "prior"
+label = "prior"
+config = "tiny_prior"
+"#,
+    )
+    .unwrap();
+}
