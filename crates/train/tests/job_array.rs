@@ -96,6 +96,16 @@ fn array_jobs_write_the_run_directories_of_the_local_runner() {
     // Nothing has run yet; the report says so once a job has.
     assert!(!dir.join(format!("cep__seed4__{STAMP}")).exists());
 
+    // A task preempted after its first fit (SIGTERM: the stop flag) leaves a checkpoint; the
+    // requeued task resumes from it below.
+    let preempted = train::run_job(&dir, 3, &|_| {}, &AtomicBool::new(true));
+    assert!(
+        matches!(preempted, Err(train::TrainError::Interrupted { .. })),
+        "{preempted:?}"
+    );
+    let name = format!("cep__seed5__{STAMP}");
+    assert_eq!(common::rows(&dir.join(&name)).len(), 1);
+    assert!(!dir.join(&name).join("summary.json").exists());
     // The tasks in another order than the local runner's, one of them twice.
     let d = dir.display().to_string();
     for k in [5, 2, 0, 3] {
