@@ -219,9 +219,14 @@ pub struct EnvConfig {
     /// half).
     pub target: Region,
     /// Solver iterations of rapier per physics step, each a substep that also rebuilds the arm's
-    /// mass matrix (default: 2; ours: rapier's default of 4 ran the iiwa scene at 24 700
-    /// steps/s against 41 700 at 2, and every physics test in crates/env/tests passes at 2).
+    /// mass matrix (default: 1; ours: rapier's default of 4 ran the iiwa scene at 24 700
+    /// steps/s, 2 at 41 700, 1 with `solver_pgs_iterations = 4` at 61 500, and every physics
+    /// test in crates/env/tests passes there; docs/benchmarks.md).
     pub solver_iterations: usize,
+    /// Gauss–Seidel passes over the constraints inside each solver iteration (default: 4; ours:
+    /// rapier's default of 1 with one solver iteration let a torque-limited joint run 4 % past
+    /// its velocity limit, 2 still 0.4 %).
+    pub solver_pgs_iterations: usize,
     /// Gap below which rapier creates a (speculative) contact (default: 0.05; ours: above the
     /// 4.2 cm a 10 m/s puck travels in one 1/240 s step, so a rim hit is resolved before the puck
     /// sinks in; rapier's CCD skips a body moving under half its diameter per step, and with
@@ -273,7 +278,8 @@ impl Default for EnvConfig {
                 x: [0.4, 0.8],
                 y: [-0.35, 0.35],
             },
-            solver_iterations: 2,
+            solver_iterations: 1,
+            solver_pgs_iterations: 4,
             contact_prediction_distance: 0.05,
         }
     }
@@ -391,6 +397,12 @@ impl EnvConfig {
         if self.solver_iterations == 0 {
             return Err(EnvConfigError::new(
                 "solver_iterations",
+                "must be at least 1, got 0",
+            ));
+        }
+        if self.solver_pgs_iterations == 0 {
+            return Err(EnvConfigError::new(
+                "solver_pgs_iterations",
                 "must be at least 1, got 0",
             ));
         }
