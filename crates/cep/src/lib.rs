@@ -21,5 +21,7 @@ pub use go_to::{go_to_acceleration, go_to_velocity};
 pub use optimizer::{
     Optimizer, OptimizerConfig, Outcome, SearchDistribution, Solution, UpdateRule,
 };
-pub use prior::{PriorAction, PuckHitPrior, PuckHitPriorConfig, gaussian_product, obs_layout};
+pub use prior::{
+    Prior, PriorAction, PuckHitPrior, PuckHitPriorConfig, gaussian_product, obs_layout,
+};
 pub use task_map::TaskMap;

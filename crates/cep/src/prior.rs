@@ -111,13 +111,45 @@ impl Default for PuckHitPriorConfig {
 }
 
 /// An action chosen by the prior or the composed policy.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PriorAction {
-    /// The end-effector velocity command.
-    pub action: [f64; 3],
+    /// The action (PuckHit: the end-effector velocity command).
+    pub action: Vec<f64>,
     /// The optimiser found no feasible sample and the explicit fallback was used: the Gaussian
     /// product's mean projected onto the table constraint and clipped to the speed bound.
     pub fallback: bool,
+}
+
+/// What a composer needs from a prior π_q(a | s) over actions (paper, "CEP for Hierarchical
+/// Reinforcement Learning"): its optimum a* (the prior policy, and residual RL's base), and the
+/// optimum of its product with the agent's Gaussian N(a | μ_H, Σ_H) (CEP-PPO). A user's prior
+/// implements this and plugs into every composer; [`PuckHitPrior`] is the paper's.
+pub trait Prior: std::fmt::Debug + Send + Sync {
+    /// a* = argmax π_q(a | s) for the observation `obs`; `seed` fixes the optimiser's noise.
+    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError>;
+
+    /// argmax π_q(a | s) · N(a | μ_H, Σ_H).
+    fn compose(
+        &self,
+        obs: &[f64],
+        high_level: &Gaussian,
+        seed: u64,
+    ) -> Result<PriorAction, CepError>;
+}
+
+impl Prior for PuckHitPrior {
+    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
+        PuckHitPrior::optimum(self, obs, seed)
+    }
+
+    fn compose(
+        &self,
+        obs: &[f64],
+        high_level: &Gaussian,
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        PuckHitPrior::compose(self, obs, high_level, seed)
+    }
 }
 
 /// The PuckHit prior π_q(a | s) with its optimiser.
@@ -323,7 +355,7 @@ impl PuckHitPrior {
         let init = SearchDistribution::new(&mean, cov * scale)?;
         match self.optimizer.optimize(&tree, &init, seed)? {
             Outcome::Feasible(s) => Ok(PriorAction {
-                action: [s.action[0], s.action[1], s.action[2]],
+                action: s.action[..3].to_vec(),
                 fallback: false,
             }),
             Outcome::Infeasible { .. } => {
@@ -334,7 +366,7 @@ impl PuckHitPrior {
                 let v = self.cfg.max_speed;
                 a.iter_mut().for_each(|x| *x = x.clamp(-v, v));
                 Ok(PriorAction {
-                    action: a,
+                    action: a.to_vec(),
                     fallback: true,
                 })
             }

@@ -78,6 +78,7 @@ fn prior_decisions_are_reproducible() {
         .build()
         .unwrap();
     let b = pool.install(|| prior.compose(&obs, &high, 7).unwrap());
-    assert_eq!(a.action.map(f64::to_bits), b.action.map(f64::to_bits));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a.action), bits(&b.action));
     assert_ne!(a.action, prior.compose(&obs, &high, 8).unwrap().action);
 }

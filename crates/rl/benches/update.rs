@@ -150,7 +150,12 @@ fn cep_fit() -> f64 {
         .map(|i| {
             let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).expect("default prior");
             let env = PuckHit::new(EnvConfig::default(), i).expect("default env");
-            Composed::new(env, Method::CepPpoLearned, Some(prior), 0)
+            Composed::new(
+                env,
+                Method::CepPpoLearned,
+                Some(std::sync::Arc::new(prior)),
+                0,
+            )
         })
         .collect();
     let mut ppo = Ppo::new(envs, PpoConfig::default(), 1).expect("default config");

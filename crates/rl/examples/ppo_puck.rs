@@ -31,9 +31,10 @@ fn main() {
     };
     let envs = (0..cfg.num_envs as u64)
         .map(|i| {
-            let prior = method
-                .uses_prior()
-                .then(|| PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap());
+            let prior = method.uses_prior().then(|| {
+                std::sync::Arc::new(PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap())
+                    as std::sync::Arc<dyn cep::Prior>
+            });
             Composed::new(
                 PuckHit::new(EnvConfig::default(), i).unwrap(),
                 method,

@@ -4,7 +4,9 @@
 
 use std::time::Instant;
 
-use cep::{CepError, Gaussian, PuckHitPrior};
+use std::sync::Arc;
+
+use cep::{CepError, Gaussian, Prior};
 use env::{ActionError, BoxSpace, Env, Step};
 use serde::{Deserialize, Serialize};
 
@@ -73,7 +75,7 @@ pub const LOG_SIGMA_H_RANGE: (f64, f64) = (-6.907_755_278_982_137, 4.605_170_185
 /// [`ComposeError::Prior`] when the prior fails (a non-finite input).
 pub fn compose(
     method: Method,
-    prior: Option<&PuckHitPrior>,
+    prior: Option<&dyn Prior>,
     obs: &[f64],
     a_h: &[f64],
     seed: u64,
@@ -160,7 +162,7 @@ pub struct ComposedInfo<I> {
 pub struct Composed<E: Env> {
     inner: E,
     method: Method,
-    prior: Option<PuckHitPrior>,
+    prior: Option<Arc<dyn Prior>>,
     seed: u64,
     act_space: BoxSpace,
     obs: Vec<f64>,
@@ -174,7 +176,7 @@ impl<E: Env> Composed<E> {
     ///
     /// # Panics
     /// If the method needs a prior and none is given (a programmer error).
-    pub fn new(mut inner: E, method: Method, prior: Option<PuckHitPrior>, seed: u64) -> Self {
+    pub fn new(mut inner: E, method: Method, prior: Option<Arc<dyn Prior>>, seed: u64) -> Self {
         assert!(
             !method.uses_prior() || prior.is_some(),
             "{method:?} needs a prior"
@@ -221,7 +223,7 @@ impl<E: Env> Env for Composed<E> {
         let start = Instant::now();
         let env_action = compose(
             self.method,
-            self.prior.as_ref(),
+            self.prior.as_deref(),
             &self.obs,
             action,
             self.seed,

@@ -98,7 +98,7 @@ fn residual_adds_the_agent_action_to_the_prior_optimum() {
     let mut env = rl::Composed::new(
         PuckHit::new(EnvConfig::default(), 0).unwrap(),
         Method::ResidualPpo,
-        Some(prior.clone()),
+        Some(std::sync::Arc::new(prior.clone())),
         3,
     );
     let obs = env.reset(Some(5));
@@ -159,7 +159,7 @@ fn the_composer_totals_its_own_steps_and_sigma_h() {
     let mut env = rl::Composed::new(
         PuckHit::new(EnvConfig::default(), 0).unwrap(),
         Method::CepPpoLearned,
-        Some(prior),
+        Some(std::sync::Arc::new(prior)),
         1,
     );
     env.reset(Some(2));
@@ -192,4 +192,73 @@ fn the_composer_totals_its_own_steps_and_sigma_h() {
     );
     plain.step(&[0.1, 0.0, 0.0]).unwrap();
     assert_eq!((plain.totals().steps, plain.totals().sigma_h_steps), (1, 0));
+}
+
+/// A prior of the user's own: a Gaussian around a fixed action, in closed form.
+#[derive(Debug)]
+struct Around {
+    goal: Vec<f64>,
+    variance: f64,
+}
+
+impl cep::Prior for Around {
+    fn optimum(&self, _obs: &[f64], _seed: u64) -> Result<cep::PriorAction, cep::CepError> {
+        Ok(cep::PriorAction {
+            action: self.goal.clone(),
+            fallback: false,
+        })
+    }
+
+    fn compose(
+        &self,
+        _obs: &[f64],
+        high_level: &cep::Gaussian,
+        _seed: u64,
+    ) -> Result<cep::PriorAction, cep::CepError> {
+        let own = cep::Gaussian::isotropic(&self.goal, self.variance)?;
+        let (mean, _) = cep::gaussian_product(&[(1.0, &own), (1.0, high_level)]);
+        Ok(cep::PriorAction {
+            action: mean,
+            fallback: false,
+        })
+    }
+}
+
+#[test]
+fn every_composer_takes_a_user_prior() {
+    let prior = Around {
+        goal: vec![0.0, 1.0, -1.0],
+        variance: 1.0,
+    };
+    let obs = [0.0; 18];
+    let a_h = [1.0, 1.0, 1.0];
+    let p: Option<&dyn cep::Prior> = Some(&prior);
+    assert_eq!(
+        compose(Method::Prior, p, &obs, &a_h, 0).unwrap(),
+        prior.goal
+    );
+    assert_eq!(
+        compose(Method::ResidualPpo, p, &obs, &a_h, 0).unwrap(),
+        [1.0, 2.0, 0.0]
+    );
+    // Equal variances: the product's mean is halfway between a_H and the prior's goal.
+    assert_eq!(
+        compose(Method::CepPpoFixed { sigma_h: 1.0 }, p, &obs, &a_h, 0).unwrap(),
+        [0.5, 1.0, 0.0]
+    );
+    // Learned Σ_H, log σ_H = 0 (σ_H = 1): the same.
+    let learned = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+    assert_eq!(
+        compose(Method::CepPpoLearned, p, &obs, &learned, 0).unwrap(),
+        [0.5, 1.0, 0.0]
+    );
+    // And through the env wrapper.
+    let mut env = rl::Composed::new(
+        PuckHit::new(EnvConfig::default(), 0).unwrap(),
+        Method::CepPpoFixed { sigma_h: 1.0 },
+        Some(std::sync::Arc::new(prior)),
+        0,
+    );
+    let step = env.step(&a_h).unwrap();
+    assert_eq!(step.info.env_action, [0.5, 1.0, 0.0]);
 }

@@ -5,10 +5,11 @@
 use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
-use cep::PuckHitPrior;
+use cep::{Prior, PuckHitPrior};
 use env::{Env, PuckHit};
 use rl::{Composed, FitMetrics, Method, Ppo, roll_out};
 use serde::Serialize;
@@ -356,8 +357,8 @@ fn execute(
         let ppo_cfg = cfg.ppo.clone();
         let envs = (0..ppo_cfg.num_envs as u64)
             .map(|i| {
-                let p = if cfg.method.uses_prior() {
-                    Some(prior()?)
+                let p: Option<Arc<dyn Prior>> = if cfg.method.uses_prior() {
+                    Some(Arc::new(prior()?))
                 } else {
                     None
                 };
@@ -505,7 +506,10 @@ fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<PuckHit>, Policy), Trai
     let build = |e: String| TrainError::Build(e);
     let new_env = || PuckHit::new(cfg.env.clone(), seed).map_err(TrainError::from);
     let prior = PuckHitPrior::new(cfg.prior.clone())?;
-    let p = cfg.method.uses_prior().then(|| prior.clone());
+    let p = cfg
+        .method
+        .uses_prior()
+        .then(|| Arc::new(prior.clone()) as Arc<dyn Prior>);
     if cfg.method == Method::Prior {
         let env = Composed::new(new_env()?, cfg.method, p, seed);
         let dim = env.action_space().dim();
