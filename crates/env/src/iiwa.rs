@@ -394,10 +394,12 @@ impl Iiwa {
             if err.norm() < 1e-4 && upright {
                 return (q, true);
             }
-            // One step of 0.1 s at a 5/s gain on the position error.
+            // One step of 0.1 s at a 5/s gain on the position error (shorter for orientation
+            // gains above 10/s, whose iteration would overshoot; 0.1 s up to 10/s).
+            let dt = (1.0 / self.cfg.orientation_gain).min(0.1);
             let qd = self.joint_velocities_with(&t, &q, err * 5.0);
             for i in 0..DOF {
-                q[i] = (q[i] + 0.1 * qd[i]).clamp(-limits[i], limits[i]);
+                q[i] = (q[i] + dt * qd[i]).clamp(-limits[i], limits[i]);
             }
         }
         (q, false)
