@@ -112,6 +112,15 @@ pub struct IiwaConfig {
     /// (default: 0.95; ours: contacts and the other joints' accelerations carry a torque-limited
     /// joint a few percent past its command, which must stay inside the hardware limit).
     pub velocity_limit_fraction: f64,
+    /// Largest horizontal distance of the striker centre from the base the tracking law lets
+    /// it reach, m, braking before it like before the table (default: 0.72; ours: the arm
+    /// stretched with the striker vertical reaches ~0.82 m, where the null space has no room
+    /// left to keep the tool vertical and the tilted mallet's rim dragged on the table).
+    pub max_reach: f64,
+    /// Deceleration (m/s²) at which the striker brakes before `max_reach` (default: 10; ours: a
+    /// strike can stop within ~10 cm from 1.5 m/s; no contact is involved, unlike the table's
+    /// `floor_deceleration`).
+    pub reach_deceleration: f64,
 }
 
 impl Default for IiwaConfig {
@@ -126,6 +135,8 @@ impl Default for IiwaConfig {
             max_joint_acceleration: 25.0,
             floor_deceleration: 1.0,
             velocity_limit_fraction: 0.95,
+            max_reach: 0.72,
+            reach_deceleration: 10.0,
         }
     }
 }
@@ -473,6 +484,8 @@ impl EnvConfig {
             ("iiwa.motor_damping", iiwa.motor_damping),
             ("iiwa.max_joint_acceleration", iiwa.max_joint_acceleration),
             ("iiwa.floor_deceleration", iiwa.floor_deceleration),
+            ("iiwa.max_reach", iiwa.max_reach),
+            ("iiwa.reach_deceleration", iiwa.reach_deceleration),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(EnvConfigError::new(

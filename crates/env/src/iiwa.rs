@@ -325,7 +325,8 @@ impl Iiwa {
     /// reaches it within `dt` and to what can brake from at `iiwa.floor_deceleration` over the
     /// gap, so that the arm lands softly instead of slamming into the table or a rim. A command
     /// into the table leaves the striker resting on it (a contact); the arm's lag can still
-    /// carry it in. Joints approaching a position limit brake likewise.
+    /// carry it in. The reach (`iiwa.max_reach` from the base, horizontally) and joints
+    /// approaching a position limit brake likewise.
     pub fn command(
         &mut self,
         world: &mut PhysicsWorld,
@@ -342,6 +343,20 @@ impl Iiwa {
         let mut v = v;
         for i in 0..3 {
             v[i] = v[i].clamp(-landing(t.point[i] - lo[i]), landing(hi[i] - t.point[i]));
+        }
+        // The same for the reach: the striker's horizontal distance from the base stays under
+        // `iiwa.max_reach`, short of the stretched arm's singularity, where the null space has
+        // no room left to keep the tool vertical.
+        let out = Vector3::new(t.point.x - self.base.x, t.point.y - self.base.y, 0.0);
+        let r = out.norm();
+        if r > 1e-9 {
+            let e = out / r;
+            let outward = v.dot(&e);
+            let gap = (self.cfg.max_reach - r).max(0.0);
+            let allowed = (gap / dt).min((2.0 * self.cfg.reach_deceleration * gap).sqrt());
+            if outward > allowed {
+                v -= e * (outward - allowed);
+            }
         }
         let mut want = self.joint_velocities_with(&t, &q, v);
         // Joints approaching a position limit brake the same way, 0.02 rad short of it, at

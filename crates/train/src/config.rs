@@ -155,7 +155,14 @@ pub(crate) fn check_keys(
 }
 
 /// Sets `path = value` (a TOML literal, or a bare string) in `doc`, creating tables on the way.
-pub(crate) fn apply_override(doc: &mut toml::Value, assignment: &str) -> Result<(), ConfigError> {
+/// Sets `KEY=VALUE` in `doc`. A nested table the file does not have (`env.puck_start` of
+/// `--set env.puck_start.x=[-0.5, -0.4]`) starts from `template`'s (the defaults), so that
+/// its other keys keep their defaults instead of going missing.
+pub(crate) fn apply_override(
+    doc: &mut toml::Value,
+    template: &toml::Value,
+    assignment: &str,
+) -> Result<(), ConfigError> {
     let (path, raw) = assignment.split_once('=').ok_or_else(|| {
         ConfigError::new(
             assignment,
@@ -169,6 +176,7 @@ pub(crate) fn apply_override(doc: &mut toml::Value, assignment: &str) -> Result<
         .and_then(|mut t| t.remove("v"))
         .unwrap_or_else(|| toml::Value::String(raw.to_string()));
     let mut node = doc;
+    let mut defaults = Some(template);
     let parts: Vec<&str> = path.split('.').collect();
     for (i, part) in parts.iter().enumerate() {
         let table = node
@@ -178,9 +186,13 @@ pub(crate) fn apply_override(doc: &mut toml::Value, assignment: &str) -> Result<
             table.insert(part.to_string(), value);
             return Ok(());
         }
-        node = table
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        defaults = defaults.and_then(|d| d.get(*part));
+        let seed = match defaults {
+            // A top-level section fills its own defaults; a nested table from the template.
+            Some(d) if i > 0 && d.is_table() => d.clone(),
+            _ => toml::Value::Table(toml::Table::new()),
+        };
+        node = table.entry(part.to_string()).or_insert(seed);
     }
     Err(ConfigError::new(assignment, "empty key"))
 }
@@ -348,7 +360,7 @@ pub(crate) fn parse_config(
         .map(toml::Value::Table)
         .map_err(|e| ConfigError::new("toml", e.to_string()))?;
     for o in overrides {
-        apply_override(&mut doc, o)?;
+        apply_override(&mut doc, template, o)?;
     }
     check_keys(&doc, template, "")?;
     Ok(doc)
@@ -385,6 +397,31 @@ pub fn resolve_config_path(arg: &str, configs_dir: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_override_inside_a_missing_nested_table_keeps_its_other_defaults() {
+        let d = RunConfig::default();
+        let cfg = RunConfig::from_toml(
+            "[env]\nepisode_steps = 10\n",
+            &[
+                "env.puck_start.x=[-0.55, -0.45]".into(),
+                "prior.table.beta=0.1".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(cfg.env.puck_start.x, [-0.55, -0.45]);
+        assert_eq!(cfg.env.puck_start.y, d.env.puck_start.y);
+        assert_eq!(cfg.env.episode_steps, 10);
+        assert_eq!(cfg.prior.table.beta, 0.1);
+        assert_eq!(cfg.prior.table.gamma, d.prior.table.gamma);
+        // The file's own table is not replaced by the defaults.
+        let cfg = RunConfig::from_toml(
+            "[env.puck_start]\nx = [-0.5, -0.45]\ny = [0.0, 0.1]\n",
+            &["env.puck_start.x=[-0.55, -0.45]".into()],
+        )
+        .unwrap();
+        assert_eq!(cfg.env.puck_start.y, [0.0, 0.1]);
+    }
 
     #[test]
     fn unknown_keys_get_the_closest_suggestion() {
