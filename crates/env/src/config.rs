@@ -54,7 +54,7 @@ pub enum Robot {
     /// force-limited joint velocity motors ([`IiwaConfig`]).
     #[default]
     Iiwa,
-    /// A fast abstraction, not the paper's setting: a kinematic sphere that follows the clipped
+    /// A fast abstraction, not the paper's setting: a kinematic mallet that follows the clipped
     /// command exactly inside the workspace box, stopped by the table at a height threshold.
     Point,
 }
@@ -192,7 +192,10 @@ pub struct EnvConfig {
     pub puck_angular_damping: f64,
     /// Gravitational acceleration, along −z (default: 9.81).
     pub gravity: f64,
-    /// Radius of the end-effector sphere (default: 0.03; paper's IIWA striker tip).
+    /// Radius of the end effector (default: 0.03; paper's IIWA striker tip). The mallet is a
+    /// vertical cylinder of this radius and twice it in height, centred on the end effector: its
+    /// lowest point is that of a sphere of this radius (crates/env/src/puck_hit.rs says why not
+    /// a sphere).
     pub ee_radius: f64,
     /// Restitution of an end-effector–puck impact (default: 0.5; ours).
     pub ee_restitution: f64,
@@ -205,7 +208,7 @@ pub struct EnvConfig {
     /// workspace: the point robot is clamped to it, the iiwa's tracking law brakes before it).
     pub ee_max_height: f64,
     /// A contact point between the table top and a body counts as touching when the gap rapier
-    /// reports is at most this (m); for the point robot, when the sphere's lowest point is at
+    /// reports is at most this (m); for the point robot, when the mallet's lowest point is at
     /// most this far above the surface (default: 1e-4; ours).
     pub table_contact_tolerance: f64,
     /// Physics step (default: 1/240; PyBullet's default step, the paper's simulator).
@@ -441,7 +444,7 @@ impl EnvConfig {
         let [puck_x, puck_y] = self.puck_reach();
         check_range("ee_start.x", self.ee_start.x, -ee_x, ee_x)?;
         check_range("ee_start.y", self.ee_start.y, -ee_y, ee_y)?;
-        // Starting above the puck's top keeps the sphere from spawning inside the puck.
+        // Starting above the puck's top keeps the mallet from spawning inside the puck.
         let above_puck = self.ee_radius + self.puck_height;
         check_range(
             "ee_start.z",

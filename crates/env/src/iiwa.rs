@@ -90,7 +90,7 @@ pub(crate) struct Iiwa {
     joints: [MultibodyJointHandle; DOF],
     /// Colliders of the links (link index, handle), striker rod included (link 7).
     pub link_colliders: Vec<(usize, ColliderHandle)>,
-    /// The mallet sphere at the striker's end: the end effector.
+    /// The mallet at the striker's end: the end effector.
     pub striker: ColliderHandle,
     kin: Arm,
     cfg: IiwaConfig,
@@ -111,8 +111,8 @@ struct Tracking {
 }
 
 impl Iiwa {
-    /// Inserts the arm at the configured base with the joints at `q` and the mallet sphere of
-    /// `cfg.ee_radius`; `groups` are the collision groups of the links and of the striker.
+    /// Inserts the arm at the configured base with the joints at `q`, its links' colliders in
+    /// `link_groups`, and the mallet collider `striker` centred at the striker rod's end.
     pub fn insert(
         world: &mut PhysicsWorld,
         cfg: &EnvConfig,
@@ -150,7 +150,7 @@ impl Iiwa {
             striker.translation(Vector::new(0.0, 0.0, tip)),
             Some(links[DOF]),
         );
-        let arm = Self {
+        let mut arm = Self {
             links,
             joints,
             link_colliders,
@@ -160,7 +160,6 @@ impl Iiwa {
             base: Vector3::from(cfg.iiwa.base),
             last_command: [0.0; DOF],
         };
-        let mut arm = arm;
         arm.set_posture(world, q);
         arm
     }
@@ -320,7 +319,7 @@ impl Iiwa {
     /// joint.
     ///
     /// Like a Cartesian controller with workspace limits, the tracking law never asks the
-    /// striker centre to leave the box `lo`..`hi` (the table surface plus the sphere's radius
+    /// striker centre to leave the box `lo`..`hi` (the table surface plus the mallet's radius
     /// below, the workspace walls and ceiling): each component towards a face is cut to what
     /// reaches it within `dt` and to what can brake from at `iiwa.floor_deceleration` over the
     /// gap, so that the arm lands softly instead of slamming into the table or a rim. A command

@@ -87,14 +87,14 @@ impl PuckHitInfo {
     }
 }
 
-/// The point robot: a sphere that integrates its commanded velocity inside the workspace box.
+/// The point robot: a mallet that integrates its commanded velocity inside the workspace box.
 #[derive(Debug, Clone, Copy)]
 struct PointEndEffector {
     position: Vector,
     /// Lowest and highest allowed centre: the table surface plus the radius, and the workspace top.
     lo: Vector,
     hi: Vector,
-    /// Height of the centre at or below which the sphere touches the table.
+    /// Height of the centre at or below which the mallet touches the table.
     contact_height: f32,
 }
 
@@ -164,7 +164,7 @@ fn groups(member: Group, filter: Group) -> InteractionGroups {
 /// The table surface is z = 0, its top a collider; rims bound it. The puck is a dynamic cylinder
 /// resting on the table under gravity: its sliding friction and its bounces come from rapier's
 /// contact model (the configured friction and restitution coefficients), continuous collision
-/// detection keeps it from tunnelling. The end effector is, by `env.robot`, the mallet sphere of
+/// detection keeps it from tunnelling. The end effector is, by `env.robot`, the mallet of
 /// a simulated KUKA LBR iiwa 14 (the default: the arm tracks the velocity command with its own
 /// lag, limits and torques, and any of its bodies can touch the table and the puck) or a
 /// kinematic point that follows the clipped command exactly.

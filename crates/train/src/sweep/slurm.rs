@@ -159,8 +159,9 @@ fn sbatch(sweep: &Sweep, dir: &Path, cwd: &Path, train: &str) -> String {
     let _ = writeln!(text, "#SBATCH --error={}/%A_%a.err", logs.display());
     // Requeued after preemption or a node failure; a task that finds its run finished exits.
     let _ = writeln!(text, "#SBATCH --requeue");
-    // SIGTERM a minute before the time limit: the run checkpoints after its current fit.
-    let _ = writeln!(text, "#SBATCH --signal=TERM@60");
+    // SIGTERM a minute before the time limit, to the batch shell (B:), which `exec` makes the
+    // train process itself: the run checkpoints after its current fit.
+    let _ = writeln!(text, "#SBATCH --signal=B:TERM@60");
     for line in &s.extra {
         let _ = writeln!(text, "#SBATCH {line}");
     }
