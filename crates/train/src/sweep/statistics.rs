@@ -191,11 +191,13 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
         .copied()
         .filter(|v| v.is_finite())
         .collect();
-    let (lo, hi) = all
+    let range = all
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
+    // No run with a finite final return yet (no fits): an empty axis.
+    let (lo, hi) = if range.0 > range.1 { (0.0, 1.0) } else { range };
     let pad = 0.02 * (hi - lo).max(1.0);
     let thresholds: Vec<f64> = (0..=200)
         .map(|k| (lo - pad) + (hi - lo + 2.0 * pad) * k as f64 / 200.0)
