@@ -106,6 +106,10 @@ fn array_jobs_write_the_run_directories_of_the_local_runner() {
     let name = format!("cep__seed5__{STAMP}");
     assert_eq!(common::rows(&dir.join(&name)).len(), 1);
     assert!(!dir.join(&name).join("summary.json").exists());
+    // A report in between lists it and leaves it resumable (no summary.json).
+    let md = train::report(&dir).unwrap();
+    assert!(md.contains("cep seed 5: unfinished, 1 of 2 fits"), "{md}");
+    assert!(!dir.join(&name).join("summary.json").exists());
     // The tasks in another order than the local runner's, one of them twice.
     let d = dir.display().to_string();
     for k in [5, 2, 0, 3] {

@@ -141,8 +141,12 @@ fn groups(dir: &Path) -> Result<(String, Vec<Group>, Vec<String>), TrainError> {
     let mut by_name: BTreeMap<String, Group> = BTreeMap::new();
     for entry in entries {
         if let Some((cfg, rows)) = read_run(&entry)? {
-            // Each run's summary.json is regenerated from its metrics.csv with the rest.
-            write_summary((&cfg.run.name, cfg.run.seed, cfg.method), &entry)?;
+            // Each finished run's summary.json is regenerated from its metrics.csv with the
+            // rest. An unfinished one gets none: a summary marks a run finished, and its
+            // sweep or array task would then not resume it.
+            if rows.rows.len() >= rows.fits {
+                write_summary((&cfg.run.name, cfg.run.seed, cfg.method), &entry)?;
+            }
             by_name
                 .entry(cfg.run.name.clone())
                 .or_insert_with(|| Group {
