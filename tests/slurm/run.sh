@@ -14,9 +14,11 @@ train="${TRAIN:-${CARGO_TARGET_DIR:-$here/../../target}/release/train}"
 
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   echo "slurm test: installing slurm-wlm and munge from Debian's packages"
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq >/dev/null
-  apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null
+  as_root=()
+  [ "$(id -u)" -eq 0 ] || as_root=(sudo -n)
+  "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null
+  "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive \
+    apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null
 fi
 
 work="$(mktemp -d /tmp/cep-rl-slurm.XXXXXX)"
