@@ -18,7 +18,9 @@ for run in "$src"/*__seed*; do
   done
 done
 cd "$root"
-cargo run --release -q -p train -- report "$out" > /dev/null
+train="${CARGO_TARGET_DIR:-$root/target}/release/train"
+if [ -x "$train" ]; then "$train" report "$out" > /dev/null
+else cargo run --release -q -p train -- report "$out" > /dev/null; fi
 for png in "$out"/*.png; do
   cp "$png" "docs/figures/$(echo "$dest" | tr / _)_$(basename "$png")"
 done
