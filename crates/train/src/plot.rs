@@ -30,6 +30,23 @@ pub(crate) fn register_font() {
     });
 }
 
+/// Draws a chart's legend in the style of every figure here (bundled font at `size`, a light box).
+pub(crate) fn draw_legend<'a, 'b: 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'b>, CT>,
+    size: u32,
+    position: SeriesLabelPosition,
+    path: &Path,
+) -> Result<(), TrainError> {
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(|e| plot_error(path, e))
+}
+
 /// One method's curve: the mean over seeds at each x, and the standard deviation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curve {
@@ -228,14 +245,7 @@ pub fn curves_png(
                     PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(legend)
-            .draw()
-            .map_err(|e| plot_error(path, e))?;
+        draw_legend(&mut chart, 14, legend, path)?;
         root.present().map_err(|e| plot_error(path, e))?;
     }
     std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
@@ -294,14 +304,7 @@ pub fn profiles_png(
                     PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerLeft)
-            .draw()
-            .map_err(|e| plot_error(path, e))?;
+        draw_legend(&mut chart, 14, SeriesLabelPosition::LowerLeft, path)?;
         root.present().map_err(|e| plot_error(path, e))?;
     }
     std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
@@ -441,14 +444,7 @@ pub fn episode_png(
                 .label("table contact")
                 .legend(|(x, y)| Circle::new((x + 10, y), 4, RGBColor(214, 39, 40).filled()));
         }
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| plot_error(path, e))?;
+        draw_legend(&mut chart, 13, SeriesLabelPosition::UpperLeft, path)?;
         root.present().map_err(|e| plot_error(path, e))?;
     }
     std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))

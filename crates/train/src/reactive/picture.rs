@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use super::LINKS;
 use super::scene::{Controller, EpisodeOutcome, Scene, Task};
 use crate::error::TrainError;
-use crate::plot::{FAMILY, circle, plot_error, register_font};
+use crate::plot::{FAMILY, circle, draw_legend, plot_error, register_font};
 
 /// Pixel size of the picture.
 pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
@@ -151,14 +151,7 @@ pub fn episode_png(
                         RGBColor(255, 127, 14).stroke_width(2),
                     )
                 });
-            chart
-                .configure_series_labels()
-                .label_font((FAMILY, 12))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(|e| plot_error(path, e))?;
+            draw_legend(&mut chart, 12, SeriesLabelPosition::UpperRight, path)?;
         }
         root.present().map_err(|e| plot_error(path, e))?;
     }
