@@ -48,17 +48,7 @@ pub fn open_sweep(dir: &Path) -> Result<(Sweep, String), TrainError> {
         path: path.clone(),
         source,
     })?;
-    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned());
-    let stamp = name
-        .as_deref()
-        .and_then(|n| n.rsplit_once("__"))
-        .map(|(_, stamp)| stamp.to_string())
-        .ok_or_else(|| {
-            TrainError::Build(format!(
-                "{} is not a sweep directory (<sweep>__<time>)",
-                dir.display()
-            ))
-        })?;
+    let stamp = sweep_stamp(dir)?;
     let sweep =
         Sweep::from_toml(&text, "sweep", Path::new("."), &[], Some(dir)).map_err(|source| {
             TrainError::Config {
@@ -67,6 +57,20 @@ pub fn open_sweep(dir: &Path) -> Result<(Sweep, String), TrainError> {
             }
         })?;
     Ok((sweep, stamp))
+}
+
+/// The time stamp of a sweep directory `<sweep>__<time>`.
+pub(crate) fn sweep_stamp(dir: &Path) -> Result<String, TrainError> {
+    dir.file_name()
+        .and_then(|n| n.to_str())
+        .and_then(|n| n.rsplit_once("__"))
+        .map(|(_, stamp)| stamp.to_string())
+        .ok_or_else(|| {
+            TrainError::Build(format!(
+                "{} is not a sweep directory (<sweep>__<time>)",
+                dir.display()
+            ))
+        })
 }
 
 /// One job of a sweep in its directory `dir`: a finished run (with summary.json) is kept, an

@@ -11,7 +11,7 @@ use rl::FitMetrics;
 use serde::{Deserialize, Serialize};
 
 use super::Sweep;
-use super::runner::run_or_resume;
+use super::runner::{run_or_resume, sweep_stamp};
 use crate::config::RunConfig;
 use crate::error::TrainError;
 use crate::run::write_atomic;
@@ -207,16 +207,7 @@ pub fn run_job(
         path: path.clone(),
         source,
     })?;
-    let stamp = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .and_then(|n| n.rsplit_once("__").map(|(_, s)| s.to_string()))
-        .ok_or_else(|| {
-            TrainError::Build(format!(
-                "{} is not a sweep directory (<sweep>__<time>)",
-                dir.display()
-            ))
-        })?;
+    let stamp = sweep_stamp(dir)?;
     let (run_dir, before) = run_or_resume(&cfg, dir, &stamp, on_fit, stop)?;
     Ok(if before {
         JobOutcome::AlreadyFinished(run_dir)
