@@ -39,6 +39,34 @@ pub enum CepError {
         /// What would be accepted.
         allowed: &'static str,
     },
+    /// An index into an observation or action is out of range.
+    #[error("{what}: index {index} is out of range for {len} entries")]
+    Index {
+        /// Which list of indices.
+        what: &'static str,
+        /// The offending index.
+        index: usize,
+        /// The number of entries indexed.
+        len: usize,
+    },
+    /// No Gaussian expert of a declared prior covers this action entry, so the search has no
+    /// start there.
+    #[error(
+        "no Gaussian expert (go_to or gaussian, beta > 0) is defined on action entry {action}: \
+         the search starts from their product, which must cover every entry"
+    )]
+    Uncovered {
+        /// The action entry.
+        action: usize,
+    },
+    /// An error of one expert of a declared prior.
+    #[error("expert[{index}]: {source}")]
+    Expert {
+        /// The expert's position in the list.
+        index: usize,
+        /// What is wrong with it.
+        source: Box<CepError>,
+    },
 }
 
 /// Checks that every entry of `values` is finite.

@@ -4,6 +4,7 @@
 
 mod approach_limit;
 mod batch;
+mod declared;
 mod energy;
 mod energy_tree;
 mod error;
@@ -14,6 +15,10 @@ mod task_map;
 
 pub use approach_limit::{ApproachLimit, table_avoidance};
 pub use batch::Batch;
+pub use declared::{
+    ApproachLimitExpert, BoxExpert, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, GaussianExpert,
+    GoToExpert, Goal, HalfSpaceExpert, PriorConfig,
+};
 pub use energy::{BoxBounds, Energy, Gaussian, HalfSpace, PulledBack, Quadratic};
 pub use energy_tree::EnergyTree;
 pub use error::CepError;
@@ -22,6 +27,6 @@ pub use optimizer::{
     Optimizer, OptimizerConfig, Outcome, SearchDistribution, Solution, UpdateRule,
 };
 pub use prior::{
-    Prior, PriorAction, PuckHitPrior, PuckHitPriorConfig, gaussian_product, obs_layout,
+    Prior, PriorAction, PuckHitPrior, PuckHitPriorConfig, StrikeGoal, gaussian_product, obs_layout,
 };
 pub use task_map::TaskMap;

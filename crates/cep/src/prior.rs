@@ -76,6 +76,24 @@ pub struct PuckHitPriorConfig {
     pub optimizer: OptimizerConfig,
 }
 
+impl PuckHitPriorConfig {
+    /// The strike waypoints over PuckHit's observation layout.
+    pub fn strike_goal(&self) -> StrikeGoal {
+        let block = |s: usize| [s, s + 1, s + 2];
+        StrikeGoal {
+            puck: block(obs_layout::PUCK_POS),
+            target: block(obs_layout::TARGET),
+            approach_height: self.approach_height,
+            strike_height: self.strike_height,
+            descend_tolerance: self.descend_tolerance,
+            behind_distance: self.behind_distance,
+            follow_through: self.follow_through,
+            lateral_tolerance: self.lateral_tolerance,
+            table_height: self.table_height,
+        }
+    }
+}
+
 impl Default for PuckHitPriorConfig {
     fn default() -> Self {
         Self {
@@ -106,6 +124,102 @@ impl Default for PuckHitPriorConfig {
                 parallel: false,
                 ..OptimizerConfig::default()
             },
+        }
+    }
+}
+
+/// The Go-To goal of the puck strike (see the module docs): fly above the puck to a point
+/// `behind_distance` behind it, descend to `strike_height`, then aim `follow_through` past it.
+/// Heights are above `table_height`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrikeGoal {
+    /// Observation entries of the puck's position.
+    pub puck: [usize; 3],
+    /// Observation entries of the target.
+    pub target: [usize; 3],
+    /// End-effector centre height while repositioning.
+    pub approach_height: f64,
+    /// End-effector centre height while striking.
+    pub strike_height: f64,
+    /// Striking starts once the centre is below this height.
+    pub descend_tolerance: f64,
+    /// Distance behind the puck, along -u, where the strike starts.
+    pub behind_distance: f64,
+    /// Distance past the puck, along u, the strike aims at.
+    pub follow_through: f64,
+    /// Largest sideways offset from the strike line that still counts as lined up.
+    pub lateral_tolerance: f64,
+    /// Height of the table surface.
+    pub table_height: f64,
+}
+
+impl StrikeGoal {
+    /// Checks the distances (>= 0) and the order of the heights.
+    pub fn validate(&self) -> Result<(), CepError> {
+        for (name, v) in [
+            ("behind_distance", self.behind_distance),
+            ("follow_through", self.follow_through),
+            ("lateral_tolerance", self.lateral_tolerance),
+        ] {
+            check_range(name, v, v >= 0.0, "a finite number >= 0")?;
+        }
+        check_finite("table_height", &[self.table_height])?;
+        check_range(
+            "strike_height",
+            self.strike_height,
+            self.strike_height > 0.0,
+            "a finite number > 0 (above the table)",
+        )?;
+        check_range(
+            "approach_height",
+            self.approach_height,
+            self.approach_height > self.strike_height,
+            "above strike_height",
+        )?;
+        check_range(
+            "descend_tolerance",
+            self.descend_tolerance,
+            self.descend_tolerance >= self.strike_height
+                && self.descend_tolerance < self.approach_height,
+            "in [strike_height, approach_height)",
+        )
+    }
+
+    /// x* for the end effector at `ee`, the puck and the target read from `obs`.
+    pub fn goal(&self, ee: &[f64; 3], obs: &[f64]) -> [f64; 3] {
+        let puck = self.puck.map(|i| obs[i]);
+        let target = self.target.map(|i| obs[i]);
+        let (dx, dy) = (target[0] - puck[0], target[1] - puck[1]);
+        let norm = dx.hypot(dy);
+        let (ux, uy) = if norm > 1e-9 {
+            (dx / norm, dy / norm)
+        } else {
+            (1.0, 0.0)
+        };
+        let (rx, ry) = (ee[0] - puck[0], ee[1] - puck[1]);
+        let along = rx * ux + ry * uy;
+        let lateral = (rx * uy - ry * ux).abs();
+        let lined_up = along < -0.25 * self.behind_distance && lateral < self.lateral_tolerance;
+        let behind = [
+            puck[0] - self.behind_distance * ux,
+            puck[1] - self.behind_distance * uy,
+        ];
+        let strike_z = self.table_height + self.strike_height;
+        if lined_up && ee[2] < self.table_height + self.descend_tolerance {
+            [
+                puck[0] + self.follow_through * ux,
+                puck[1] + self.follow_through * uy,
+                strike_z,
+            ]
+        } else if lined_up {
+            [behind[0], behind[1], strike_z]
+        } else {
+            [
+                behind[0],
+                behind[1],
+                self.table_height + self.approach_height,
+            ]
         }
     }
 }
@@ -166,14 +280,7 @@ fn block(obs: &[f64], start: usize) -> [f64; 3] {
 impl PuckHitPrior {
     /// A prior with a validated config.
     pub fn new(cfg: PuckHitPriorConfig) -> Result<Self, CepError> {
-        for (name, v) in [
-            ("gain", cfg.gain),
-            ("alpha", cfg.alpha),
-            ("beta", cfg.beta),
-            ("behind_distance", cfg.behind_distance),
-            ("follow_through", cfg.follow_through),
-            ("lateral_tolerance", cfg.lateral_tolerance),
-        ] {
+        for (name, v) in [("gain", cfg.gain), ("alpha", cfg.alpha), ("beta", cfg.beta)] {
             check_range(name, v, v >= 0.0, "a finite number >= 0")?;
         }
         for (name, v) in [
@@ -184,27 +291,14 @@ impl PuckHitPrior {
         ] {
             check_range(name, v, v > 0.0, "a finite number > 0")?;
         }
-        let lowest = cfg.table_height + cfg.ee_radius;
+        cfg.strike_goal().validate()?;
+        // Heights are above the table (the goal adds table_height).
         check_range(
             "strike_height",
             cfg.strike_height,
-            cfg.strike_height > lowest,
-            "above table_height + ee_radius",
+            cfg.strike_height > cfg.ee_radius,
+            "above ee_radius (heights are measured from the table surface)",
         )?;
-        check_range(
-            "approach_height",
-            cfg.approach_height,
-            cfg.approach_height > cfg.strike_height,
-            "above strike_height",
-        )?;
-        check_range(
-            "descend_tolerance",
-            cfg.descend_tolerance,
-            cfg.descend_tolerance >= cfg.strike_height
-                && cfg.descend_tolerance < cfg.approach_height,
-            "in [strike_height, approach_height)",
-        )?;
-        check_finite("table_height", &[cfg.table_height])?;
         // Validates γ, α, β.
         cfg.table.velocity(&[0.0, 0.0, -1.0], 1.0)?;
         let optimizer = Optimizer::new(cfg.optimizer.clone())?;
@@ -230,39 +324,10 @@ impl PuckHitPrior {
     /// The Go-To goal x* for this observation (see the module docs).
     pub fn goal(&self, obs: &[f64]) -> Result<[f64; 3], CepError> {
         Self::check_obs(obs)?;
-        let c = &self.cfg;
-        let ee = block(obs, obs_layout::EE_POS);
-        let puck = block(obs, obs_layout::PUCK_POS);
-        let target = block(obs, obs_layout::TARGET);
-        let (dx, dy) = (target[0] - puck[0], target[1] - puck[1]);
-        let norm = dx.hypot(dy);
-        let (ux, uy) = if norm > 1e-9 {
-            (dx / norm, dy / norm)
-        } else {
-            (1.0, 0.0)
-        };
-        let (rx, ry) = (ee[0] - puck[0], ee[1] - puck[1]);
-        let along = rx * ux + ry * uy;
-        let lateral = (rx * uy - ry * ux).abs();
-        let lined_up = along < -0.25 * c.behind_distance && lateral < c.lateral_tolerance;
-        let behind = [
-            puck[0] - c.behind_distance * ux,
-            puck[1] - c.behind_distance * uy,
-        ];
-        let strike_z = c.table_height + c.strike_height;
-        Ok(
-            if lined_up && ee[2] < c.table_height + c.descend_tolerance {
-                [
-                    puck[0] + c.follow_through * ux,
-                    puck[1] + c.follow_through * uy,
-                    strike_z,
-                ]
-            } else if lined_up {
-                [behind[0], behind[1], strike_z]
-            } else {
-                [behind[0], behind[1], c.table_height + c.approach_height]
-            },
-        )
+        Ok(self
+            .cfg
+            .strike_goal()
+            .goal(&block(obs, obs_layout::EE_POS), obs))
     }
 
     /// The Go-To expert for this observation.
@@ -375,7 +440,7 @@ impl PuckHitPrior {
 }
 
 /// Euclidean projection of `a` onto the half-space.
-fn project(a: &mut [f64; 3], h: &HalfSpace) {
+pub(crate) fn project(a: &mut [f64], h: &HalfSpace) {
     let n = h.normal();
     let excess: f64 = n.iter().zip(a.iter()).map(|(x, y)| x * y).sum::<f64>() - h.offset();
     if excess > 0.0 {

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use cep::{PuckHitPrior, PuckHitPriorConfig};
+use cep::{CepError, ExpertConfig, ExpertsPriorConfig, PriorConfig, PuckHitPriorConfig};
 use env::EnvConfig;
 use rl::{BcConfig, Method, PpoConfig};
 use serde::{Deserialize, Serialize};
@@ -71,8 +71,9 @@ pub struct RunConfig {
     pub method: Method,
     /// `[env]`: the PuckHit task.
     pub env: EnvConfig,
-    /// `[prior]`: the CEP prior and its optimiser.
-    pub prior: PuckHitPriorConfig,
+    /// `[prior]`: the CEP prior and its optimiser — `kind = "puck_hit"` (the coded prior, the
+    /// default) or `kind = "experts"` (a tree declared in `[[prior.expert]]` entries).
+    pub prior: PriorConfig,
     /// `[ppo]`: the learner.
     pub ppo: PpoConfig,
     /// `[bc]`: behavioural cloning (bc_ppo only).
@@ -85,7 +86,7 @@ impl Default for RunConfig {
             run: RunSection::default(),
             method: Method::CepPpoLearned,
             env: EnvConfig::default(),
-            prior: PuckHitPriorConfig::default(),
+            prior: PriorConfig::default(),
             ppo: PpoConfig::default(),
             bc: BcConfig::default(),
         }
@@ -197,6 +198,75 @@ pub(crate) fn apply_override(
     Err(ConfigError::new(assignment, "empty key"))
 }
 
+/// `[prior]` before it is typed: `kind` defaults to `puck_hit` (configs written before the
+/// declared priors have none); the keys are checked against the kind's, and each
+/// `[[prior.expert]]` entry is typed on its own so that an error names it.
+fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
+    let Some(prior) = doc.get_mut("prior").and_then(|p| p.as_table_mut()) else {
+        return Ok(());
+    };
+    let kind = prior
+        .entry("kind")
+        .or_insert_with(|| "puck_hit".into())
+        .clone();
+    let template = match kind.as_str() {
+        Some("puck_hit") => toml::Value::try_from(PuckHitPriorConfig::default()),
+        Some("experts") => toml::Value::try_from(ExpertsPriorConfig::default()),
+        _ => {
+            return Err(ConfigError::new(
+                "prior.kind",
+                format!(
+                    "{kind} is not a prior; accepted: \"puck_hit\" (the coded PuckHit prior, the \
+                     default) or \"experts\" (a tree declared in [[prior.expert]] entries)"
+                ),
+            ));
+        }
+    }
+    .expect("the default priors serialise");
+    let mut body = prior.clone();
+    body.remove("kind");
+    check_keys(&toml::Value::Table(body), &template, "prior")?;
+    if let Some(experts) = prior.get("expert") {
+        let list = experts.as_array().ok_or_else(|| {
+            ConfigError::new("prior.expert", "must be a list of [[prior.expert]] tables")
+        })?;
+        for (i, e) in list.iter().enumerate() {
+            e.clone()
+                .try_into::<ExpertConfig>()
+                .map_err(|err| ConfigError::new(format!("prior.expert[{i}]"), err.message()))?;
+        }
+    }
+    Ok(())
+}
+
+/// A prior's error under its key: `prior.<key>` for the prior's own parameters,
+/// `prior.expert[i].<key>` for a declared expert's.
+fn prior_error(e: CepError) -> ConfigError {
+    match e {
+        CepError::OutOfRange {
+            name,
+            value,
+            allowed,
+        } => ConfigError::new(
+            path_of("prior", name),
+            format!("{value} is out of range: {allowed}"),
+        ),
+        CepError::Expert { index, source } => match *source {
+            CepError::OutOfRange {
+                name,
+                value,
+                allowed,
+            } => ConfigError::new(
+                format!("prior.expert[{index}].{name}"),
+                format!("{value} is out of range: {allowed}"),
+            ),
+            other => ConfigError::new(format!("prior.expert[{index}]"), other.to_string()),
+        },
+        other @ CepError::Uncovered { .. } => ConfigError::new("prior.expert", other.to_string()),
+        other => ConfigError::new("prior", other.to_string()),
+    }
+}
+
 /// The dotted path under `section` whose last segment is `name`, for range errors reported by
 /// a crate that only knows the field's name.
 fn path_of(section: &str, name: &str) -> String {
@@ -221,7 +291,8 @@ impl RunConfig {
     pub fn from_toml(text: &str, overrides: &[String]) -> Result<Self, ConfigError> {
         let template =
             toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
-        let doc = parse_config(text, overrides, &template)?;
+        let mut doc = parse_config(text, overrides, &template)?;
+        check_prior(&mut doc)?;
         let given = |section: &str, key: &str| doc.get(section).and_then(|t| t.get(key)).is_some();
         let gain_given = given("ppo", "actor_out_gain");
         let geometry_given = ["ee_radius", "max_speed", "table_height"].map(|k| given("prior", k));
@@ -237,11 +308,16 @@ impl RunConfig {
             ("max_speed", "env.ee_max_speed", cfg.env.ee_max_speed),
             ("table_height", "the table surface, z", 0.0),
         ];
+        // A declared prior states its own numbers.
+        let PriorConfig::PuckHit(prior) = &mut cfg.prior else {
+            cfg.validate()?;
+            return Ok(cfg);
+        };
         for ((key, source, value), given) in env_geometry.into_iter().zip(geometry_given) {
             let slot = match key {
-                "ee_radius" => &mut cfg.prior.ee_radius,
-                "max_speed" => &mut cfg.prior.max_speed,
-                _ => &mut cfg.prior.table_height,
+                "ee_radius" => &mut prior.ee_radius,
+                "max_speed" => &mut prior.max_speed,
+                _ => &mut prior.table_height,
             };
             if !given {
                 *slot = value;
@@ -274,17 +350,19 @@ impl RunConfig {
             rl::RlError::Config { key, reason } => ConfigError::new(format!("ppo.{key}"), reason),
             other => ConfigError::new("ppo", other.to_string()),
         })?;
-        PuckHitPrior::new(self.prior.clone()).map_err(|e| match e {
-            cep::CepError::OutOfRange {
-                name,
-                value,
-                allowed,
-            } => ConfigError::new(
-                path_of("prior", name),
-                format!("{value} is out of range: {allowed}"),
-            ),
-            other => ConfigError::new("prior", other.to_string()),
-        })?;
+        if let PriorConfig::Experts(p) = &self.prior
+            && p.action_dim != env::ACT_DIM
+        {
+            return Err(ConfigError::new(
+                "prior.action_dim",
+                format!(
+                    "{} differs from the env's action dimension {}",
+                    p.action_dim,
+                    env::ACT_DIM
+                ),
+            ));
+        }
+        self.prior.build(env::OBS_DIM).map_err(prior_error)?;
         if let Method::CepPpoFixed { sigma_h } = self.method
             && !(sigma_h.is_finite() && sigma_h > 0.0)
         {
@@ -412,8 +490,11 @@ mod tests {
         assert_eq!(cfg.env.puck_start.x, [-0.55, -0.45]);
         assert_eq!(cfg.env.puck_start.y, d.env.puck_start.y);
         assert_eq!(cfg.env.episode_steps, 10);
-        assert_eq!(cfg.prior.table.beta, 0.1);
-        assert_eq!(cfg.prior.table.gamma, d.prior.table.gamma);
+        let (PriorConfig::PuckHit(p), PriorConfig::PuckHit(dp)) = (&cfg.prior, &d.prior) else {
+            panic!("the coded prior");
+        };
+        assert_eq!(p.table.beta, 0.1);
+        assert_eq!(p.table.gamma, dp.table.gamma);
         // The file's own table is not replaced by the defaults.
         let cfg = RunConfig::from_toml(
             "[env.puck_start]\nx = [-0.5, -0.45]\ny = [0.0, 0.1]\n",

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
-use cep::{Prior, PuckHitPrior};
+use cep::Prior;
 use env::{Env, PuckHit};
 use rl::{Composed, FitMetrics, Method, Ppo, roll_out};
 use serde::Serialize;
@@ -289,7 +289,7 @@ fn execute(
     };
     let start = Instant::now();
     let seed = cfg.run.seed;
-    let prior = || PuckHitPrior::new(cfg.prior.clone()).map_err(TrainError::from);
+    let prior = || cfg.prior.build(env::OBS_DIM).map_err(TrainError::from);
     let make_env =
         |i: u64| PuckHit::new(cfg.env.clone(), seed.wrapping_add(i)).map_err(TrainError::from);
     let first_fit = from.as_ref().map_or(0, |f| f.0);
@@ -329,7 +329,7 @@ fn execute(
                 .wrapping_add((fit * cfg.ppo.num_envs) as u64);
             let r = roll_out(
                 &mut env,
-                prior_policy(&prior, seed),
+                prior_policy(prior.as_ref(), seed),
                 cfg.ppo.num_envs,
                 seed0,
             );
@@ -358,7 +358,7 @@ fn execute(
         let envs = (0..ppo_cfg.num_envs as u64)
             .map(|i| {
                 let p: Option<Arc<dyn Prior>> = if cfg.method.uses_prior() {
-                    Some(Arc::new(prior()?))
+                    Some(prior()?)
                 } else {
                     None
                 };
@@ -372,7 +372,7 @@ fn execute(
             _ if cfg.method == Method::BcPpo => {
                 let prior = prior()?;
                 let mut env = make_env(10_000)?;
-                let policy = prior_policy(&prior, seed);
+                let policy = prior_policy(prior.as_ref(), seed);
                 let data = roll_out(&mut env, policy, cfg.bc.episodes, seed.wrapping_add(20_000));
                 let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
                 let bc_path = dir.join("bc_loss.csv");
@@ -505,11 +505,8 @@ fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<PuckHit>, Policy), Trai
     let seed = cfg.run.seed;
     let build = |e: String| TrainError::Build(e);
     let new_env = || PuckHit::new(cfg.env.clone(), seed).map_err(TrainError::from);
-    let prior = PuckHitPrior::new(cfg.prior.clone())?;
-    let p = cfg
-        .method
-        .uses_prior()
-        .then(|| Arc::new(prior.clone()) as Arc<dyn Prior>);
+    let prior = cfg.prior.build(env::OBS_DIM)?;
+    let p = cfg.method.uses_prior().then(|| prior.clone());
     if cfg.method == Method::Prior {
         let env = Composed::new(new_env()?, cfg.method, p, seed);
         let dim = env.action_space().dim();
@@ -575,7 +572,7 @@ pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainEr
 }
 
 /// The prior's optimum as a policy (PuckHit's observations are always finite).
-fn prior_policy(prior: &PuckHitPrior, seed: u64) -> impl Fn(&[f64]) -> Vec<f64> + '_ {
+fn prior_policy(prior: &dyn Prior, seed: u64) -> impl Fn(&[f64]) -> Vec<f64> + '_ {
     move |obs| {
         prior
             .optimum(obs, seed)

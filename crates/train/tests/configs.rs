@@ -72,9 +72,12 @@ fn the_prior_takes_its_geometry_from_the_env() {
         &["env.ee_max_speed=1".into(), "env.ee_radius=0.025".into()],
     )
     .unwrap();
-    assert_eq!(cfg.prior.max_speed, 1.0);
-    assert_eq!(cfg.prior.ee_radius, 0.025);
-    assert_eq!(cfg.prior.table_height, 0.0);
+    let cep::PriorConfig::PuckHit(prior) = &cfg.prior else {
+        panic!("the default prior is the coded one: {:?}", cfg.prior);
+    };
+    assert_eq!(prior.max_speed, 1.0);
+    assert_eq!(prior.ee_radius, 0.025);
+    assert_eq!(prior.table_height, 0.0);
     // The same values given twice agree; a different one is an error.
     train::RunConfig::from_toml(
         "[env]\nee_radius = 0.025\n[prior]\nee_radius = 0.025\n",

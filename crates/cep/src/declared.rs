@@ -1,0 +1,675 @@
+//! Priors declared as data (`[prior] kind = "experts"` with `[[prior.expert]]` entries in a run
+//! config): each expert reads entries of the observation, builds one energy over (a selection
+//! of) the action, and the prior is the energy tree of their weighted sum (paper eq.
+//! cep_generic), optimised like the coded priors. A user changes a margin, adds a half-space or a
+//! second Go-To without writing Rust.
+//!
+//! The decision is the same procedure as [`PuckHitPrior`](crate::PuckHitPrior)'s, written for any
+//! tree: the search starts from the closed-form product of the Gaussian experts (the high-level
+//! Gaussian included), and when no sample is feasible the fallback is that product's mean
+//! projected onto each active half-space in turn and clipped to each box.
+
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use crate::approach_limit::ApproachLimit;
+use crate::energy::{BoxBounds, Energy, Gaussian, HalfSpace};
+use crate::energy_tree::EnergyTree;
+use crate::error::{CepError, check_finite, check_range};
+use crate::go_to::go_to_velocity;
+use crate::optimizer::{Optimizer, OptimizerConfig, Outcome, SearchDistribution};
+use crate::prior::{
+    Prior, PriorAction, PuckHitPrior, PuckHitPriorConfig, StrikeGoal, gaussian_product, project,
+};
+use crate::task_map::TaskMap;
+
+/// `[prior]` of a run config: the paper's coded PuckHit prior, or a tree declared expert by
+/// expert.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PriorConfig {
+    /// The coded PuckHit prior (the default; `kind` may be left out).
+    PuckHit(PuckHitPriorConfig),
+    /// A declared tree.
+    Experts(ExpertsPriorConfig),
+}
+
+impl Default for PriorConfig {
+    fn default() -> Self {
+        Self::PuckHit(PuckHitPriorConfig::default())
+    }
+}
+
+impl PriorConfig {
+    /// The prior, for observations of `obs_dim` entries.
+    pub fn build(&self, obs_dim: usize) -> Result<Arc<dyn Prior>, CepError> {
+        Ok(match self {
+            Self::PuckHit(c) => {
+                if obs_dim != crate::obs_layout::DIM {
+                    return Err(CepError::DimensionMismatch {
+                        what: "observation of the puck_hit prior",
+                        expected: crate::obs_layout::DIM,
+                        got: obs_dim,
+                    });
+                }
+                Arc::new(PuckHitPrior::new(c.clone())?)
+            }
+            Self::Experts(c) => Arc::new(ExpertsPrior::new(c.clone(), obs_dim)?),
+        })
+    }
+}
+
+/// A prior declared expert by expert.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExpertsPriorConfig {
+    /// Dimension of the action (default: 3, PuckHit's end-effector velocity).
+    pub action_dim: usize,
+    /// Initial search std relative to the std of the Gaussian experts' product (default: 1.0).
+    pub init_std_scale: f64,
+    /// The optimiser (default: as the PuckHit prior's).
+    pub optimizer: OptimizerConfig,
+    /// The experts, in the order their energies are summed (`[[prior.expert]]`).
+    pub expert: Vec<ExpertConfig>,
+}
+
+impl Default for ExpertsPriorConfig {
+    fn default() -> Self {
+        let puck_hit = PuckHitPriorConfig::default();
+        Self {
+            action_dim: 3,
+            init_std_scale: puck_hit.init_std_scale,
+            optimizer: puck_hit.optimizer,
+            expert: Vec::new(),
+        }
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// One `[[prior.expert]]` entry. Every kind has `beta` (its weight β_k, default 1; 0 switches it
+/// off) and `action` (the action entries it is defined on, default all, in order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ExpertConfig {
+    /// Go-To at velocity level (paper, "Go To a target"): N(-K (x - x*), (α ‖x - x*‖² + floor) I)
+    /// over the action, with x the observation entries `position`.
+    GoTo(GoToExpert),
+    /// A Gaussian N(mean + obs[mean_obs], diag(variance)).
+    Gaussian(GaussianExpert),
+    /// A hard half-space normal · a <= offset.
+    HalfSpace(HalfSpaceExpert),
+    /// A hard box low <= a <= high.
+    Box(BoxExpert),
+    /// The paper's approach limit to a plane {x : normal · x = surface}, for a point at the
+    /// observation entries `position` with `clearance` (a radius) around it.
+    ApproachLimit(ApproachLimitExpert),
+}
+
+/// See [`ExpertConfig::GoTo`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoToExpert {
+    /// Weight β.
+    #[serde(default = "one")]
+    pub beta: f64,
+    /// Action entries the expert is defined on (default: all).
+    #[serde(default)]
+    pub action: Vec<usize>,
+    /// Observation entries of the position x (as many as the expert's action entries).
+    pub position: Vec<usize>,
+    /// The goal x*.
+    pub goal: Goal,
+    /// Gain K, 1/s.
+    pub gain: f64,
+    /// Variance growth α.
+    pub alpha: f64,
+    /// Variance floor.
+    pub variance_floor: f64,
+}
+
+/// Where a Go-To's goal comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Goal {
+    /// A fixed point.
+    Fixed {
+        /// x*.
+        point: Vec<f64>,
+    },
+    /// Observation entries (a target that moves per episode).
+    Obs {
+        /// Observation entries of x*.
+        index: Vec<usize>,
+    },
+    /// PuckHit's strike waypoints (3-D): behind the puck, down, through it towards the target.
+    PuckStrike(StrikeGoal),
+}
+
+/// See [`ExpertConfig::Gaussian`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaussianExpert {
+    /// Weight β.
+    #[serde(default = "one")]
+    pub beta: f64,
+    /// Action entries the expert is defined on (default: all).
+    #[serde(default)]
+    pub action: Vec<usize>,
+    /// The mean, or its offset from `mean_obs`.
+    pub mean: Vec<f64>,
+    /// Observation entries added to `mean` (default: none, a fixed mean).
+    #[serde(default)]
+    pub mean_obs: Vec<usize>,
+    /// Diagonal of the covariance (each > 0).
+    pub variance: Vec<f64>,
+}
+
+/// See [`ExpertConfig::HalfSpace`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HalfSpaceExpert {
+    /// Weight β (a hard constraint: any β > 0 forbids the same actions).
+    #[serde(default = "one")]
+    pub beta: f64,
+    /// Action entries the expert is defined on (default: all).
+    #[serde(default)]
+    pub action: Vec<usize>,
+    /// n.
+    pub normal: Vec<f64>,
+    /// c of n · a <= c.
+    pub offset: f64,
+}
+
+/// See [`ExpertConfig::Box`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxExpert {
+    /// Weight β (a hard constraint).
+    #[serde(default = "one")]
+    pub beta: f64,
+    /// Action entries the expert is defined on (default: all).
+    #[serde(default)]
+    pub action: Vec<usize>,
+    /// Lower bounds.
+    pub low: Vec<f64>,
+    /// Upper bounds.
+    pub high: Vec<f64>,
+}
+
+/// See [`ExpertConfig::ApproachLimit`]. The gap is d = normal · x - clearance - surface; within
+/// γ of the plane the rule forbids approaching it faster than α d - margin (velocity level) or
+/// accelerating towards it beyond -α ẋ_n - margin (acceleration level, needs `velocity`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ApproachLimitExpert {
+    /// Weight β (a hard constraint).
+    #[serde(default = "one")]
+    pub beta: f64,
+    /// Action entries the expert is defined on (default: all).
+    #[serde(default)]
+    pub action: Vec<usize>,
+    /// Observation entries of the point x.
+    pub position: Vec<usize>,
+    /// Observation entries of its velocity: given, the rule is the paper's acceleration-level
+    /// one; left out, the velocity-level one (default).
+    #[serde(default)]
+    pub velocity: Vec<usize>,
+    /// Unit normal of the plane, pointing to the free side.
+    pub normal: Vec<f64>,
+    /// normal · x of the plane's points.
+    pub surface: f64,
+    /// Distance kept from the plane by x (the radius of the body at x).
+    #[serde(default)]
+    pub clearance: f64,
+    /// Activation gap γ.
+    pub gamma: f64,
+    /// Gain α.
+    pub alpha: f64,
+    /// Margin (the paper's β of the rule).
+    pub margin: f64,
+}
+
+/// A prior built from an [`ExpertsPriorConfig`].
+#[derive(Debug, Clone)]
+pub struct ExpertsPrior {
+    cfg: ExpertsPriorConfig,
+    obs_dim: usize,
+    optimizer: Optimizer,
+}
+
+/// Wraps an error of expert `index`.
+fn in_expert(index: usize) -> impl Fn(CepError) -> CepError {
+    move |e| CepError::Expert {
+        index,
+        source: Box::new(e),
+    }
+}
+
+fn check_indices(what: &'static str, indices: &[usize], len: usize) -> Result<(), CepError> {
+    match indices.iter().find(|&&i| i >= len) {
+        Some(&index) => Err(CepError::Index { what, index, len }),
+        None => Ok(()),
+    }
+}
+
+fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), CepError> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(CepError::DimensionMismatch {
+            what,
+            expected,
+            got,
+        })
+    }
+}
+
+fn gather(obs: &[f64], indices: &[usize]) -> Vec<f64> {
+    indices.iter().map(|&i| obs[i]).collect()
+}
+
+/// A built energy and what the decision needs of it besides the tree.
+enum Built {
+    Gaussian(Gaussian),
+    HalfSpace(HalfSpace),
+    Box(BoxBounds, Vec<f64>, Vec<f64>),
+    Inactive,
+}
+
+impl ExpertConfig {
+    fn common(&self) -> (f64, &[usize]) {
+        match self {
+            Self::GoTo(e) => (e.beta, &e.action),
+            Self::Gaussian(e) => (e.beta, &e.action),
+            Self::HalfSpace(e) => (e.beta, &e.action),
+            Self::Box(e) => (e.beta, &e.action),
+            Self::ApproachLimit(e) => (e.beta, &e.action),
+        }
+    }
+
+    fn is_gaussian(&self) -> bool {
+        matches!(self, Self::GoTo(_) | Self::Gaussian(_))
+    }
+
+    /// Sizes, indices and parameters, against an action of `d` and an observation of `obs_dim`
+    /// entries; `k` is the number of action entries the expert is defined on.
+    fn validate(&self, k: usize, obs_dim: usize) -> Result<(), CepError> {
+        let obs = |what, ix: &[usize]| check_indices(what, ix, obs_dim);
+        match self {
+            Self::GoTo(e) => {
+                obs("position", &e.position)?;
+                check_len("position", k, e.position.len())?;
+                match &e.goal {
+                    Goal::Fixed { point } => {
+                        check_len("goal.point", k, point.len())?;
+                        check_finite("goal.point", point)?;
+                    }
+                    Goal::Obs { index } => {
+                        obs("goal.index", index)?;
+                        check_len("goal.index", k, index.len())?;
+                    }
+                    Goal::PuckStrike(strike) => {
+                        check_len("position (puck_strike is 3-D)", 3, k)?;
+                        obs("goal.puck", &strike.puck)?;
+                        obs("goal.target", &strike.target)?;
+                        strike.validate()?;
+                    }
+                }
+                check_range("gain", e.gain, e.gain >= 0.0, "a finite number >= 0")?;
+                check_range("alpha", e.alpha, e.alpha >= 0.0, "a finite number >= 0")?;
+                check_range(
+                    "variance_floor",
+                    e.variance_floor,
+                    e.variance_floor > 0.0,
+                    "a finite number > 0",
+                )?;
+            }
+            Self::Gaussian(e) => {
+                check_len("mean", k, e.mean.len())?;
+                check_finite("mean", &e.mean)?;
+                if !e.mean_obs.is_empty() {
+                    obs("mean_obs", &e.mean_obs)?;
+                    check_len("mean_obs", k, e.mean_obs.len())?;
+                }
+                check_len("variance", k, e.variance.len())?;
+                if let Some(&v) = e.variance.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                    check_range("variance", v, false, "finite numbers > 0")?;
+                }
+            }
+            Self::HalfSpace(e) => {
+                check_len("normal", k, e.normal.len())?;
+                HalfSpace::new(&e.normal, e.offset)?;
+            }
+            Self::Box(e) => {
+                check_len("low", k, e.low.len())?;
+                check_len("high", k, e.high.len())?;
+                BoxBounds::new(&e.low, &e.high)?;
+            }
+            Self::ApproachLimit(e) => {
+                obs("position", &e.position)?;
+                check_len("position", k, e.position.len())?;
+                if !e.velocity.is_empty() {
+                    obs("velocity", &e.velocity)?;
+                    check_len("velocity", k, e.velocity.len())?;
+                }
+                check_len("normal", k, e.normal.len())?;
+                check_finite("surface", &[e.surface])?;
+                check_range(
+                    "clearance",
+                    e.clearance,
+                    e.clearance >= 0.0,
+                    "a finite number >= 0",
+                )?;
+                check_range("margin", e.margin, e.margin >= 0.0, "a finite number >= 0")?;
+                let rule = e.rule();
+                rule.velocity(&e.direction(), 1.0)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The expert's energy for observation `obs` (checked).
+    fn build(&self, obs: &[f64]) -> Result<Built, CepError> {
+        Ok(match self {
+            Self::GoTo(e) => {
+                let x = gather(obs, &e.position);
+                let goal = match &e.goal {
+                    Goal::Fixed { point } => point.clone(),
+                    Goal::Obs { index } => gather(obs, index),
+                    Goal::PuckStrike(strike) => strike.goal(&[x[0], x[1], x[2]], obs).to_vec(),
+                };
+                Built::Gaussian(go_to_velocity(
+                    &x,
+                    &goal,
+                    e.gain,
+                    e.alpha,
+                    e.variance_floor,
+                )?)
+            }
+            Self::Gaussian(e) => {
+                let mean: Vec<f64> = if e.mean_obs.is_empty() {
+                    e.mean.clone()
+                } else {
+                    e.mean
+                        .iter()
+                        .zip(&e.mean_obs)
+                        .map(|(m, &i)| m + obs[i])
+                        .collect()
+                };
+                Built::Gaussian(Gaussian::diagonal(&mean, &e.variance)?)
+            }
+            Self::HalfSpace(e) => Built::HalfSpace(HalfSpace::new(&e.normal, e.offset)?),
+            Self::Box(e) => Built::Box(
+                BoxBounds::new(&e.low, &e.high)?,
+                e.low.clone(),
+                e.high.clone(),
+            ),
+            Self::ApproachLimit(e) => {
+                let x = gather(obs, &e.position);
+                let along: f64 = e.normal.iter().zip(&x).map(|(n, v)| n * v).sum();
+                let gap = along - e.clearance - e.surface;
+                let rule = e.rule();
+                let h = if e.velocity.is_empty() {
+                    rule.velocity(&e.direction(), gap)?
+                } else {
+                    rule.acceleration(&e.direction(), gap, &gather(obs, &e.velocity))?
+                };
+                h.map_or(Built::Inactive, Built::HalfSpace)
+            }
+        })
+    }
+}
+
+impl ApproachLimitExpert {
+    fn rule(&self) -> ApproachLimit {
+        ApproachLimit {
+            gamma: self.gamma,
+            alpha: self.alpha,
+            beta: self.margin,
+        }
+    }
+
+    /// From the point towards the plane.
+    fn direction(&self) -> Vec<f64> {
+        self.normal.iter().map(|n| 0.0 - n).collect()
+    }
+}
+
+impl ExpertsPrior {
+    /// A prior over `cfg.action_dim`-D actions for observations of `obs_dim` entries. Errors of
+    /// an expert come as [`CepError::Expert`] with its index.
+    pub fn new(cfg: ExpertsPriorConfig, obs_dim: usize) -> Result<Self, CepError> {
+        let d = cfg.action_dim;
+        if d == 0 {
+            return Err(CepError::OutOfRange {
+                name: "action_dim",
+                value: 0.0,
+                allowed: "an action dimension >= 1",
+            });
+        }
+        check_range(
+            "init_std_scale",
+            cfg.init_std_scale,
+            cfg.init_std_scale > 0.0,
+            "a finite number > 0",
+        )?;
+        let mut covered = vec![false; d];
+        for (index, e) in cfg.expert.iter().enumerate() {
+            let (beta, action) = e.common();
+            let wrap = in_expert(index);
+            check_range("beta", beta, beta >= 0.0, "a finite number >= 0").map_err(&wrap)?;
+            check_indices("action", action, d).map_err(&wrap)?;
+            let mut seen = vec![false; d];
+            if let Some(&i) = action
+                .iter()
+                .find(|&&i| std::mem::replace(&mut seen[i], true))
+            {
+                return Err(wrap(CepError::OutOfRange {
+                    name: "action",
+                    value: i as f64,
+                    allowed: "distinct action entries",
+                }));
+            }
+            let k = if action.is_empty() { d } else { action.len() };
+            e.validate(k, obs_dim).map_err(&wrap)?;
+            if e.is_gaussian() && beta > 0.0 {
+                if action.is_empty() {
+                    covered.fill(true);
+                } else {
+                    action.iter().for_each(|&i| covered[i] = true);
+                }
+            }
+        }
+        if let Some(i) = covered.iter().position(|c| !c) {
+            return Err(CepError::Uncovered { action: i });
+        }
+        let optimizer = Optimizer::new(cfg.optimizer.clone())?;
+        Ok(Self {
+            cfg,
+            obs_dim,
+            optimizer,
+        })
+    }
+
+    /// Its config.
+    pub fn config(&self) -> &ExpertsPriorConfig {
+        &self.cfg
+    }
+
+    fn decide(
+        &self,
+        obs: &[f64],
+        high_level: Option<&Gaussian>,
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        check_len("observation", self.obs_dim, obs.len())?;
+        check_finite("observation", obs)?;
+        let d = self.cfg.action_dim;
+        let mut tree = EnergyTree::new(d);
+        // The Gaussians (β, expert, action entries), active half-spaces and boxes, lifted to
+        // the action by their entries.
+        let mut gaussians: Vec<(f64, Gaussian, &[usize])> = Vec::new();
+        let mut half_spaces: Vec<HalfSpace> = Vec::new();
+        let mut boxes: Vec<(Vec<f64>, Vec<f64>, &[usize])> = Vec::new();
+        for (index, e) in self.cfg.expert.iter().enumerate() {
+            let (beta, action) = e.common();
+            let map = if action.is_empty() {
+                TaskMap::Identity
+            } else {
+                TaskMap::selection(action, d)?
+            };
+            let built = e.build(obs).map_err(in_expert(index))?;
+            if beta == 0.0 {
+                continue;
+            }
+            match built {
+                Built::Gaussian(g) => {
+                    tree.push(beta, map, g.clone())?;
+                    gaussians.push((beta, g, action));
+                }
+                Built::HalfSpace(h) => {
+                    tree.push(beta, map, h.clone())?;
+                    half_spaces.push(if action.is_empty() {
+                        h
+                    } else {
+                        let mut n = vec![0.0; d];
+                        action.iter().zip(h.normal()).for_each(|(&i, v)| n[i] = *v);
+                        HalfSpace::new(&n, h.offset())?
+                    });
+                }
+                Built::Box(b, low, high) => {
+                    tree.push(beta, map, b)?;
+                    boxes.push((low, high, action));
+                }
+                Built::Inactive => {}
+            }
+        }
+        if let Some(h) = high_level {
+            check_len("high-level Gaussian", d, h.dim())?;
+            tree.push(1.0, TaskMap::Identity, h.clone())?;
+            gaussians.push((1.0, h.clone(), &[]));
+        }
+        let (mean, cov) = product(&gaussians, d);
+        let scale = self.cfg.init_std_scale * self.cfg.init_std_scale;
+        let init = SearchDistribution::new(&mean, cov * scale)?;
+        match self.optimizer.optimize(&tree, &init, seed)? {
+            Outcome::Feasible(s) => Ok(PriorAction {
+                action: s.action[..d].to_vec(),
+                fallback: false,
+            }),
+            Outcome::Infeasible { .. } => {
+                let mut a = mean;
+                for h in &half_spaces {
+                    project(&mut a, h);
+                }
+                for (low, high, action) in &boxes {
+                    for k in 0..low.len() {
+                        let i = if action.is_empty() { k } else { action[k] };
+                        a[i] = a[i].clamp(low[k], high[k]);
+                    }
+                }
+                Ok(PriorAction {
+                    action: a,
+                    fallback: true,
+                })
+            }
+        }
+    }
+}
+
+/// The product of the Gaussian experts in the action space: [`gaussian_product`] when all are
+/// over the whole action, else their precisions scattered into the action's entries (the
+/// validated coverage makes the sum invertible).
+fn product(gaussians: &[(f64, Gaussian, &[usize])], d: usize) -> (Vec<f64>, DMatrix<f64>) {
+    if gaussians.iter().all(|(_, _, a)| a.is_empty()) {
+        let refs: Vec<(f64, &Gaussian)> = gaussians.iter().map(|(b, g, _)| (*b, g)).collect();
+        return gaussian_product(&refs);
+    }
+    let mut precision = DMatrix::<f64>::zeros(d, d);
+    let mut eta = DVector::<f64>::zeros(d);
+    for (beta, g, action) in gaussians {
+        let p = g
+            .covariance()
+            .try_inverse()
+            .expect("a Gaussian's covariance is invertible")
+            * *beta;
+        let pm = &p * DVector::from_column_slice(g.mean());
+        let at = |k: usize| if action.is_empty() { k } else { action[k] };
+        for r in 0..g.dim() {
+            eta[at(r)] += pm[r];
+            for c in 0..g.dim() {
+                precision[(at(r), at(c))] += p[(r, c)];
+            }
+        }
+    }
+    let cov = precision
+        .try_inverse()
+        .expect("Gaussians covering every action entry have an invertible precision");
+    let mean = (&cov * eta).as_slice().to_vec();
+    (mean, cov)
+}
+
+impl Prior for ExpertsPrior {
+    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
+        self.decide(obs, None, seed)
+    }
+
+    fn compose(
+        &self,
+        obs: &[f64],
+        high_level: &Gaussian,
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        self.decide(obs, Some(high_level), seed)
+    }
+}
+
+impl PuckHitPriorConfig {
+    /// This prior written as declared experts (what `configs/cep_ppo_experts.toml` writes out):
+    /// a Go-To to the strike waypoints, the table's approach limit and the speed box, over
+    /// PuckHit's observation layout.
+    pub fn as_experts(&self) -> ExpertsPriorConfig {
+        let block = |s: usize| vec![s, s + 1, s + 2];
+        let ee = crate::obs_layout::EE_POS;
+        let v = self.max_speed;
+        ExpertsPriorConfig {
+            action_dim: 3,
+            init_std_scale: self.init_std_scale,
+            optimizer: self.optimizer.clone(),
+            expert: vec![
+                ExpertConfig::GoTo(GoToExpert {
+                    beta: self.beta,
+                    action: Vec::new(),
+                    position: block(ee),
+                    goal: Goal::PuckStrike(self.strike_goal()),
+                    gain: self.gain,
+                    alpha: self.alpha,
+                    variance_floor: self.variance_floor,
+                }),
+                ExpertConfig::ApproachLimit(ApproachLimitExpert {
+                    beta: 1.0,
+                    action: Vec::new(),
+                    position: block(ee),
+                    velocity: Vec::new(),
+                    normal: vec![0.0, 0.0, 1.0],
+                    surface: self.table_height,
+                    clearance: self.ee_radius,
+                    gamma: self.table.gamma,
+                    alpha: self.table.alpha,
+                    margin: self.table.beta,
+                }),
+                ExpertConfig::Box(BoxExpert {
+                    beta: 1.0,
+                    action: Vec::new(),
+                    low: vec![-v; 3],
+                    high: vec![v; 3],
+                }),
+            ],
+        }
+    }
+}
