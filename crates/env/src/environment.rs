@@ -107,3 +107,24 @@ pub trait Env {
     /// the episode ended returns an [`ActionError`] and leaves the state untouched.
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError>;
 }
+
+/// A boxed env is an env (`Box<dyn Env<Info = I> + Send>` holds any of them).
+impl<E: Env + ?Sized> Env for Box<E> {
+    type Info = E::Info;
+
+    fn observation_space(&self) -> &BoxSpace {
+        (**self).observation_space()
+    }
+
+    fn action_space(&self) -> &BoxSpace {
+        (**self).action_space()
+    }
+
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+        (**self).reset(seed)
+    }
+
+    fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
+        (**self).step(action)
+    }
+}

@@ -69,8 +69,9 @@ pub struct RunConfig {
     /// `[method]`: the composer (kind = ppo | cep_ppo_fixed | cep_ppo_learned | residual_ppo |
     /// bc_ppo | prior).
     pub method: Method,
-    /// `[env]`: the PuckHit task.
-    pub env: EnvConfig,
+    /// `[env]`: `name`, a registered env (default "puck_hit", the PuckHit task of
+    /// `env::EnvConfig`), and that env's own keys, every one written out once loaded.
+    pub env: toml::Table,
     /// `[prior]`: the CEP prior and its optimiser — `kind = "puck_hit"` (the coded prior, the
     /// default) or `kind = "experts"` (a tree declared in `[[prior.expert]]` entries).
     pub prior: PriorConfig,
@@ -85,7 +86,8 @@ impl Default for RunConfig {
         Self {
             run: RunSection::default(),
             method: Method::CepPpoLearned,
-            env: EnvConfig::default(),
+            env: crate::registry::env_defaults(crate::registry::PUCK_HIT)
+                .expect("puck_hit is built in"),
             prior: PriorConfig::default(),
             ppo: PpoConfig::default(),
             bc: BcConfig::default(),
@@ -198,6 +200,24 @@ pub(crate) fn apply_override(
     Err(ConfigError::new(assignment, "empty key"))
 }
 
+/// The env a config names (`[env] name`, or an `env.name=` override), for its keys' template;
+/// the default when it names none or cannot be parsed (the parse reports that).
+fn env_name_of(text: &str, overrides: &[String]) -> String {
+    let over = overrides.iter().rev().find_map(|o| {
+        let (k, v) = o.split_once('=')?;
+        (k.trim() == "env.name").then(|| v.trim().trim_matches('"').to_string())
+    });
+    over.or_else(|| {
+        toml::from_str::<toml::Table>(text)
+            .ok()?
+            .get("env")?
+            .get("name")?
+            .as_str()
+            .map(str::to_string)
+    })
+    .unwrap_or_else(|| crate::registry::PUCK_HIT.to_string())
+}
+
 /// `[prior]` before it is typed: `kind` defaults to `puck_hit` (configs written before the
 /// declared priors have none); the keys are checked against the kind's, and each
 /// `[[prior.expert]]` entry is typed on its own so that an error names it.
@@ -289,9 +309,22 @@ fn path_of(section: &str, name: &str) -> String {
 impl RunConfig {
     /// Parses `text` (a file's contents) with `overrides` (`KEY=VALUE`) applied, then validates.
     pub fn from_toml(text: &str, overrides: &[String]) -> Result<Self, ConfigError> {
-        let template =
+        let mut template =
             toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
+        // [env]'s keys are those of the env it names.
+        if let Ok(defaults) = crate::registry::env_defaults(&env_name_of(text, overrides)) {
+            template["env"] = toml::Value::Table(defaults);
+        }
         let mut doc = parse_config(text, overrides, &template)?;
+        let env = match doc.get("env") {
+            Some(toml::Value::Table(t)) => t.clone(),
+            Some(_) => return Err(ConfigError::new("env", "must be a table")),
+            None => toml::Table::new(),
+        };
+        let env = toml::Value::Table(crate::registry::resolve_env(env)?);
+        if let Some(t) = doc.as_table_mut() {
+            t.insert("env".into(), env);
+        }
         check_prior(&mut doc)?;
         let given = |section: &str, key: &str| doc.get(section).and_then(|t| t.get(key)).is_some();
         let gain_given = given("ppo", "actor_out_gain");
@@ -302,17 +335,32 @@ impl RunConfig {
         if cfg.method == Method::ResidualPpo && !gain_given {
             cfg.ppo.actor_out_gain = 0.0;
         }
-        // The prior's geometry is the env's: taken from [env] unless given, and then it must agree.
-        let env_geometry = [
-            ("ee_radius", "env.ee_radius", cfg.env.ee_radius),
-            ("max_speed", "env.ee_max_speed", cfg.env.ee_max_speed),
-            ("table_height", "the table surface, z", 0.0),
-        ];
         // A declared prior states its own numbers.
+        let (puck_hit, env_name) = (cfg.puck_hit_env(), cfg.env_name().to_string());
         let PriorConfig::PuckHit(prior) = &mut cfg.prior else {
             cfg.validate()?;
             return Ok(cfg);
         };
+        let Some(puck_hit) = puck_hit else {
+            if cfg.method == Method::Ppo {
+                cfg.validate()?;
+                return Ok(cfg); // PPO on a user's env: the default prior is never built
+            }
+            return Err(ConfigError::new(
+                "prior.kind",
+                format!(
+                    "\"puck_hit\" is the prior of env.name = \"puck_hit\", not of `{}`; declare \
+                     the prior of another env with kind = \"experts\" and [[prior.expert]] entries",
+                    env_name
+                ),
+            ));
+        };
+        // The prior's geometry is the env's: taken from [env] unless given, and then it must agree.
+        let env_geometry = [
+            ("ee_radius", "env.ee_radius", puck_hit.ee_radius),
+            ("max_speed", "env.ee_max_speed", puck_hit.ee_max_speed),
+            ("table_height", "the table surface, z", 0.0),
+        ];
         for ((key, source, value), given) in env_geometry.into_iter().zip(geometry_given) {
             let slot = match key {
                 "ee_radius" => &mut prior.ee_radius,
@@ -341,28 +389,57 @@ impl RunConfig {
         Self::from_toml(&read_config(path)?, overrides)
     }
 
+    /// The registered env `[env]` names.
+    pub fn env_name(&self) -> &str {
+        self.env
+            .get("name")
+            .and_then(|v| v.as_str())
+            .unwrap_or(crate::registry::PUCK_HIT)
+    }
+
+    /// `[env]` as PuckHit's config, when the env is PuckHit.
+    pub fn puck_hit_env(&self) -> Option<EnvConfig> {
+        if self.env_name() != crate::registry::PUCK_HIT {
+            return None;
+        }
+        let mut t = self.env.clone();
+        t.remove("name");
+        toml::Value::Table(t).try_into().ok()
+    }
+
+    /// One env of the run, seeded with `seed`.
+    pub fn make_env(&self, seed: u64) -> Result<crate::TrainEnv, crate::TrainError> {
+        crate::registry::make_env(&self.env, seed).map_err(crate::TrainError::Build)
+    }
+
     /// Checks every value, naming the key and the accepted range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.env
-            .validate()
-            .map_err(|e| ConfigError::new(format!("env.{}", e.key), e.reason))?;
+        crate::registry::resolve_env(self.env.clone())?;
+        let probe = crate::registry::make_env(&self.env, 0)
+            .map_err(|reason| ConfigError::new("env", reason))?;
+        let (obs_dim, act_dim) = (probe.observation_space().dim(), probe.action_space().dim());
         self.ppo.validate().map_err(|e| match e {
             rl::RlError::Config { key, reason } => ConfigError::new(format!("ppo.{key}"), reason),
             other => ConfigError::new("ppo", other.to_string()),
         })?;
         if let PriorConfig::Experts(p) = &self.prior
-            && p.action_dim != env::ACT_DIM
+            && p.action_dim != act_dim
         {
             return Err(ConfigError::new(
                 "prior.action_dim",
                 format!(
-                    "{} differs from the env's action dimension {}",
-                    p.action_dim,
-                    env::ACT_DIM
+                    "{} differs from the env's action dimension {act_dim}",
+                    p.action_dim
                 ),
             ));
         }
-        self.prior.build(env::OBS_DIM).map_err(prior_error)?;
+        // The coded PuckHit prior of a run that does not use it (PPO on a user's env) is not
+        // built.
+        let unused_coded =
+            self.method == Method::Ppo && matches!(self.prior, PriorConfig::PuckHit(_));
+        if !unused_coded || self.env_name() == crate::registry::PUCK_HIT {
+            self.prior.build(obs_dim).map_err(prior_error)?;
+        }
         if let Method::CepPpoFixed { sigma_h } = self.method
             && !(sigma_h.is_finite() && sigma_h > 0.0)
         {
@@ -487,9 +564,10 @@ mod tests {
             ],
         )
         .unwrap();
-        assert_eq!(cfg.env.puck_start.x, [-0.55, -0.45]);
-        assert_eq!(cfg.env.puck_start.y, d.env.puck_start.y);
-        assert_eq!(cfg.env.episode_steps, 10);
+        let (env, d_env) = (cfg.puck_hit_env().unwrap(), d.puck_hit_env().unwrap());
+        assert_eq!(env.puck_start.x, [-0.55, -0.45]);
+        assert_eq!(env.puck_start.y, d_env.puck_start.y);
+        assert_eq!(env.episode_steps, 10);
         let (PriorConfig::PuckHit(p), PriorConfig::PuckHit(dp)) = (&cfg.prior, &d.prior) else {
             panic!("the coded prior");
         };
@@ -501,7 +579,7 @@ mod tests {
             &["env.puck_start.x=[-0.55, -0.45]".into()],
         )
         .unwrap();
-        assert_eq!(cfg.env.puck_start.y, [0.0, 0.1]);
+        assert_eq!(cfg.puck_hit_env().unwrap().puck_start.y, [0.0, 0.1]);
     }
 
     #[test]

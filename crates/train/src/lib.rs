@@ -2,16 +2,20 @@
 //! config, metrics.csv, TensorBoard scalars, checkpoints and a summary; sweeps with their
 //! comparison figures and table. The `train` binary is a thin CLI over it.
 
+mod cli;
 mod config;
 mod error;
 pub mod plot;
 pub mod reactive;
+mod registry;
 mod run;
 pub mod stats;
 mod sweep;
 
+pub use cli::cli_main;
 pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
 pub use error::TrainError;
+pub use registry::{PUCK_HIT, StepInfo, TrainEnv, env_names, register_env};
 pub use run::{
     CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, evaluate,
     latest_checkpoint, metrics_rows, render_episode, resume, run, timestamp, write_atomic,

@@ -10,7 +10,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use cep::Prior;
-use env::{Env, PuckHit};
+use env::Env;
+
+use crate::registry::TrainEnv;
 use rl::{Composed, FitMetrics, Method, Ppo, roll_out};
 use serde::Serialize;
 
@@ -289,9 +291,9 @@ fn execute(
     };
     let start = Instant::now();
     let seed = cfg.run.seed;
-    let prior = || cfg.prior.build(env::OBS_DIM).map_err(TrainError::from);
-    let make_env =
-        |i: u64| PuckHit::new(cfg.env.clone(), seed.wrapping_add(i)).map_err(TrainError::from);
+    let make_env = |i: u64| cfg.make_env(seed.wrapping_add(i));
+    let obs_dim = make_env(0)?.observation_space().dim();
+    let prior = || cfg.prior.build(obs_dim).map_err(TrainError::from);
     let first_fit = from.as_ref().map_or(0, |f| f.0);
     // One TensorBoard writer per run directory (tensorboard-rs: two opened in the same second
     // overwrite each other); metrics.csv stays the source of truth.
@@ -321,7 +323,10 @@ fn execute(
         // Evaluation only: each "fit" is num_envs episodes of the prior, seeded by its index.
         let prior = prior()?;
         let mut env = make_env(0)?;
-        let episode_steps = cfg.env.episode_steps;
+        // Envs with a fixed horizon (`episode_steps`, PuckHit's) count num_envs full episodes
+        // per fit, as training does; others the steps taken.
+        let horizon = cfg.env.get("episode_steps").and_then(|v| v.as_integer());
+        let mut env_steps = 0;
         for fit in first_fit..cfg.run.fits {
             let t = Instant::now();
             let seed0 = seed
@@ -334,9 +339,13 @@ fn execute(
                 seed0,
             );
             let steps = r.obs.len() / env.observation_space().dim();
+            env_steps = match horizon {
+                Some(h) => (fit + 1) * cfg.ppo.num_envs * h as usize,
+                None => env_steps + steps,
+            };
             let m = FitMetrics {
                 fit,
-                env_steps: (fit + 1) * cfg.ppo.num_envs * episode_steps,
+                env_steps,
                 episodes: r.metrics.episodes,
                 episodic_return: r.metrics.episodic_return,
                 collisions_per_episode: r.metrics.collisions_per_episode,
@@ -496,7 +505,7 @@ type Policy = Box<dyn Fn(&[f64]) -> Vec<f64>>;
 
 /// The run's env behind its composer, and its deterministic policy: a_H = μ_θ(s) from the last
 /// checkpoint (ignored by the `prior` method, whose env action is the prior's optimum).
-fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<PuckHit>, Policy), TrainError> {
+fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy), TrainError> {
     let cfg =
         RunConfig::load(&dir.join("config.toml"), &[]).map_err(|source| TrainError::Config {
             path: dir.join("config.toml"),
@@ -504,8 +513,8 @@ fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<PuckHit>, Policy), Trai
         })?;
     let seed = cfg.run.seed;
     let build = |e: String| TrainError::Build(e);
-    let new_env = || PuckHit::new(cfg.env.clone(), seed).map_err(TrainError::from);
-    let prior = cfg.prior.build(env::OBS_DIM)?;
+    let new_env = || cfg.make_env(seed);
+    let prior = cfg.prior.build(new_env()?.observation_space().dim())?;
     let p = cfg.method.uses_prior().then(|| prior.clone());
     if cfg.method == Method::Prior {
         let env = Composed::new(new_env()?, cfg.method, p, seed);
@@ -545,11 +554,17 @@ pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainErr
 pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainError> {
     use env::obs_index::{EE_POS, PUCK_POS, TARGET};
     let (cfg, mut env, policy) = eval_setup(dir)?;
+    let puck_hit = cfg.puck_hit_env().ok_or_else(|| {
+        TrainError::Build(format!(
+            "--render draws PuckHit episodes; this run's env is `{}`",
+            cfg.env_name()
+        ))
+    })?;
     let r = roll_out(&mut env, policy, 1, EVAL_SEED);
     let dim = env.observation_space().dim();
     let mut trace = crate::plot::EpisodeTrace::default();
     // An end-effector centre this close to the table is a contact (the env's own test).
-    let contact_height = cfg.env.ee_radius + cfg.env.table_contact_tolerance;
+    let contact_height = puck_hit.ee_radius + puck_hit.table_contact_tolerance;
     for obs in r.obs.chunks_exact(dim) {
         let ee = (obs[EE_POS], obs[EE_POS + 1]);
         trace.ee.push(ee);
@@ -567,7 +582,7 @@ pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainEr
         r.metrics.final_distance,
         r.metrics.collisions_per_episode
     );
-    crate::plot::episode_png(out, &title, &cfg.env, &trace)?;
+    crate::plot::episode_png(out, &title, &puck_hit, &trace)?;
     Ok(r.metrics)
 }
 

@@ -1,0 +1,544 @@
+//! `train --config cep_ppo.toml`: parses the CLI and the config, then runs the experiment. The
+//! `train` binary is [`cli_main`]; a user's crate that registers its own env
+//! ([`register_env`](crate::register_env)) calls it from its `main` to get the same CLI.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::{
+    Job, RunConfig, Sweep, TrainError, resolve_config_path, resume, run, run_sweep, timestamp,
+};
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use rl::FitMetrics;
+
+/// Train a policy on PuckHit with one of the paper's methods, into runs/<name>__seed<k>__<time>/.
+///
+/// A sweep config (one with a [sweep] table and [[member]] entries, e.g. compare_baselines.toml)
+/// runs every member × seed in parallel into runs/<sweep>__<time>/ and writes returns.png,
+/// returns_zoom.png, collisions.png, profiles.png, statistics.csv and summary.md there. A reactive benchmark config (one with
+/// a [reactive] table: reactive_3d.toml, reactive_6d.toml) runs RMP, APF and CEP on the KUKA LWR
+/// into runs/<name>__<time>/ (results.md, results.csv, episodes.csv, pictures/).
+#[derive(Parser, Debug)]
+#[command(
+    version,
+    about,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// A config file, or a bare name looked up in configs/ (`cep_ppo` or `cep_ppo.toml`).
+    #[arg(long, required_unless_present = "resume")]
+    config: Option<String>,
+    /// Continues the run in RUN_DIR from its last checkpoint (its config.toml is used), or the
+    /// sweep in a sweep directory (finished runs kept, interrupted ones resumed, the rest run).
+    #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["config", "seed", "out", "set"])]
+    resume: Option<PathBuf>,
+    /// Overrides `run.seed`.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Overrides `run.out_dir`, the parent folder of run directories.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Prints one line per fit instead of a progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Sets a config key, validated like the file: `--set ppo.lr_actor=3e-4` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum Command {
+    /// Evaluates a run's last checkpoint: return, collisions and final distance of the
+    /// deterministic policy.
+    Eval {
+        /// The run directory.
+        run_dir: PathBuf,
+        /// Episodes to run.
+        #[arg(long, default_value_t = 10)]
+        episodes: usize,
+        /// Also draws the first episode from above into this PNG (table, rims, target,
+        /// end-effector and puck paths).
+        #[arg(long, value_name = "OUT_PNG")]
+        render: Option<PathBuf>,
+    },
+    /// Lays a sweep out for a Slurm job array without running it: the sweep directory with one
+    /// resolved config per member × seed (jobs/), jobs.tsv and sbatch.sh (resources from the
+    /// sweep file's `[slurm]` table). Submit with `sbatch SWEEP_DIR/sbatch.sh`.
+    Plan {
+        /// The sweep config (a path, or a bare name looked up in configs/).
+        config: String,
+        /// Sets a key of every member's run config, as with a local sweep (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Overrides `sweep.out_dir`, the parent folder of the sweep directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Runs job K of a planned sweep directory (what array task K runs, K =
+    /// $SLURM_ARRAY_TASK_ID) exactly as the local runner would: resumes a stopped attempt from
+    /// its checkpoint, leaves a finished run alone.
+    Job {
+        /// The sweep directory `train plan` made.
+        sweep_dir: PathBuf,
+        /// The job index (jobs.tsv's first column).
+        index: usize,
+    },
+    /// Regenerates a sweep's returns.png, returns_zoom.png, collisions.png, profiles.png,
+    /// statistics.csv and summary.md, and
+    /// each run's summary.json, from its runs' metrics.csv.
+    Report {
+        /// The sweep directory (runs/<sweep>__<time>/).
+        sweep_dir: PathBuf,
+    },
+}
+
+fn load(cli: &Cli, arg: &str) -> Result<(PathBuf, RunConfig), String> {
+    let path = resolve_config_path(arg, Path::new("configs"));
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("cannot read config {}: {e}", path.display()))?;
+    let mut overrides = Vec::new();
+    // The file's stem names the run unless the file names it.
+    let named = text.lines().any(|l| l.trim_start().starts_with("name"));
+    if let (false, Some(stem)) = (named, path.file_stem().and_then(|s| s.to_str())) {
+        overrides.push(format!("run.name={stem:?}"));
+    }
+    if let Some(seed) = cli.seed {
+        overrides.push(format!("run.seed={seed}"));
+    }
+    if let Some(out) = &cli.out {
+        overrides.push(format!("run.out_dir={:?}", out.display().to_string()));
+    }
+    overrides.extend(cli.set.iter().cloned());
+    let cfg = RunConfig::from_toml(&text, &overrides)
+        .map_err(|e| format!("invalid config {}: {e}", path.display()))?;
+    Ok((path, cfg))
+}
+
+/// A progress bar over `len` `unit`s (hidden with `--quiet`, whose callers print lines instead).
+fn progress_bar(quiet: bool, len: usize, unit: &str, prefix: Option<String>) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let template = format!(
+        "{}[{{bar:30}}] {unit} {{pos}}/{{len}} {{msg}} ({{elapsed}}, eta {{eta}})",
+        if prefix.is_some() { "{prefix} " } else { "" }
+    );
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template(&template)
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    if let Some(p) = prefix {
+        bar.set_prefix(p);
+    }
+    bar
+}
+
+/// The one line `--quiet` prints per fit.
+fn fit_line(m: &FitMetrics) -> String {
+    format!(
+        "fit {:>4} steps {:>9} return {:>9.1} collisions/ep {:>6.2} distance {:>6.3} sps {:>5.0}",
+        m.fit,
+        m.env_steps,
+        m.episodic_return,
+        m.collisions_per_episode,
+        m.final_distance,
+        m.steps_per_second
+    )
+}
+
+/// `train eval RUN_DIR [--render OUT_PNG]`.
+fn eval(run_dir: &Path, episodes: usize, render: Option<&Path>) -> ExitCode {
+    let print = |what: &str, m: &rl::EvalMetrics| {
+        println!(
+            "{}: {what}{} episode(s), return {:.1}, collisions/episode {:.2}, final distance {:.3} m",
+            run_dir.display(),
+            m.episodes,
+            m.episodic_return,
+            m.collisions_per_episode,
+            m.final_distance
+        );
+    };
+    match crate::evaluate(run_dir, episodes) {
+        Ok(m) => print("", &m),
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    if let Some(out) = render {
+        match crate::render_episode(run_dir, out) {
+            Ok(m) => {
+                print("rendered ", &m);
+                eprintln!("picture: {}", out.display());
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+/// What a sweep command starts from.
+enum SweepFrom<'a> {
+    /// `--config SWEEP`.
+    Config(&'a Path),
+    /// `--resume SWEEP_DIR`.
+    Dir(&'a Path),
+}
+
+/// `train --config SWEEP` (every member × seed, then the report) or `train --resume SWEEP_DIR`.
+fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
+    let (sweep, resumed) = match from {
+        SweepFrom::Config(path) => {
+            if cli.seed.is_some() {
+                eprintln!(
+                    "error: --seed: a sweep runs the seeds in its `sweep.seeds`; edit them in {}",
+                    path.display()
+                );
+                return ExitCode::from(2);
+            }
+            match Sweep::load(path, &cli.set, cli.out.as_deref()) {
+                Ok(s) => (s, None),
+                Err(e) => {
+                    eprintln!("error: invalid sweep {}: {e}", path.display());
+                    return ExitCode::from(2);
+                }
+            }
+        }
+        SweepFrom::Dir(dir) => match crate::open_sweep(dir) {
+            Ok((s, stamp)) => (s, Some((dir, stamp))),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+    };
+    eprintln!(
+        "sweep {}: {} runs ({} members × {} seeds), {} at a time",
+        sweep.file.sweep.name,
+        sweep.jobs.len(),
+        sweep.file.members.len(),
+        sweep.file.sweep.seeds.len(),
+        sweep.workers()
+    );
+    let quiet = cli.quiet;
+    let bar = progress_bar(quiet, sweep.total_fits(), "fits", None);
+    let on_fit = |job: &Job, m: &FitMetrics| {
+        let line = format!(
+            "{} seed {} {}",
+            job.cfg.run.name,
+            job.cfg.run.seed,
+            fit_line(m)
+        );
+        if quiet {
+            println!("{line}");
+        } else {
+            bar.inc(1);
+            bar.set_message(format!(
+                "| {} seed {}: steps {} return {:.1} collisions {:.2}",
+                job.cfg.run.name,
+                job.cfg.run.seed,
+                m.env_steps,
+                m.episodic_return,
+                m.collisions_per_episode
+            ));
+        }
+    };
+    let result = match &resumed {
+        Some((dir, stamp)) => crate::resume_sweep(&sweep, dir, stamp, &on_fit, stop),
+        None => run_sweep(&sweep, &timestamp(), &on_fit, stop),
+    };
+    bar.finish_and_clear();
+    match result {
+        Ok(dir) => {
+            eprintln!(
+                "sweep directory: {0} ({1})",
+                dir.display(),
+                crate::REPORT_FILES.join(", ")
+            );
+            ExitCode::SUCCESS
+        }
+        Err(TrainError::SweepInterrupted {
+            dir,
+            unfinished,
+            not_started,
+        }) => {
+            eprintln!(
+                "sweep {} interrupted: {} run(s) checkpointed, {not_started} not started",
+                dir.display(),
+                unfinished.len()
+            );
+            eprintln!(
+                "resume the whole sweep with: cargo run --release -p train -- --resume {}",
+                dir.display()
+            );
+            for run in unfinished {
+                eprintln!(
+                    "  (or one run: cargo run --release -p train -- --resume {})",
+                    run.display()
+                );
+            }
+            ExitCode::from(130)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `train --config reactive_3d.toml`: the reactive-motion benchmark.
+fn reactive(cli: &Cli, path: &Path) -> ExitCode {
+    use crate::reactive::bench::{Bench, run_bench};
+    if cli.seed.is_some() {
+        eprintln!("error: --seed: set the benchmark's seed with --set reactive.seed=K");
+        return ExitCode::from(2);
+    }
+    let bench = match Bench::load(path, &cli.set, cli.out.as_deref()) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: invalid benchmark {}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    };
+    let r = &bench.cfg.reactive;
+    let total = r.methods.len() * bench.environments.len() * r.starts;
+    eprintln!(
+        "reactive benchmark {}: {} methods × {} environments × {} starts, {} s at {} Hz each",
+        r.name,
+        r.methods.len(),
+        bench.environments.len(),
+        r.starts,
+        r.duration_s,
+        r.rate_hz
+    );
+    let bar = progress_bar(cli.quiet, total, "episodes", None);
+    let quiet = cli.quiet;
+    let on_episode = |ep: &crate::reactive::scene::EpisodeOutcome| {
+        let line = format!(
+            "{} {} start {}: success {} collided {} error {:.3} m decision {:.0} µs",
+            ep.method.key(),
+            bench.environments[ep.environment].name,
+            ep.start,
+            ep.success,
+            ep.collided,
+            ep.position_error,
+            ep.decision_seconds * 1e6
+        );
+        if quiet {
+            println!("{line}");
+        } else {
+            bar.inc(1);
+            bar.set_message(line);
+        }
+    };
+    let result = run_bench(&bench, &timestamp(), &on_episode);
+    bar.finish_and_clear();
+    match result {
+        Ok(dir) => {
+            match std::fs::read_to_string(dir.join("results.md")) {
+                Ok(md) => println!("{md}"),
+                Err(e) => eprintln!("warning: {e}"),
+            }
+            eprintln!(
+                "run directory: {} (results.md, results.csv, episodes.csv, pictures/)",
+                dir.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `train plan`: the sweep directory of a job array.
+fn plan(config: &str, set: &[String], out: Option<&Path>) -> ExitCode {
+    let path = resolve_config_path(config, Path::new("configs"));
+    let sweep = match Sweep::load(&path, set, out) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: invalid sweep {}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    };
+    match crate::plan_sweep(&sweep, &timestamp()) {
+        Ok(dir) => {
+            println!("{}", dir.display());
+            eprintln!(
+                "planned {n} jobs ({m} members × {s} seeds) in {d}: jobs.tsv, jobs/, sbatch.sh\n\
+                 submit with: sbatch {d}/sbatch.sh\nthen: cargo run --release -p train -- report {d}",
+                n = sweep.jobs.len(),
+                m = sweep.file.members.len(),
+                s = sweep.file.sweep.seeds.len(),
+                d = dir.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// `train job`: one array task.
+fn job(dir: &Path, index: usize, stop: &AtomicBool) -> ExitCode {
+    // One line per fit: a task's output goes to its Slurm log file, not a terminal.
+    let on_fit = |m: &FitMetrics| println!("job {index} {}", fit_line(m));
+    match crate::run_job(dir, index, &on_fit, stop) {
+        Ok(crate::JobOutcome::AlreadyFinished(run)) => {
+            eprintln!("job {index}: {} had finished; nothing to do", run.display());
+            ExitCode::SUCCESS
+        }
+        Ok(crate::JobOutcome::Finished(run)) => {
+            eprintln!("job {index}: finished {}", run.display());
+            ExitCode::SUCCESS
+        }
+        Err(TrainError::Interrupted { dir, .. }) => {
+            eprintln!(
+                "job {index}: stopped with a checkpoint in {}; run the job again to resume",
+                dir.display()
+            );
+            ExitCode::from(130)
+        }
+        Err(e @ (TrainError::Config { .. } | TrainError::Build(_))) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// The `train` command line: parses `std::env::args`, runs, and returns the exit status (0 done,
+/// 1 a run failed, 2 bad input, 130 interrupted).
+pub fn cli_main() -> ExitCode {
+    let cli = Cli::parse();
+    match &cli.command {
+        Some(Command::Eval {
+            run_dir,
+            episodes,
+            render,
+        }) => return eval(run_dir, *episodes, render.as_deref()),
+        Some(Command::Plan { config, set, out }) => return plan(config, set, out.as_deref()),
+        Some(Command::Job { .. }) => {}
+        Some(Command::Report { sweep_dir }) => {
+            return match crate::report(sweep_dir) {
+                Ok(md) => {
+                    println!("{md}");
+                    eprintln!(
+                        "wrote {0}/{{{1}}}",
+                        sweep_dir.display(),
+                        crate::REPORT_FILES.join(",")
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            };
+        }
+        None => {}
+    }
+    // No "unoptimised build" warning: the dev profile builds every dependency optimised, and
+    // a dev-profile run trains at the release binary's speed (docs/benchmarks.md).
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
+        eprintln!("warning: Ctrl-C will not checkpoint: {e}");
+    }
+    if let Some(Command::Job { sweep_dir, index }) = &cli.command {
+        return job(sweep_dir, *index, &stop);
+    }
+    if let Some(arg) = &cli.config {
+        let path = resolve_config_path(arg, Path::new("configs"));
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        if crate::is_sweep(&text) {
+            return sweep(&cli, SweepFrom::Config(&path), &stop);
+        }
+        if crate::reactive::bench::is_reactive(&text) {
+            return reactive(&cli, &path);
+        }
+    }
+    if let Some(dir) = cli
+        .resume
+        .as_deref()
+        .filter(|d| d.join("sweep.toml").is_file())
+    {
+        return sweep(&cli, SweepFrom::Dir(dir), &stop);
+    }
+    // The config is parsed once: a new run's here, a resumed run's by `resume` itself.
+    let (fits, label, new_run) = match (&cli.resume, &cli.config) {
+        (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
+            Ok(c) => (c.run.fits, format!("resuming {}", dir.display()), None),
+            Err(e) => {
+                eprintln!("error: {}: {e}", dir.display());
+                return ExitCode::from(2);
+            }
+        },
+        (None, Some(arg)) => match load(&cli, arg) {
+            Ok((_, c)) => (
+                c.run.fits,
+                format!("{}: {:?}, seed {}", c.run.name, c.method, c.run.seed),
+                Some(c),
+            ),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        (None, None) => unreachable!("clap requires --config or --resume"),
+    };
+    let bar = progress_bar(cli.quiet, fits, "fit", Some(label));
+    let quiet = cli.quiet;
+    let on_fit = |m: &FitMetrics| {
+        let line = fit_line(m);
+        if quiet {
+            println!("{line}");
+        } else {
+            bar.set_position(m.fit as u64 + 1);
+            bar.set_message(format!(
+                "steps {} | {:.0} steps/s | return {:.1} | collisions {:.2}",
+                m.env_steps, m.steps_per_second, m.episodic_return, m.collisions_per_episode
+            ));
+        }
+    };
+    let result = match (&cli.resume, new_run) {
+        (_, Some(cfg)) => run(&cfg, &timestamp(), on_fit, &stop),
+        (Some(dir), None) => resume(dir, on_fit, &stop).map(|_| dir.clone()),
+        (None, None) => unreachable!("clap requires --config or --resume"),
+    };
+    bar.finish_and_clear();
+    match result {
+        Ok(dir) => {
+            eprintln!("run directory: {}", dir.display());
+            ExitCode::SUCCESS
+        }
+        Err(TrainError::Interrupted { dir, fit }) => {
+            eprintln!(
+                "interrupted after fit {fit}, checkpoint written; resume with: cargo run --release -p train -- --resume {}",
+                dir.display()
+            );
+            ExitCode::from(130)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
