@@ -5,7 +5,8 @@ mod config;
 mod environment;
 mod error;
 pub mod iiwa;
-pub mod kinematics;
+/// The arms' kinematics (the robot crate's, which the iiwa's tracking law shares).
+pub use robot::kinematics;
 mod puck_hit;
 mod space;
 mod vec_env;

@@ -9,9 +9,10 @@
 use std::path::Path;
 use std::time::Instant;
 
-use env::kinematics::Arm;
-use train::reactive::bench::{Bench, run_episode, start_configuration};
-use train::reactive::scene::Controller;
+use robot::episode::{run_episode, start_configuration};
+use robot::kinematics::Arm;
+use robot::scene::Method;
+use train::reactive::bench::Bench;
 
 fn main() {
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
@@ -27,7 +28,7 @@ fn main() {
                 .expect("a start");
             // States along a CEP episode (q only: the velocity is recomputed by differences).
             let mut trace = Vec::new();
-            run_episode(cfg, Controller::Cep, env, e, 0, &q0, Some((&mut trace, 50)))
+            run_episode(cfg, Method::Cep, env, e, 0, &q0, Some((&mut trace, 50)))
                 .expect("the episode runs");
             let states: Vec<(Vec<f64>, Vec<f64>)> = trace
                 .windows(2)
@@ -41,25 +42,15 @@ fn main() {
                 })
                 .collect();
             let goal = env.goal(r.task);
-            for method in [Controller::Cep, Controller::Apf, Controller::Rmp] {
+            for method in [Method::Cep, Method::Apf, Method::Rmp] {
+                let controller = cfg.controller(method);
                 let mut best = f64::INFINITY;
                 for _ in 0..3 {
                     let start = Instant::now();
                     for (q, qd) in &states {
-                        let a = match method {
-                            Controller::Cep => cfg
-                                .cep
-                                .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
-                                .expect("a decision"),
-                            Controller::Apf => {
-                                cfg.apf
-                                    .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius)
-                            }
-                            Controller::Rmp => {
-                                cfg.rmp
-                                    .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius)
-                            }
-                        };
+                        let a = controller
+                            .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
+                            .expect("a decision");
                         std::hint::black_box(a);
                     }
                     best = best.min(start.elapsed().as_secs_f64() / states.len() as f64);

@@ -324,7 +324,7 @@ fn reactive(cli: &Cli, path: &Path) -> ExitCode {
     );
     let bar = progress_bar(cli.quiet, total, "episodes", None);
     let quiet = cli.quiet;
-    let on_episode = |ep: &crate::reactive::scene::EpisodeOutcome| {
+    let on_episode = |ep: &robot::scene::EpisodeOutcome| {
         let line = format!(
             "{} {} start {}: success {} collided {} error {:.3} m decision {:.0} µs",
             ep.method.key(),

@@ -32,6 +32,9 @@ pub enum TrainError {
     /// The env could not be built from its config.
     #[error(transparent)]
     Env(#[from] env::EnvConfigError),
+    /// A reactive-benchmark episode could not run.
+    #[error(transparent)]
+    Robot(#[from] robot::RobotError),
     /// The prior could not be built, or it failed on a state.
     #[error(transparent)]
     Prior(#[from] cep::CepError),

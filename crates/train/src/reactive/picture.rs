@@ -4,13 +4,13 @@
 
 use std::path::Path;
 
-use env::kinematics::Arm;
 use plotters::prelude::*;
+use robot::LINKS;
+use robot::kinematics::Arm;
 
-use super::LINKS;
-use super::scene::{Controller, EpisodeOutcome, Scene, Task};
 use crate::error::TrainError;
 use crate::plot::{FAMILY, circle, draw_legend, plot_error, register_font};
+use robot::scene::{EpisodeOutcome, Method, Scene, Task};
 
 /// Pixel size of the picture.
 pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
@@ -23,7 +23,7 @@ pub fn episode_png(
     path: &Path,
     env: &Scene,
     task: Task,
-    method: Controller,
+    method: Method,
     episode: &EpisodeOutcome,
     trace: &[Vec<f64>],
     link_radius: f64,

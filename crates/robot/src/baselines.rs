@@ -13,11 +13,11 @@
 //! "tuned" were chosen on 4 starts per environment with the same effort as CEP's (three variants
 //! each; docs/reactive.md).
 
-use env::kinematics::Arm;
+use crate::kinematics::Arm;
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::{Goal, Kinematics, Sphere, orientation_error, proximities};
+use crate::{Controller, Goal, Kinematics, RobotError, Sphere, orientation_error, proximities};
 
 /// The Go-To's task: Jacobian rows and desired acceleration (position, then orientation).
 fn go_to_task(
@@ -95,9 +95,8 @@ impl Default for Apf {
     }
 }
 
-impl Apf {
-    /// q̈ at (q, q̇).
-    pub fn action(
+impl Controller for Apf {
+    fn action(
         &self,
         arm: &Arm,
         q: &[f64],
@@ -105,7 +104,8 @@ impl Apf {
         goal: &Goal,
         obstacles: &[Sphere],
         link_radius: f64,
-    ) -> Vec<f64> {
+        _seed: u64,
+    ) -> Result<Vec<f64>, RobotError> {
         let n = arm.dof();
         let kin = Kinematics::new(arm, q);
         let qd_v = DVector::from_column_slice(qd);
@@ -145,7 +145,7 @@ impl Apf {
                 }
             }
         }
-        qdd.as_slice().to_vec()
+        Ok(qdd.as_slice().to_vec())
     }
 }
 
@@ -230,9 +230,10 @@ impl Rmp {
         let w = (rho0 / rho_c - 1.0).max(0.0).powi(2);
         (a, metric * w * u)
     }
+}
 
-    /// q̈ at (q, q̇).
-    pub fn action(
+impl Controller for Rmp {
+    fn action(
         &self,
         arm: &Arm,
         q: &[f64],
@@ -240,7 +241,8 @@ impl Rmp {
         goal: &Goal,
         obstacles: &[Sphere],
         link_radius: f64,
-    ) -> Vec<f64> {
+        _seed: u64,
+    ) -> Result<Vec<f64>, RobotError> {
         let n = arm.dof();
         let kin = Kinematics::new(arm, q);
         let qd_v = DVector::from_column_slice(qd);
@@ -292,6 +294,6 @@ impl Rmp {
             .cholesky()
             .expect("the c-space metric keeps Σ Jᵀ M J positive definite")
             .solve(&b);
-        qdd.as_slice().to_vec()
+        Ok(qdd.as_slice().to_vec())
     }
 }

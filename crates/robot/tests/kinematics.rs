@@ -1,9 +1,9 @@
 //! The geometric Jacobian of every KUKA LWR link frame against central finite differences of the
 //! forward kinematics, at random configurations within the limits: within 1e-6.
 
-use env::kinematics::Arm;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
+use robot::kinematics::Arm;
 
 #[test]
 fn jacobians_match_finite_differences() {

@@ -1,11 +1,29 @@
 //! The benchmark's data: the task, the controllers, a scene (target and obstacles) and one
-//! episode's outcome. The runner (`bench`) and the pictures (`picture`) both read them.
+//! episode's outcome.
 
 use nalgebra::Rotation3;
 use serde::{Deserialize, Serialize};
 
-use super::{Goal, Sphere};
-use crate::config::ConfigError;
+use crate::{Goal, Sphere};
+
+/// A scene or config value that cannot be used: its key and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct Invalid {
+    /// Dotted path of the key.
+    pub key: String,
+    /// What is wrong and what would be accepted.
+    pub reason: String,
+}
+
+impl Invalid {
+    fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            key: key.into(),
+            reason: reason.into(),
+        }
+    }
+}
 
 /// Position-only (3-D) or full pose (6-D) Go-To.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -17,10 +35,10 @@ pub enum Task {
     Pose,
 }
 
-/// A controller of the comparison.
+/// A method of the comparison (each a [`Controller`](crate::Controller)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Controller {
+pub enum Method {
     /// Riemannian motion policies.
     Rmp,
     /// Artificial potential fields.
@@ -29,7 +47,7 @@ pub enum Controller {
     Cep,
 }
 
-impl Controller {
+impl Method {
     /// The config and CSV key (`rmp`, `apf`, `cep`).
     pub fn key(&self) -> &'static str {
         match self {
@@ -76,17 +94,17 @@ impl Scene {
     }
 
     /// Checks coordinates and radii, naming the field under `key`.
-    pub(crate) fn validate(&self, key: &str) -> Result<(), ConfigError> {
+    pub fn validate(&self, key: &str) -> Result<(), Invalid> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !finite(&self.target) || !finite(&self.target_rpy) {
-            return Err(ConfigError::new(
+            return Err(Invalid::new(
                 format!("{key}.target"),
                 "target and target_rpy must be finite",
             ));
         }
         let reach = nalgebra::Vector3::from(self.target) - nalgebra::Vector3::new(0.0, 0.0, 0.3105);
         if reach.norm() > 0.85 {
-            return Err(ConfigError::new(
+            return Err(Invalid::new(
                 format!("{key}.target"),
                 format!(
                     "{:?} is {:.3} m from the shoulder; the LWR reaches 0.868 m, keep it within 0.85",
@@ -97,7 +115,7 @@ impl Scene {
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             if !(finite(&o.center) && o.radius.is_finite() && o.radius > 0.0) {
-                return Err(ConfigError::new(
+                return Err(Invalid::new(
                     format!("{key}.obstacle[{i}]"),
                     "center must be finite and radius > 0",
                 ));
@@ -111,7 +129,7 @@ impl Scene {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EpisodeOutcome {
     /// The method.
-    pub method: Controller,
+    pub method: Method,
     /// Environment index.
     pub environment: usize,
     /// Start index.

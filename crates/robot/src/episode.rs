@@ -1,0 +1,220 @@
+//! The benchmark's protocol and one episode of it (paper: "Reactive Motion Generation").
+//!
+//! Protocol (also in docs/reactive.md):
+//! - Starts: `reactive.starts` configurations per environment, joint k drawn uniformly in
+//!   `start.home[k] ± start.spread[k]` (clamped 0.3 rad inside the limits) from an RNG seeded by
+//!   (`reactive.seed`, start index); a draw is redrawn while any capsule is within
+//!   `start.min_clearance` of an obstacle or the flange within `start.min_target_distance` of
+//!   the target. Every method sees the same starts.
+//! - Simulation: q̈ from the controller, saturated at ±`reactive.max_acceleration` for every
+//!   method, integrated by semi-implicit Euler at `reactive.rate_hz` for `reactive.duration_s`;
+//!   a joint reaching its hard stop is clamped there and its velocity zeroed.
+//! - Collision: any link capsule intersects an obstacle at any step. Success: no collision and,
+//!   at the last step, the flange within `reactive.position_tolerance` of the target position
+//!   (and, for the 6-D task, within `reactive.orientation_tolerance` of its orientation).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::kinematics::Arm;
+use crate::scene::{EpisodeOutcome, Method, Scene, Task};
+use crate::{Apf, Controller, Kinematics, ReactiveCep, Rmp, RobotError, clearance, goal_errors};
+
+/// `[reactive]`: the protocol.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReactiveSection {
+    /// Name of the run directory (default: the config file's stem).
+    pub name: String,
+    /// `position` (3-D) or `pose` (6-D) (default: position).
+    pub task: Task,
+    /// Start configurations per environment (default: 100, the paper's).
+    pub starts: usize,
+    /// Seed of the start configurations (default: 0).
+    pub seed: u64,
+    /// Control rate, Hz, at least 500 (default: 500, the paper's minimum).
+    pub rate_hz: f64,
+    /// Episode length, s (default: 10).
+    pub duration_s: f64,
+    /// Success radius around the target position, m (default: 0.05).
+    pub position_tolerance: f64,
+    /// Success angle around the target orientation (pose task), rad (default: 0.1).
+    pub orientation_tolerance: f64,
+    /// Joint accelerations are saturated at ± this for every method, rad/s² (default: 50).
+    pub max_acceleration: f64,
+    /// Radius of the link capsules, m (default: 0.06).
+    pub link_radius: f64,
+    /// Methods, in table order (default: rmp, apf, cep, the paper's order).
+    pub methods: Vec<Method>,
+    /// Environment files, relative to this config's folder, in table order.
+    pub environments: Vec<String>,
+    /// Parent folder of the run directory (default: "runs").
+    pub out_dir: PathBuf,
+}
+
+impl Default for ReactiveSection {
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            task: Task::Position,
+            starts: 100,
+            seed: 0,
+            rate_hz: 500.0,
+            duration_s: 10.0,
+            position_tolerance: 0.05,
+            orientation_tolerance: 0.1,
+            max_acceleration: 50.0,
+            link_radius: 0.06,
+            methods: vec![Method::Rmp, Method::Apf, Method::Cep],
+            environments: Vec::new(),
+            out_dir: PathBuf::from("runs"),
+        }
+    }
+}
+
+/// `[start]`: the region the start configurations are drawn from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StartRegion {
+    /// Centre configuration, rad (default: the arm folded back on the robot's right).
+    pub home: Vec<f64>,
+    /// Half-width of the uniform draw per joint, rad (default: 0.4 each).
+    pub spread: Vec<f64>,
+    /// Least capsule–obstacle gap at the start, m (default: 0.05).
+    pub min_clearance: f64,
+    /// Least flange–target distance at the start, m (default: 0.4).
+    pub min_target_distance: f64,
+}
+
+impl Default for StartRegion {
+    fn default() -> Self {
+        Self {
+            home: vec![-0.8, 0.6, 0.0, -1.4, 0.0, 0.6, 0.0],
+            spread: vec![0.4; 7],
+            min_clearance: 0.05,
+            min_target_distance: 0.4,
+        }
+    }
+}
+
+/// A whole benchmark config (reactive_3d.toml, reactive_6d.toml).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BenchConfig {
+    /// `[reactive]`.
+    pub reactive: ReactiveSection,
+    /// `[start]`.
+    pub start: StartRegion,
+    /// `[cep]`.
+    pub cep: ReactiveCep,
+    /// `[apf]`.
+    pub apf: Apf,
+    /// `[rmp]`.
+    pub rmp: Rmp,
+}
+
+impl BenchConfig {
+    /// The configured controller of `method`.
+    pub fn controller(&self, method: Method) -> &dyn Controller {
+        match method {
+            Method::Cep => &self.cep,
+            Method::Apf => &self.apf,
+            Method::Rmp => &self.rmp,
+        }
+    }
+}
+
+/// Start configuration `k` of an environment (see the module docs).
+pub fn start_configuration(
+    arm: &Arm,
+    region: &StartRegion,
+    env: &Scene,
+    link_radius: f64,
+    seed: u64,
+    k: usize,
+) -> Result<Vec<f64>, RobotError> {
+    let mut rng = StdRng::seed_from_u64(seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    for _ in 0..10_000 {
+        let q: Vec<f64> = (0..arm.dof())
+            .map(|i| {
+                let lim = arm.joints[i].limit - 0.3;
+                let v = region.home[i] + region.spread[i] * rng.random_range(-1.0..=1.0);
+                v.clamp(-lim, lim)
+            })
+            .collect();
+        let kin = Kinematics::new(arm, &q);
+        let far = (kin.flange() - nalgebra::Vector3::from(env.target)).norm()
+            >= region.min_target_distance;
+        if far && clearance(arm, &q, &env.obstacles, link_radius) >= region.min_clearance {
+            return Ok(q);
+        }
+    }
+    Err(RobotError::NoStart(env.name.clone()))
+}
+
+/// Runs one episode; `trace` receives q every `trace_every` steps (and the last).
+#[allow(clippy::too_many_arguments)]
+pub fn run_episode(
+    cfg: &BenchConfig,
+    method: Method,
+    env: &Scene,
+    env_index: usize,
+    start: usize,
+    q0: &[f64],
+    mut trace: Option<(&mut Vec<Vec<f64>>, usize)>,
+) -> Result<EpisodeOutcome, RobotError> {
+    let arm = Arm::kuka_lwr();
+    let r = &cfg.reactive;
+    let controller = cfg.controller(method);
+    let goal = env.goal(r.task);
+    let dt = 1.0 / r.rate_hz;
+    let steps = (r.duration_s * r.rate_hz).round() as usize;
+    let (mut q, mut qd) = (q0.to_vec(), vec![0.0; arm.dof()]);
+    let mut collided = false;
+    let mut min_clearance = f64::INFINITY;
+    let mut decide = 0.0;
+    for step in 0..steps {
+        if let Some((t, every)) = trace.as_mut()
+            && step % *every == 0
+        {
+            t.push(q.clone());
+        }
+        let t0 = Instant::now();
+        let qdd = controller.action(&arm, &q, &qd, &goal, &env.obstacles, r.link_radius, r.seed)?;
+        decide += t0.elapsed().as_secs_f64();
+        for i in 0..arm.dof() {
+            let a = if qdd[i].is_finite() { qdd[i] } else { 0.0 };
+            qd[i] += a.clamp(-r.max_acceleration, r.max_acceleration) * dt;
+            q[i] += qd[i] * dt;
+            let limit = arm.joints[i].limit;
+            if q[i].abs() > limit {
+                q[i] = q[i].clamp(-limit, limit);
+                qd[i] = 0.0;
+            }
+        }
+        let c = clearance(&arm, &q, &env.obstacles, r.link_radius);
+        min_clearance = min_clearance.min(c);
+        collided |= c < 0.0;
+    }
+    if let Some((t, _)) = trace {
+        t.push(q.clone());
+    }
+    let (position_error, orientation_error) = goal_errors(&Kinematics::new(&arm, &q), &goal);
+    let reached = position_error <= r.position_tolerance
+        && (r.task == Task::Position || orientation_error <= r.orientation_tolerance);
+    Ok(EpisodeOutcome {
+        method,
+        environment: env_index,
+        start,
+        success: reached && !collided,
+        collided,
+        position_error,
+        orientation_error,
+        min_clearance,
+        decision_seconds: decide / steps.max(1) as f64,
+    })
+}

@@ -1,0 +1,386 @@
+//! Reactive motion generation on the 7-dof KUKA LWR (paper: "CEP for Robot Motion Generation",
+//! eq. reactive_cep, and the experiment "Reactive Motion Generation"): the action is the joint
+//! acceleration q̈ at state (q, q̇), for a Go-To a target position (3-D) or pose (6-D) while
+//! avoiding spherical obstacles and the joint limits. Three controllers share the geometry here:
+//! CEP ([`ReactiveCep`], an energy tree solved by the cep optimiser) and the two baselines the
+//! paper compares against, artificial potential fields ([`Apf`]) and Riemannian motion policies
+//! ([`Rmp`]), each a [`Controller`]. [`episode`] is the paper's protocol for one episode; the
+//! train crate runs it over the six environments ([`scene`]) and writes the tables.
+//!
+//! [`kinematics`] holds the arms: the LWR 4+ of this benchmark and the LBR iiwa 14 of the RL
+//! task (the env crate's iiwa tracking law shares it).
+//!
+//! The arm's collision model is four capsules around the segments between DH frame origins
+//! (base column 0–1, upper arm 2–3, forearm 4–5, hand 6–7; the other consecutive origins
+//! coincide). Obstacle avoidance acts on the point of each capsule axis closest to each
+//! obstacle, whose Jacobian is exact for a point fixed on that link; the collision test uses the
+//! same capsules, so what a controller avoids is what is checked.
+
+mod baselines;
+pub mod episode;
+pub mod kinematics;
+pub mod scene;
+
+use crate::kinematics::Arm;
+use cep::{
+    ApproachLimit, CepError, EnergyTree, Gaussian, Optimizer, OptimizerConfig, Outcome,
+    SearchDistribution, TaskMap, go_to_acceleration,
+};
+use nalgebra::{DMatrix, DVector, Isometry3, Rotation3, Vector3};
+use serde::{Deserialize, Serialize};
+
+pub use baselines::{Apf, Rmp};
+
+/// Why an episode of the benchmark could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RobotError {
+    /// CEP's optimiser refused its input.
+    #[error(transparent)]
+    Cep(#[from] CepError),
+    /// No start configuration clear of the obstacles and far enough from the target.
+    #[error(
+        "environment `{0}`: no start in 10 000 draws is clear of the obstacles and far enough \
+         from the target; widen [start] or move the obstacles"
+    )]
+    NoStart(String),
+}
+
+/// A reactive controller: the joint acceleration q̈ at state (q, q̇) of `arm` for `goal`, the
+/// links (capsules of `link_radius`) avoiding `obstacles`. CEP, APF and RMP implement it; `seed`
+/// fixes a stochastic controller's noise (CEP's optimiser).
+pub trait Controller: Sync {
+    /// q̈.
+    #[allow(clippy::too_many_arguments)]
+    fn action(
+        &self,
+        arm: &Arm,
+        q: &[f64],
+        qd: &[f64],
+        goal: &Goal,
+        obstacles: &[Sphere],
+        link_radius: f64,
+        seed: u64,
+    ) -> Result<Vec<f64>, RobotError>;
+}
+
+/// A spherical obstacle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sphere {
+    /// Centre (m, base frame).
+    pub center: [f64; 3],
+    /// Radius (m).
+    pub radius: f64,
+}
+
+/// What the flange must reach: a position, and for the 6-D task an orientation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Goal {
+    /// Target flange position (m, base frame).
+    pub position: [f64; 3],
+    /// Target flange orientation (6-D task), `None` for the 3-D task.
+    pub orientation: Option<Rotation3<f64>>,
+}
+
+/// The capsules of the collision model: pairs of DH frame origins (see the module docs).
+pub const LINKS: [(usize, usize); 4] = [(0, 1), (2, 3), (4, 5), (6, 7)];
+
+/// The arm at one configuration: every frame and the flange Jacobian, computed once per step.
+#[derive(Debug, Clone)]
+pub struct Kinematics {
+    /// `Arm::forward` frames (0 = base, 7 = flange).
+    pub frames: Vec<Isometry3<f64>>,
+    /// 6 × 7 geometric Jacobian of the flange.
+    pub flange_jacobian: DMatrix<f64>,
+}
+
+impl Kinematics {
+    /// Forward kinematics and the flange Jacobian at `q`.
+    pub fn new(arm: &Arm, q: &[f64]) -> Self {
+        let frames = arm.forward(q);
+        let n = arm.dof();
+        let flange_jacobian = arm.point_jacobian(&frames, n, &frames[n].translation.vector);
+        Self {
+            frames,
+            flange_jacobian,
+        }
+    }
+
+    /// Flange position.
+    pub fn flange(&self) -> Vector3<f64> {
+        self.frames[self.frames.len() - 1].translation.vector
+    }
+
+    /// Flange orientation.
+    pub fn flange_rotation(&self) -> Rotation3<f64> {
+        self.frames[self.frames.len() - 1]
+            .rotation
+            .to_rotation_matrix()
+    }
+}
+
+/// The point of one link capsule's axis closest to one obstacle.
+#[derive(Debug, Clone)]
+pub struct Proximity {
+    /// Gap between the capsule surface and the obstacle surface (m; < 0 = collision).
+    pub distance: f64,
+    /// Unit vector from the obstacle centre towards the closest point (the direction that
+    /// increases the gap).
+    pub normal: Vector3<f64>,
+    /// 3 × 7 linear Jacobian of the closest point.
+    pub jacobian: DMatrix<f64>,
+}
+
+/// Closest point of segment a–b to c, as the segment parameter in [0, 1].
+fn closest_on_segment(a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    if len2 < 1e-12 {
+        return 0.0;
+    }
+    ((c - a).dot(&ab) / len2).clamp(0.0, 1.0)
+}
+
+/// The gap between every movable link capsule and every obstacle, with the closest point's
+/// Jacobian (the fixed base column is left out: no joint moves it).
+pub fn proximities(
+    arm: &Arm,
+    kin: &Kinematics,
+    obstacles: &[Sphere],
+    link_radius: f64,
+) -> Vec<Proximity> {
+    let mut out = Vec::with_capacity(obstacles.len() * (LINKS.len() - 1));
+    for &(a, b) in &LINKS[1..] {
+        let (pa, pb) = (
+            kin.frames[a].translation.vector,
+            kin.frames[b].translation.vector,
+        );
+        for o in obstacles {
+            let c = Vector3::from(o.center);
+            let s = closest_on_segment(&pa, &pb, &c);
+            let p = pa + (pb - pa) * s;
+            let away = p - c;
+            let norm = away.norm().max(1e-9);
+            let j = arm.point_jacobian(&kin.frames, b, &p);
+            out.push(Proximity {
+                distance: norm - o.radius - link_radius,
+                normal: away / norm,
+                jacobian: j.rows(0, 3).into_owned(),
+            });
+        }
+    }
+    out
+}
+
+/// The smallest gap between any link capsule (the base column included) and any obstacle
+/// (m; negative = intersecting). +∞ without obstacles.
+pub fn clearance(arm: &Arm, q: &[f64], obstacles: &[Sphere], link_radius: f64) -> f64 {
+    let frames = arm.forward(q);
+    let mut min = f64::INFINITY;
+    for &(a, b) in &LINKS {
+        let (pa, pb) = (frames[a].translation.vector, frames[b].translation.vector);
+        for o in obstacles {
+            let c = Vector3::from(o.center);
+            let p = pa + (pb - pa) * closest_on_segment(&pa, &pb, &c);
+            min = min.min((p - c).norm() - o.radius - link_radius);
+        }
+    }
+    min
+}
+
+/// Whether any link capsule intersects an obstacle.
+pub fn in_collision(arm: &Arm, q: &[f64], obstacles: &[Sphere], link_radius: f64) -> bool {
+    clearance(arm, q, obstacles, link_radius) < 0.0
+}
+
+/// Orientation error on SO(3): the rotation vector of R R*ᵀ (base frame), zero at the target;
+/// its time derivative is the flange's angular velocity to first order.
+pub fn orientation_error(current: &Rotation3<f64>, target: &Rotation3<f64>) -> Vector3<f64> {
+    (current * target.transpose()).scaled_axis()
+}
+
+/// The flange's position error and, for a 6-D goal, its orientation error (norms in m, rad).
+pub fn goal_errors(kin: &Kinematics, goal: &Goal) -> (f64, f64) {
+    let pos = (kin.flange() - Vector3::from(goal.position)).norm();
+    let ori = goal.orientation.map_or(0.0, |r| {
+        orientation_error(&kin.flange_rotation(), &r).norm()
+    });
+    (pos, ori)
+}
+
+/// The CEP reactive policy's constants (paper's appendix table "Component parameters").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReactiveCep {
+    /// Go-To K_p, for position and orientation (paper: 20).
+    pub kp: f64,
+    /// Go-To K_v (paper: 30).
+    pub kv: f64,
+    /// Go-To variance growth α (paper: 10).
+    pub alpha: f64,
+    /// Go-To variance floor (ours: 1e-2; the paper's Σ = α‖x − x*‖² alone vanishes at the goal).
+    pub variance_floor: f64,
+    /// Obstacle rule on each link's closest point (paper: γ = 0.2, α = 4, β = 0.1).
+    pub obstacle: ApproachLimit,
+    /// Joint-limit rule (paper: γ = 0.3, α = 4, β = 0.1).
+    pub joint_limit: ApproachLimit,
+    /// Configuration-space damping expert N(−k q̇, σ² I) over q̈: it makes the argmax unique in
+    /// the Go-To's null space and damps motion there, k in 1/s (ours: 2, the baselines' null-space
+    /// damping) ...
+    pub cspace_damping: f64,
+    /// ... and σ in rad/s² (ours, tuned over 3–10: 5).
+    pub regulariser_std: f64,
+    /// The search starts from the product of the Gaussian experts N(μ, Σ) with Σ scaled by
+    /// this factor squared (ours: 3), so a step with no active constraint finds the product's
+    /// optimum exactly (sample 0 is the mean) and constraints cut a broad enough cloud.
+    pub proposal_scale: f64,
+    /// The optimiser (paper: N = 10 000, I = 2).
+    pub optimizer: OptimizerConfig,
+}
+
+impl Default for ReactiveCep {
+    fn default() -> Self {
+        Self {
+            kp: 20.0,
+            kv: 30.0,
+            alpha: 10.0,
+            variance_floor: 1e-2,
+            obstacle: ApproachLimit {
+                gamma: 0.2,
+                alpha: 4.0,
+                beta: 0.1,
+            },
+            joint_limit: ApproachLimit {
+                gamma: 0.3,
+                alpha: 4.0,
+                beta: 0.1,
+            },
+            cspace_damping: 2.0,
+            regulariser_std: 5.0,
+            proposal_scale: 3.0,
+            optimizer: OptimizerConfig {
+                samples: 10_000,
+                iterations: 2,
+                reuse_noise: true,
+                parallel: false,
+                ..OptimizerConfig::default()
+            },
+        }
+    }
+}
+
+impl ReactiveCep {
+    /// The energy tree over q̈ at state (q, q̇) (paper eq. reactive_cep); `kin` is at `q`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn tree(
+        &self,
+        arm: &Arm,
+        kin: &Kinematics,
+        q: &[f64],
+        qd: &[f64],
+        goal: &Goal,
+        obstacles: &[Sphere],
+        link_radius: f64,
+    ) -> Result<EnergyTree, CepError> {
+        let n = arm.dof();
+        let qd_v = DVector::from_column_slice(qd);
+        let mut tree = EnergyTree::new(n);
+        // Go-To on the flange: ẍ = J q̈ (J̇ q̇ neglected, paper eq. kinematics).
+        let j_pos = kin.flange_jacobian.rows(0, 3).into_owned();
+        let xd = &j_pos * &qd_v;
+        let go_to = go_to_acceleration(
+            kin.flange().as_slice(),
+            xd.as_slice(),
+            &goal.position,
+            self.kp,
+            self.kv,
+            self.alpha,
+            self.variance_floor,
+        )?;
+        tree.push(1.0, TaskMap::linear(&j_pos, None)?, go_to)?;
+        if let Some(target) = &goal.orientation {
+            // The same Go-To on SO(3): the error's rotation vector, driven to 0, at the angular
+            // velocity ω = J_ω q̇.
+            let j_rot = kin.flange_jacobian.rows(3, 3).into_owned();
+            let w = &j_rot * &qd_v;
+            let e = orientation_error(&kin.flange_rotation(), target);
+            let go_to = go_to_acceleration(
+                e.as_slice(),
+                w.as_slice(),
+                &[0.0; 3],
+                self.kp,
+                self.kv,
+                self.alpha,
+                self.variance_floor,
+            )?;
+            tree.push(1.0, TaskMap::linear(&j_rot, None)?, go_to)?;
+        }
+        let damped: Vec<f64> = qd.iter().map(|v| -self.cspace_damping * v).collect();
+        tree.push(
+            1.0,
+            TaskMap::Identity,
+            Gaussian::isotropic(&damped, self.regulariser_std.powi(2))?,
+        )?;
+        for p in proximities(arm, kin, obstacles, link_radius) {
+            let v = &p.jacobian * &qd_v;
+            let towards = -p.normal;
+            // The paper's rule measures from robot points, which have no radius: the distance
+            // is the link axis's to the obstacle surface (the capsule's gap + its radius).
+            let distance = p.distance + link_radius;
+            if let Some(h) =
+                self.obstacle
+                    .acceleration(towards.as_slice(), distance, v.as_slice())?
+            {
+                tree.push(1.0, TaskMap::linear(&p.jacobian, None)?, h)?;
+            }
+        }
+        for (i, joint) in arm.joints.iter().enumerate() {
+            let sel = TaskMap::selection(&[i], n)?;
+            for dir in [1.0, -1.0] {
+                let distance = joint.limit - dir * q[i];
+                if let Some(h) = self.joint_limit.acceleration(&[dir], distance, &[qd[i]])? {
+                    tree.push(1.0, sel.clone(), h)?;
+                }
+            }
+        }
+        Ok(tree)
+    }
+}
+
+/// q̈ = argmax of the tree; when nothing is feasible, brake: q̈ = -K_v q̇.
+impl Controller for ReactiveCep {
+    fn action(
+        &self,
+        arm: &Arm,
+        q: &[f64],
+        qd: &[f64],
+        goal: &Goal,
+        obstacles: &[Sphere],
+        link_radius: f64,
+        seed: u64,
+    ) -> Result<Vec<f64>, RobotError> {
+        let kin = Kinematics::new(arm, q);
+        let tree = self.tree(arm, &kin, q, qd, goal, obstacles, link_radius)?;
+        let opt = Optimizer::new(self.optimizer.clone())?;
+        let broad = SearchDistribution::isotropic(
+            &vec![0.0; arm.dof()],
+            self.regulariser_std * self.proposal_scale,
+        )?;
+        let init = tree
+            .gaussian_proposal()
+            .and_then(|p| {
+                let s2 = self.proposal_scale * self.proposal_scale;
+                SearchDistribution::new(&p.mean, p.covariance * s2).ok()
+            })
+            .unwrap_or_else(|| broad.clone());
+        let mut outcome = opt.optimize(&tree, &init, seed)?;
+        if matches!(outcome, Outcome::Infeasible { .. }) {
+            // The constraints cut the whole proposal: search again from the broad prior.
+            outcome = opt.optimize(&tree, &broad, seed)?;
+        }
+        Ok(match outcome {
+            Outcome::Feasible(s) => s.action,
+            Outcome::Infeasible { .. } => qd.iter().map(|v| -self.kv * v).collect(),
+        })
+    }
+}
