@@ -5,6 +5,11 @@
 //! 2. The paper's reactive setting: 7-D action, 8 linear task maps (3×7), 8 energies (4
 //!    Gaussians, 4 half-spaces), N = 10 000, I = 2.
 //!
+//! 3. The exact argmax (`solver = "exact"`, clarabel) against the sampler at the RL prior's
+//!    settings (N = 1000, I = 3): decision time, and over 1000 random RL states (end effector
+//!    near the table, a random high-level Gaussian) the energy the sampler leaves below the
+//!    optimum and the distance between the two actions; the same for the reactive tree.
+//!
 //! Each runs sequentially on one thread (`parallel = false`) and on a 2-thread rayon pool.
 //! "same seed" passes one seed to every decision, so the reused noise is drawn once per thread;
 //! "new seed" draws it for every decision.
@@ -13,9 +18,11 @@ use std::time::Instant;
 
 use cep::{
     Energy, EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig, PuckHitPrior,
-    PuckHitPriorConfig, SearchDistribution, TaskMap,
+    PuckHitPriorConfig, SearchDistribution, Solver, TaskMap,
 };
 use nalgebra::DMatrix;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
 
 /// Seconds per call: the fastest of 5 rounds of `budget_s / 5` each (this VM's speed drifts).
 fn time_per_call(mut f: impl FnMut(u64), budget_s: f64) -> f64 {
@@ -85,7 +92,7 @@ fn rl_decision() {
     }
 }
 
-fn reactive_decision() {
+fn reactive_tree() -> EnergyTree {
     let d = 7;
     let mut tree = EnergyTree::new(d);
     for k in 0..8 {
@@ -106,6 +113,11 @@ fn reactive_decision() {
                 .unwrap();
         }
     }
+    tree
+}
+
+fn reactive_decision() {
+    let tree = reactive_tree();
     assert_eq!(tree.dim(), 7);
     println!(
         "Reactive decision (7-D, 8 linear maps 3×7, 4 Gaussians + 4 half-spaces), N = 10 000, I = 2:"
@@ -143,7 +155,90 @@ fn reactive_decision() {
     }
 }
 
+/// Median and maximum of `v`.
+fn median_max(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(f64::total_cmp);
+    (v[v.len() / 2], v[v.len() - 1])
+}
+
+fn exact_vs_sampling() {
+    let sampled = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+    let mut cfg = PuckHitPriorConfig::default();
+    cfg.optimizer.solver = Solver::Exact;
+    let exact = PuckHitPrior::new(cfg).unwrap();
+    let mut obs = vec![0.0; 18];
+    obs[0..3].copy_from_slice(&[-0.55, 0.02, 0.035]);
+    obs[3..6].copy_from_slice(&[-0.4, 0.0, 0.00245]);
+    obs[15..18].copy_from_slice(&[0.6, 0.1, 0.00245]);
+    let high = Gaussian::diagonal(&[0.8, 0.2, -1.0], &[0.04, 0.04, 0.04]).unwrap();
+    let t_s = time_per_call(|_| drop(sampled.compose(&obs, &high, 0).unwrap()), 1.0);
+    let t_e = time_per_call(|_| drop(exact.compose(&obs, &high, 0).unwrap()), 1.0);
+    println!("Exact argmax against the sampler (1 thread):");
+    println!(
+        "  RL decision: sampler N = 1000, I = 3: {:.1} µs; exact: {:.1} µs",
+        t_s * 1e6,
+        t_e * 1e6
+    );
+    let mut rng = StdRng::seed_from_u64(5);
+    let (mut gap, mut dist, mut rel) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..1000 {
+        let mut o = vec![0.0; 18];
+        o[0] = rng.random_range(-0.9..0.0);
+        o[1] = rng.random_range(-0.4..0.4);
+        o[2] = rng.random_range(0.031..0.1);
+        o[3] = rng.random_range(-0.6..0.2);
+        o[4] = rng.random_range(-0.3..0.3);
+        o[15] = 0.6;
+        let mean: Vec<f64> = (0..3).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let h = Gaussian::isotropic(&mean, rng.random_range(0.001..1.0)).unwrap();
+        let tree = sampled.tree(&o, Some(&h)).unwrap();
+        let a = sampled.compose(&o, &h, 0).unwrap().action;
+        let b = exact.compose(&o, &h, 0).unwrap().action;
+        let (ea, eb) = (tree.energy(&a), tree.energy(&b));
+        // The unconstrained maximum of the Gaussians, for a cost that is 0 at it.
+        let top = tree
+            .gaussian_proposal()
+            .map(|p| tree.energy(&p.mean).max(eb))
+            .unwrap_or(eb);
+        gap.push(eb - ea);
+        rel.push(if top - eb > 1e-12 {
+            (top - ea) / (top - eb)
+        } else {
+            f64::NAN
+        });
+        dist.push(
+            a.iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt(),
+        );
+        std::hint::black_box(k);
+    }
+    let rel: Vec<f64> = rel.into_iter().filter(|v| v.is_finite()).collect();
+    let ((gm, gx), (dm, dx), (rm, rx)) = (median_max(gap), median_max(dist), median_max(rel));
+    println!(
+        "  over 1000 RL states: energy below the optimum median {gm:.2e}, max {gx:.2e}; \
+         |a_sampled - a_exact| median {dm:.2e}, max {dx:.2e} m/s; cost ratio (constrained \
+         states) median {rm:.3}, max {rx:.3}"
+    );
+    let tree = reactive_tree();
+    let init = SearchDistribution::isotropic(&[0.0; 7], 1.0).unwrap();
+    let exact = Optimizer::new(OptimizerConfig {
+        solver: Solver::Exact,
+        ..OptimizerConfig::default()
+    })
+    .unwrap();
+    let t = time_per_call(|_| drop(exact.optimize(&tree, &init, 0).unwrap()), 1.0);
+    println!(
+        "  reactive tree (7-D): exact {:.1} µs ({:.0} Hz)",
+        t * 1e6,
+        1.0 / t
+    );
+}
+
 fn main() {
     rl_decision();
     reactive_decision();
+    exact_vs_sampling();
 }

@@ -30,6 +30,17 @@ pub trait Energy: Send + Sync + std::fmt::Debug {
         out[0]
     }
 
+    /// The bounds `(low, high)` of a hard box ([`BoxBounds`]), for the exact solver; `None` for
+    /// every other energy.
+    fn box_bounds(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
+
+    /// This energy as a tree ([`EnergyTree`](crate::EnergyTree)), for the exact solver.
+    fn as_tree(&self) -> Option<&crate::EnergyTree> {
+        None
+    }
+
     /// `beta * E(J a + b)` as an energy of the parent action a, when it has a closed form: a
     /// Gaussian pulls back to a quadratic, a half-space to a half-space. An [`EnergyTree`]
     /// folds such children into its own space instead of mapping every sample. Energies without
@@ -76,6 +87,11 @@ impl Quadratic {
         self.h.iter_mut().zip(&other.h).for_each(|(a, b)| *a += b);
         self.g.iter_mut().zip(&other.g).for_each(|(a, b)| *a += b);
         self.c += other.c;
+    }
+
+    /// H (row-major `d × d`) and g of E(a) = -½ aᵀ H a + gᵀ a + c.
+    pub(crate) fn parts(&self) -> (&[f64], &[f64]) {
+        (&self.h, &self.g)
     }
 
     /// The Gaussian whose log-density is this quadratic up to a constant: N(H⁻¹ g, H⁻¹), its
@@ -484,6 +500,10 @@ impl BoxBounds {
 impl Energy for BoxBounds {
     fn dim(&self) -> usize {
         self.low.len()
+    }
+
+    fn box_bounds(&self) -> Option<(&[f64], &[f64])> {
+        Some((&self.low, &self.high))
     }
 
     fn accumulate(&self, actions: Batch<'_>, _beta: f64, out: &mut [f64]) {

@@ -14,6 +14,19 @@ struct Term {
     child: Box<dyn Energy>,
 }
 
+/// A tree of Gaussians, half-spaces and boxes as a quadratic programme ([`EnergyTree::as_qp`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Qp {
+    /// H, row-major `d × d` (positive semi-definite).
+    pub h: Vec<f64>,
+    /// g.
+    pub g: Vec<f64>,
+    /// Constraint rows n_k (each `d` long): n_k · a <= bounds[k].
+    pub rows: Vec<Vec<f64>>,
+    /// The constraints' right-hand sides.
+    pub bounds: Vec<f64>,
+}
+
 /// A weighted sum of energies defined in task spaces of the tree's action space. A tree is itself
 /// an [`Energy`], so it nests: a child tree's energies are weighted by the product of the β on
 /// the way down.
@@ -102,6 +115,48 @@ impl EnergyTree {
         SearchDistribution::new(&mean, cov).ok()
     }
 
+    /// The tree as a quadratic programme: maximise -½ aᵀ H a + gᵀ a subject to `rows · a <=
+    /// bounds` — its folded Gaussians and half-spaces, and its boxes behind their linear maps.
+    /// `Err` names the first child that is none of those (a nested tree, a user's energy).
+    pub fn as_qp(&self) -> Result<Qp, CepError> {
+        let d = self.dim;
+        let (h, g) = match &self.quadratic {
+            Some(q) => {
+                let (h, g) = q.parts();
+                (h.to_vec(), g.to_vec())
+            }
+            None => (vec![0.0; d * d], vec![0.0; d]),
+        };
+        let mut rows = Vec::new();
+        let mut bounds = Vec::new();
+        for hs in &self.half_spaces {
+            rows.push(hs.normal().to_vec());
+            bounds.push(hs.offset());
+        }
+        for term in &self.terms {
+            let Some((low, high)) = term.child.box_bounds() else {
+                return Err(CepError::NotQuadratic {
+                    what: "a child that is not a Gaussian, a half-space or a box",
+                });
+            };
+            // low <= J a + b <= high, row by row.
+            let j = term.map.jacobian(d);
+            let b = term.map.bias(d);
+            for k in 0..low.len() {
+                let row: Vec<f64> = (0..d).map(|c| j[(k, c)]).collect();
+                if high[k].is_finite() {
+                    bounds.push(high[k] - b[k]);
+                    rows.push(row.clone());
+                }
+                if low[k].is_finite() {
+                    bounds.push(b[k] - low[k]);
+                    rows.push(row.iter().map(|v| -v).collect());
+                }
+            }
+        }
+        Ok(Qp { h, g, rows, bounds })
+    }
+
     /// Whether the tree has no child (its energy is 0 everywhere).
     pub fn is_empty(&self) -> bool {
         self.terms.is_empty() && self.quadratic.is_none() && self.half_spaces.is_empty()
@@ -120,6 +175,10 @@ impl EnergyTree {
 impl Energy for EnergyTree {
     fn dim(&self) -> usize {
         self.dim
+    }
+
+    fn as_tree(&self) -> Option<&EnergyTree> {
+        Some(self)
     }
 
     fn accumulate(&self, actions: Batch<'_>, beta: f64, out: &mut [f64]) {

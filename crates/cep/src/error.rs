@@ -59,6 +59,21 @@ pub enum CepError {
         /// The action entry.
         action: usize,
     },
+    /// The exact solver was given an energy that is not a quadratic programme.
+    #[error(
+        "the exact solver needs a tree of Gaussians, half-spaces and boxes behind linear maps; it \
+         has {what} (use optimizer.solver = \"sampling\")"
+    )]
+    NotQuadratic {
+        /// What it has instead.
+        what: &'static str,
+    },
+    /// The exact solver stopped without a solution or a proof of infeasibility.
+    #[error("the exact solver stopped: {status}")]
+    Solver {
+        /// Its status.
+        status: String,
+    },
     /// An error of one expert of a declared prior.
     #[error("expert[{index}]: {source}")]
     Expert {

@@ -8,6 +8,7 @@ mod declared;
 mod energy;
 mod energy_tree;
 mod error;
+mod exact;
 mod go_to;
 mod optimizer;
 mod prior;
@@ -20,11 +21,11 @@ pub use declared::{
     GoToExpert, Goal, HalfSpaceExpert, PriorConfig,
 };
 pub use energy::{BoxBounds, Energy, Gaussian, HalfSpace, PulledBack, Quadratic};
-pub use energy_tree::EnergyTree;
+pub use energy_tree::{EnergyTree, Qp};
 pub use error::CepError;
 pub use go_to::{go_to_acceleration, go_to_velocity};
 pub use optimizer::{
-    Optimizer, OptimizerConfig, Outcome, SearchDistribution, Solution, UpdateRule,
+    Optimizer, OptimizerConfig, Outcome, SearchDistribution, Solution, Solver, UpdateRule,
 };
 pub use prior::{
     Prior, PriorAction, PuckHitPrior, PuckHitPriorConfig, StrikeGoal, gaussian_product, obs_layout,

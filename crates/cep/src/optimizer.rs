@@ -37,6 +37,18 @@ pub enum UpdateRule {
     },
 }
 
+/// Which optimiser decides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// The paper's stochastic search (Algorithm 1), the default.
+    #[default]
+    Sampling,
+    /// The exact argmax of a tree of Gaussians, half-spaces and boxes (a convex quadratic
+    /// programme, clarabel); an error for any other tree. The sampling keys are unused.
+    Exact,
+}
+
 /// Optimiser settings (`[optimizer]` in a run config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -72,6 +84,9 @@ pub struct OptimizerConfig {
     /// every decision pays for it once and gets an action that is a deterministic function of
     /// the energy. Drawing normals dominates a small decision (default: false).
     pub reuse_noise: bool,
+    /// `sampling` (the paper's Algorithm 1) or `exact` (the quadratic programme's argmax, for
+    /// trees of Gaussians and linear constraints) (default: sampling).
+    pub solver: Solver,
 }
 
 impl Default for OptimizerConfig {
@@ -88,6 +103,7 @@ impl Default for OptimizerConfig {
             chunk_size: 256,
             parallel: true,
             reuse_noise: false,
+            solver: Solver::Sampling,
         }
     }
 }
@@ -315,6 +331,9 @@ impl Optimizer {
                 expected: energy.dim(),
                 got: d,
             });
+        }
+        if self.cfg.solver == Solver::Exact {
+            return crate::exact::solve(energy);
         }
         let cfg = &self.cfg;
         let (n, chunk) = (cfg.samples, cfg.chunk_size.min(cfg.samples));

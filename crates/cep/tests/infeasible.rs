@@ -1,34 +1,12 @@
 //! When every sample is forbidden the optimiser says so, widening its search on the way, and
 //! never returns NaN.
 
+mod common;
+
 use cep::{
     EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig, Outcome, SearchDistribution,
     TaskMap, UpdateRule,
 };
-
-fn contradiction() -> EnergyTree {
-    let mut tree = EnergyTree::new(2);
-    tree.push(
-        1.0,
-        TaskMap::Identity,
-        Gaussian::isotropic(&[0.0, 0.0], 1.0).unwrap(),
-    )
-    .unwrap();
-    // x <= -1 and x >= 1: nothing is allowed.
-    tree.push(
-        1.0,
-        TaskMap::Identity,
-        HalfSpace::new(&[1.0, 0.0], -1.0).unwrap(),
-    )
-    .unwrap();
-    tree.push(
-        1.0,
-        TaskMap::Identity,
-        HalfSpace::new(&[-1.0, 0.0], -1.0).unwrap(),
-    )
-    .unwrap();
-    tree
-}
 
 #[test]
 fn all_forbidden_is_infeasible_not_nan() {
@@ -47,7 +25,7 @@ fn all_forbidden_is_infeasible_not_nan() {
         let init = SearchDistribution::isotropic(&[0.0, 0.0], 0.5).unwrap();
         let out = Optimizer::new(cfg)
             .unwrap()
-            .optimize(&contradiction(), &init, 5)
+            .optimize(&common::contradiction(), &init, 5)
             .unwrap();
         assert_eq!(out, Outcome::Infeasible { samples: 800 });
     }

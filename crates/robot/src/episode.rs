@@ -118,12 +118,17 @@ pub struct BenchConfig {
 }
 
 impl BenchConfig {
-    /// The configured controller of `method`.
-    pub fn controller(&self, method: Method) -> &dyn Controller {
+    /// The configured controller of `method` (`cep_exact`: `[cep]` with the exact solver).
+    pub fn controller(&self, method: Method) -> Box<dyn Controller> {
         match method {
-            Method::Cep => &self.cep,
-            Method::Apf => &self.apf,
-            Method::Rmp => &self.rmp,
+            Method::Cep => Box::new(self.cep.clone()),
+            Method::CepExact => {
+                let mut cep = self.cep.clone();
+                cep.optimizer.solver = cep::Solver::Exact;
+                Box::new(cep)
+            }
+            Method::Apf => Box::new(self.apf.clone()),
+            Method::Rmp => Box::new(self.rmp.clone()),
         }
     }
 }

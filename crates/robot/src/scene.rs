@@ -45,6 +45,9 @@ pub enum Method {
     Apf,
     /// Composable energy policies.
     Cep,
+    /// Composable energy policies with the exact argmax of each step's tree (a quadratic
+    /// programme) instead of the sampling optimiser; ours, not the paper's.
+    CepExact,
 }
 
 impl Method {
@@ -54,6 +57,7 @@ impl Method {
             Self::Rmp => "rmp",
             Self::Apf => "apf",
             Self::Cep => "cep",
+            Self::CepExact => "cep_exact",
         }
     }
 
@@ -63,6 +67,7 @@ impl Method {
             Self::Rmp => "Riemannian Motion Policies",
             Self::Apf => "Artificial Potential Fields",
             Self::Cep => "Composable Energy Policies",
+            Self::CepExact => "CEP, exact argmax (ours)",
         }
     }
 }

@@ -4,14 +4,23 @@
 //! configs/reactive_{3d,6d}.toml; APF; RMP) is timed over the states of one recorded CEP episode
 //! per environment (every 50th step of start 0), so the active constraints are the ones the
 //! benchmark meets. Figures: mean µs per decision (best of 3 passes over the states) and the
-//! rate in Hz; the paper requires ≥ 500 Hz.
+//! rate in Hz; the paper requires ≥ 500 Hz. `cep_exact` is CEP with the exact argmax of each
+//! step's tree (a quadratic programme, clarabel) instead of the sampler.
+//!
+//! Second table, the sampler's suboptimality on the same states: with E the step's tree energy
+//! and E* the maximum of its Gaussians alone, the cost of an action is E* - E(a) (0 when no
+//! constraint binds); per environment, the median and largest ratio of the sampled action's
+//! cost to the exact optimum's (states where a constraint binds), and the distance between the
+//! two actions, rad/s².
 
 use std::path::Path;
 use std::time::Instant;
 
+use cep::Energy;
 use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
 use robot::scene::Method;
+use robot::{Controller, Kinematics};
 use train::reactive::bench::Bench;
 
 fn main() {
@@ -19,6 +28,7 @@ fn main() {
     let arm = Arm::kuka_lwr();
     println!("| task | controller | environment | states | µs / decision | rate [Hz] |");
     println!("|---|---|---|---|---|---|");
+    let mut gaps = Vec::new();
     for file in ["reactive_3d.toml", "reactive_6d.toml"] {
         let bench = Bench::load(&configs.join(file), &[], None).expect("the shipped config loads");
         let cfg = &bench.cfg;
@@ -42,7 +52,12 @@ fn main() {
                 })
                 .collect();
             let goal = env.goal(r.task);
-            for method in [Method::Cep, Method::Apf, Method::Rmp] {
+            gaps.push((
+                &file[9..11],
+                env.name.clone(),
+                suboptimality(&bench, e, &states),
+            ));
+            for method in [Method::Cep, Method::CepExact, Method::Apf, Method::Rmp] {
                 let controller = cfg.controller(method);
                 let mut best = f64::INFINITY;
                 for _ in 0..3 {
@@ -67,4 +82,68 @@ fn main() {
             }
         }
     }
+    println!();
+    println!(
+        "| task | environment | states, constraint binding | cost ratio median | max | |Δq̈| median [rad/s²] | max |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for (task, name, (binding, ratios, dists)) in gaps {
+        let ((rm, rx), (dm, dx)) = (median_max(ratios), median_max(dists));
+        println!("| {task} | {name} | {binding} | {rm:.2} | {rx:.2} | {dm:.3} | {dx:.3} |");
+    }
+}
+
+fn median_max(mut v: Vec<f64>) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    v.sort_by(f64::total_cmp);
+    (v[v.len() / 2], v[v.len() - 1])
+}
+
+/// (states with a binding constraint, cost ratios, action distances) of the sampler against the
+/// exact argmax on `states` of environment `e`.
+fn suboptimality(
+    bench: &Bench,
+    e: usize,
+    states: &[(Vec<f64>, Vec<f64>)],
+) -> (usize, Vec<f64>, Vec<f64>) {
+    let (cfg, env) = (&bench.cfg, &bench.environments[e]);
+    let r = &cfg.reactive;
+    let arm = Arm::kuka_lwr();
+    let goal = env.goal(r.task);
+    let exact = cfg.controller(Method::CepExact);
+    let (mut binding, mut ratios, mut dists) = (0, Vec::new(), Vec::new());
+    for (q, qd) in states {
+        let kin = Kinematics::new(&arm, q);
+        let tree = cfg
+            .cep
+            .tree(&arm, &kin, q, qd, &goal, &env.obstacles, r.link_radius)
+            .expect("a tree");
+        let a_s = cfg
+            .cep
+            .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
+            .expect("a decision");
+        let a_e = exact
+            .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
+            .expect("a decision");
+        let top = tree.gaussian_proposal().map(|p| tree.energy(&p.mean));
+        let (es, ee) = (tree.energy(&a_s), tree.energy(&a_e));
+        let (Some(top), true, true) = (top, es.is_finite(), ee.is_finite()) else {
+            continue;
+        };
+        dists.push(
+            a_s.iter()
+                .zip(&a_e)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt(),
+        );
+        let (cs, ce) = (top - es, (top - ee).max(0.0));
+        if ce > 1e-9 * (1.0 + top.abs()) {
+            binding += 1;
+            ratios.push(cs / ce);
+        }
+    }
+    (binding, ratios, dists)
 }

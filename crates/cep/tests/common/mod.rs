@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests: random Gaussians and closed-form optima.
 #![allow(dead_code)]
 
-use cep::{Gaussian, OptimizerConfig, UpdateRule};
+use cep::{EnergyTree, Gaussian, HalfSpace, OptimizerConfig, TaskMap, UpdateRule};
 use nalgebra::{DMatrix, DVector};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -77,4 +77,29 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .zip(b)
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
+}
+
+/// N(0, I) on 2-D actions with x <= -1 and x >= 1: nothing is allowed.
+pub fn contradiction() -> EnergyTree {
+    let mut tree = EnergyTree::new(2);
+    tree.push(
+        1.0,
+        TaskMap::Identity,
+        Gaussian::isotropic(&[0.0, 0.0], 1.0).unwrap(),
+    )
+    .unwrap();
+    // x <= -1 and x >= 1: nothing is allowed.
+    tree.push(
+        1.0,
+        TaskMap::Identity,
+        HalfSpace::new(&[1.0, 0.0], -1.0).unwrap(),
+    )
+    .unwrap();
+    tree.push(
+        1.0,
+        TaskMap::Identity,
+        HalfSpace::new(&[-1.0, 0.0], -1.0).unwrap(),
+    )
+    .unwrap();
+    tree
 }

@@ -131,7 +131,7 @@ pub fn validate(cfg: &BenchConfig) -> Result<(), ConfigError> {
     if r.methods.is_empty() {
         return Err(ConfigError::new(
             "reactive.methods",
-            "list at least one of \"rmp\", \"apf\", \"cep\"",
+            "list at least one of \"rmp\", \"apf\", \"cep\", \"cep_exact\"",
         ));
     }
     if r.environments.is_empty() {

@@ -1,0 +1,94 @@
+//! The exact argmax of a tree whose experts are all Gaussians and linear constraints (Go-To,
+//! damping, N(μ_H, Σ_H), half-spaces such as the approach limits, boxes): a convex quadratic
+//! programme, solved by clarabel's interior-point method (a well-kept pure-Rust conic solver).
+//! `optimizer.solver = "exact"` picks it instead of the paper's sampling optimiser; a tree it
+//! cannot solve is a clear error, never a silent fallback.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+
+use crate::energy::Energy;
+use crate::energy_tree::Qp;
+use crate::error::CepError;
+use crate::optimizer::{Outcome, Solution};
+
+/// Each constraint is tightened by this (relative to its size) before solving, so that the
+/// interior-point solution, exact only to the solver's tolerance, lies inside the original one
+/// and scores a finite energy.
+const TIGHTEN: f64 = 1e-9;
+
+/// Column-compressed `m × n` from a dense row-major matrix, keeping the entries `keep` selects.
+fn csc(
+    m: usize,
+    n: usize,
+    at: impl Fn(usize, usize) -> f64,
+    keep: impl Fn(usize, usize) -> bool,
+) -> CscMatrix<f64> {
+    let (mut colptr, mut rowval, mut nzval) = (vec![0], Vec::new(), Vec::new());
+    for c in 0..n {
+        for r in 0..m {
+            let v = at(r, c);
+            if keep(r, c) && v != 0.0 {
+                rowval.push(r);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(m, n, colptr, rowval, nzval)
+}
+
+/// argmax of `energy` when it is a tree of quadratics and linear constraints:
+/// [`Outcome::Feasible`] with the optimum, [`Outcome::Infeasible`] when the constraints admit no
+/// action.
+pub(crate) fn solve(energy: &dyn Energy) -> Result<Outcome, CepError> {
+    let tree = energy.as_tree().ok_or(CepError::NotQuadratic {
+        what: "an energy that is not an energy tree",
+    })?;
+    let Qp { h, g, rows, bounds } = tree.as_qp()?;
+    let (d, m) = (g.len(), rows.len());
+    // min ½ aᵀ H a - gᵀ a  s.t.  rows · a + s = bounds, s >= 0; P is H's upper triangle.
+    let p = csc(d, d, |r, c| h[r * d + c], |r, c| r <= c);
+    let a = csc(m, d, |r, c| rows[r][c], |_, _| true);
+    let q: Vec<f64> = g.iter().map(|v| -v).collect();
+    let b: Vec<f64> = bounds
+        .iter()
+        .map(|v| v - TIGHTEN * (1.0 + v.abs()))
+        .collect();
+    let cones = [NonnegativeConeT(m)];
+    let settings = DefaultSettings {
+        verbose: false,
+        ..DefaultSettings::default()
+    };
+    let mut solver =
+        DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| CepError::Solver {
+            status: format!("{e:?}"),
+        })?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            let action = solver.solution.x.clone();
+            let energy = tree.energy(&action);
+            Ok(Outcome::Feasible(Solution {
+                // The solver's own objective when rounding leaves the optimum a hair outside
+                // a constraint.
+                energy: if energy.is_finite() {
+                    energy
+                } else {
+                    -solver.solution.obj_val
+                },
+                action,
+                feasible_fraction: 1.0,
+                widened: 0,
+            }))
+        }
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Ok(Outcome::Infeasible { samples: 0 })
+        }
+        // (A tree's energy is bounded above: a direction no Gaussian covers is flat, so the
+        // programme is never unbounded.)
+        other => Err(CepError::Solver {
+            status: format!("{other:?}"),
+        }),
+    }
+}
