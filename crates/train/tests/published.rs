@@ -1,12 +1,22 @@
-//! The results published under docs/ are what `train report` makes of their committed CSVs: both
-//! sweeps' figures and tables and every run's summary.json regenerate byte for byte (and
-//! docs/figures holds the same figures), and every training episode of every CEP-PPO run is free of table contacts.
+//! The results published under docs/ are what `train report` makes of their committed CSVs: the
+//! four sweeps' (two on the point model, the same two on the arm) figures and tables and every
+//! run's summary.json regenerate byte for byte (and docs/figures holds the same figures); every
+//! training episode of every point-model CEP-PPO run is free of table contacts, and on the arm
+//! no link but the striker ever touched the table.
 
 use std::path::{Path, PathBuf};
 
 use train::REPORT_FILES;
 
-const SWEEPS: [&str; 2] = ["compare_baselines", "ablation_sigma"];
+/// The point model's sweeps.
+const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
+/// Every published sweep, the arm's under docs/results/iiwa/.
+const SWEEPS: [&str; 4] = [
+    "compare_baselines",
+    "ablation_sigma",
+    "iiwa/compare_baselines",
+    "iiwa/ablation_sigma",
+];
 
 fn docs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs")
@@ -62,7 +72,9 @@ fn committed_sweeps_regenerate_their_figures_and_tables() {
                 "{sweep}/{f} differs"
             );
             if let Some(stem) = f.strip_suffix(".png") {
-                let figure = docs().join("figures").join(format!("{sweep}_{stem}.png"));
+                let figure = docs()
+                    .join("figures")
+                    .join(format!("{}_{stem}.png", sweep.replace('/', "_")));
                 assert!(
                     again == std::fs::read(&figure).unwrap(),
                     "{} differs",
@@ -81,7 +93,7 @@ fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
         train::column("episodes"),
     );
     let mut runs = 0;
-    for sweep in SWEEPS {
+    for sweep in POINT {
         for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
             let dir = entry.unwrap().path();
             let Ok(config) = std::fs::read_to_string(dir.join("config.toml")) else {
@@ -235,4 +247,26 @@ fn reactive_results_aggregate_their_episodes() {
             }
         }
     }
+}
+
+/// On the arm, every contact the runs counted is the striker's: the link-contact column of every
+/// fit of every run is 0 (docs/results.md, "On the arm", claim 2).
+#[test]
+fn on_the_arm_only_the_striker_touched_the_table() {
+    let link = train::column("link_collisions_per_episode");
+    let mut rows = 0;
+    for sweep in ["iiwa/compare_baselines", "iiwa/ablation_sigma"] {
+        for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
+            let dir = entry.unwrap().path();
+            let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) else {
+                continue;
+            };
+            for row in train::metrics_rows(&csv) {
+                assert_eq!(row[link], 0.0, "{}", dir.display());
+                rows += 1;
+            }
+        }
+    }
+    // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3.
+    assert_eq!(rows, 7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10);
 }
