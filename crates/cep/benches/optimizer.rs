@@ -7,8 +7,9 @@
 //!
 //! 3. The exact argmax (`solver = "exact"`, clarabel) against the sampler at the RL prior's
 //!    settings (N = 1000, I = 3): decision time, and over 1000 random RL states (end effector
-//!    near the table, a random high-level Gaussian) the energy the sampler leaves below the
-//!    optimum and the distance between the two actions; the same for the reactive tree.
+//!    near the table, a random high-level Gaussian) what the sampler leaves above the
+//!    optimum (the cost ½ (a − μ)ᵀ H (a − μ) above the unconstrained optimum μ, as a ratio to the
+//!    exact action's) and the distance between the two actions; the exact reactive tree's time.
 //!
 //! Each runs sequentially on one thread (`parallel = false`) and on a 2-thread rayon pool.
 //! "same seed" passes one seed to every decision, so the reused noise is drawn once per thread;
@@ -180,8 +181,8 @@ fn exact_vs_sampling() {
         t_e * 1e6
     );
     let mut rng = StdRng::seed_from_u64(5);
-    let (mut gap, mut dist, mut rel) = (Vec::new(), Vec::new(), Vec::new());
-    for k in 0..1000 {
+    let (mut dist, mut ratio, mut fallbacks, mut binding) = (Vec::new(), Vec::new(), 0, 0);
+    for _ in 0..1000 {
         let mut o = vec![0.0; 18];
         o[0] = rng.random_range(-0.9..0.0);
         o[1] = rng.random_range(-0.4..0.4);
@@ -191,36 +192,32 @@ fn exact_vs_sampling() {
         o[15] = 0.6;
         let mean: Vec<f64> = (0..3).map(|_| rng.random_range(-2.0..2.0)).collect();
         let h = Gaussian::isotropic(&mean, rng.random_range(0.001..1.0)).unwrap();
-        let tree = sampled.tree(&o, Some(&h)).unwrap();
-        let a = sampled.compose(&o, &h, 0).unwrap().action;
+        let qp = sampled.tree(&o, Some(&h)).unwrap().as_qp().unwrap();
+        let a = sampled.compose(&o, &h, 0).unwrap();
         let b = exact.compose(&o, &h, 0).unwrap().action;
-        let (ea, eb) = (tree.energy(&a), tree.energy(&b));
-        // The unconstrained maximum of the Gaussians, for a cost that is 0 at it.
-        let top = tree
-            .gaussian_proposal()
-            .map(|p| tree.energy(&p.mean).max(eb))
-            .unwrap_or(eb);
-        gap.push(eb - ea);
-        rel.push(if top - eb > 1e-12 {
-            (top - ea) / (top - eb)
-        } else {
-            f64::NAN
-        });
+        if a.fallback {
+            fallbacks += 1;
+            continue;
+        }
+        let (ca, cb) = (qp.cost(&a.action).unwrap(), qp.cost(&b).unwrap());
         dist.push(
-            a.iter()
+            a.action
+                .iter()
                 .zip(&b)
                 .map(|(x, y)| (x - y).powi(2))
                 .sum::<f64>()
                 .sqrt(),
         );
-        std::hint::black_box(k);
+        if cb > 1e-9 {
+            binding += 1;
+            ratio.push(ca / cb);
+        }
     }
-    let rel: Vec<f64> = rel.into_iter().filter(|v| v.is_finite()).collect();
-    let ((gm, gx), (dm, dx), (rm, rx)) = (median_max(gap), median_max(dist), median_max(rel));
+    let ((dm, dx), (rm, rx)) = (median_max(dist), median_max(ratio));
     println!(
-        "  over 1000 RL states: energy below the optimum median {gm:.2e}, max {gx:.2e}; \
-         |a_sampled - a_exact| median {dm:.2e}, max {dx:.2e} m/s; cost ratio (constrained \
-         states) median {rm:.3}, max {rx:.3}"
+        "  over 1000 RL states ({fallbacks} where the sampler found nothing feasible, left out; a \
+         constraint binds in {binding}): |a_sampled - a_exact| median {dm:.2e}, max {dx:.2e} m/s; \
+         cost ratio where a constraint binds median {rm:.3}, max {rx:.3}"
     );
     let tree = reactive_tree();
     let init = SearchDistribution::isotropic(&[0.0; 7], 1.0).unwrap();

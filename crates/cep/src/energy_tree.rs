@@ -27,6 +27,31 @@ pub struct Qp {
     pub bounds: Vec<f64>,
 }
 
+impl Qp {
+    /// The programme's objective ½ aᵀ H a − gᵀ a (the tree's energy, negated, up to a constant,
+    /// where no constraint forbids `a`).
+    pub fn objective(&self, a: &[f64]) -> f64 {
+        let d = self.g.len();
+        let mut v = 0.0;
+        for i in 0..d {
+            let hi: f64 = (0..d).map(|j| self.h[i * d + j] * a[j]).sum();
+            v += 0.5 * a[i] * hi - self.g[i] * a[i];
+        }
+        v
+    }
+
+    /// The cost of `a` above the unconstrained optimum μ = H⁻¹ g: ½ (a − μ)ᵀ H (a − μ), 0 where
+    /// no constraint binds. `None` when H is singular.
+    pub fn cost(&self, a: &[f64]) -> Option<f64> {
+        let d = self.g.len();
+        let h = nalgebra::DMatrix::from_row_slice(d, d, &self.h);
+        let mu = h
+            .cholesky()?
+            .solve(&nalgebra::DVector::from_column_slice(&self.g));
+        Some(self.objective(a) - self.objective(mu.as_slice()))
+    }
+}
+
 /// A weighted sum of energies defined in task spaces of the tree's action space. A tree is itself
 /// an [`Energy`], so it nests: a child tree's energies are weighted by the product of the β on
 /// the way down.

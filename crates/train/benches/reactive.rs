@@ -7,11 +7,11 @@
 //! rate in Hz; the paper requires ≥ 500 Hz. `cep_exact` is CEP with the exact argmax of each
 //! step's tree (a quadratic programme, clarabel) instead of the sampler.
 //!
-//! Second table, the sampler's suboptimality on the same states: with E the step's tree energy
-//! and E* the maximum of its Gaussians alone, the cost of an action is E* - E(a) (0 when no
-//! constraint binds); per environment, the median and largest ratio of the sampled action's
-//! cost to the exact optimum's (states where a constraint binds), and the distance between the
-//! two actions, rad/s².
+//! Second table, the sampler's suboptimality on the same states: the cost of an action is
+//! ½ (a − μ)ᵀ H (a − μ) above the optimum μ of the step's Gaussians alone (0 when no constraint
+//! binds); per environment, the median and largest ratio of the sampled action's cost to the
+//! exact optimum's (states where a constraint binds), and the distance between the two actions,
+//! rad/s².
 
 use std::path::Path;
 use std::time::Instant;
@@ -127,9 +127,14 @@ fn suboptimality(
         let a_e = exact
             .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
             .expect("a decision");
-        let top = tree.gaussian_proposal().map(|p| tree.energy(&p.mean));
         let (es, ee) = (tree.energy(&a_s), tree.energy(&a_e));
-        let (Some(top), true, true) = (top, es.is_finite(), ee.is_finite()) else {
+        if !(es.is_finite() && ee.is_finite()) {
+            continue; // a braking fallback
+        }
+        let qp = tree
+            .as_qp()
+            .expect("the reactive tree is a quadratic programme");
+        let (Some(cs), Some(ce)) = (qp.cost(&a_s), qp.cost(&a_e)) else {
             continue;
         };
         dists.push(
@@ -139,8 +144,7 @@ fn suboptimality(
                 .sum::<f64>()
                 .sqrt(),
         );
-        let (cs, ce) = (top - es, (top - ee).max(0.0));
-        if ce > 1e-9 * (1.0 + top.abs()) {
+        if ce > 1e-9 {
             binding += 1;
             ratios.push(cs / ce);
         }

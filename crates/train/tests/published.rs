@@ -221,11 +221,12 @@ fn reactive_results_aggregate_their_episodes() {
             .map(|l| l.split(',').map(str::to_string).collect())
             .collect()
     };
-    for task in ["3d", "6d"] {
+    // The paper's three methods, and CEP with the exact argmax alone.
+    for (task, methods) in [("3d", 3), ("6d", 3), ("3d_exact", 1), ("6d_exact", 1)] {
         let dir = docs().join("reactive").join(task);
         let episodes = table(dir.join("episodes.csv"));
         let results = table(dir.join("results.csv"));
-        assert_eq!(results.len(), 18, "{task}: 3 methods × 6 environments");
+        assert_eq!(results.len(), 6 * methods, "{task}: {methods} methods × 6 environments");
         for r in &results {
             let eps: Vec<&Vec<String>> = episodes
                 .iter()
