@@ -245,7 +245,8 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
     .expect("the default priors serialise");
     let mut body = prior.clone();
     body.remove("kind");
-    check_keys(&toml::Value::Table(body), &template, "prior")?;
+    let body = toml::Value::Table(body);
+    check_keys(&body, &template, "prior")?;
     if let Some(experts) = prior.get("expert") {
         let list = experts.as_array().ok_or_else(|| {
             ConfigError::new("prior.expert", "must be a list of [[prior.expert]] tables")
@@ -256,7 +257,13 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
                 .map_err(|err| ConfigError::new(format!("prior.expert[{i}]"), err.message()))?;
         }
     }
-    Ok(())
+    // A value of the wrong type or an unknown variant (`optimizer.solver = "exat"`) is an
+    // error under `prior`, not the whole config.
+    let typed = match kind.as_str() {
+        Some("puck_hit") => body.try_into::<PuckHitPriorConfig>().map(drop),
+        _ => body.try_into::<ExpertsPriorConfig>().map(drop),
+    };
+    typed.map_err(|e| ConfigError::new("prior", e.message().to_string()))
 }
 
 /// A prior's error under its key: `prior.<key>` for the prior's own parameters,

@@ -98,6 +98,10 @@ fn bad_expert_entries_name_their_key() {
     assert!(e.reason.contains("prior.init_std_scale"), "{e}");
     let e = err(&text.replace("kind = \"experts\"", "kind = \"expert\""));
     assert_eq!(e.key, "prior.kind");
+    // A bad value inside the prior is an error under it, naming what is accepted.
+    let e = err("[prior.optimizer]\nsolver = \"exat\"\n");
+    assert_eq!(e.key, "prior");
+    assert!(e.reason.contains("`sampling` or `exact`"), "{e}");
     // The coded prior's keys are checked as before.
     let e = err("[prior]\ngian = 1.0\n");
     assert_eq!(e.key, "prior.gian");

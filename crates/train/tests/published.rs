@@ -226,7 +226,11 @@ fn reactive_results_aggregate_their_episodes() {
         let dir = docs().join("reactive").join(task);
         let episodes = table(dir.join("episodes.csv"));
         let results = table(dir.join("results.csv"));
-        assert_eq!(results.len(), 6 * methods, "{task}: {methods} methods × 6 environments");
+        assert_eq!(
+            results.len(),
+            6 * methods,
+            "{task}: {methods} methods × 6 environments"
+        );
         for r in &results {
             let eps: Vec<&Vec<String>> = episodes
                 .iter()
