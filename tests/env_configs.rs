@@ -1,9 +1,10 @@
-//! Every `[env]` table in configs/ parses (unknown keys rejected) and validates, and the
-//! documented demo config is exactly the defaults.
+//! Every `[env]` table in configs/ parses (unknown keys rejected) and validates as the config of
+//! the env it names (`name`: PuckHit by default, or `kuka_reach`), and the documented demo
+//! config is exactly the defaults.
 
 use std::path::Path;
 
-use env::EnvConfig;
+use env::{EnvConfig, ReachConfig};
 
 #[derive(serde::Deserialize)]
 struct WithEnv {
@@ -22,7 +23,19 @@ fn env_tables_in_configs_parse_and_validate() {
         }
         let text = std::fs::read_to_string(&path).unwrap();
         let file: WithEnv = toml::from_str(&text).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-        let Some(table) = file.env else { continue };
+        let Some(mut table) = file.env else { continue };
+        let name = table
+            .as_table_mut()
+            .and_then(|t| t.remove("name"))
+            .and_then(|n| n.as_str().map(str::to_string));
+        if name.as_deref() == Some("kuka_reach") {
+            let cfg: ReachConfig = table
+                .try_into()
+                .unwrap_or_else(|e| panic!("{path:?} [env]: {e}"));
+            cfg.validate().unwrap_or_else(|e| panic!("{path:?}: {e}"));
+            checked += 1;
+            continue;
+        }
         let cfg: EnvConfig = table
             .try_into()
             .unwrap_or_else(|e| panic!("{path:?} [env]: {e}"));

@@ -34,6 +34,9 @@ pub enum PriorConfig {
     PuckHit(PuckHitPriorConfig),
     /// A declared tree.
     Experts(ExpertsPriorConfig),
+    /// The prior the env registers with itself (train's env registry; `kuka_reach`: the
+    /// reactive benchmark's CEP, configured in its `[env]` table).
+    Env,
 }
 
 impl Default for PriorConfig {
@@ -57,6 +60,7 @@ impl PriorConfig {
                 Arc::new(PuckHitPrior::new(c.clone())?)
             }
             Self::Experts(c) => Arc::new(ExpertsPrior::new(c.clone(), obs_dim)?),
+            Self::Env => return Err(CepError::BuiltByEnv),
         })
     }
 }

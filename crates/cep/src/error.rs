@@ -74,6 +74,9 @@ pub enum CepError {
         /// Its status.
         status: String,
     },
+    /// `kind = "env"`: the env's registration builds this prior, not cep.
+    #[error("kind = \"env\" is the prior the env registers with itself; cep cannot build it")]
+    BuiltByEnv,
     /// An error of one expert of a declared prior.
     #[error("expert[{index}]: {source}")]
     Expert {

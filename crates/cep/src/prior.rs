@@ -242,13 +242,21 @@ pub trait Prior: std::fmt::Debug + Send + Sync {
     /// a* = argmax π_q(a | s) for the observation `obs`; `seed` fixes the optimiser's noise.
     fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError>;
 
-    /// argmax π_q(a | s) · N(a | μ_H, Σ_H).
+    /// argmax π_q(a | s) · N(f(a) | μ_H, Σ_H), with f the identity unless the prior says
+    /// otherwise ([`Prior::high_level_dim`]).
     fn compose(
         &self,
         obs: &[f64],
         high_level: &Gaussian,
         seed: u64,
     ) -> Result<PriorAction, CepError>;
+
+    /// The dimension of the agent's Gaussian when it lives in a task space of its own (the
+    /// reaching prior's: the flange's 3-D acceleration, pulled back through the Jacobian to
+    /// the 7 joint accelerations); `None` (the default): the action's.
+    fn high_level_dim(&self) -> Option<usize> {
+        None
+    }
 }
 
 impl Prior for PuckHitPrior {

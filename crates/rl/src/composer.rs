@@ -182,7 +182,14 @@ impl<E: Env> Composed<E> {
             "{method:?} needs a prior"
         );
         let d = inner.action_space().dim();
-        let agent = method.agent_dim(d);
+        // A prior whose agent Gaussian lives in a task space of its own sets its size.
+        let high = match method {
+            Method::CepPpoFixed { .. } | Method::CepPpoLearned => {
+                prior.as_ref().and_then(|p| p.high_level_dim()).unwrap_or(d)
+            }
+            _ => d,
+        };
+        let agent = method.agent_dim(high);
         let act_space = BoxSpace::symmetric(agent, f64::INFINITY);
         let obs = inner.reset(None);
         Self {

@@ -17,6 +17,8 @@ pub struct EvalMetrics {
     pub collisions_per_episode: f64,
     /// Mean final task distance; NaN when the env has none.
     pub final_distance: f64,
+    /// Fraction of episodes that succeeded; NaN when the env does not say.
+    pub success_rate: f64,
 }
 
 /// Every (observation, action) a policy visits, and the metrics of its episodes.
@@ -44,6 +46,7 @@ where
 {
     let (mut obs_buf, mut act_buf) = (Vec::new(), Vec::new());
     let (mut ret, mut collisions, mut dist, mut dist_n) = (0.0, 0usize, 0.0, 0usize);
+    let (mut successes, mut judged) = (0usize, 0usize);
     for k in 0..episodes {
         let mut obs = env.reset(Some(seed.wrapping_add(k as u64)));
         loop {
@@ -60,6 +63,10 @@ where
                     dist += d;
                     dist_n += 1;
                 }
+                if let Some(s) = step.info.success() {
+                    successes += usize::from(s);
+                    judged += 1;
+                }
                 break;
             }
             obs = step.obs;
@@ -75,6 +82,11 @@ where
             collisions_per_episode: collisions as f64 / n,
             final_distance: if dist_n > 0 {
                 dist / dist_n as f64
+            } else {
+                f64::NAN
+            },
+            success_rate: if judged > 0 {
+                successes as f64 / judged as f64
             } else {
                 f64::NAN
             },

@@ -22,6 +22,9 @@ pub struct FitMetrics {
     pub link_collisions_per_episode: f64,
     /// Mean final task distance (PuckHit: puck to target, m); NaN when the env has none.
     pub final_distance: f64,
+    /// Fraction of those episodes that succeeded
+    /// ([`StepStats::success`](crate::StepStats::success)); NaN when the env does not say.
+    pub success_rate: f64,
     /// Mean clipped-surrogate loss.
     pub policy_loss: f64,
     /// Mean critic loss, mean((V - R)²).
@@ -99,12 +102,24 @@ pub(crate) struct FitTotals {
     link_collisions: usize,
     distance: f64,
     distances: usize,
+    successes: usize,
+    judged: usize,
     terms: Vec<(&'static str, f64)>,
 }
 
 impl FitTotals {
-    /// Counts an ended episode and its final task distance, if the env has one.
-    pub(crate) fn end(&mut self, episode: &EpisodeTotals, distance: Option<f64>) {
+    /// Counts an ended episode, its final task distance and its success, where the env has
+    /// them.
+    pub(crate) fn end(
+        &mut self,
+        episode: &EpisodeTotals,
+        distance: Option<f64>,
+        success: Option<bool>,
+    ) {
+        if let Some(s) = success {
+            self.successes += usize::from(s);
+            self.judged += 1;
+        }
         self.episodes += 1;
         self.ret += episode.ret;
         self.discounted += episode.discounted;
@@ -135,6 +150,7 @@ impl FitTotals {
         m.collisions_per_episode = mean(self.collisions as f64, self.episodes);
         m.link_collisions_per_episode = mean(self.link_collisions as f64, self.episodes);
         m.final_distance = mean(self.distance, self.distances);
+        m.success_rate = mean(self.successes as f64, self.judged);
         m.reward_terms = self
             .terms
             .iter()

@@ -316,7 +316,7 @@ where
                     self.cfg.gamma,
                 );
                 if ended {
-                    totals.end(ep, info.distance());
+                    totals.end(ep, info.distance(), info.success());
                     *ep = EpisodeTotals::default();
                 }
             }

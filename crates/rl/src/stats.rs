@@ -16,6 +16,12 @@ pub trait StepStats {
     /// A task distance to report at the end of an episode (PuckHit: puck to target), if the env
     /// has one.
     fn distance(&self) -> Option<f64>;
+    /// Whether the episode that ends with this step reached its goal (the reaching task: the
+    /// flange within tolerance of the target and no collision in the episode), if the env says;
+    /// read on the last step only (none by default).
+    fn success(&self) -> Option<bool> {
+        None
+    }
     /// The totals of the composer that produced this step, if one did: it keeps its own timings
     /// and σ_H, and the learner reports their change over each fit (none by default).
     fn composer_totals(&self) -> Option<ComposerTotals> {
@@ -46,6 +52,20 @@ impl StepStats for PuckHitInfo {
     }
 }
 
+impl StepStats for env::ReachInfo {
+    fn collision(&self) -> bool {
+        self.collision
+    }
+
+    fn distance(&self) -> Option<f64> {
+        Some(self.distance)
+    }
+
+    fn success(&self) -> Option<bool> {
+        Some(self.success)
+    }
+}
+
 impl<I: StepStats> StepStats for ComposedInfo<I> {
     fn collision(&self) -> bool {
         self.inner.collision()
@@ -57,6 +77,10 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
 
     fn distance(&self) -> Option<f64> {
         self.inner.distance()
+    }
+
+    fn success(&self) -> Option<bool> {
+        self.inner.success()
     }
 
     fn composer_totals(&self) -> Option<ComposerTotals> {

@@ -143,6 +143,28 @@ pub fn start_configuration(
     k: usize,
 ) -> Result<Vec<f64>, RobotError> {
     let mut rng = StdRng::seed_from_u64(seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    sample_start(
+        arm,
+        region,
+        env.target,
+        &env.obstacles,
+        link_radius,
+        &mut rng,
+    )
+    .ok_or_else(|| RobotError::NoStart(env.name.clone()))
+}
+
+/// A configuration drawn from `region` (see the module docs) whose capsules clear `obstacles`
+/// by `region.min_clearance` and whose flange is `region.min_target_distance` from `target`;
+/// `None` after 10 000 draws.
+pub fn sample_start(
+    arm: &Arm,
+    region: &StartRegion,
+    target: [f64; 3],
+    obstacles: &[crate::Sphere],
+    link_radius: f64,
+    rng: &mut StdRng,
+) -> Option<Vec<f64>> {
     for _ in 0..10_000 {
         let q: Vec<f64> = (0..arm.dof())
             .map(|i| {
@@ -152,13 +174,13 @@ pub fn start_configuration(
             })
             .collect();
         let kin = Kinematics::new(arm, &q);
-        let far = (kin.flange() - nalgebra::Vector3::from(env.target)).norm()
-            >= region.min_target_distance;
-        if far && clearance(arm, &q, &env.obstacles, link_radius) >= region.min_clearance {
-            return Ok(q);
+        let far =
+            (kin.flange() - nalgebra::Vector3::from(target)).norm() >= region.min_target_distance;
+        if far && clearance(arm, &q, obstacles, link_radius) >= region.min_clearance {
+            return Some(q);
         }
     }
-    Err(RobotError::NoStart(env.name.clone()))
+    None
 }
 
 /// Runs one episode; `trace` receives q every `trace_every` steps (and the last).

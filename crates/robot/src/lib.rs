@@ -19,6 +19,7 @@
 mod baselines;
 pub mod episode;
 pub mod kinematics;
+pub mod reach;
 pub mod scene;
 
 use crate::kinematics::Arm;
@@ -345,6 +346,38 @@ impl ReactiveCep {
         }
         Ok(tree)
     }
+
+    /// argmax of `tree` over q̈ by the configured optimiser, started from the product of its
+    /// Gaussians (covariance × `proposal_scale`²), then from the broad N(0, (σ · scale)² I);
+    /// when nothing is feasible, brake: q̈ = -K_v q̇ (`true`: that fallback was taken).
+    pub fn solve(
+        &self,
+        tree: &EnergyTree,
+        qd: &[f64],
+        seed: u64,
+    ) -> Result<(Vec<f64>, bool), CepError> {
+        let opt = Optimizer::new(self.optimizer.clone())?;
+        let broad = SearchDistribution::isotropic(
+            &vec![0.0; qd.len()],
+            self.regulariser_std * self.proposal_scale,
+        )?;
+        let init = tree
+            .gaussian_proposal()
+            .and_then(|p| {
+                let s2 = self.proposal_scale * self.proposal_scale;
+                SearchDistribution::new(&p.mean, p.covariance * s2).ok()
+            })
+            .unwrap_or_else(|| broad.clone());
+        let mut outcome = opt.optimize(tree, &init, seed)?;
+        if matches!(outcome, Outcome::Infeasible { .. }) {
+            // The constraints cut the whole proposal: search again from the broad prior.
+            outcome = opt.optimize(tree, &broad, seed)?;
+        }
+        Ok(match outcome {
+            Outcome::Feasible(s) => (s.action, false),
+            Outcome::Infeasible { .. } => (qd.iter().map(|v| -self.kv * v).collect(), true),
+        })
+    }
 }
 
 /// q̈ = argmax of the tree; when nothing is feasible, brake: q̈ = -K_v q̇.
@@ -361,26 +394,6 @@ impl Controller for ReactiveCep {
     ) -> Result<Vec<f64>, RobotError> {
         let kin = Kinematics::new(arm, q);
         let tree = self.tree(arm, &kin, q, qd, goal, obstacles, link_radius)?;
-        let opt = Optimizer::new(self.optimizer.clone())?;
-        let broad = SearchDistribution::isotropic(
-            &vec![0.0; arm.dof()],
-            self.regulariser_std * self.proposal_scale,
-        )?;
-        let init = tree
-            .gaussian_proposal()
-            .and_then(|p| {
-                let s2 = self.proposal_scale * self.proposal_scale;
-                SearchDistribution::new(&p.mean, p.covariance * s2).ok()
-            })
-            .unwrap_or_else(|| broad.clone());
-        let mut outcome = opt.optimize(&tree, &init, seed)?;
-        if matches!(outcome, Outcome::Infeasible { .. }) {
-            // The constraints cut the whole proposal: search again from the broad prior.
-            outcome = opt.optimize(&tree, &broad, seed)?;
-        }
-        Ok(match outcome {
-            Outcome::Feasible(s) => s.action,
-            Outcome::Infeasible { .. } => qd.iter().map(|v| -self.kv * v).collect(),
-        })
+        Ok(self.solve(&tree, qd, seed)?.0)
     }
 }

@@ -232,12 +232,14 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
     let template = match kind.as_str() {
         Some("puck_hit") => toml::Value::try_from(PuckHitPriorConfig::default()),
         Some("experts") => toml::Value::try_from(ExpertsPriorConfig::default()),
+        Some("env") => Ok(toml::Value::Table(toml::Table::new())),
         _ => {
             return Err(ConfigError::new(
                 "prior.kind",
                 format!(
                     "{kind} is not a prior; accepted: \"puck_hit\" (the coded PuckHit prior, the \
-                     default) or \"experts\" (a tree declared in [[prior.expert]] entries)"
+                     default), \"experts\" (a tree declared in [[prior.expert]] entries) or \
+                     \"env\" (the prior the env registers, e.g. kuka_reach's CEP)"
                 ),
             ));
         }
@@ -261,6 +263,7 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
     // error under `prior`, not the whole config.
     let typed = match kind.as_str() {
         Some("puck_hit") => body.try_into::<PuckHitPriorConfig>().map(drop),
+        Some("env") => Ok(()),
         _ => body.try_into::<ExpertsPriorConfig>().map(drop),
     };
     typed.map_err(|e| ConfigError::new("prior", e.message().to_string()))
@@ -414,6 +417,20 @@ impl RunConfig {
         toml::Value::Table(t).try_into().ok()
     }
 
+    /// The run's prior, for observations of `obs_dim` entries: cep's for `puck_hit` and
+    /// `experts`, the env's registration for `env`.
+    pub fn build_prior(
+        &self,
+        obs_dim: usize,
+    ) -> Result<std::sync::Arc<dyn cep::Prior>, crate::TrainError> {
+        match self.prior {
+            PriorConfig::Env => {
+                crate::registry::make_prior(&self.env).map_err(crate::TrainError::Build)
+            }
+            ref other => Ok(other.build(obs_dim)?),
+        }
+    }
+
     /// One env of the run, seeded with `seed`.
     pub fn make_env(&self, seed: u64) -> Result<crate::TrainEnv, crate::TrainError> {
         crate::registry::make_env(&self.env, seed).map_err(crate::TrainError::Build)
@@ -445,7 +462,10 @@ impl RunConfig {
         let unused_coded =
             self.method == Method::Ppo && matches!(self.prior, PriorConfig::PuckHit(_));
         if !unused_coded || self.env_name() == crate::registry::PUCK_HIT {
-            self.prior.build(obs_dim).map_err(prior_error)?;
+            self.build_prior(obs_dim).map_err(|e| match e {
+                crate::TrainError::Prior(e) => prior_error(e),
+                other => ConfigError::new("prior.kind", other.to_string()),
+            })?;
         }
         if let Method::CepPpoFixed { sigma_h } = self.method
             && !(sigma_h.is_finite() && sigma_h > 0.0)

@@ -15,7 +15,9 @@ mod sweep;
 pub use cli::cli_main;
 pub use config::{ConfigError, RunConfig, RunSection, resolve_config_path};
 pub use error::TrainError;
-pub use registry::{PUCK_HIT, StepInfo, TrainEnv, env_names, register_env};
+pub use registry::{
+    KUKA_REACH, PUCK_HIT, StepInfo, TrainEnv, env_names, register_env, register_env_with_prior,
+};
 pub use run::{
     CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, evaluate,
     latest_checkpoint, metrics_rows, render_episode, resume, run, timestamp, write_atomic,

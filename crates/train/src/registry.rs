@@ -6,7 +6,8 @@
 use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};
 
-use env::{ActionError, BoxSpace, Env, EnvConfig, PuckHit, Step};
+use cep::Prior;
+use env::{ActionError, BoxSpace, Env, EnvConfig, KukaReach, PuckHit, ReachConfig, Step};
 use rl::StepStats;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -15,6 +16,8 @@ use crate::config::{ConfigError, check_keys};
 
 /// The name of the built-in task, the default of `env.name`.
 pub const PUCK_HIT: &str = "puck_hit";
+/// The built-in reaching task of the KUKA LWR (`env::KukaReach`), with its own prior.
+pub const KUKA_REACH: &str = "kuka_reach";
 
 /// What `train` keeps of a step's diagnostics, whatever the env ([`StepStats`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +28,8 @@ pub struct StepInfo {
     pub link_collision: bool,
     /// The task distance, if the env has one.
     pub distance: Option<f64>,
+    /// The ended episode's success, if the env says.
+    pub success: Option<bool>,
     /// The reward's named terms.
     pub reward_terms: Vec<(&'static str, f64)>,
 }
@@ -40,6 +45,10 @@ impl StepStats for StepInfo {
 
     fn distance(&self) -> Option<f64> {
         self.distance
+    }
+
+    fn success(&self) -> Option<bool> {
+        self.success
     }
 
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
@@ -77,6 +86,7 @@ where
             collision: s.info.collision(),
             link_collision: s.info.link_collision(),
             distance: s.info.distance(),
+            success: s.info.success(),
             reward_terms: s.info.reward_terms(),
         };
         Ok(Step {
@@ -90,6 +100,7 @@ where
 }
 
 type Make = dyn Fn(&toml::Table, u64) -> Result<TrainEnv, String> + Send + Sync;
+type MakePrior = dyn Fn(&toml::Table) -> Result<Arc<dyn Prior>, String> + Send + Sync;
 type Resolve = dyn Fn(toml::Table) -> Result<toml::Table, ConfigError> + Send + Sync;
 
 /// One registered env.
@@ -98,6 +109,8 @@ struct Entry {
     defaults: toml::Table,
     resolve: Arc<Resolve>,
     make: Arc<Make>,
+    /// The prior of `[prior] kind = "env"`, if the env has one.
+    prior: Option<Arc<MakePrior>>,
 }
 
 static REGISTRY: LazyLock<RwLock<BTreeMap<String, Entry>>> = LazyLock::new(|| {
@@ -112,8 +125,34 @@ static REGISTRY: LazyLock<RwLock<BTreeMap<String, Entry>>> = LazyLock::new(|| {
             |cfg, seed| PuckHit::new(cfg.clone(), seed).map_err(|e| e.to_string()),
         ),
     );
+    let mut reach = entry::<ReachConfig, _>(
+        |cfg| {
+            cfg.validate()
+                .map_err(|e| ConfigError::new(format!("env.{}", e.key), e.reason))
+        },
+        |cfg, seed| KukaReach::new(cfg.clone(), seed).map_err(|e| e.to_string()),
+    );
+    reach.prior = Some(typed_prior(|cfg: &ReachConfig| {
+        let scene = cfg.scene().map_err(|e| e.to_string())?;
+        robot::reach::ReachPrior::new(cfg.cep.clone(), scene.obstacles, cfg.link_radius)
+            .map(|p| Arc::new(p) as Arc<dyn Prior>)
+            .map_err(|e| e.to_string())
+    }));
+    map.insert(KUKA_REACH.to_string(), reach);
     RwLock::new(map)
 });
+
+/// A prior builder over an env's typed config.
+fn typed_prior<C: DeserializeOwned + 'static>(
+    make: impl Fn(&C) -> Result<Arc<dyn Prior>, String> + Send + Sync + 'static,
+) -> Arc<MakePrior> {
+    Arc::new(move |t: &toml::Table| {
+        let cfg: C = toml::Value::Table(t.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| e.message().to_string())?;
+        make(&cfg)
+    })
+}
 
 fn entry<C, E>(
     validate: impl Fn(&C) -> Result<(), ConfigError> + Send + Sync + 'static,
@@ -144,6 +183,7 @@ where
             let env = make_typed(&cfg, seed)?;
             Ok(Box::new(Erased(env)) as TrainEnv)
         }),
+        prior: None,
     }
 }
 
@@ -176,6 +216,27 @@ pub fn register_env<C, E>(
         .write()
         .expect("the env registry is never poisoned")
         .insert(name.to_string(), entry(validate, make));
+}
+
+/// [`register_env`] with the env's own prior, built from the same `[env]` table, for
+/// `[prior] kind = "env"` (as the built-in `kuka_reach` registers the reactive benchmark's CEP).
+pub fn register_env_with_prior<C, E>(
+    name: &str,
+    make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + Clone + 'static,
+    prior: impl Fn(&C) -> Result<Arc<dyn Prior>, String> + Send + Sync + 'static,
+) where
+    C: Serialize + DeserializeOwned + Default + 'static,
+    E: Env + Send + 'static,
+    E::Info: StepStats,
+{
+    register_env(name, make);
+    if let Some(e) = REGISTRY
+        .write()
+        .expect("the env registry is never poisoned")
+        .get_mut(name)
+    {
+        e.prior = Some(typed_prior(prior));
+    }
 }
 
 /// The registered env names.
@@ -248,4 +309,21 @@ pub(crate) fn make_env(table: &toml::Table, seed: u64) -> Result<TrainEnv, Strin
     };
     let entry = lookup(&name).map_err(|e| e.to_string())?;
     (entry.make)(&t, seed)
+}
+
+/// The prior a resolved `[env]` table's env registered with itself.
+pub(crate) fn make_prior(table: &toml::Table) -> Result<Arc<dyn Prior>, String> {
+    let mut t = table.clone();
+    let name = match t.remove("name") {
+        Some(toml::Value::String(s)) => s,
+        _ => PUCK_HIT.to_string(),
+    };
+    let entry = lookup(&name).map_err(|e| e.to_string())?;
+    let make = entry.prior.ok_or_else(|| {
+        format!(
+            "env `{name}` registers no prior of its own; use kind = \"experts\" (or \"puck_hit\" \
+             for puck_hit)"
+        )
+    })?;
+    make(&t)
 }

@@ -21,7 +21,7 @@ use crate::error::{TrainError, io};
 
 /// The columns of metrics.csv, in order (CleanRL's names for the shared quantities live in the
 /// TensorBoard tags; the CSV keeps the field names).
-pub const CSV_COLUMNS: [&str; 24] = [
+pub const CSV_COLUMNS: [&str; 25] = [
     "fit",
     "env_steps",
     "episodes",
@@ -46,12 +46,13 @@ pub const CSV_COLUMNS: [&str; 24] = [
     "bc_loss",
     "wall_seconds",
     "link_collisions_per_episode",
+    "success_rate",
 ];
 
 /// TensorBoard tags, under CleanRL's names (charts/…, losses/…) plus ours, and the metrics.csv
 /// column each one logs: the event file holds, per fit, every finite value of these columns at
 /// step = env_steps.
-pub const TENSORBOARD_TAGS: [(&str, &str); 15] = [
+pub const TENSORBOARD_TAGS: [(&str, &str); 16] = [
     ("charts/episodic_return", "episodic_return"),
     ("charts/discounted_return", "discounted_return"),
     ("charts/collisions_per_episode", "collisions_per_episode"),
@@ -60,6 +61,7 @@ pub const TENSORBOARD_TAGS: [(&str, &str); 15] = [
         "link_collisions_per_episode",
     ),
     ("charts/final_distance", "final_distance"),
+    ("charts/success_rate", "success_rate"),
     ("charts/SPS", "steps_per_second"),
     ("charts/mean_std", "mean_std"),
     ("charts/mean_sigma_h", "mean_sigma_h"),
@@ -121,6 +123,7 @@ fn csv_values(m: &FitMetrics, bc_loss: f64, wall: f64) -> [f64; CSV_COLUMNS.len(
         bc_loss,
         wall,
         m.link_collisions_per_episode,
+        m.success_rate,
     ]
 }
 
@@ -293,7 +296,7 @@ fn execute(
     let seed = cfg.run.seed;
     let make_env = |i: u64| cfg.make_env(seed.wrapping_add(i));
     let obs_dim = make_env(0)?.observation_space().dim();
-    let prior = || cfg.prior.build(obs_dim).map_err(TrainError::from);
+    let prior = || cfg.build_prior(obs_dim);
     let first_fit = from.as_ref().map_or(0, |f| f.0);
     // One TensorBoard writer per run directory (tensorboard-rs: two opened in the same second
     // overwrite each other); metrics.csv stays the source of truth.
@@ -350,6 +353,7 @@ fn execute(
                 episodic_return: r.metrics.episodic_return,
                 collisions_per_episode: r.metrics.collisions_per_episode,
                 final_distance: r.metrics.final_distance,
+                success_rate: r.metrics.success_rate,
                 steps_per_second: steps as f64 / t.elapsed().as_secs_f64(),
                 ..nan_metrics()
             };
@@ -514,7 +518,7 @@ fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy), Tra
     let seed = cfg.run.seed;
     let build = |e: String| TrainError::Build(e);
     let new_env = || cfg.make_env(seed);
-    let prior = cfg.prior.build(new_env()?.observation_space().dim())?;
+    let prior = cfg.build_prior(new_env()?.observation_space().dim())?;
     let p = cfg.method.uses_prior().then(|| prior.clone());
     if cfg.method == Method::Prior {
         let env = Composed::new(new_env()?, cfg.method, p, seed);

@@ -1,0 +1,137 @@
+//! KukaReach: the benchmark's integration (semi-implicit Euler, hard stops), its observation,
+//! its collisions and success, the prior driving it without a collision, determinism and
+//! config errors.
+
+use cep::Prior;
+use env::{Env, KukaReach, ReachConfig};
+use robot::reach::{ReachPrior, obs};
+use robot::scene::Scene;
+
+fn env(cfg: ReachConfig, seed: u64) -> KukaReach {
+    KukaReach::new(cfg, seed).unwrap()
+}
+
+#[test]
+fn joint_accelerations_integrate_as_the_benchmark() {
+    let mut e = env(ReachConfig::default(), 3);
+    let o0 = e.reset(Some(3));
+    let a = [1.0, -2.0, 0.5, 0.0, 3.0, -1.0, 0.25];
+    let mut o = o0.clone();
+    for _ in 0..10 {
+        o = e.step(&a).unwrap().obs;
+    }
+    let dt = 1.0 / 500.0;
+    for i in 0..7 {
+        // q̇_n = n a dt, q_n = q_0 + a dt² n (n + 1) / 2 (velocity first, then position).
+        let qd = o[obs::QD + i];
+        assert!((qd - 10.0 * a[i] * dt).abs() < 1e-12, "joint {i}: {qd}");
+        let q = o0[obs::Q + i] + a[i] * dt * dt * 55.0;
+        assert!((o[obs::Q + i] - q).abs() < 1e-12, "joint {i}");
+    }
+    // The observation's flange and error blocks agree with each other.
+    for k in 0..3 {
+        let err = o[obs::FLANGE + k] - o[obs::TARGET + k];
+        assert!((o[obs::ERROR + k] - err).abs() < 1e-12);
+    }
+    // Accelerations beyond the bound are clipped, malformed ones refused.
+    let before = e.step(&[0.0; 7]).unwrap().obs;
+    let after = e.step(&[1e6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap().obs;
+    assert!((after[obs::QD] - before[obs::QD] - 50.0 * dt).abs() < 1e-12);
+    assert!(e.step(&[f64::NAN; 7]).is_err() && e.step(&[0.0; 6]).is_err());
+}
+
+#[test]
+fn the_prior_reaches_through_the_obstacles_without_a_collision() {
+    for scene in ["three_obstacles", "cross"] {
+        let cfg = ReachConfig {
+            scene: scene.into(),
+            ..ReachConfig::default()
+        };
+        let s = Scene::builtin(scene).unwrap();
+        let prior = ReachPrior::new(cfg.cep.clone(), s.obstacles, cfg.link_radius).unwrap();
+        let mut e = env(cfg, 0);
+        for episode in 0..3 {
+            let mut o = e.reset(Some(episode));
+            let start = (0..3)
+                .map(|k| o[obs::ERROR + k].powi(2))
+                .sum::<f64>()
+                .sqrt();
+            loop {
+                let a = prior.optimum(&o, 0).unwrap().action;
+                let step = e.step(&a).unwrap();
+                assert!(
+                    !step.info.collision,
+                    "{scene} episode {episode}: a collision"
+                );
+                assert!(step.info.clearance > 0.0);
+                let done = step.done();
+                o = step.obs;
+                if done {
+                    assert!(
+                        step.info.distance < 0.8 * start,
+                        "{scene}: {start} -> {}",
+                        step.info.distance
+                    );
+                    break;
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_collision_is_counted_and_spoils_success() {
+    // Drive the shoulder hard towards the obstacles: some step collides, and then the episode
+    // cannot succeed.
+    let cfg = ReachConfig {
+        scene: "cross".into(),
+        episode_steps: 400,
+        ..ReachConfig::default()
+    };
+    let mut e = env(cfg, 1);
+    e.reset(Some(1));
+    let (mut collided, mut last) = (false, None);
+    for _ in 0..400 {
+        let s = e.step(&[50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        collided |= s.info.collision;
+        if collided {
+            assert!(!s.info.success);
+        }
+        last = Some(s);
+    }
+    assert!(collided, "swinging joint 1 through the cross hits it");
+    assert!(last.unwrap().truncated);
+}
+
+#[test]
+fn same_seed_same_episode_and_bad_configs_name_the_key() {
+    let run = |seed| {
+        let mut e = env(ReachConfig::default(), seed);
+        let mut o = e.reset(Some(seed));
+        for _ in 0..50 {
+            o = e.step(&[0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.1]).unwrap().obs;
+        }
+        o
+    };
+    assert_eq!(run(7), run(7));
+    assert_ne!(run(7), run(8));
+    let err = KukaReach::new(
+        ReachConfig {
+            scene: "crosss".into(),
+            ..ReachConfig::default()
+        },
+        0,
+    )
+    .unwrap_err();
+    assert_eq!(err.key, "scene");
+    assert!(err.reason.contains("three_obstacles"), "{err}");
+    let err = KukaReach::new(
+        ReachConfig {
+            rate_hz: 0.0,
+            ..ReachConfig::default()
+        },
+        0,
+    )
+    .unwrap_err();
+    assert_eq!(err.key, "rate_hz");
+}

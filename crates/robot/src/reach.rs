@@ -1,0 +1,168 @@
+//! The reactive benchmark's CEP as a prior for RL (issue: "the paper's two experiments joined"):
+//! the KUKA LWR reaching a target through an obstacle scene in joint accelerations, with the
+//! agent's high-level Gaussian N(μ_H, Σ_H) over the flange's task-space acceleration pulled back
+//! through the position Jacobian (paper eq. hrl_policy: π(q̈ | s) ∝ π_q(q̈ | s) · N(J q̈ | μ_H,
+//! Σ_H)). The prior keeps the benchmark's obstacle and joint-limit rules, so exploration through
+//! it never drives a link into an obstacle faster than the rules allow.
+
+use cep::{CepError, Energy, Gaussian, Prior, PriorAction, TaskMap};
+use nalgebra::Vector3;
+
+use crate::kinematics::Arm;
+use crate::scene::Scene;
+use crate::{Goal, Kinematics, ReactiveCep, Sphere};
+
+/// Entries of the reaching task's observation (`env::KukaReach`), each a block of the arm's.
+pub mod obs {
+    /// q, 7 entries.
+    pub const Q: usize = 0;
+    /// q̇, 7 entries.
+    pub const QD: usize = 7;
+    /// The flange position x, 3 entries.
+    pub const FLANGE: usize = 14;
+    /// The target x*, 3 entries.
+    pub const TARGET: usize = 17;
+    /// x − x*, 3 entries.
+    pub const ERROR: usize = 20;
+    /// The observation's length.
+    pub const DIM: usize = 23;
+}
+
+/// The benchmark's environments by file stem (`configs/reactive/<name>.toml`), built in.
+pub const SCENES: [(&str, &str); 6] = [
+    (
+        "one_obstacle",
+        include_str!("../../../configs/reactive/one_obstacle.toml"),
+    ),
+    (
+        "three_obstacles",
+        include_str!("../../../configs/reactive/three_obstacles.toml"),
+    ),
+    (
+        "cross",
+        include_str!("../../../configs/reactive/cross.toml"),
+    ),
+    (
+        "double_cross",
+        include_str!("../../../configs/reactive/double_cross.toml"),
+    ),
+    (
+        "cage_i",
+        include_str!("../../../configs/reactive/cage_i.toml"),
+    ),
+    (
+        "cage_ii",
+        include_str!("../../../configs/reactive/cage_ii.toml"),
+    ),
+];
+
+impl Scene {
+    /// A built-in scene by name (see [`SCENES`]), or `None`.
+    pub fn builtin(name: &str) -> Option<Scene> {
+        SCENES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, text)| toml::from_str(text).expect("the built-in scenes parse"))
+    }
+}
+
+/// The reaching task's prior: [`ReactiveCep`]'s energies for the observation's state and target,
+/// the scene's obstacles around capsules of `link_radius`.
+#[derive(Debug, Clone)]
+pub struct ReachPrior {
+    cep: ReactiveCep,
+    obstacles: Vec<Sphere>,
+    link_radius: f64,
+    arm: Arm,
+}
+
+impl ReachPrior {
+    /// The prior of a scene.
+    pub fn new(
+        cep: ReactiveCep,
+        obstacles: Vec<Sphere>,
+        link_radius: f64,
+    ) -> Result<Self, CepError> {
+        cep::Optimizer::new(cep.optimizer.clone())?;
+        Ok(Self {
+            cep,
+            obstacles,
+            link_radius,
+            arm: Arm::kuka_lwr(),
+        })
+    }
+
+    fn decide(
+        &self,
+        o: &[f64],
+        high_level: Option<&Gaussian>,
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        if o.len() != obs::DIM {
+            return Err(CepError::DimensionMismatch {
+                what: "observation",
+                expected: obs::DIM,
+                got: o.len(),
+            });
+        }
+        if let Some(index) = o.iter().position(|v| !v.is_finite()) {
+            return Err(CepError::NonFinite {
+                what: "observation",
+                index,
+                value: o[index],
+            });
+        }
+        let (q, qd) = (&o[obs::Q..obs::Q + 7], &o[obs::QD..obs::QD + 7]);
+        let goal = Goal {
+            position: [o[obs::TARGET], o[obs::TARGET + 1], o[obs::TARGET + 2]],
+            orientation: None,
+        };
+        let kin = Kinematics::new(&self.arm, q);
+        let mut tree = self.cep.tree(
+            &self.arm,
+            &kin,
+            q,
+            qd,
+            &goal,
+            &self.obstacles,
+            self.link_radius,
+        )?;
+        if let Some(h) = high_level {
+            if h.dim() != 3 {
+                return Err(CepError::DimensionMismatch {
+                    what: "high-level Gaussian (the flange's acceleration)",
+                    expected: 3,
+                    got: h.dim(),
+                });
+            }
+            let j_pos = kin.flange_jacobian.rows(0, 3).into_owned();
+            tree.push(1.0, TaskMap::linear(&j_pos, None)?, h.clone())?;
+        }
+        let (action, fallback) = self.cep.solve(&tree, qd, seed)?;
+        Ok(PriorAction { action, fallback })
+    }
+
+    /// The flange position at `q`.
+    pub fn flange(&self, q: &[f64]) -> Vector3<f64> {
+        Kinematics::new(&self.arm, q).flange()
+    }
+}
+
+impl Prior for ReachPrior {
+    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
+        self.decide(obs, None, seed)
+    }
+
+    fn compose(
+        &self,
+        obs: &[f64],
+        high_level: &Gaussian,
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        self.decide(obs, Some(high_level), seed)
+    }
+
+    fn high_level_dim(&self) -> Option<usize> {
+        Some(3)
+    }
+}

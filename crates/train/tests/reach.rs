@@ -1,0 +1,85 @@
+//! The KUKA reaching task through `train`: `env.name = "kuka_reach"` with the prior it registers
+//! (`[prior] kind = "env"`, the reactive benchmark's CEP), CEP-PPO's Gaussian over the flange's
+//! acceleration, and the success rate in metrics.csv.
+
+mod common;
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use train::{RunConfig, column, run};
+
+fn tiny(file: &str, out: &Path, extra: &[&str]) -> RunConfig {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../configs")
+        .join(file);
+    let mut sets: Vec<String> = [
+        "run.fits=2",
+        "run.checkpoint_every=0",
+        "env.episode_steps=200",
+        "ppo.steps_per_fit=800",
+        "ppo.num_envs=4",
+        "ppo.actor_hidden=[16]",
+        "ppo.critic_hidden=[16]",
+        "ppo.batch_actor=64",
+        "ppo.batch_critic=64",
+        "env.cep.optimizer.samples=200",
+    ]
+    .iter()
+    .chain(extra)
+    .map(|s| s.to_string())
+    .collect();
+    sets.push(format!("run.out_dir={:?}", out.display().to_string()));
+    RunConfig::load(&path, &sets).unwrap()
+}
+
+#[test]
+fn cep_ppo_on_the_arm_explores_through_the_benchmarks_cep() {
+    let out = std::env::temp_dir().join(format!("cep-rl-reach-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let stop = AtomicBool::new(false);
+    let cfg = tiny("reach_cep_ppo.toml", &out, &[]);
+    assert_eq!(cfg.env_name(), "kuka_reach");
+    let dir = run(&cfg, "A", |_| {}, &stop).unwrap();
+    let rows = common::rows(&dir);
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert_eq!(r[column("episodes")], 4.0);
+        assert_eq!(
+            r[column("collisions_per_episode")],
+            0.0,
+            "through the prior's rules"
+        );
+        assert!((0.0..=1.0).contains(&r[column("success_rate")]));
+        assert!(r[column("mean_sigma_h")].is_finite());
+        assert!(r[column("final_distance")] > 0.0);
+    }
+    // The same seed, the same numbers; another scene, other numbers.
+    let again = run(&cfg, "B", |_| {}, &stop).unwrap();
+    assert_eq!(common::learning_rows(&again), common::learning_rows(&dir));
+    let cross = run(
+        &tiny("reach_cep_ppo.toml", &out, &["env.scene=cross"]),
+        "C",
+        |_| {},
+        &stop,
+    )
+    .unwrap();
+    assert_ne!(common::learning_rows(&cross), common::learning_rows(&dir));
+    // The prior alone, PPO and residual PPO run through the same entry point.
+    for file in [
+        "reach_prior.toml",
+        "reach_ppo.toml",
+        "reach_residual_ppo.toml",
+    ] {
+        let d = run(&tiny(file, &out, &[]), "D", |_| {}, &stop).unwrap();
+        assert_eq!(common::rows(&d).len(), 2, "{file}");
+    }
+    // An env without a prior of its own refuses kind = "env"; a bad scene names its key.
+    let err = RunConfig::from_toml("[prior]\nkind = \"env\"\n", &[]).unwrap_err();
+    assert_eq!(err.key, "prior.kind");
+    assert!(err.reason.contains("registers no prior"), "{err}");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/reach_cep_ppo.toml");
+    let err = RunConfig::load(&path, &["env.scene=cage_iii".into()]).unwrap_err();
+    assert_eq!(err.key, "env.scene");
+    std::fs::remove_dir_all(&out).unwrap();
+}
