@@ -1,9 +1,6 @@
-//! A user task through `train`: an env registered by name, its prior declared in config
-//! (custom_task.toml), and the whole CLI — run directories, checkpoints, TensorBoard, sweeps.
-//!   cargo run --release -p train --example custom_task -- --config crates/train/examples/custom_task.toml
-//!
-//! reach_2d: a point in the plane, driven in velocity to a goal drawn per episode, under a wall
-//! it must not cross (a collision). Observation (x, y, goal_x, goal_y), action (v_x, v_y).
+//! A user task through `train` (README, "Writing your own environment"): reach_2d, a point driven
+//! in velocity to a goal drawn per episode under a wall it must not cross (a collision);
+//! observation (x, y, goal_x, goal_y). Its prior is declared in custom_task.toml.
 
 use env::{ActionError, BoxSpace, Env, Step};
 use rand::{RngExt, SeedableRng, rngs::StdRng};
