@@ -54,6 +54,9 @@ pub struct ReachConfig {
     /// The prior's energies, `[prior] kind = "env"` (default: the benchmark's CEP, with
     /// N = 1000, I = 2 for speed: a decision per env step).
     pub cep: ReactiveCep,
+    /// The prior also bounds |q̈| by `max_acceleration` (a hard box), so that its argmax is never
+    /// saturated by the env (default: false, the benchmark's CEP; ours).
+    pub cep_bounds_acceleration: bool,
 }
 
 impl Default for ReachConfig {
@@ -74,6 +77,7 @@ impl Default for ReachConfig {
             collision_penalty: 10.0,
             success_tolerance: 0.05,
             cep,
+            cep_bounds_acceleration: false,
         }
     }
 }

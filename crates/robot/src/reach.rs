@@ -74,6 +74,7 @@ pub struct ReachPrior {
     obstacles: Vec<Sphere>,
     link_radius: f64,
     arm: Arm,
+    bound: Option<f64>,
 }
 
 impl ReachPrior {
@@ -89,7 +90,15 @@ impl ReachPrior {
             obstacles,
             link_radius,
             arm: Arm::kuka_lwr(),
+            bound: None,
         })
+    }
+
+    /// With a hard box |q̈_i| <= `bound` in the tree, so that its argmax is an action the env
+    /// executes unsaturated (the benchmark's CEP has none: the env saturates after it).
+    pub fn with_acceleration_bound(mut self, bound: f64) -> Self {
+        self.bound = Some(bound);
+        self
     }
 
     fn decide(
@@ -137,6 +146,13 @@ impl ReachPrior {
             }
             let j_pos = kin.flange_jacobian.rows(0, 3).into_owned();
             tree.push(1.0, TaskMap::linear(&j_pos, None)?, h.clone())?;
+        }
+        if let Some(b) = self.bound {
+            tree.push(
+                1.0,
+                TaskMap::Identity,
+                cep::BoxBounds::new(&[-b; 7], &[b; 7])?,
+            )?;
         }
         let (action, fallback) = self.cep.solve(&tree, qd, seed)?;
         Ok(PriorAction { action, fallback })

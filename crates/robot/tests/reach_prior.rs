@@ -79,3 +79,23 @@ fn the_obstacle_rule_holds_against_the_high_level_gaussian() {
     assert!((&j * DVector::from_column_slice(&b))[1] > 45.0);
     assert!(robot::clearance(&arm, &q, &obstacles, 0.06) > 0.0);
 }
+
+#[test]
+fn the_acceleration_bound_keeps_the_argmax_executable() {
+    let q = [-0.8, -0.6, 0.0, 1.4, 0.0, -0.6, 0.0];
+    let o = observation(&q, &[0.0; 7], [0.45, 0.45, 0.45]);
+    let pull = Gaussian::isotropic(&[0.0, 0.0, 40.0], 1e-4).unwrap();
+    let free = ReachPrior::new(ReactiveCep::default(), Vec::new(), 0.06).unwrap();
+    let a = free.compose(&o, &pull, 0).unwrap().action;
+    assert!(
+        a.iter().any(|v| v.abs() > 2.0),
+        "the pull needs more than 2 rad/s²: {a:?}"
+    );
+    let bounded = free.with_acceleration_bound(2.0);
+    let b = bounded.compose(&o, &pull, 0).unwrap();
+    assert!(
+        !b.fallback && b.action.iter().all(|v| v.abs() <= 2.0),
+        "{:?}",
+        b.action
+    );
+}

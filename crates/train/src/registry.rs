@@ -134,9 +134,14 @@ static REGISTRY: LazyLock<RwLock<BTreeMap<String, Entry>>> = LazyLock::new(|| {
     );
     reach.prior = Some(typed_prior(|cfg: &ReachConfig| {
         let scene = cfg.scene().map_err(|e| e.to_string())?;
-        robot::reach::ReachPrior::new(cfg.cep.clone(), scene.obstacles, cfg.link_radius)
-            .map(|p| Arc::new(p) as Arc<dyn Prior>)
-            .map_err(|e| e.to_string())
+        let prior =
+            robot::reach::ReachPrior::new(cfg.cep.clone(), scene.obstacles, cfg.link_radius)
+                .map_err(|e| e.to_string())?;
+        Ok(Arc::new(if cfg.cep_bounds_acceleration {
+            prior.with_acceleration_bound(cfg.max_acceleration)
+        } else {
+            prior
+        }) as Arc<dyn Prior>)
     }));
     map.insert(KUKA_REACH.to_string(), reach);
     RwLock::new(map)
