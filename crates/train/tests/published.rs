@@ -1,5 +1,5 @@
 //! The results published under docs/ are what `train report` makes of their committed CSVs: the
-//! five sweeps' (two on the point model, the same two on the arm, the reaching task's) figures and tables and every
+//! six sweeps' (two on the point model, the same two on the arm, the reaching task's two) figures and tables and every
 //! run's summary.json regenerate byte for byte (and docs/figures holds the same figures); every
 //! training episode of every point-model CEP-PPO run is free of table contacts, and on the arm
 //! no link but the striker ever touched the table.
@@ -12,12 +12,13 @@ use train::REPORT_FILES;
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep, the arm's under docs/results/iiwa/, the reaching task's under
 /// docs/results/reach/.
-const SWEEPS: [&str; 5] = [
+const SWEEPS: [&str; 6] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
     "iiwa/ablation_sigma",
     "reach/compare",
+    "reach/compare_bounded",
 ];
 
 fn docs() -> PathBuf {
