@@ -4,8 +4,8 @@
 //! avoiding spherical obstacles and the joint limits. Three controllers share the geometry here:
 //! CEP ([`ReactiveCep`], an energy tree solved by the cep optimiser) and the two baselines the
 //! paper compares against, artificial potential fields ([`Apf`]) and Riemannian motion policies
-//! ([`Rmp`]), each a [`Controller`]. [`episode`] is the paper's protocol for one episode; the
-//! train crate runs it over the six environments ([`scene`]) and writes the tables.
+//! ([`Rmp`]), each a [`Controller`]. [`episode`] is the paper's protocol for one episode and
+//! [`bench`] runs it over the environments ([`scene`]) into tables, episodes and pictures.
 //!
 //! [`kinematics`] holds the arms: the LWR 4+ of this benchmark and the LBR iiwa 14 of the RL
 //! task (the env crate's iiwa tracking law shares it).
@@ -17,8 +17,10 @@
 //! same capsules, so what a controller avoids is what is checked.
 
 mod baselines;
+pub mod bench;
 pub mod episode;
 pub mod kinematics;
+mod picture;
 pub mod reach;
 pub mod scene;
 

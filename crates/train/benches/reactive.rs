@@ -17,11 +17,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use cep::Energy;
+use robot::bench::Bench;
 use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
 use robot::scene::Method;
 use robot::{Controller, Kinematics};
-use train::reactive::bench::Bench;
 
 fn main() {
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");

@@ -299,7 +299,7 @@ fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
 
 /// `train --config reactive_3d.toml`: the reactive-motion benchmark.
 fn reactive(cli: &Cli, path: &Path) -> ExitCode {
-    use crate::reactive::bench::{Bench, run_bench};
+    use robot::bench::{Bench, run_bench};
     if cli.seed.is_some() {
         eprintln!("error: --seed: set the benchmark's seed with --set reactive.seed=K");
         return ExitCode::from(2);
@@ -471,7 +471,7 @@ pub fn cli_main() -> ExitCode {
         if crate::is_sweep(&text) {
             return sweep(&cli, SweepFrom::Config(&path), &stop);
         }
-        if crate::reactive::bench::is_reactive(&text) {
+        if robot::bench::is_reactive(&text) {
             return reactive(&cli, &path);
         }
     }

@@ -42,6 +42,9 @@ pub enum TrainError {
     /// directory, a metrics.csv of another version, no start clear of the obstacles…).
     #[error("{0}")]
     Build(String),
+    /// A reactive benchmark could not be run or written.
+    #[error(transparent)]
+    Bench(#[from] robot::bench::BenchError),
     /// A figure could not be drawn or written.
     #[error("plot {path}: {source}")]
     Plot {
@@ -77,5 +80,23 @@ pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ 
     move |source| TrainError::Io {
         path: path.to_path_buf(),
         source,
+    }
+}
+
+impl From<runkit::plot::PlotError> for TrainError {
+    fn from(e: runkit::plot::PlotError) -> Self {
+        Self::Plot {
+            path: e.path,
+            source: e.source,
+        }
+    }
+}
+
+impl From<runkit::FileError> for TrainError {
+    fn from(e: runkit::FileError) -> Self {
+        Self::Io {
+            path: e.path,
+            source: e.source,
+        }
     }
 }

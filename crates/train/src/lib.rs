@@ -6,7 +6,6 @@ mod cli;
 mod config;
 mod error;
 pub mod plot;
-pub mod reactive;
 mod registry;
 mod run;
 pub mod stats;

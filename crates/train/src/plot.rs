@@ -1,51 +1,31 @@
-//! PNG figures with plotters and a bundled font (DejaVu Sans, see assets/DejaVuSans.LICENSE), so
-//! they render the same on any machine: training curves (mean ± std over seeds vs env steps, a
+//! PNG figures with plotters and the bundled font (runkit::plot), so they render the same on any
+//! machine: training curves (mean ± std over seeds vs env steps, a
 //! horizontal reference line) and a top-down picture of one PuckHit episode.
 
 use std::path::Path;
-use std::sync::Once;
 
 use env::EnvConfig;
 use plotters::prelude::*;
-use plotters::style::FontStyle;
+
+pub(crate) use runkit::plot::{FAMILY, circle, register_font};
 
 use crate::error::TrainError;
 
-/// Pixel size of the training-curve figures.
-pub const CURVE_SIZE: (u32, u32) = (960, 600);
-
-/// Pixel width of the episode picture (its height follows the table's aspect ratio).
-pub const EPISODE_WIDTH: u32 = 1000;
-
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-/// The bundled font's family name.
-pub(crate) const FAMILY: &str = "sans-serif";
-
-/// Registers the bundled font (once per process).
-pub(crate) fn register_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
-            .unwrap_or_else(|_| panic!("the bundled DejaVu Sans parses"));
-    });
-}
-
-/// Draws a chart's legend in the style of every figure here (bundled font at `size`, a light box).
+/// Draws a chart's legend in the style of every figure.
 pub(crate) fn draw_legend<'a, 'b: 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, BitMapBackend<'b>, CT>,
     size: u32,
     position: SeriesLabelPosition,
     path: &Path,
 ) -> Result<(), TrainError> {
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, size))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(position)
-        .draw()
-        .map_err(|e| plot_error(path, e))
+    Ok(runkit::plot::draw_legend(chart, size, position, path)?)
 }
+
+/// Pixel size of the training-curve figures.
+pub const CURVE_SIZE: (u32, u32) = (960, 600);
+
+/// Pixel width of the episode picture (its height follows the table's aspect ratio).
+pub const EPISODE_WIDTH: u32 = 1000;
 
 /// One method's curve: the mean over seeds at each x, and the standard deviation.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,15 +63,12 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
-/// A figure that could not be drawn or written, with plotters' (or the file system's) error.
+/// A figure that could not be drawn or written.
 pub(crate) fn plot_error(
     path: &Path,
     source: impl std::error::Error + Send + Sync + 'static,
 ) -> TrainError {
-    TrainError::Plot {
-        path: path.to_path_buf(),
-        source: Box::new(source),
-    }
+    runkit::plot::plot_error(path, source).into()
 }
 
 /// The y range covering every band and the reference, with a 5 % margin.
@@ -321,17 +298,6 @@ pub struct EpisodeTrace {
     pub contacts: Vec<(f64, f64)>,
     /// The target.
     pub target: (f64, f64),
-}
-
-/// A circle of radius `r` around `c` as a 48-gon, in data coordinates (discs stay round on
-/// equal-scale axes).
-pub(crate) fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
-    (0..48)
-        .map(|k| {
-            let t = k as f64 / 48.0 * std::f64::consts::TAU;
-            (c.0 + r * t.cos(), c.1 + r * t.sin())
-        })
-        .collect()
 }
 
 /// Writes a top-down picture of one episode (PNG, [`EPISODE_WIDTH`] wide): the table and its

@@ -2,7 +2,7 @@
 //! fit, flushed), checkpoints every k fits (written to a temporary file, then renamed), and
 //! summary.json at the end.
 
-use std::fs::{self, File};
+use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -181,11 +181,7 @@ pub struct Summary {
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
 /// reader never sees a half-written file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
-    let tmp = path.with_extension("tmp");
-    let mut f = File::create(&tmp).map_err(io(&tmp))?;
-    f.write_all(bytes).map_err(io(&tmp))?;
-    f.sync_all().map_err(io(&tmp))?;
-    fs::rename(&tmp, path).map_err(io(path))
+    Ok(runkit::write_atomic(path, bytes)?)
 }
 
 /// Runs `cfg` into `out_dir/<name>__seed<k>__<timestamp>/` and returns that directory.

@@ -15,8 +15,8 @@ fn every_config_in_the_folder_validates() {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
-        if train::reactive::bench::is_reactive(&text) {
-            let bench = train::reactive::bench::Bench::load(&path, &[], None)
+        if robot::bench::is_reactive(&text) {
+            let bench = robot::bench::Bench::load(&path, &[], None)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert_eq!(bench.environments.len(), 6, "{}", path.display());
             reactive += 1;

@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
+use robot::bench::{Bench, run_bench};
 use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
 use robot::scene::{Method, Task};
-use train::reactive::bench::{Bench, run_bench};
 
 #[test]
 fn cep_passes_one_obstacle_without_touching_it_and_reaches_a_pose() {
@@ -77,13 +77,13 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
     for env in &bench.environments {
         let png = dir
             .join("pictures")
-            .join(format!("{}.png", train::reactive::bench::slug(&env.name)));
+            .join(format!("{}.png", robot::bench::slug(&env.name)));
         let info = png::Decoder::new(std::fs::File::open(&png).unwrap())
             .read_info()
             .unwrap()
             .info()
             .clone();
-        assert_eq!((info.width, info.height), train::reactive::PICTURE_SIZE);
+        assert_eq!((info.width, info.height), robot::bench::PICTURE_SIZE);
     }
     // The same config again gives the same episodes (timings aside).
     let again = run_bench(&bench, "U", &|_| {}).unwrap();

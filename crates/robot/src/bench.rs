@@ -3,21 +3,44 @@
 //! start configurations are driven by RMP, APF and CEP at a fixed control rate for a fixed
 //! time, and each episode is scored for success and collision.
 //!
-//! The protocol and the episodes are the robot crate's (`robot::episode`); this module reads the
-//! configs, runs every episode in parallel and writes the tables, episodes and pictures.
+//! The protocol and the episodes are in [`episode`](crate::episode); this module reads the
+//! configs, runs every episode in parallel and writes the tables, episodes and pictures (the
+//! train CLI dispatches `[reactive]` configs here).
 
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
-use robot::episode::{BenchConfig, run_episode, start_configuration};
-use robot::kinematics::Arm;
-use robot::scene::{EpisodeOutcome, Method, Scene, Task};
+use runkit::plot::PlotError;
+use runkit::{
+    ConfigError, FileError, check_run_name, into_config, parse_config, read_config, write_atomic,
+};
 
-use crate::config::{ConfigError, check_run_name, into_config, parse_config, read_config};
-use crate::error::TrainError;
-use crate::run::write_atomic;
+use crate::RobotError;
+use crate::episode::{BenchConfig, run_episode, start_configuration};
+use crate::kinematics::Arm;
+use crate::scene::{EpisodeOutcome, Method, Scene, Task};
+
+/// Why a benchmark run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// The run directory exists already (runs never overwrite).
+    #[error("run directory {0} already exists; runs never overwrite each other")]
+    Clash(PathBuf),
+    /// Writing an output failed.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// An episode could not run.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// A picture could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+/// Pixel size of the episode pictures.
+pub use crate::picture::PICTURE_SIZE;
 
 /// A benchmark config with its environments read.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,7 +53,7 @@ pub struct Bench {
 
 /// Whether a config text is a reactive benchmark (has a top-level `[reactive]` table).
 pub fn is_reactive(text: &str) -> bool {
-    crate::config::has_table(text, "reactive")
+    runkit::has_table(text, "reactive")
 }
 
 impl Bench {
@@ -175,7 +198,7 @@ pub fn run_bench(
     bench: &Bench,
     stamp: &str,
     on_episode: &(dyn Fn(&EpisodeOutcome) + Sync),
-) -> Result<PathBuf, TrainError> {
+) -> Result<PathBuf, BenchError> {
     let cfg = &bench.cfg;
     let r = &cfg.reactive;
     let arm = Arm::kuka_lwr();
@@ -192,11 +215,11 @@ pub fn run_bench(
     let dir = r.out_dir.join(format!("{}__{stamp}", r.name));
     let io = |path: &Path| {
         let path = path.to_path_buf();
-        move |source| TrainError::Io { path, source }
+        move |source| BenchError::File(FileError { path, source })
     };
     fs::create_dir_all(&r.out_dir).map_err(io(&r.out_dir))?;
     if dir.exists() {
-        return Err(TrainError::Clash(dir));
+        return Err(BenchError::Clash(dir));
     }
     fs::create_dir(&dir).map_err(io(&dir))?;
     let resolved = format!(
@@ -228,7 +251,7 @@ pub fn run_bench(
             on_episode(&ep);
             Ok(ep)
         })
-        .collect::<Result<_, TrainError>>()?;
+        .collect::<Result<_, BenchError>>()?;
 
     let mut csv = String::from(
         "method,environment,start,success,collided,position_error,orientation_error,min_clearance,decision_us\n",
@@ -275,9 +298,10 @@ pub fn run_bench(
                 Some((&mut trace, every)),
             )?;
             let file = pictures.join(format!("{}.png", slug(&env.name)));
-            super::picture::episode_png(&file, env, r.task, method, &ep, &trace, r.link_radius)
+            crate::picture::episode_png(&file, env, r.task, method, &ep, &trace, r.link_radius)?;
+            Ok::<(), BenchError>(())
         })
-        .collect::<Result<Vec<()>, TrainError>>()?;
+        .collect::<Result<Vec<()>, BenchError>>()?;
     Ok(dir)
 }
 

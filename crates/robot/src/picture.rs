@@ -4,13 +4,12 @@
 
 use std::path::Path;
 
+use crate::LINKS;
+use crate::kinematics::Arm;
 use plotters::prelude::*;
-use robot::LINKS;
-use robot::kinematics::Arm;
 
-use crate::error::TrainError;
-use crate::plot::{FAMILY, circle, draw_legend, plot_error, register_font};
-use robot::scene::{EpisodeOutcome, Method, Scene, Task};
+use crate::scene::{EpisodeOutcome, Method, Scene, Task};
+use runkit::plot::{FAMILY, PlotError, circle, draw_legend, plot_error, register_font};
 
 /// Pixel size of the picture.
 pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
@@ -27,7 +26,7 @@ pub fn episode_png(
     episode: &EpisodeOutcome,
     trace: &[Vec<f64>],
     link_radius: f64,
-) -> Result<(), TrainError> {
+) -> Result<(), PlotError> {
     register_font();
     let arm = Arm::kuka_lwr();
     let poses: Vec<Vec<nalgebra::Vector3<f64>>> = trace

@@ -1,0 +1,71 @@
+//! The figures' common parts: the bundled font (DejaVu Sans, assets/DejaVuSans.LICENSE), so that
+//! a figure renders the same on any machine, the legend style, circles, and the error a figure
+//! fails with.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+/// A figure that could not be drawn or written, with plotters' (or the file system's) error.
+#[derive(Debug, thiserror::Error)]
+#[error("plot {path}: {source}")]
+pub struct PlotError {
+    /// The figure.
+    pub path: PathBuf,
+    /// plotters' error.
+    pub source: Box<dyn std::error::Error + Send + Sync>,
+}
+
+/// A [`PlotError`] for the figure `path`.
+pub fn plot_error(
+    path: &Path,
+    source: impl std::error::Error + Send + Sync + 'static,
+) -> PlotError {
+    PlotError {
+        path: path.to_path_buf(),
+        source: Box::new(source),
+    }
+}
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+/// The bundled font's family name.
+pub const FAMILY: &str = "sans-serif";
+
+/// Registers the bundled font (once per process).
+pub fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the bundled DejaVu Sans parses"));
+    });
+}
+
+/// Draws a chart's legend in the style of every figure here (bundled font at `size`, a light box).
+pub fn draw_legend<'a, 'b: 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'b>, CT>,
+    size: u32,
+    position: SeriesLabelPosition,
+    path: &Path,
+) -> Result<(), PlotError> {
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(|e| plot_error(path, e))
+}
+
+/// A circle of radius `r` around `c` as a 48-gon, in data coordinates (discs stay round on
+/// equal-scale axes).
+pub fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+    (0..48)
+        .map(|k| {
+            let t = k as f64 / 48.0 * std::f64::consts::TAU;
+            (c.0 + r * t.cos(), c.1 + r * t.sin())
+        })
+        .collect()
+}
