@@ -88,7 +88,7 @@ pub enum CepError {
 }
 
 /// Checks that every entry of `values` is finite.
-pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<(), CepError> {
+pub fn check_finite(what: &'static str, values: &[f64]) -> Result<(), CepError> {
     match values.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(CepError::NonFinite {
             what,

@@ -22,7 +22,7 @@ pub use declared::{
 };
 pub use energy::{BoxBounds, Energy, Gaussian, HalfSpace, PulledBack, Quadratic};
 pub use energy_tree::{EnergyTree, Qp};
-pub use error::CepError;
+pub use error::{CepError, check_finite};
 pub use go_to::{go_to_acceleration, go_to_velocity};
 pub use optimizer::{
     Optimizer, OptimizerConfig, Outcome, SearchDistribution, Solution, Solver, UpdateRule,

@@ -114,13 +114,7 @@ impl ReachPrior {
                 got: o.len(),
             });
         }
-        if let Some(index) = o.iter().position(|v| !v.is_finite()) {
-            return Err(CepError::NonFinite {
-                what: "observation",
-                index,
-                value: o[index],
-            });
-        }
+        cep::check_finite("observation", o)?;
         let (q, qd) = (&o[obs::Q..obs::Q + 7], &o[obs::QD..obs::QD + 7]);
         let goal = Goal {
             position: [o[obs::TARGET], o[obs::TARGET + 1], o[obs::TARGET + 2]],
