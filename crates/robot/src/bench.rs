@@ -20,7 +20,7 @@ use runkit::{
 use crate::RobotError;
 use crate::episode::{BenchConfig, run_episode, start_configuration};
 use crate::kinematics::Arm;
-use crate::scene::{EpisodeOutcome, Method, Scene, Task};
+use crate::scene::{EpisodeOutcome, Failure, Method, Scene, Task};
 
 /// Why a benchmark run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -59,6 +59,8 @@ pub fn is_reactive(text: &str) -> bool {
 impl Bench {
     /// Parses and validates a benchmark config; environment files are read relative to `dir`,
     /// `stem` names the run unless `reactive.name` does, `overrides` (`--set`) apply first.
+    /// A top-level `base = "other.toml"` (relative to `dir`) starts from that config: every
+    /// key given here replaces the base's (tables merge key by key, arrays are replaced).
     pub fn from_toml(
         text: &str,
         stem: &str,
@@ -68,8 +70,9 @@ impl Bench {
     ) -> Result<Self, ConfigError> {
         let template =
             toml::Value::try_from(BenchConfig::default()).expect("the default config serialises");
+        let text = with_base(text, dir, 0)?;
         let mut cfg: BenchConfig =
-            into_config(parse_config(text, overrides, &template)?, "config")?;
+            into_config(parse_config(&text, overrides, &template)?, "config")?;
         if cfg.reactive.name.is_empty() {
             cfg.reactive.name = stem.to_string();
         }
@@ -88,12 +91,9 @@ impl Bench {
                 let text = fs::read_to_string(&path).map_err(|e| {
                     ConfigError::new(&key, format!("cannot read {}: {e}", path.display()))
                 })?;
-                let env: Scene = toml::from_str(&text).map_err(|e| {
-                    ConfigError::new(&key, format!("{}: {}", path.display(), e.message()))
-                })?;
-                env.validate(&key)
-                    .map_err(|e| ConfigError::new(e.key, e.reason))?;
-                Ok(env)
+                Scene::parse(&text, &key).map_err(|e| {
+                    ConfigError::new(e.key, format!("{}: {}", path.display(), e.reason))
+                })
             })
             .collect::<Result<Vec<_>, ConfigError>>()?;
         Ok(Self { cfg, environments })
@@ -117,6 +117,44 @@ impl Bench {
             overrides,
             out_dir,
         )
+    }
+}
+
+/// The config text with its `base` (if any) merged under it (see [`Bench::from_toml`]).
+fn with_base(text: &str, dir: &Path, depth: usize) -> Result<String, ConfigError> {
+    let mut doc: toml::Table =
+        toml::from_str(text).map_err(|e| ConfigError::new("toml", e.to_string()))?;
+    let Some(base) = doc.remove("base") else {
+        return Ok(text.to_string());
+    };
+    let Some(file) = base.as_str() else {
+        return Err(ConfigError::new("base", "must be a file name (a string)"));
+    };
+    if depth >= 4 {
+        return Err(ConfigError::new(
+            "base",
+            format!("{file}: bases nest at most 4 deep (a cycle?)"),
+        ));
+    }
+    let path = dir.join(file);
+    let inner = read_config(&path)?;
+    let inner = with_base(&inner, path.parent().unwrap_or(dir), depth + 1)
+        .map_err(|e| ConfigError::new(format!("base ({file}): {}", e.key), e.reason))?;
+    let mut merged: toml::Table =
+        toml::from_str(&inner).map_err(|e| ConfigError::new("base", format!("{file}: {e}")))?;
+    merge(&mut merged, doc);
+    Ok(toml::to_string(&merged).expect("a merged table serialises"))
+}
+
+/// `over`'s keys into `base`: tables key by key, every other value replaced.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
     }
 }
 
@@ -254,12 +292,14 @@ pub fn run_bench(
         .collect::<Result<_, BenchError>>()?;
 
     let mut csv = String::from(
-        "method,environment,start,success,collided,position_error,orientation_error,min_clearance,decision_us\n",
+        "method,environment,start,success,collided,position_error,orientation_error,min_clearance,\
+         final_clearance,final_speed,closed,turned,path,cause,decision_us\n",
     );
     for ep in &episodes {
+        let m = &ep.motion;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             ep.method.key(),
             bench.environments[ep.environment].name,
             ep.start,
@@ -268,13 +308,22 @@ pub fn run_bench(
             ep.position_error,
             ep.orientation_error,
             ep.min_clearance,
+            m.clearance,
+            m.speed,
+            m.closed,
+            m.turned,
+            m.path,
+            ep.cause.map_or("", |c| c.key()),
             ep.decision_seconds * 1e6
         );
     }
     write_atomic(&dir.join("episodes.csv"), csv.as_bytes())?;
-    let (md, results_csv) = tables(bench, &episodes);
+    let (mut md, results_csv) = tables(bench, &episodes);
+    let (failure_md, failure_csv) = failure_tables(bench, &episodes);
+    md.push_str(&failure_md);
     write_atomic(&dir.join("results.md"), md.as_bytes())?;
     write_atomic(&dir.join("results.csv"), results_csv.as_bytes())?;
+    write_atomic(&dir.join("failures.csv"), failure_csv.as_bytes())?;
 
     // One picture per environment: the first start under the last method of the table (CEP in
     // the shipped configs).
@@ -400,5 +449,50 @@ fn tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
         md.push('\n');
     }
     md.push_str(&detail);
+    (md, csv)
+}
+
+/// The failures by cause ([`Failure`]) per method and environment: a markdown section for
+/// results.md and failures.csv.
+pub fn failure_tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
+    use crate::scene::{CLOSING_ANGLE, CLOSING_DISTANCE, MOVING_PATH, STALL_SPEED, WINDOW_S};
+    let r = &bench.cfg.reactive;
+    let mut md = format!(
+        "\n## Failures by cause\n\nEvery failed episode, by the first cause that holds: collided; \
+         position reached but not the orientation; **stall** — stopped (flange speed < {STALL_SPEED} \
+         m/s at the end) with a link axis within the obstacle rule's γ = {} m of an obstacle; \
+         **closing** — the position error fell ≥ {CLOSING_DISTANCE} m (or the orientation error \
+         ≥ {CLOSING_ANGLE} rad) over the last {WINDOW_S} s; **oscillating** — not closing but \
+         moving (flange path ≥ {MOVING_PATH} m over those {WINDOW_S} s); **stopped** elsewhere \
+         (not moving, every link beyond γ).\n\n| Method | Environment | failed |",
+        bench.cfg.cep.obstacle.gamma
+    );
+    let mut csv = String::from("method,environment,failed");
+    for c in Failure::ALL {
+        let _ = write!(md, " {} |", c.key());
+        let _ = write!(csv, ",{}", c.key());
+    }
+    md.push_str("\n|---|---|---|");
+    md.push_str(&"---|".repeat(Failure::ALL.len()));
+    md.push('\n');
+    csv.push('\n');
+    for &m in &r.methods {
+        for (e, env) in bench.environments.iter().enumerate() {
+            let causes: Vec<Failure> = episodes
+                .iter()
+                .filter(|x| x.method == m && x.environment == e)
+                .filter_map(|x| x.cause)
+                .collect();
+            let _ = write!(md, "| {} | {} | {} |", m.title(), env.name, causes.len());
+            let _ = write!(csv, "{},{},{}", m.key(), env.name, causes.len());
+            for c in Failure::ALL {
+                let k = causes.iter().filter(|x| **x == c).count();
+                let _ = write!(md, " {k} |");
+                let _ = write!(csv, ",{k}");
+            }
+            md.push('\n');
+            csv.push('\n');
+        }
+    }
     (md, csv)
 }

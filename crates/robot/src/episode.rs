@@ -12,6 +12,8 @@
 //! - Collision: any link capsule intersects an obstacle at any step. Success: no collision and,
 //!   at the last step, the flange within `reactive.position_tolerance` of the target position
 //!   (and, for the 6-D task, within `reactive.orientation_tolerance` of its orientation).
+//! - Failure cause (every failed episode, [`Failure`](crate::scene::Failure)): from the last
+//!   [`WINDOW_S`] of the episode, its final link–obstacle gap and flange speed.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -21,7 +23,7 @@ use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use crate::kinematics::Arm;
-use crate::scene::{EpisodeOutcome, Method, Scene, Task};
+use crate::scene::{EpisodeOutcome, FinalMotion, Method, Scene, Task, WINDOW_S};
 use crate::{Apf, Controller, Kinematics, ReactiveCep, Rmp, RobotError, clearance, goal_errors};
 
 /// `[reactive]`: the protocol.
@@ -203,8 +205,19 @@ pub fn run_episode(
     let (mut q, mut qd) = (q0.to_vec(), vec![0.0; arm.dof()]);
     let mut collided = false;
     let mut min_clearance = f64::INFINITY;
+    let mut final_clearance = f64::INFINITY;
     let mut decide = 0.0;
+    // The last WINDOW_S of the episode: the goal errors at its start and the flange's path.
+    let window_start = steps.saturating_sub((WINDOW_S * r.rate_hz).round() as usize);
+    let mut window_errors = (0.0, 0.0);
+    let mut path = 0.0;
+    let mut last_flange = None;
     for step in 0..steps {
+        if step == window_start {
+            let kin = Kinematics::new(&arm, &q);
+            window_errors = goal_errors(&kin, &goal);
+            last_flange = Some(kin.flange());
+        }
         if let Some((t, every)) = trace.as_mut()
             && step % *every == 0
         {
@@ -225,14 +238,33 @@ pub fn run_episode(
         }
         let c = clearance(&arm, &q, &env.obstacles, r.link_radius);
         min_clearance = min_clearance.min(c);
+        final_clearance = c;
         collided |= c < 0.0;
+        if let Some(prev) = last_flange {
+            let x = arm.forward(&q)[arm.dof()].translation.vector;
+            path += (x - prev).norm();
+            last_flange = Some(x);
+        }
     }
     if let Some((t, _)) = trace {
         t.push(q.clone());
     }
-    let (position_error, orientation_error) = goal_errors(&Kinematics::new(&arm, &q), &goal);
-    let reached = position_error <= r.position_tolerance
-        && (r.task == Task::Position || orientation_error <= r.orientation_tolerance);
+    let kin = Kinematics::new(&arm, &q);
+    let (position_error, orientation_error) = goal_errors(&kin, &goal);
+    let position_reached = position_error <= r.position_tolerance;
+    let reached =
+        position_reached && (r.task == Task::Position || orientation_error <= r.orientation_tolerance);
+    let speed = (kin.flange_jacobian.rows(0, 3) * nalgebra::DVector::from_column_slice(&qd)).norm();
+    let motion = FinalMotion {
+        clearance: final_clearance,
+        speed,
+        closed: window_errors.0 - position_error,
+        turned: window_errors.1 - orientation_error,
+        path,
+    };
+    let cause = (!(reached && !collided)).then(|| {
+        motion.cause(collided, position_reached, cfg.cep.obstacle.gamma, r.link_radius)
+    });
     Ok(EpisodeOutcome {
         method,
         environment: env_index,
@@ -242,6 +274,8 @@ pub fn run_episode(
         position_error,
         orientation_error,
         min_clearance,
+        motion,
+        cause,
         decision_seconds: decide / steps.max(1) as f64,
     })
 }

@@ -18,7 +18,9 @@
 
 mod baselines;
 pub mod bench;
+pub mod calibrate;
 pub mod episode;
+pub mod family;
 pub mod kinematics;
 mod picture;
 pub mod reach;

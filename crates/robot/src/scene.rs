@@ -4,6 +4,7 @@
 use nalgebra::Rotation3;
 use serde::{Deserialize, Serialize};
 
+use crate::family::Family;
 use crate::{Goal, Sphere};
 
 /// A scene or config value that cannot be used: its key and why.
@@ -84,8 +85,12 @@ pub struct Scene {
     /// axes, rad.
     pub target_rpy: [f64; 3],
     /// The spheres.
-    #[serde(rename = "obstacle", default)]
+    #[serde(rename = "obstacle", default, skip_serializing_if = "Vec::is_empty")]
     pub obstacles: Vec<Sphere>,
+    /// A member of a scene family ([`Family`]) that generates the spheres instead (see
+    /// [`Scene::resolve`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<Family>,
 }
 
 impl Scene {
@@ -96,6 +101,34 @@ impl Scene {
             position: self.target,
             orientation: (task == Task::Pose).then(|| Rotation3::from_euler_angles(r, p, y)),
         }
+    }
+
+    /// A scene read from a scene file's text, its family (if any) turned into spheres, and
+    /// validated; errors name the field under `key`.
+    pub fn parse(text: &str, key: &str) -> Result<Self, Invalid> {
+        let scene: Scene = toml::from_str(text).map_err(|e| Invalid::new(key, e.message()))?;
+        let scene = scene.resolve(key)?;
+        scene.validate(key)?;
+        Ok(scene)
+    }
+
+    /// The scene with its family's spheres in `obstacles` (unchanged without a family); a
+    /// scene giving both `[family]` and `[[obstacle]]` entries, or a family parameter out of
+    /// range, is an error.
+    pub fn resolve(mut self, key: &str) -> Result<Self, Invalid> {
+        if let Some(family) = &self.family {
+            if !self.obstacles.is_empty() {
+                return Err(Invalid::new(
+                    format!("{key}.family"),
+                    "give either [family] or [[obstacle]] entries, not both",
+                ));
+            }
+            family
+                .validate()
+                .map_err(|(k, why)| Invalid::new(format!("{key}.family.{k}"), why))?;
+            self.obstacles = family.obstacles(self.target);
+        }
+        Ok(self)
     }
 
     /// Checks coordinates and radii, naming the field under `key`.
@@ -149,6 +182,109 @@ pub struct EpisodeOutcome {
     pub orientation_error: f64,
     /// Smallest capsule–obstacle gap over the episode, m.
     pub min_clearance: f64,
+    /// How the episode ended.
+    pub motion: FinalMotion,
+    /// Why it failed; `None` for a success.
+    pub cause: Option<Failure>,
     /// Mean wall time of one controller decision, s.
     pub decision_seconds: f64,
+}
+
+/// Length of the episode's end over which a failure's cause is judged, s.
+pub const WINDOW_S: f64 = 2.0;
+/// Below this final flange speed the arm has stopped, m/s.
+pub const STALL_SPEED: f64 = 0.01;
+/// Over [`WINDOW_S`] the flange's position error fell at least this much: still closing, m ...
+pub const CLOSING_DISTANCE: f64 = 0.01;
+/// ... or (pose task) its orientation error this much, rad.
+pub const CLOSING_ANGLE: f64 = 0.02;
+/// Over [`WINDOW_S`] the flange travelled at least this far: it moves, m.
+pub const MOVING_PATH: f64 = 0.02;
+
+/// How an episode ended: the last step's gap and speed, and what changed over the last
+/// [`WINDOW_S`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FinalMotion {
+    /// Smallest capsule–obstacle gap at the last step, m.
+    pub clearance: f64,
+    /// Flange speed at the last step, m/s.
+    pub speed: f64,
+    /// Decrease of the flange's position error over the window, m (> 0: closing).
+    pub closed: f64,
+    /// Decrease of its orientation error over the window, rad (0 for the position task).
+    pub turned: f64,
+    /// Path length of the flange over the window, m.
+    pub path: f64,
+}
+
+/// Why an episode failed, in the order the causes are tested.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Failure {
+    /// A link capsule intersected an obstacle.
+    Collided,
+    /// The position is within tolerance, the orientation is not (pose task).
+    Orientation,
+    /// Stopped (flange slower than [`STALL_SPEED`]) with a link within the obstacle rule's γ
+    /// of an obstacle.
+    Stall,
+    /// Neither: still closing on the target over the last [`WINDOW_S`] (by
+    /// [`CLOSING_DISTANCE`] or [`CLOSING_ANGLE`]).
+    Closing,
+    /// Not closing, but moving ([`MOVING_PATH`] or more over the window): oscillating or
+    /// circling.
+    Oscillating,
+    /// Not closing and not moving, with every link beyond γ (a local minimum away from the
+    /// obstacles, e.g. at a joint limit).
+    Stopped,
+}
+
+impl Failure {
+    /// Every cause, in table order.
+    pub const ALL: [Failure; 6] = [
+        Failure::Collided,
+        Failure::Orientation,
+        Failure::Stall,
+        Failure::Closing,
+        Failure::Oscillating,
+        Failure::Stopped,
+    ];
+
+    /// The CSV key.
+    pub fn key(&self) -> &'static str {
+        match self {
+            Self::Collided => "collided",
+            Self::Orientation => "orientation",
+            Self::Stall => "stall",
+            Self::Closing => "closing",
+            Self::Oscillating => "oscillating",
+            Self::Stopped => "stopped",
+        }
+    }
+}
+
+impl FinalMotion {
+    /// The cause of a failed episode; `gamma` is the obstacle rule's activation distance, which
+    /// CEP measures from the link axis: the capsule gap + `link_radius`.
+    pub fn cause(
+        &self,
+        collided: bool,
+        position_reached: bool,
+        gamma: f64,
+        link_radius: f64,
+    ) -> Failure {
+        if collided {
+            Failure::Collided
+        } else if position_reached {
+            Failure::Orientation
+        } else if self.speed < STALL_SPEED && self.clearance + link_radius <= gamma {
+            Failure::Stall
+        } else if self.closed >= CLOSING_DISTANCE || self.turned >= CLOSING_ANGLE {
+            Failure::Closing
+        } else if self.path >= MOVING_PATH {
+            Failure::Oscillating
+        } else {
+            Failure::Stopped
+        }
+    }
 }

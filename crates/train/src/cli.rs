@@ -363,6 +363,54 @@ fn reactive(cli: &Cli, path: &Path) -> ExitCode {
     }
 }
 
+/// `train --config reactive_calibration.toml`: the scenes' calibration on the baselines.
+fn calibrate(cli: &Cli, path: &Path) -> ExitCode {
+    use robot::calibrate::{CALIBRATION_METHODS, Calibration};
+    if cli.seed.is_some() {
+        eprintln!("error: --seed: set the calibration's seed with --set calibration.seed=K");
+        return ExitCode::from(2);
+    }
+    let cal = match Calibration::load(path, &cli.set, cli.out.as_deref()) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: invalid calibration {}: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    };
+    let members: usize = cal.candidates.iter().map(Vec::len).sum();
+    let starts = cal.cfg.calibration.starts;
+    eprintln!(
+        "calibration {}: {members} candidate scenes × {} baselines × {starts} starts",
+        cal.cfg.calibration.name,
+        CALIBRATION_METHODS.len()
+    );
+    let bar = progress_bar(
+        cli.quiet,
+        members * CALIBRATION_METHODS.len() * starts,
+        "episodes",
+        None,
+    );
+    let result = cal.run_into(&timestamp(), &|| bar.inc(1));
+    bar.finish_and_clear();
+    match result {
+        Ok(dir) => {
+            match std::fs::read_to_string(dir.join("calibration.md")) {
+                Ok(md) => println!("{md}"),
+                Err(e) => eprintln!("warning: {e}"),
+            }
+            eprintln!(
+                "run directory: {} (calibration.md, candidates.csv, scenes/)",
+                dir.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
 /// `train plan`: the sweep directory of a job array.
 fn plan(config: &str, set: &[String], out: Option<&Path>) -> ExitCode {
     let path = resolve_config_path(config, Path::new("configs"));
@@ -473,6 +521,9 @@ pub fn cli_main() -> ExitCode {
         }
         if robot::bench::is_reactive(&text) {
             return reactive(&cli, &path);
+        }
+        if robot::calibrate::is_calibration(&text) {
+            return calibrate(&cli, &path);
         }
     }
     if let Some(dir) = cli
