@@ -60,6 +60,31 @@ impl ApproachLimit {
         HalfSpace::new(&n, -self.alpha * approach - self.beta).map(Some)
     }
 
+    /// Acceleration level with an approach allowance (ours): the paper's rule drives the
+    /// approach speed ẋ_p towards -β/α, a retreat, wherever it is active, so a point inside γ
+    /// can never keep closing on the limit. This variant drives it towards the speed bound
+    /// `rate` · (`distance` - `floor`) instead: active as the paper's (`distance <= gamma`,
+    /// ẋ_p > 0), it forbids n·ẍ > α (rate (d - floor) - ẋ_p) - β. At d = `floor` it is the
+    /// paper's rule; with `rate` = α / 4 the gap e = d - floor follows
+    /// ë = -α ė - α rate e - β, critically damped, so a point that enters γ slower than
+    /// 2 rate (γ - floor) settles at the floor without passing it. `None` when inactive.
+    pub fn acceleration_graded(
+        &self,
+        direction: &[f64],
+        distance: f64,
+        velocity: &[f64],
+        rate: f64,
+        floor: f64,
+    ) -> Result<Option<HalfSpace>, CepError> {
+        check_range("rate", rate, rate >= 0.0, "a finite number >= 0")?;
+        check_range("floor", floor, floor >= 0.0, "a finite number >= 0")?;
+        let Some(paper) = self.acceleration(direction, distance, velocity)? else {
+            return Ok(None);
+        };
+        let allowance = self.alpha * rate * (distance - floor);
+        HalfSpace::new(paper.normal(), paper.offset() + allowance).map(Some)
+    }
+
     /// Velocity level (ours, the same rule one derivative down, the gap in the role of the
     /// velocity): active when `distance <= gamma`, it forbids approach speeds n·a > α d - β. With
     /// α ≤ 1 / dt and β > 0 a point that follows the allowed velocity for dt never reaches the
@@ -101,6 +126,48 @@ mod tests {
         alpha: 4.0,
         beta: 0.1,
     };
+
+    #[test]
+    fn graded_rule_allows_a_slow_approach_down_to_its_floor() {
+        // 0.15 m away, approaching at 0.05 m/s: the paper's bound -4·0.05-0.1 = -0.3 plus the
+        // allowance 4·1·(0.15-0.07) = 0.32 → 0.02: a slow approach may go on.
+        let h = RULE
+            .acceleration_graded(&[0.0, 2.0], 0.15, &[0.3, 0.05], 1.0, 0.07)
+            .unwrap()
+            .unwrap();
+        assert!((h.offset() - 0.02).abs() < 1e-12, "{}", h.offset());
+        assert_eq!(h.normal(), [0.0, 1.0]);
+        // At the floor it is the paper's rule, below it stricter.
+        let at = RULE
+            .acceleration_graded(&[0.0, 1.0], 0.07, &[0.0, 0.05], 1.0, 0.07)
+            .unwrap()
+            .unwrap();
+        let paper = RULE
+            .acceleration(&[0.0, 1.0], 0.07, &[0.0, 0.05])
+            .unwrap()
+            .unwrap();
+        assert!((at.offset() - paper.offset()).abs() < 1e-12);
+        let below = RULE
+            .acceleration_graded(&[0.0, 1.0], 0.05, &[0.0, 0.05], 1.0, 0.07)
+            .unwrap()
+            .unwrap();
+        assert!(below.offset() < paper.offset());
+        // Inactive where the paper's is: beyond γ, or moving away.
+        assert!(
+            RULE.acceleration_graded(&[1.0], 0.3, &[1.0], 1.0, 0.07)
+                .unwrap()
+                .is_none()
+        );
+        assert!(
+            RULE.acceleration_graded(&[1.0], 0.1, &[-1.0], 1.0, 0.07)
+                .unwrap()
+                .is_none()
+        );
+        assert!(
+            RULE.acceleration_graded(&[1.0], 0.1, &[1.0], -1.0, 0.07)
+                .is_err()
+        );
+    }
 
     #[test]
     fn acceleration_rule_matches_the_paper() {

@@ -192,7 +192,7 @@ pub fn validate(cfg: &BenchConfig) -> Result<(), ConfigError> {
     if r.methods.is_empty() {
         return Err(ConfigError::new(
             "reactive.methods",
-            "list at least one of \"rmp\", \"apf\", \"cep\", \"cep_exact\"",
+            "list at least one of \"rmp\", \"apf\", \"cep\", \"cep_exact\", \"cep_slow_approach\"",
         ));
     }
     if r.environments.is_empty() {
@@ -222,6 +222,8 @@ pub fn validate(cfg: &BenchConfig) -> Result<(), ConfigError> {
     if cfg.start.spread.iter().any(|s| *s < 0.0) {
         return Err(ConfigError::new("start.spread", "values must be >= 0"));
     }
+    positive("slow_approach.rate", cfg.slow_approach.rate)?;
+    positive("slow_approach.floor", cfg.slow_approach.floor)?;
     positive("cep.proposal_scale", cfg.cep.proposal_scale)?;
     positive("cep.regulariser_std", cfg.cep.regulariser_std)?;
     cep::Optimizer::new(cfg.cep.optimizer.clone())

@@ -20,11 +20,11 @@ use rayon::prelude::*;
 use runkit::{ConfigError, FileError, check_run_name, into_config, parse_config, write_atomic};
 use serde::{Deserialize, Serialize};
 
+use crate::RobotError;
 use crate::bench::{Bench, BenchError, slug};
 use crate::episode::{run_episode, start_configuration};
 use crate::family::Family;
 use crate::kinematics::Arm;
-use crate::RobotError;
 use crate::scene::{Method, Scene};
 
 /// The baselines the scenes are calibrated on, in table order; CEP is never run here.
@@ -141,7 +141,11 @@ fn family_of(kind: &str, values: &[(String, f64)], key: &str) -> Result<Family, 
 
 impl Calibration {
     /// Reads a calibration config; the benchmark is read relative to its folder.
-    pub fn load(path: &Path, overrides: &[String], out: Option<&Path>) -> Result<Self, ConfigError> {
+    pub fn load(
+        path: &Path,
+        overrides: &[String],
+        out: Option<&Path>,
+    ) -> Result<Self, ConfigError> {
         let text = runkit::read_config(path)?;
         let template = toml::Value::try_from(CalibrationConfig::default())
             .expect("the default config serialises");
@@ -168,7 +172,10 @@ impl Calibration {
                 "list at least one [[calibration.environment]]",
             ));
         }
-        for (key, v) in [("calibration.paper_rmp", &c.paper_rmp), ("calibration.paper_apf", &c.paper_apf)] {
+        for (key, v) in [
+            ("calibration.paper_rmp", &c.paper_rmp),
+            ("calibration.paper_apf", &c.paper_apf),
+        ] {
             if v.len() != c.environment.len() || v.iter().any(|x| !(0.0..=100.0).contains(x)) {
                 return Err(ConfigError::new(
                     key,
@@ -185,8 +192,9 @@ impl Calibration {
             format!("reactive.seed={}", c.seed),
             "reactive.methods=[\"rmp\", \"apf\"]".to_string(),
         ];
-        let bench = Bench::load(&dir.join(&c.benchmark), &sets, None)
-            .map_err(|e| ConfigError::new("calibration.benchmark", format!("{}: {e}", c.benchmark)))?;
+        let bench = Bench::load(&dir.join(&c.benchmark), &sets, None).map_err(|e| {
+            ConfigError::new("calibration.benchmark", format!("{}: {e}", c.benchmark))
+        })?;
         let mut candidates = Vec::new();
         for (i, env) in c.environment.iter().enumerate() {
             let key = format!("calibration.environment[{i}]");
@@ -312,14 +320,20 @@ impl Calibration {
                     }
                 }
                 best.ok_or_else(|| {
-                    BenchError::Robot(RobotError::NoStart(self.cfg.calibration.environment[e].name.clone()))
+                    BenchError::Robot(RobotError::NoStart(
+                        self.cfg.calibration.environment[e].name.clone(),
+                    ))
                 })
             })
             .collect()
     }
 
     /// Runs the calibration and writes its directory (see the module docs); returns it.
-    pub fn run_into(&self, stamp: &str, on_episode: &(dyn Fn() + Sync)) -> Result<PathBuf, BenchError> {
+    pub fn run_into(
+        &self,
+        stamp: &str,
+        on_episode: &(dyn Fn() + Sync),
+    ) -> Result<PathBuf, BenchError> {
         let results = self.run(on_episode)?;
         let chosen = self.choose(&results)?;
         let c = &self.cfg.calibration;
@@ -351,7 +365,10 @@ impl Calibration {
         for &i in &chosen {
             let x = &results[i];
             let text = scene_file(&x.scene, c, x);
-            write_atomic(&scenes.join(format!("{}.toml", slug(&x.scene.name))), text.as_bytes())?;
+            write_atomic(
+                &scenes.join(format!("{}.toml", slug(&x.scene.name))),
+                text.as_bytes(),
+            )?;
         }
         Ok(dir)
     }

@@ -117,16 +117,24 @@ pub struct BenchConfig {
     pub apf: Apf,
     /// `[rmp]`.
     pub rmp: Rmp,
+    /// `[slow_approach]`: the obstacle rule of `cep_slow_approach` (ours).
+    pub slow_approach: crate::SlowApproach,
 }
 
 impl BenchConfig {
-    /// The configured controller of `method` (`cep_exact`: `[cep]` with the exact solver).
+    /// The configured controller of `method` (`cep_exact`: `[cep]` with the exact solver;
+    /// `cep_slow_approach`: `[cep]` with the obstacle rule of `[slow_approach]`).
     pub fn controller(&self, method: Method) -> Box<dyn Controller> {
         match method {
             Method::Cep => Box::new(self.cep.clone()),
             Method::CepExact => {
                 let mut cep = self.cep.clone();
                 cep.optimizer.solver = cep::Solver::Exact;
+                Box::new(cep)
+            }
+            Method::CepSlowApproach => {
+                let mut cep = self.cep.clone();
+                cep.slow_approach = Some(self.slow_approach);
                 Box::new(cep)
             }
             Method::Apf => Box::new(self.apf.clone()),
@@ -252,8 +260,8 @@ pub fn run_episode(
     let kin = Kinematics::new(&arm, &q);
     let (position_error, orientation_error) = goal_errors(&kin, &goal);
     let position_reached = position_error <= r.position_tolerance;
-    let reached =
-        position_reached && (r.task == Task::Position || orientation_error <= r.orientation_tolerance);
+    let reached = position_reached
+        && (r.task == Task::Position || orientation_error <= r.orientation_tolerance);
     let speed = (kin.flange_jacobian.rows(0, 3) * nalgebra::DVector::from_column_slice(&qd)).norm();
     let motion = FinalMotion {
         clearance: final_clearance,
@@ -262,8 +270,13 @@ pub fn run_episode(
         turned: window_errors.1 - orientation_error,
         path,
     };
-    let cause = (!(reached && !collided)).then(|| {
-        motion.cause(collided, position_reached, cfg.cep.obstacle.gamma, r.link_radius)
+    let cause = (!reached || collided).then(|| {
+        motion.cause(
+            collided,
+            position_reached,
+            cfg.cep.obstacle.gamma,
+            r.link_radius,
+        )
     });
     Ok(EpisodeOutcome {
         method,

@@ -140,9 +140,7 @@ impl Family {
     /// The member's spheres for a scene whose target position is `target`.
     pub fn obstacles(&self, target: [f64; 3]) -> Vec<Sphere> {
         let sphere = |c: [f64; 3], radius: f64| Sphere { center: c, radius };
-        let at = |offset: f64, y: f64, dx: f64, dz: f64| {
-            [LINE[0] + offset + dx, y, LINE[2] + dz]
-        };
+        let at = |offset: f64, y: f64, dx: f64, dz: f64| [LINE[0] + offset + dx, y, LINE[2] + dz];
         match *self {
             Self::OneSphere { radius, offset } => vec![sphere(at(offset, 0.0, 0.0, 0.0), radius)],
             Self::ThreeSpheres { radius, offset } => vec![

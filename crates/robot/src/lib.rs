@@ -241,6 +241,33 @@ pub struct ReactiveCep {
     pub proposal_scale: f64,
     /// The optimiser (paper: N = 10 000, I = 2).
     pub optimizer: OptimizerConfig,
+    /// Ours, not the paper's (default: none): the obstacle rule with an approach allowance
+    /// ([`SlowApproach`]); the benchmark's row "CEP + slow approach (ours)".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slow_approach: Option<SlowApproach>,
+}
+
+/// The obstacle rule of "CEP + slow approach (ours)" ([`ApproachLimit::acceleration_graded`]):
+/// inside γ a link may keep closing on an obstacle at up to `rate` · (d − `floor`), d its
+/// axis's distance to the obstacle surface, where the paper's rule makes it retreat.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SlowApproach {
+    /// Speed bound per metre of distance above the floor, 1/s (default: α / 4 = 1 with the
+    /// paper's α = 4, which makes the approach critically damped; not tuned).
+    pub rate: f64,
+    /// Distance of the link axis the approach settles at, m (default: 0.07, the capsule
+    /// radius 0.06 + 1 cm; not tuned).
+    pub floor: f64,
+}
+
+impl Default for SlowApproach {
+    fn default() -> Self {
+        Self {
+            rate: 1.0,
+            floor: 0.07,
+        }
+    }
 }
 
 impl Default for ReactiveCep {
@@ -270,6 +297,7 @@ impl Default for ReactiveCep {
                 parallel: false,
                 ..OptimizerConfig::default()
             },
+            slow_approach: None,
         }
     }
 }
@@ -332,10 +360,19 @@ impl ReactiveCep {
             // The paper's rule measures from robot points, which have no radius: the distance
             // is the link axis's to the obstacle surface (the capsule's gap + its radius).
             let distance = p.distance + link_radius;
-            if let Some(h) =
-                self.obstacle
-                    .acceleration(towards.as_slice(), distance, v.as_slice())?
-            {
+            let rule = match self.slow_approach {
+                None => self
+                    .obstacle
+                    .acceleration(towards.as_slice(), distance, v.as_slice())?,
+                Some(s) => self.obstacle.acceleration_graded(
+                    towards.as_slice(),
+                    distance,
+                    v.as_slice(),
+                    s.rate,
+                    s.floor,
+                )?,
+            };
+            if let Some(h) = rule {
                 tree.push(1.0, TaskMap::linear(&p.jacobian, None)?, h)?;
             }
         }

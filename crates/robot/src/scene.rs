@@ -49,16 +49,20 @@ pub enum Method {
     /// Composable energy policies with the exact argmax of each step's tree (a quadratic
     /// programme) instead of the sampling optimiser; ours, not the paper's.
     CepExact,
+    /// Composable energy policies whose obstacle rule lets a link approach slowly inside γ
+    /// ([`SlowApproach`](crate::SlowApproach)); ours, not the paper's.
+    CepSlowApproach,
 }
 
 impl Method {
-    /// The config and CSV key (`rmp`, `apf`, `cep`).
+    /// The config and CSV key (`rmp`, `apf`, `cep`, `cep_exact`, `cep_slow_approach`).
     pub fn key(&self) -> &'static str {
         match self {
             Self::Rmp => "rmp",
             Self::Apf => "apf",
             Self::Cep => "cep",
             Self::CepExact => "cep_exact",
+            Self::CepSlowApproach => "cep_slow_approach",
         }
     }
 
@@ -69,6 +73,7 @@ impl Method {
             Self::Apf => "Artificial Potential Fields",
             Self::Cep => "Composable Energy Policies",
             Self::CepExact => "CEP, exact argmax (ours)",
+            Self::CepSlowApproach => "CEP + slow approach (ours)",
         }
     }
 }

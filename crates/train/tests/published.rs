@@ -224,10 +224,21 @@ fn reactive_results_aggregate_their_episodes() {
             .map(|l| l.split(',').map(str::to_string).collect())
             .collect()
     };
+    let header = |path: PathBuf| -> Vec<String> {
+        let text = std::fs::read_to_string(path).unwrap();
+        text.lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .map(str::to_string)
+            .collect()
+    };
     // The paper's three methods, and CEP with the exact argmax alone.
     for (task, methods) in [("3d", 3), ("6d", 3), ("3d_exact", 1), ("6d_exact", 1)] {
         let dir = docs().join("reactive").join(task);
         let episodes = table(dir.join("episodes.csv"));
+        let columns = header(dir.join("episodes.csv"));
+        let col = |name: &str| columns.iter().position(|c| c == name).unwrap();
         let results = table(dir.join("results.csv"));
         assert_eq!(
             results.len(),
@@ -244,9 +255,21 @@ fn reactive_results_aggregate_their_episodes() {
             let n = eps.len() as f64;
             let what = format!("{task} {} {}", r[0], r[1]);
             assert_eq!(r[2].parse::<f64>().unwrap(), n, "{what}: starts");
-            assert_eq!(r[3].parse::<f64>().unwrap(), sum(3), "{what}: successes");
-            assert_eq!(r[4].parse::<f64>().unwrap(), sum(4), "{what}: collisions");
-            for (col, ep_col) in [(5, 5), (6, 6), (7, 8)] {
+            assert_eq!(
+                r[3].parse::<f64>().unwrap(),
+                sum(col("success")),
+                "{what}: successes"
+            );
+            assert_eq!(
+                r[4].parse::<f64>().unwrap(),
+                sum(col("collided")),
+                "{what}: collisions"
+            );
+            for (col, ep_col) in [
+                (5, col("position_error")),
+                (6, col("orientation_error")),
+                (7, col("decision_us")),
+            ] {
                 let (got, want) = (r[col].parse::<f64>().unwrap(), sum(ep_col) / n);
                 assert!(
                     (got - want).abs() <= 1e-9 * want.abs().max(1e-12),

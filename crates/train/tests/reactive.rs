@@ -98,3 +98,139 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
     );
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// A small calibration: every candidate's baseline rates, the closest chosen, the chosen scene
+/// files reading back as those members, the same numbers twice; bad configs name their key and
+/// write nothing.
+#[test]
+fn a_tiny_calibration_chooses_the_closest_member_and_writes_its_scenes() {
+    use robot::calibrate::Calibration;
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let out = std::env::temp_dir().join(format!("cep-rl-calibration-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let text = format!(
+        "[calibration]\nbenchmark = {:?}\nstarts = 2\nseed = 3\npaper_rmp = [50.0, 0.0]\n\
+         paper_apf = [50.0, 0.0]\nout_dir = {:?}\n\
+         [[calibration.environment]]\nname = \"One\"\ntarget = [0.45, 0.45, 0.45]\n\
+         target_rpy = [0.0, 0.0, 0.0]\nkind = \"one_sphere\"\n\
+         grid = {{ radius = [0.05, 0.15], offset = [0.0] }}\n\
+         [[calibration.environment]]\nname = \"Cage\"\ntarget = [0.45, 0.45, 0.45]\n\
+         target_rpy = [0.0, 0.0, 0.0]\nkind = \"cage_ii\"\n\
+         grid = {{ size = [0.4, 0.64], radius = [0.05] }}\n",
+        configs.join("reactive_3d.toml"),
+        out.join("runs"),
+    );
+    let path = out.join("cal.toml");
+    std::fs::write(&path, &text).unwrap();
+    let cal = Calibration::load(&path, &[], None).unwrap();
+    assert_eq!(
+        cal.candidates.iter().map(Vec::len).collect::<Vec<_>>(),
+        [2, 2]
+    );
+    let results = cal.run(&|| {}).unwrap();
+    let chosen = cal.choose(&results).unwrap();
+    for (e, &i) in chosen.iter().enumerate() {
+        let best = results
+            .iter()
+            .filter(|x| x.environment == e)
+            .map(|x| x.distance)
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(results[i].distance, best);
+        assert_eq!(results[i].environment, e);
+    }
+    let dir = cal.run_into("T", &|| {}).unwrap();
+    let csv = std::fs::read_to_string(dir.join("candidates.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4);
+    assert_eq!(csv.lines().filter(|l| l.ends_with(",1")).count(), 2);
+    for (e, &i) in chosen.iter().enumerate() {
+        let name = &cal.cfg.calibration.environment[e].name;
+        let file = dir
+            .join("scenes")
+            .join(format!("{}.toml", robot::bench::slug(name)));
+        let scene =
+            robot::scene::Scene::parse(&std::fs::read_to_string(file).unwrap(), "s").unwrap();
+        assert_eq!(scene.family, results[i].scene.family);
+        assert_eq!(scene.obstacles, results[i].scene.obstacles);
+    }
+    let again = cal.run_into("U", &|| {}).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(again.join("candidates.csv")).unwrap(),
+        csv
+    );
+
+    let cases = [
+        (
+            "radius = [0.05, 0.15]",
+            "radiuss = [0.05, 0.15]",
+            "calibration.environment[0].grid",
+        ),
+        (
+            "offset = [0.0]",
+            "offset = []",
+            "calibration.environment[0].grid",
+        ),
+        (
+            "offset = [0.0]",
+            "offset = [0.7]",
+            "calibration.environment[0].family.offset",
+        ),
+        (
+            "paper_rmp = [50.0, 0.0]",
+            "paper_rmp = [50.0]",
+            "calibration.paper_rmp",
+        ),
+        ("starts = 2", "starts = 0", "calibration.starts"),
+        ("starts = 2", "startz = 2", "calibration.starts"),
+    ];
+    for (from, to, key) in cases {
+        let bad = out.join("bad.toml");
+        std::fs::write(&bad, text.replace(from, to)).unwrap();
+        let err = Calibration::load(&bad, &[], None).unwrap_err();
+        assert!(err.to_string().contains(key), "{to}: {err}");
+    }
+    // Two runs, nothing else written.
+    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 2);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// The calibrated benchmarks start from the hard ones' configs: the same protocol and gains,
+/// their own scenes and methods; a missing base names the key.
+#[test]
+fn calibrated_benchmarks_inherit_their_base() {
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    for task in ["3d", "6d"] {
+        let hard = Bench::load(&configs.join(format!("reactive_{task}.toml")), &[], None).unwrap();
+        let cal = Bench::load(
+            &configs.join(format!("reactive_{task}_calibrated.toml")),
+            &[],
+            None,
+        )
+        .unwrap();
+        assert_eq!(cal.cfg.cep, hard.cfg.cep);
+        assert_eq!(cal.cfg.apf, hard.cfg.apf);
+        assert_eq!(cal.cfg.rmp, hard.cfg.rmp);
+        assert_eq!(cal.cfg.start, hard.cfg.start);
+        assert_eq!(cal.cfg.reactive.task, hard.cfg.reactive.task);
+        assert_eq!(cal.cfg.reactive.seed, 0);
+        assert_eq!(cal.cfg.reactive.name, format!("reactive_{task}_calibrated"));
+        assert_eq!(cal.cfg.reactive.methods.len(), 4);
+        let names = |b: &Bench| {
+            b.environments
+                .iter()
+                .map(|e| e.name.clone())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(names(&cal), names(&hard));
+        assert_ne!(cal.environments, hard.environments);
+    }
+    let err = Bench::from_toml(
+        "base = \"none.toml\"\n[reactive]\n",
+        "x",
+        &configs,
+        &[],
+        None,
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("none.toml"), "{err}");
+}
