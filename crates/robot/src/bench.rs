@@ -327,11 +327,15 @@ pub fn run_bench(
     write_atomic(&dir.join("results.csv"), results_csv.as_bytes())?;
     write_atomic(&dir.join("failures.csv"), failure_csv.as_bytes())?;
 
-    // One picture per environment: the first start under the last method of the table (CEP in
-    // the shipped configs).
+    // One picture per environment: the first start under the paper's CEP if it ran, else under
+    // the last method of the table.
     let pictures = dir.join("pictures");
     fs::create_dir(&pictures).map_err(io(&pictures))?;
-    let method = *r.methods.last().expect("validated: at least one method");
+    let method = if r.methods.contains(&Method::Cep) {
+        Method::Cep
+    } else {
+        *r.methods.last().expect("validated: at least one method")
+    };
     bench
         .environments
         .par_iter()

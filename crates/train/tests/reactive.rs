@@ -62,14 +62,21 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
     assert_eq!(bench.environments.len(), 6);
     let dir = run_bench(&bench, "T", &|_| {}).unwrap();
     let episodes = std::fs::read_to_string(dir.join("episodes.csv")).unwrap();
-    assert_eq!(episodes.lines().count(), 1 + 3 * 6 * 2);
+    let methods = bench.cfg.reactive.methods.len();
+    assert_eq!(methods, 5);
+    assert_eq!(episodes.lines().count(), 1 + methods * 6 * 2);
     let results = std::fs::read_to_string(dir.join("results.csv")).unwrap();
-    assert_eq!(results.lines().count(), 1 + 3 * 6);
+    assert_eq!(results.lines().count(), 1 + methods * 6);
+    let failures = std::fs::read_to_string(dir.join("failures.csv")).unwrap();
+    assert_eq!(failures.lines().count(), 1 + methods * 6);
     let md = std::fs::read_to_string(dir.join("results.md")).unwrap();
     for row in [
         "| Riemannian Motion Policies |",
         "| Artificial Potential Fields |",
         "| Composable Energy Policies |",
+        "| CEP, exact argmax (ours) |",
+        "| CEP + slow approach (ours) |",
+        "## Failures by cause",
     ] {
         assert!(md.contains(row), "{md}");
     }
@@ -214,7 +221,7 @@ fn calibrated_benchmarks_inherit_their_base() {
         assert_eq!(cal.cfg.reactive.task, hard.cfg.reactive.task);
         assert_eq!(cal.cfg.reactive.seed, 0);
         assert_eq!(cal.cfg.reactive.name, format!("reactive_{task}_calibrated"));
-        assert_eq!(cal.cfg.reactive.methods.len(), 4);
+        assert_eq!(cal.cfg.reactive.methods, hard.cfg.reactive.methods);
         let names = |b: &Bench| {
             b.environments
                 .iter()
