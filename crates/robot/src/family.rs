@@ -63,8 +63,9 @@ pub enum Family {
         offset: f64,
     },
     /// Two crosses one behind the other: the plus sign of [`Family::Cross`] in the plane
-    /// y = -0.05, then an "×" in the plane y = 0.2 — a centre sphere and four on the diagonals
-    /// at (±0.8, ±0.8) × `spacing` (r = 0.05 m, all shifted by `offset` along +x).
+    /// y = -0.05, then an "×" in the plane y = 0.2 — a centre sphere and two on each diagonal,
+    /// at (±0.8, ±0.8) and (±1.6, ±1.6) × `spacing` (18 spheres of r = 0.05 m, all shifted by
+    /// `offset` along +x).
     DoubleCross {
         /// Distance between neighbouring sphere centres of the plus sign, m.
         spacing: f64,
@@ -154,10 +155,12 @@ impl Family {
                 .collect(),
             Self::DoubleCross { spacing, offset } => {
                 let mut centres = plus(offset, -0.05, spacing);
-                let d = 0.8 * spacing;
                 centres.push(at(offset, 0.2, 0.0, 0.0));
-                for (dx, dz) in [(-d, -d), (-d, d), (d, -d), (d, d)] {
-                    centres.push(at(offset, 0.2, dx, dz));
+                for k in [0.8, 1.6] {
+                    let d = k * spacing;
+                    for (dx, dz) in [(-d, -d), (-d, d), (d, -d), (d, d)] {
+                        centres.push(at(offset, 0.2, dx, dz));
+                    }
                 }
                 centres
                     .into_iter()
