@@ -3,9 +3,11 @@
 //! The decision of each controller (CEP at N = 10 000, I = 2 as configured in
 //! configs/reactive_{3d,6d}.toml; APF; RMP) is timed over the states of one recorded CEP episode
 //! per environment (every 50th step of start 0), so the active constraints are the ones the
-//! benchmark meets. Figures: mean µs per decision (best of 3 passes over the states) and the
+//! benchmark meets, on both scene sets (the hard scenes of reactive_{3d,6d}.toml and the
+//! calibrated ones of reactive_{3d,6d}_calibrated.toml). Figures: mean µs per decision (best of 3 passes over the states) and the
 //! rate in Hz; the paper requires ≥ 500 Hz. `cep_exact` is CEP with the exact argmax of each
-//! step's tree (a quadratic programme, clarabel) instead of the sampler.
+//! step's tree (a quadratic programme, clarabel) instead of the sampler, `cep_slow_approach` CEP
+//! with the obstacle rule's approach allowance.
 //!
 //! Second table, the sampler's suboptimality on the same states: the cost of an action is
 //! ½ (a − μ)ᵀ H (a − μ) above the optimum μ of the step's Gaussians alone (0 when no constraint
@@ -26,13 +28,19 @@ use robot::{Controller, Kinematics};
 fn main() {
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
     let arm = Arm::kuka_lwr();
-    println!("| task | controller | environment | states | µs / decision | rate [Hz] |");
-    println!("|---|---|---|---|---|---|");
+    println!("| scenes | task | controller | environment | states | µs / decision | rate [Hz] |");
+    println!("|---|---|---|---|---|---|---|");
     let mut gaps = Vec::new();
-    for file in ["reactive_3d.toml", "reactive_6d.toml"] {
+    for (set, file) in [
+        ("hard", "reactive_3d.toml"),
+        ("hard", "reactive_6d.toml"),
+        ("calibrated", "reactive_3d_calibrated.toml"),
+        ("calibrated", "reactive_6d_calibrated.toml"),
+    ] {
         let bench = Bench::load(&configs.join(file), &[], None).expect("the shipped config loads");
         let cfg = &bench.cfg;
         let r = &cfg.reactive;
+        let task = &file[9..11];
         for (e, env) in bench.environments.iter().enumerate() {
             let q0 = start_configuration(&arm, &cfg.start, env, r.link_radius, r.seed, 0)
                 .expect("a start");
@@ -53,11 +61,18 @@ fn main() {
                 .collect();
             let goal = env.goal(r.task);
             gaps.push((
-                &file[9..11],
+                set,
+                task,
                 env.name.clone(),
                 suboptimality(&bench, e, &states),
             ));
-            for method in [Method::Cep, Method::CepExact, Method::Apf, Method::Rmp] {
+            for method in [
+                Method::Cep,
+                Method::CepExact,
+                Method::CepSlowApproach,
+                Method::Apf,
+                Method::Rmp,
+            ] {
                 let controller = cfg.controller(method);
                 let mut best = f64::INFINITY;
                 for _ in 0..3 {
@@ -71,8 +86,7 @@ fn main() {
                     best = best.min(start.elapsed().as_secs_f64() / states.len() as f64);
                 }
                 println!(
-                    "| {} | {} | {} | {} | {:.1} | {:.0} |",
-                    &file[9..11],
+                    "| {set} | {task} | {} | {} | {} | {:.1} | {:.0} |",
                     method.key(),
                     env.name,
                     states.len(),
@@ -84,12 +98,12 @@ fn main() {
     }
     println!();
     println!(
-        "| task | environment | states, constraint binding | cost ratio median | max | |Δq̈| median [rad/s²] | max |"
+        "| scenes | task | environment | states, constraint binding | cost ratio median | max | |Δq̈| median [rad/s²] | max |"
     );
-    println!("|---|---|---|---|---|---|---|");
-    for (task, name, (binding, ratios, dists)) in gaps {
+    println!("|---|---|---|---|---|---|---|---|");
+    for (set, task, name, (binding, ratios, dists)) in gaps {
         let ((rm, rx), (dm, dx)) = (median_max(ratios), median_max(dists));
-        println!("| {task} | {name} | {binding} | {rm:.2} | {rx:.2} | {dm:.3} | {dx:.3} |");
+        println!("| {set} | {task} | {name} | {binding} | {rm:.2} | {rx:.2} | {dm:.3} | {dx:.3} |");
     }
 }
 

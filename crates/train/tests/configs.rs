@@ -1,5 +1,6 @@
 //! Every config in configs/ parses and validates: run configs as run configs, sweeps with every
-//! member × seed resolved, reactive benchmarks with their six environment files.
+//! member × seed resolved, reactive benchmarks with their six environment files, the scenes'
+//! calibration with its six grids.
 
 use std::path::Path;
 
@@ -8,14 +9,19 @@ use train::{RunConfig, Sweep, is_sweep};
 #[test]
 fn every_config_in_the_folder_validates() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
-    let (mut runs, mut reactive, mut sweeps) = (0, 0, Vec::new());
+    let (mut runs, mut reactive, mut calibrations, mut sweeps) = (0, 0, 0, Vec::new());
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_none_or(|e| e != "toml") {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
-        if robot::bench::is_reactive(&text) {
+        if robot::calibrate::is_calibration(&text) {
+            let cal = robot::calibrate::Calibration::load(&path, &[], None)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert_eq!(cal.candidates.len(), 6, "{}", path.display());
+            calibrations += 1;
+        } else if robot::bench::is_reactive(&text) {
             let bench = robot::bench::Bench::load(&path, &[], None)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert_eq!(bench.environments.len(), 6, "{}", path.display());
@@ -38,7 +44,11 @@ fn every_config_in_the_folder_validates() {
         "only {runs} run configs found in {}",
         dir.display()
     );
-    assert_eq!(reactive, 2, "reactive_3d.toml and reactive_6d.toml");
+    assert_eq!(
+        reactive, 4,
+        "reactive_3d.toml, reactive_6d.toml and their calibrated variants"
+    );
+    assert_eq!(calibrations, 1, "reactive_calibration.toml");
     let names: Vec<&str> = sweeps.iter().map(|s| s.file.sweep.name.as_str()).collect();
     assert!(
         names.contains(&"compare_baselines") && names.contains(&"ablation_sigma"),

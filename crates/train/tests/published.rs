@@ -233,8 +233,14 @@ fn reactive_results_aggregate_their_episodes() {
             .map(str::to_string)
             .collect()
     };
-    // The paper's three methods, and CEP with the exact argmax alone.
-    for (task, methods) in [("3d", 3), ("6d", 3), ("3d_exact", 1), ("6d_exact", 1)] {
+    // The paper's three methods, CEP with the exact argmax and CEP + slow approach, on the hard
+    // and the calibrated scenes.
+    for (task, methods) in [
+        ("3d", 5),
+        ("6d", 5),
+        ("calibrated_3d", 5),
+        ("calibrated_6d", 5),
+    ] {
         let dir = docs().join("reactive").join(task);
         let episodes = table(dir.join("episodes.csv"));
         let columns = header(dir.join("episodes.csv"));
@@ -275,6 +281,25 @@ fn reactive_results_aggregate_their_episodes() {
                     (got - want).abs() <= 1e-9 * want.abs().max(1e-12),
                     "{what}: column {col} {got} vs {want}"
                 );
+            }
+        }
+        // failures.csv counts the episodes' causes; every episode either succeeded or has one.
+        let failures = table(dir.join("failures.csv"));
+        let causes = header(dir.join("failures.csv"));
+        assert_eq!(failures.len(), 6 * methods, "{task}: failures.csv rows");
+        for f in &failures {
+            let eps: Vec<&Vec<String>> = episodes
+                .iter()
+                .filter(|e| e[0] == f[0] && e[1] == f[1])
+                .collect();
+            let what = format!("{task} {} {}", f[0], f[1]);
+            let failed = eps.iter().filter(|e| !e[col("cause")].is_empty()).count();
+            let succeeded = eps.iter().filter(|e| e[col("success")] == "1").count();
+            assert_eq!(failed + succeeded, eps.len(), "{what}: success xor a cause");
+            assert_eq!(f[2], failed.to_string(), "{what}: failed");
+            for (i, cause) in causes.iter().enumerate().skip(3) {
+                let k = eps.iter().filter(|e| &e[col("cause")] == cause).count();
+                assert_eq!(f[i], k.to_string(), "{what}: {cause}");
             }
         }
     }
