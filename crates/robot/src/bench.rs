@@ -252,16 +252,7 @@ pub fn run_bench(
                 .collect()
         })
         .collect::<Result<_, _>>()?;
-    let dir = r.out_dir.join(format!("{}__{stamp}", r.name));
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| BenchError::File(FileError { path, source })
-    };
-    fs::create_dir_all(&r.out_dir).map_err(io(&r.out_dir))?;
-    if dir.exists() {
-        return Err(BenchError::Clash(dir));
-    }
-    fs::create_dir(&dir).map_err(io(&dir))?;
+    let dir = new_run_dir(&r.out_dir, &r.name, stamp)?;
     let resolved = format!(
         "{}\n# Environments, as read:\n{}",
         toml::to_string_pretty(cfg).expect("the config serialises"),
@@ -330,7 +321,7 @@ pub fn run_bench(
     // One picture per environment: the first start under the paper's CEP if it ran, else under
     // the last method of the table.
     let pictures = dir.join("pictures");
-    fs::create_dir(&pictures).map_err(io(&pictures))?;
+    fs::create_dir(&pictures).map_err(io_error(&pictures))?;
     let method = if r.methods.contains(&Method::Cep) {
         Method::Cep
     } else {
@@ -358,6 +349,24 @@ pub fn run_bench(
         })
         .collect::<Result<Vec<()>, BenchError>>()?;
     Ok(dir)
+}
+
+/// Creates the run directory `<out_dir>/<name>__<stamp>` (and `out_dir`); an existing one is
+/// [`BenchError::Clash`]: runs never overwrite each other.
+pub fn new_run_dir(out_dir: &Path, name: &str, stamp: &str) -> Result<PathBuf, BenchError> {
+    let dir = out_dir.join(format!("{name}__{stamp}"));
+    fs::create_dir_all(out_dir).map_err(io_error(out_dir))?;
+    if dir.exists() {
+        return Err(BenchError::Clash(dir));
+    }
+    fs::create_dir(&dir).map_err(io_error(&dir))?;
+    Ok(dir)
+}
+
+/// An I/O error on `path` as a [`BenchError`].
+pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> BenchError + use<> {
+    let path = path.to_path_buf();
+    move |source| BenchError::File(FileError { path, source })
 }
 
 /// A file name from an environment name ("Cage I" → "cage_i").

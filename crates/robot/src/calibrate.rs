@@ -17,11 +17,11 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
-use runkit::{ConfigError, FileError, check_run_name, into_config, parse_config, write_atomic};
+use runkit::{ConfigError, check_run_name, into_config, parse_config, write_atomic};
 use serde::{Deserialize, Serialize};
 
 use crate::RobotError;
-use crate::bench::{Bench, BenchError, slug};
+use crate::bench::{Bench, BenchError, io_error, new_run_dir, slug};
 use crate::episode::{run_episode, start_configuration};
 use crate::family::Family;
 use crate::kinematics::Arm;
@@ -337,16 +337,7 @@ impl Calibration {
         let results = self.run(on_episode)?;
         let chosen = self.choose(&results)?;
         let c = &self.cfg.calibration;
-        let dir = c.out_dir.join(format!("{}__{stamp}", c.name));
-        let io = |path: &Path| {
-            let path = path.to_path_buf();
-            move |source| BenchError::File(FileError { path, source })
-        };
-        fs::create_dir_all(&c.out_dir).map_err(io(&c.out_dir))?;
-        if dir.exists() {
-            return Err(BenchError::Clash(dir));
-        }
-        fs::create_dir(&dir).map_err(io(&dir))?;
+        let dir = new_run_dir(&c.out_dir, &c.name, stamp)?;
         let record = format!(
             "{}\n# The benchmark the candidates ran under, as read:\n{}",
             toml::to_string_pretty(&self.cfg).expect("the config serialises"),
@@ -361,7 +352,7 @@ impl Calibration {
         write_atomic(&dir.join("calibration.md"), md.as_bytes())?;
         write_atomic(&dir.join("candidates.csv"), csv.as_bytes())?;
         let scenes = dir.join("scenes");
-        fs::create_dir(&scenes).map_err(io(&scenes))?;
+        fs::create_dir(&scenes).map_err(io_error(&scenes))?;
         for &i in &chosen {
             let x = &results[i];
             let text = scene_file(&x.scene, c, x);

@@ -24,7 +24,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::kinematics::Arm;
 use crate::scene::{EpisodeOutcome, FinalMotion, Method, Scene, Task, WINDOW_S};
-use crate::{Apf, Controller, Kinematics, ReactiveCep, Rmp, RobotError, clearance, goal_errors};
+use crate::{
+    Apf, Controller, Kinematics, ReactiveCep, Rmp, RobotError, clearance, clearance_of, goal_errors,
+};
 
 /// `[reactive]`: the protocol.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -244,12 +246,13 @@ pub fn run_episode(
                 qd[i] = 0.0;
             }
         }
-        let c = clearance(&arm, &q, &env.obstacles, r.link_radius);
+        let frames = arm.forward(&q);
+        let c = clearance_of(&frames, &env.obstacles, r.link_radius);
         min_clearance = min_clearance.min(c);
         final_clearance = c;
         collided |= c < 0.0;
         if let Some(prev) = last_flange {
-            let x = arm.forward(&q)[arm.dof()].translation.vector;
+            let x = frames[arm.dof()].translation.vector;
             path += (x - prev).norm();
             last_flange = Some(x);
         }

@@ -180,7 +180,11 @@ pub fn proximities(
 /// The smallest gap between any link capsule (the base column included) and any obstacle
 /// (m; negative = intersecting). +∞ without obstacles.
 pub fn clearance(arm: &Arm, q: &[f64], obstacles: &[Sphere], link_radius: f64) -> f64 {
-    let frames = arm.forward(q);
+    clearance_of(&arm.forward(q), obstacles, link_radius)
+}
+
+/// [`clearance`] from the arm's frames (`Arm::forward`), already computed.
+pub fn clearance_of(frames: &[Isometry3<f64>], obstacles: &[Sphere], link_radius: f64) -> f64 {
     let mut min = f64::INFINITY;
     for &(a, b) in &LINKS {
         let (pa, pb) = (frames[a].translation.vector, frames[b].translation.vector);

@@ -344,16 +344,27 @@ fn reactive(cli: &Cli, path: &Path) -> ExitCode {
     };
     let result = run_bench(&bench, &timestamp(), &on_episode);
     bar.finish_and_clear();
+    report_run_dir(
+        result,
+        "results.md",
+        "results.md, results.csv, failures.csv, episodes.csv, pictures/",
+    )
+}
+
+/// Prints a finished benchmark or calibration directory's `table` and where it is, or the
+/// error (exit 1).
+fn report_run_dir(
+    result: Result<PathBuf, robot::bench::BenchError>,
+    table: &str,
+    contents: &str,
+) -> ExitCode {
     match result {
         Ok(dir) => {
-            match std::fs::read_to_string(dir.join("results.md")) {
+            match std::fs::read_to_string(dir.join(table)) {
                 Ok(md) => println!("{md}"),
                 Err(e) => eprintln!("warning: {e}"),
             }
-            eprintln!(
-                "run directory: {} (results.md, results.csv, episodes.csv, pictures/)",
-                dir.display()
-            );
+            eprintln!("run directory: {} ({contents})", dir.display());
             ExitCode::SUCCESS
         }
         Err(e) => {
@@ -392,23 +403,11 @@ fn calibrate(cli: &Cli, path: &Path) -> ExitCode {
     );
     let result = cal.run_into(&timestamp(), &|| bar.inc(1));
     bar.finish_and_clear();
-    match result {
-        Ok(dir) => {
-            match std::fs::read_to_string(dir.join("calibration.md")) {
-                Ok(md) => println!("{md}"),
-                Err(e) => eprintln!("warning: {e}"),
-            }
-            eprintln!(
-                "run directory: {} (calibration.md, candidates.csv, scenes/)",
-                dir.display()
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
-        }
-    }
+    report_run_dir(
+        result,
+        "calibration.md",
+        "calibration.md, candidates.csv, scenes/",
+    )
 }
 
 /// `train plan`: the sweep directory of a job array.
