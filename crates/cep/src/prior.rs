@@ -57,8 +57,20 @@ pub struct PuckHitPriorConfig {
     /// Largest sideways offset from the strike line that still counts as lined up (default:
     /// 0.015; ours).
     pub lateral_tolerance: f64,
-    /// End-effector sphere radius, as in the env (default: 0.03).
+    /// Angle (rad) of the strike direction from the puck–target line, see
+    /// [`StrikeGoal::launch_angle`] (default: 0.4; ours, measured: on the iiwa a level striker
+    /// moves radially at most ≈ 0.39 m/s, A4 at its speed limit, and sideways (A1) twice as
+    /// fast, so a glancing swing launches the puck faster than a straight strike can; over 100
+    /// prior episodes launch/swing 0.4/0.8 brought the puck 0.42 m closer to the target, 0/0
+    /// (a straight strike, the point model's) 0.12 m, 0.5/0.6 0.40 m, 0.3/1.0 0.31 m).
+    pub launch_angle: f64,
+    /// Angle (rad) of the striker's path from the strike direction, see
+    /// [`StrikeGoal::swing_angle`] (default: 0.8; ours, measured with `launch_angle`).
+    pub swing_angle: f64,
+    /// End-effector radius, as in the env (default: 0.03).
     pub ee_radius: f64,
+    /// Puck radius, as in the env (default: 0.03165).
+    pub puck_radius: f64,
     /// Height of the table surface, as in the env (default: 0.0).
     pub table_height: f64,
     /// Table avoidance (velocity-level approach limit): γ activation gap (m), α gain (1/s), β
@@ -90,6 +102,9 @@ impl PuckHitPriorConfig {
             follow_through: self.follow_through,
             lateral_tolerance: self.lateral_tolerance,
             table_height: self.table_height,
+            launch_angle: self.launch_angle,
+            swing_angle: self.swing_angle,
+            contact_distance: self.ee_radius + self.puck_radius,
         }
     }
 }
@@ -107,7 +122,10 @@ impl Default for PuckHitPriorConfig {
             behind_distance: 0.12,
             follow_through: 0.3,
             lateral_tolerance: 0.015,
+            launch_angle: 0.4,
+            swing_angle: 0.8,
             ee_radius: 0.03,
+            puck_radius: 0.03165,
             table_height: 0.0,
             table: ApproachLimit {
                 gamma: 0.05,
@@ -152,6 +170,20 @@ pub struct StrikeGoal {
     pub lateral_tolerance: f64,
     /// Height of the table surface.
     pub table_height: f64,
+    /// Angle (rad) between the direction the puck is struck in and the puck–target line
+    /// (default: 0, straight at the target). Turned towards the target's side of that line's
+    /// x axis (+y when the target lies at +y of the puck).
+    #[serde(default)]
+    pub launch_angle: f64,
+    /// Angle (rad) between the striker's path and the strike direction, turned further the
+    /// same way (default: 0, a straight strike). With a swing the striker meets the puck
+    /// glancing, moving faster along its fast direction than it could along the strike.
+    #[serde(default)]
+    pub swing_angle: f64,
+    /// Distance between the striker and puck centres at contact: the two radii (default: 0;
+    /// only used with a swing, to aim the striker's path at the contact point).
+    #[serde(default)]
+    pub contact_distance: f64,
 }
 
 impl StrikeGoal {
@@ -165,6 +197,18 @@ impl StrikeGoal {
             check_range(name, v, v >= 0.0, "a finite number >= 0")?;
         }
         check_finite("table_height", &[self.table_height])?;
+        for (name, v) in [
+            ("launch_angle", self.launch_angle),
+            ("swing_angle", self.swing_angle),
+        ] {
+            check_range(name, v, v.abs() < 1.5, "an angle in (-1.5, 1.5) rad")?;
+        }
+        check_range(
+            "contact_distance",
+            self.contact_distance,
+            self.contact_distance >= 0.0,
+            "a finite number >= 0",
+        )?;
         check_range(
             "strike_height",
             self.strike_height,
@@ -192,11 +236,28 @@ impl StrikeGoal {
         let target = self.target.map(|i| obs[i]);
         let (dx, dy) = (target[0] - puck[0], target[1] - puck[1]);
         let norm = dx.hypot(dy);
-        let (ux, uy) = if norm > 1e-9 {
+        let (mut ux, mut uy) = if norm > 1e-9 {
             (dx / norm, dy / norm)
         } else {
             (1.0, 0.0)
         };
+        // The strike line: through the puck along u, or for a glancing swing along d, through
+        // the point nearest the puck of the path that meets it at the contact normal n.
+        let mut puck = puck;
+        if self.launch_angle != 0.0 || self.swing_angle != 0.0 {
+            let side = if uy >= 0.0 { 1.0 } else { -1.0 };
+            let turn = |(x, y): (f64, f64), a: f64| {
+                let (s, c) = (side * a).sin_cos();
+                (c * x - s * y, s * x + c * y)
+            };
+            let n = turn((ux, uy), self.launch_angle);
+            let d = turn(n, self.swing_angle);
+            let cos = n.0 * d.0 + n.1 * d.1;
+            let r = self.contact_distance;
+            puck[0] -= r * (n.0 - cos * d.0);
+            puck[1] -= r * (n.1 - cos * d.1);
+            (ux, uy) = d;
+        }
         let (rx, ry) = (ee[0] - puck[0], ee[1] - puck[1]);
         let along = rx * ux + ry * uy;
         let lateral = (rx * uy - ry * ux).abs();
@@ -294,6 +355,7 @@ impl PuckHitPrior {
         for (name, v) in [
             ("variance_floor", cfg.variance_floor),
             ("ee_radius", cfg.ee_radius),
+            ("puck_radius", cfg.puck_radius),
             ("max_speed", cfg.max_speed),
             ("init_std_scale", cfg.init_std_scale),
         ] {
@@ -497,7 +559,13 @@ mod tests {
 
     #[test]
     fn goal_phases() {
-        let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+        // The straight strike.
+        let prior = PuckHitPrior::new(PuckHitPriorConfig {
+            launch_angle: 0.0,
+            swing_angle: 0.0,
+            ..PuckHitPriorConfig::default()
+        })
+        .unwrap();
         let target = [0.6, 0.0, 0.00245];
         // Far away: fly to the point behind the puck at approach height.
         let g = prior
@@ -514,6 +582,59 @@ mod tests {
             .goal(&obs([-0.52, 0.0, 0.033], [-0.4, 0.0, 0.00245], target))
             .unwrap();
         assert!((g[0] + 0.1).abs() < 1e-12 && g[2] == 0.032);
+    }
+
+    /// The glancing strike: its path runs at launch + swing from the puck–target line, turned
+    /// towards the target's side, and passes the puck so that the striker meets it where the
+    /// contact normal is the launch direction.
+    #[test]
+    fn swing_strike_meets_the_puck_at_the_launch_normal() {
+        let cfg = PuckHitPriorConfig::default();
+        let goal = cfg.strike_goal();
+        let (puck, target) = ([-0.4, 0.0, 0.00245], [0.6, 0.3, 0.00245]);
+        let u = (1.0f64, 0.3f64);
+        let u_angle = u.1.atan2(u.0);
+        let behind = goal.goal(&[-0.9, 0.5, 0.1], &obs([-0.9, 0.5, 0.1], puck, target));
+        let through = {
+            // From `behind`, low: the strike's aim point.
+            let ee = [behind[0], behind[1], 0.033];
+            goal.goal(&ee, &obs(ee, puck, target))
+        };
+        let path = (through[0] - behind[0], through[1] - behind[1]);
+        let path_angle = path.1.atan2(path.0);
+        let want = u_angle + cfg.launch_angle + cfg.swing_angle;
+        assert!((path_angle - want).abs() < 1e-9, "{path_angle} vs {want}");
+        // The path's nearest point to the puck lies at r sin(swing) from its centre, on the
+        // side the contact normal n points away from.
+        let d = (path_angle.cos(), path_angle.sin());
+        let (px, py) = (puck[0] - behind[0], puck[1] - behind[1]);
+        let miss = px * d.1 - py * d.0;
+        let r = cfg.ee_radius + cfg.puck_radius;
+        assert!(
+            (miss.abs() - r * cfg.swing_angle.sin()).abs() < 1e-9,
+            "{miss}"
+        );
+        // Sliding along the path, the striker first touches the puck (centres r apart) where
+        // the centre-to-centre direction is the launch direction.
+        let along = px * d.0 + py * d.1;
+        let s = along - (r * r - miss * miss).sqrt();
+        let contact = (behind[0] + s * d.0, behind[1] + s * d.1);
+        let n = ((puck[0] - contact.0) / r, (puck[1] - contact.1) / r);
+        let launch = u_angle + cfg.launch_angle;
+        assert!((n.1.atan2(n.0) - launch).abs() < 1e-9);
+        // Zero angles are the straight strike, to the bit.
+        let straight = StrikeGoal {
+            launch_angle: 0.0,
+            swing_angle: 0.0,
+            ..goal
+        };
+        let plain = StrikeGoal {
+            contact_distance: 0.0,
+            ..straight
+        };
+        let ee = [-0.52, 0.0, 0.033];
+        let o = obs(ee, [-0.4, 0.0, 0.00245], [0.6, 0.0, 0.00245]);
+        assert_eq!(straight.goal(&ee, &o), plain.goal(&ee, &o));
     }
 
     #[test]

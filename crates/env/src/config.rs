@@ -98,15 +98,28 @@ pub struct IiwaConfig {
     /// tracking, up to the joint torque limits (default: 1e5: rapier softens the motor by a
     /// factor 1 + 1/(d·dt), here 1.0024).
     pub motor_damping: f64,
-    /// Largest change of a commanded joint velocity per second, rad/s² (default: 10; ours, in
-    /// the range measured on the iiwa 14: torque-limited joints otherwise get dragged past
-    /// their velocity limits by the others' sudden accelerations).
+    /// Largest change of a commanded joint velocity per second, rad/s² (default: 250; ours,
+    /// measured with `cargo bench -p env --bench fidelity`: from 250 on, 0.5 m/s steps are
+    /// realised within 5 control steps and white-noise commands of σ = 0.1 m/s with a slope
+    /// above 0.9; KUKA states no acceleration limit). On its own it does not keep the speed
+    /// limits: under ±2 m/s random steps A3 was dragged to 1.6× its limit by the others'
+    /// accelerations, hence `torque_fraction`.
     pub max_joint_acceleration: f64,
+    /// While some joint moves at `torque_guard` of its speed limit or faster, the commanded
+    /// joint accelerations are also scaled down so that, through the arm's simulated mass
+    /// matrix, each joint needs at most this fraction of its torque limit beyond its gravity
+    /// torque; 0 turns it off (default: 0.5; ours, measured: with `torque_guard` 0.5 the fastest
+    /// joint stays at 0.99× its limit under ±2 m/s random steps every 1/12 s, at 0.7 it reaches
+    /// 1.10×, at 0.9 1.36×, while the white-noise slope at σ = 0.3 m/s is 0.37, 0.47, 0.51).
+    pub torque_fraction: f64,
+    /// See `torque_fraction` (default: 0.5; ours).
+    pub torque_guard: f64,
     /// Deceleration (m/s²) at which the tracking law lets the striker approach the table and
     /// the workspace walls (`ee_reach`, `ee_max_height`): a command towards one is cut to
-    /// √(2 a h) at a gap h (default: 1; ours: at 5 the arm, velocity-controlled and
-    /// torque-limited, still landed fast enough for the table contact to drag a joint past its
-    /// velocity limit; at 1 the striker comes down at most 0.3 m/s from 5 cm up).
+    /// √(2 a h) at a gap h (default: 2; ours, measured like `max_joint_acceleration`: a 0.5 m/s
+    /// descent from 10 cm is followed in full for 5 steps, 0.49 m/s is allowed 6 cm above the
+    /// table, and white noise of σ = 0.3 m/s never lands the striker on it; at 3 it lands 9
+    /// times in 7 000 steps, at 5 the contacts drag A7 past its speed limit).
     pub floor_deceleration: f64,
     /// The tracking law commands joint speeds up to this fraction of KUKA's velocity limits
     /// (default: 0.95; ours: contacts and the other joints' accelerations carry a torque-limited
@@ -132,8 +145,10 @@ impl Default for IiwaConfig {
             orientation_gain: 10.0,
             posture_gain: 0.5,
             motor_damping: 1.0e5,
-            max_joint_acceleration: 25.0,
-            floor_deceleration: 1.0,
+            max_joint_acceleration: 250.0,
+            torque_fraction: 0.5,
+            torque_guard: 0.5,
+            floor_deceleration: 2.0,
             velocity_limit_fraction: 0.95,
             max_reach: 0.72,
             reach_deceleration: 10.0,
@@ -503,6 +518,17 @@ impl EnvConfig {
                 "iiwa.velocity_limit_fraction",
                 format!("must lie in (0, 1], got {fraction}"),
             ));
+        }
+        for (field, value) in [
+            ("iiwa.torque_fraction", iiwa.torque_fraction),
+            ("iiwa.torque_guard", iiwa.torque_guard),
+        ] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(EnvConfigError::new(
+                    field,
+                    format!("must lie in [0, 1] (torque_fraction 0: off), got {value}"),
+                ));
+            }
         }
         for (field, value) in [
             ("iiwa.orientation_gain", iiwa.orientation_gain),

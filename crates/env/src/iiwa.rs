@@ -81,6 +81,24 @@ fn dls_pinv<const R: usize>(j: &SMatrix<f64, R, DOF>, lambda2: f64) -> SMatrix<f
     j.transpose() * a.try_inverse().expect("damped JJᵀ is invertible")
 }
 
+/// The largest c in [0, 1] with lo_i <= base_i + c · add_i <= hi_i for every joint (0 where
+/// `base` already leaves no room in the direction of `add`).
+fn fit(base: &Vec7, add: &Vec7, lo: &Vec7, hi: &Vec7) -> f64 {
+    (0..DOF)
+        .map(|i| {
+            let (b, a) = (base[i], add[i]);
+            if a > 0.0 {
+                (hi[i] - b) / a
+            } else if a < 0.0 {
+                (lo[i] - b) / a
+            } else {
+                1.0
+            }
+        })
+        .fold(1.0f64, f64::min)
+        .max(0.0)
+}
+
 /// The arm inside one rapier world.
 #[derive(Debug, Clone)]
 pub(crate) struct Iiwa {
@@ -237,28 +255,34 @@ impl Iiwa {
         }
     }
 
-    /// Joint velocities realising the striker velocity `v` at `q`: damped least squares on the
-    /// position Jacobian, the striker-vertical and posture terms in its null space, scaled down
-    /// uniformly to the joint velocity limits.
+    /// Joint velocities realising the striker velocity `v` at `q` with the tool axis held
+    /// vertical: damped least squares on one 5-D task (the striker's velocity and the two
+    /// angular-velocity components across the tool axis), the posture term in its null space.
+    /// At the joint velocity limits the task gives way in this order: the posture first, then
+    /// the striker's speed (keeping its direction), and the tool's levelling last.
     #[cfg(test)]
     fn joint_velocities(&self, q: &[f64; DOF], v: Vector3<f64>) -> [f64; DOF] {
-        self.joint_velocities_with(&self.tracking(q), q, v)
+        self.joint_velocities_with(&self.tracking(q), q, v, None)
     }
 
-    fn joint_velocities_with(&self, t: &Tracking, q: &[f64; DOF], v: Vector3<f64>) -> [f64; DOF] {
+    /// [`Iiwa::joint_velocities`] at the tracking `t` of `q`. With a control period `dt`,
+    /// joints approaching a position limit brake 0.02 rad short of it as they could at
+    /// `max_joint_acceleration / 2`: their allowed range narrows, and the task gives way to it
+    /// in the same order.
+    fn joint_velocities_with(
+        &self,
+        t: &Tracking,
+        q: &[f64; DOF],
+        v: Vector3<f64>,
+        dt: Option<f64>,
+    ) -> [f64; DOF] {
         let lambda2 = self.cfg.dls_damping * self.cfg.dls_damping;
         let eye = SMatrix::<f64, DOF, DOF>::identity();
-        // Joint velocities in units of their limits (q̇ = S u): the pseudo-inverses then spread
+        // Joint velocities in units of their limits (q̇ = S u): the pseudo-inverse then spreads
         // motion over the joints in proportion to what each can do.
         let limits = Vec7::from(model().velocity) * self.cfg.velocity_limit_fraction;
         let s = SMatrix::<f64, DOF, DOF>::from_diagonal(&limits);
-        // Priority 1, the striker velocity: damped least squares on the position Jacobian.
-        let jp = t.jp * s;
-        let jp_pinv = dls_pinv(&jp, lambda2);
-        let u1 = jp_pinv * v;
-        let n1 = eye - jp_pinv * jp;
-        // Priority 2, inside its null space: turn the tool axis towards vertical, through the two
-        // angular-velocity components across the axis (the roll about it stays free).
+        // The two directions across the tool axis (the roll about it stays free).
         let e1 = t.axis.cross(&Vector3::x());
         let e1 = if e1.norm() > 0.1 {
             e1.normalize()
@@ -267,35 +291,45 @@ impl Iiwa {
         };
         let e2 = t.axis.cross(&e1);
         let across = SMatrix::<f64, 2, 3>::from_rows(&[e1.transpose(), e2.transpose()]);
-        let j2 = across * t.jw * s;
+        // One task: rows 0..3 the striker velocity, rows 3..5 the tool axis' turn rate.
+        let mut j = SMatrix::<f64, 5, DOF>::zeros();
+        j.fixed_view_mut::<3, DOF>(0, 0).copy_from(&t.jp);
+        j.fixed_view_mut::<2, DOF>(3, 0).copy_from(&(across * t.jw));
+        let js = j * s;
+        let pinv = dls_pinv(&js, lambda2);
+        let mut task = SMatrix::<f64, 5, 1>::zeros();
+        task.fixed_view_mut::<3, 1>(0, 0).copy_from(&v);
+        // The velocity part, with the tool's turn rate held at zero: moving keeps it level.
+        let moving = pinv * task;
+        // The levelling part: turn the axis towards vertical at `orientation_gain`.
+        let mut level = SMatrix::<f64, 5, 1>::zeros();
         let omega = across * t.axis.cross(&-Vector3::z()) * self.cfg.orientation_gain;
-        let j2n = j2 * n1;
-        let j2n_pinv = dls_pinv(&j2n, lambda2);
-        let u2 = j2n_pinv * (omega - j2 * u1);
-        // Priority 3, in what is left: pull the joints towards the nominal posture.
-        let n2 = n1 * (eye - j2n_pinv * j2n);
+        level.fixed_view_mut::<2, 1>(3, 0).copy_from(&omega);
+        let levelling = pinv * level;
+        // The posture term, in the task's null space.
         let q_v = Vec7::from_column_slice(q);
         let nominal = Vec7::from_column_slice(&self.cfg.nominal_posture);
         let pull = (nominal - q_v).component_div(&limits) * self.cfg.posture_gain;
-        let u3 = n2 * pull;
-        // Within the limits |u_i| <= 1: the lower priorities are scaled down first, then the
-        // striker velocity (keeping its direction).
-        let primary = u1 / u1.amax().max(1.0);
-        let rest = u2 + u3;
-        let alpha = (0..DOF)
-            .map(|i| {
-                let (p, r) = (primary[i], rest[i]);
-                if r > 0.0 {
-                    (1.0 - p) / r
-                } else if r < 0.0 {
-                    (1.0 + p) / -r
-                } else {
-                    1.0
-                }
-            })
-            .fold(1.0f64, f64::min)
-            .max(0.0);
-        let u = primary + rest * alpha;
+        let posture = (eye - pinv * js) * pull;
+        // Within the limits |u_i| <= 1 (narrower near a position limit), each part scaled by the
+        // largest factor in [0, 1] that the parts before it leave room for.
+        let position = model().position;
+        let brake = |gap: f64| match dt {
+            Some(dt) => {
+                let gap = (gap - 0.02).max(0.0);
+                (gap / dt).min((self.cfg.max_joint_acceleration * gap).sqrt())
+            }
+            None => f64::INFINITY,
+        };
+        let lo = Vec7::from_fn(|i, _| (-brake(q[i] + position[i]) / limits[i]).max(-1.0));
+        let hi = Vec7::from_fn(|i, _| (brake(position[i] - q[i]) / limits[i]).min(1.0));
+        let zero = Vec7::zeros();
+        let l = fit(&zero, &levelling, &lo, &hi);
+        let base = levelling * l;
+        let m = fit(&base, &moving, &lo, &hi);
+        let base = base + moving * m;
+        let p = fit(&base, &posture, &lo, &hi);
+        let u = base + posture * p;
         std::array::from_fn(|i| u[i] * limits[i])
     }
 
@@ -316,7 +350,8 @@ impl Iiwa {
 
     /// Drives the striker at `v` (m/s) for the next `dt` seconds: the joint velocities of the
     /// tracking law, moved from the last command by at most `max_joint_acceleration · dt` per
-    /// joint.
+    /// joint, scaled as a whole, and, while a joint runs near its speed limit, by no more than
+    /// the motors' torques can follow (`torque_fraction`).
     ///
     /// Like a Cartesian controller with workspace limits, the tracking law never asks the
     /// striker centre to leave the box `lo`..`hi` (the table surface plus the mallet's radius
@@ -357,29 +392,70 @@ impl Iiwa {
                 v -= e * (outward - allowed);
             }
         }
-        let mut want = self.joint_velocities_with(&t, &q, v);
-        // Joints approaching a position limit brake the same way, 0.02 rad short of it, at
-        // half the acceleration bound.
-        let limits = model().position;
-        let brake = |gap: f64| {
-            let gap = (gap - 0.02).max(0.0);
-            (gap / dt).min((self.cfg.max_joint_acceleration * gap).sqrt())
-        };
-        for i in 0..DOF {
-            want[i] = want[i].clamp(-brake(q[i] + limits[i]), brake(limits[i] - q[i]));
-        }
+        let want = self.joint_velocities_with(&t, &q, v, Some(dt));
         // The change is scaled as a whole, so that the joints keep their proportions and the
         // striker its direction while they speed up.
         let step = self.cfg.max_joint_acceleration * dt;
-        let largest = (0..DOF)
-            .map(|i| (want[i] - self.last_command[i]).abs())
+        let change = Vec7::from_fn(|i, _| want[i] - self.last_command[i]);
+        let largest = change.amax();
+        let mut scale = if largest > step { step / largest } else { 1.0 };
+        // Near the speed limits, where a saturated motor lets its joint be dragged past them,
+        // the accelerations must also fit the motors' torques.
+        let qd = self.qd(world);
+        let speed_limits = model().velocity;
+        let fastest = (0..DOF)
+            .map(|i| qd[i].abs() / speed_limits[i])
             .fold(0.0, f64::max);
-        let scale = if largest > step { step / largest } else { 1.0 };
+        if self.cfg.torque_fraction > 0.0 && fastest >= self.cfg.torque_guard {
+            scale = scale.min(self.torque_scale(world, &q, &(change / dt)));
+        }
         for (last, want) in self.last_command.iter_mut().zip(want) {
             *last += (want - *last) * scale;
         }
         let qd = self.last_command;
         self.set_motors(world, &qd);
+    }
+
+    /// The largest s in [0, 1] with which the joint accelerations s · `qdd` need no more than
+    /// `torque_fraction` of each joint's torque limit beyond what holds the arm against gravity:
+    /// |(M(q) s qdd)_i| <= torque_fraction · effort_i − |g_i(q)|, with M the joint-space mass
+    /// matrix and g the gravity torques of the links' simulated masses and inertias, on the
+    /// kinematic model's Jacobians. A torque-limited joint saturates otherwise, and the
+    /// saturated joints are dragged past their speed limits by the others' accelerations.
+    fn torque_scale(&self, world: &PhysicsWorld, q: &[f64; DOF], qdd: &Vec7) -> f64 {
+        let frames = self.kin.forward(q);
+        let mut m = SMatrix::<f64, DOF, DOF>::zeros();
+        let mut g = Vec7::zeros();
+        let gravity = Vector3::new(0.0, 0.0, -(world.gravity.z.abs() as f64));
+        for k in 1..=DOF {
+            let body = &world.bodies[self.links[k]];
+            let props = &body.mass_properties().local_mprops;
+            let mass = props.mass() as f64;
+            let com = body.mass_properties().world_com;
+            let com = Vector3::new(com.x as f64, com.y as f64, com.z as f64) - self.base;
+            let j = self.kin.point_jacobian(&frames, k, &com);
+            let jv = j.fixed_view::<3, DOF>(0, 0).into_owned();
+            let jw = j.fixed_view::<3, DOF>(3, 0).into_owned();
+            let local = props.reconstruct_inertia_matrix();
+            let axes = [Vector::X, Vector::Y, Vector::Z].map(|e| *body.rotation() * e);
+            let rot = nalgebra::Matrix3::from_fn(|i, c| axes[c][i] as f64);
+            let inertia = nalgebra::Matrix3::from_fn(|i, c| local.col(c)[i] as f64);
+            let inertia = rot * inertia * rot.transpose();
+            m += jv.transpose() * jv * mass + jw.transpose() * inertia * jw;
+            g -= jv.transpose() * gravity * mass;
+        }
+        let tau = m * qdd;
+        let effort = model().effort;
+        (0..DOF)
+            .map(|i| {
+                let room = (self.cfg.torque_fraction * effort[i] - g[i].abs()).max(0.0);
+                if tau[i].abs() > room {
+                    room / tau[i].abs()
+                } else {
+                    1.0
+                }
+            })
+            .fold(1.0f64, f64::min)
     }
 
     /// Joint angles that put the striker centre at `target` (world) pointing down, from the
@@ -411,7 +487,7 @@ impl Iiwa {
             // One step of 0.1 s at a 5/s gain on the position error (shorter for orientation
             // gains above 10/s, whose iteration would overshoot; 0.1 s up to 10/s).
             let dt = (1.0 / self.cfg.orientation_gain).min(0.1);
-            let qd = self.joint_velocities_with(&t, &q, err * 5.0);
+            let qd = self.joint_velocities_with(&t, &q, err * 5.0, None);
             for i in 0..DOF {
                 q[i] = (q[i] + dt * qd[i]).clamp(-limits[i], limits[i]);
             }
@@ -425,7 +501,9 @@ mod tests {
     use super::*;
 
     /// The striker velocity the law's joint velocities give on the model itself, at poses across
-    /// the start region and with the secondary terms active: the command, up to the damping.
+    /// the start region with the wrist tilted: a slow command in full; a fast one in its own
+    /// direction, cut to the joint speed limits, with the joints inside them; and the tool axis
+    /// turning back towards vertical, never further away, either way.
     #[test]
     fn the_law_realises_the_command_on_the_model() {
         let cfg = EnvConfig::default();
@@ -437,15 +515,41 @@ mod tests {
             InteractionGroups::default(),
             ColliderBuilder::ball(0.03),
         );
-        for target in [[-0.365, -0.085, 0.032], [-0.6, 0.2, 0.1], [-0.5, 0.0, 0.05]] {
-            let q = arm.inverse_kinematics(Vector3::from(target)).unwrap();
-            // Tilt the wrist a little, so that the orientation term works.
-            let mut q = q;
+        let limits = model().velocity;
+        for target in [[-0.45, -0.085, 0.032], [-0.6, 0.2, 0.1], [-0.5, 0.0, 0.05]] {
+            let mut q = arm.inverse_kinematics(Vector3::from(target)).unwrap();
             q[5] += 0.05;
-            let v = Vector3::new(-0.42, 0.42, 0.0);
-            let qd = Vec7::from(arm.joint_velocities(&q, v));
-            let got = arm.tracking(&q).jp * qd;
-            assert!((got - v).norm() < 0.01 * v.norm(), "at {target:?}: {got:?}");
+            let t = arm.tracking(&q);
+            let tilt_rate = |qd: &Vec7| {
+                // d/dt of the tilt angle: the axis' rate along the vertical, over sin(tilt).
+                let w = t.jw * qd;
+                w.cross(&t.axis).dot(&-Vector3::z())
+            };
+            for (v, full) in [
+                (Vector3::new(-0.03, 0.03, 0.0), true),
+                (Vector3::new(1.5, 0.42, 0.0), false),
+            ] {
+                let qd = Vec7::from(arm.joint_velocities(&q, v));
+                let got = t.jp * qd;
+                let s = got.dot(&v) / v.norm_squared();
+                // Up to the damping, which the levelling's rows leak into the velocity's (2 mm/s).
+                assert!(
+                    (got - v * s).norm() < 0.01 * v.norm() + 2e-3,
+                    "at {target:?}: {got:?} is not along {v:?}"
+                );
+                if full {
+                    assert!((s - 1.0).abs() < 0.05, "at {target:?}: {s} of {v:?}");
+                } else {
+                    assert!(s > 0.05 && s < 0.99, "at {target:?}: {s} of {v:?}");
+                }
+                for i in 0..DOF {
+                    assert!(qd[i].abs() <= limits[i], "A{}: {} rad/s", i + 1, qd[i]);
+                }
+                assert!(
+                    tilt_rate(&qd) > 0.0,
+                    "at {target:?}, {v:?}: the tool tilts further"
+                );
+            }
         }
     }
 }

@@ -115,6 +115,7 @@ fn the_striker_tracks_a_constant_command_anywhere_in_the_start_region() {
         0.5 * (v.z[0] + v.z[1]),
     ]);
     let mut worst = 0.0_f64;
+    let mut cut = 0;
     for start in &centre {
         for dir in directions {
             // Downwards the tracking law brakes for the table (√(2 a h) at a gap h, 0.49 m/s at
@@ -131,7 +132,25 @@ fn the_striker_tracks_a_constant_command_anywhere_in_the_start_region() {
             }
             let got = Vector3::from(env.ee_velocity());
             let want = Vector3::from(command);
-            let err = (got - want).norm() / want.norm();
+            // Radially (±x, and diagonally at the region's sides) a level striker at 0.5 m/s
+            // needs A4 past its speed limit: the arm does what the limits allow, along the
+            // command.
+            let fraction = got.dot(&want) / want.norm_squared();
+            let qd = env.joint_velocities().unwrap();
+            let fastest = (0..7)
+                .map(|i| qd[i].abs() / iiwa::velocity_limits()[i])
+                .fold(0.0, f64::max);
+            let err = if fastest > 0.9 {
+                assert!(
+                    fraction > 0.6,
+                    "from {start:?} along {dir:?}: {fraction:.2} of the command with the \
+                     fastest joint at {fastest:.2} of its limit"
+                );
+                cut += 1;
+                (got - want * fraction).norm() / want.norm()
+            } else {
+                (got - want).norm() / want.norm()
+            };
             worst = worst.max(err);
             assert!(
                 err < 0.05,
@@ -139,7 +158,12 @@ fn the_striker_tracks_a_constant_command_anywhere_in_the_start_region() {
             );
         }
     }
-    eprintln!("worst relative tracking error after 20 steps: {worst:.4}");
+    eprintln!("worst relative tracking error after 20 steps: {worst:.4}, {cut} commands cut");
+    // The ±x commands from the 9 starts at least.
+    assert!(
+        (18..40).contains(&cut),
+        "{cut} of the 54 commands cut at a speed limit"
+    );
     // Straight down from 0.3 m at 0.3 m/s, still far from the table after 20 steps.
     env.reset(Some(0));
     env.set_ee([-0.6, 0.0, 0.3]);

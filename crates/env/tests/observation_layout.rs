@@ -20,8 +20,14 @@ fn observation_blocks_match_the_simulator_state() {
         assert_eq!(block(&obs, obs_index::EE_VEL), [0.0; 3]);
         env.set_puck([0.1, -0.2], [0.4, 0.25]);
         env.set_ee([-0.6, 0.1, 0.1]);
+        // A command inside what the level arm can do from there (radially it reaches ≈ 0.39 m/s).
+        let command = if robot == Robot::Point {
+            [0.5, -0.25, 0.2]
+        } else {
+            [0.2, -0.25, 0.15]
+        };
         for k in 0..30 {
-            let step = env.step(&[0.5, -0.25, 0.2]).unwrap();
+            let step = env.step(&command).unwrap();
             let obs = step.obs;
             assert_eq!(obs.len(), OBS_DIM);
             let (ee, puck) = (env.ee_position(), env.puck_position());
@@ -37,7 +43,7 @@ fn observation_blocks_match_the_simulator_state() {
             // The point follows the command at once; the arm's striker after its ramp-up.
             let tol = if robot == Robot::Point { 1e-4 } else { 0.03 };
             if robot == Robot::Point || k >= 20 {
-                for (got, want) in v_ee.iter().zip([0.5, -0.25, 0.2]) {
+                for (got, want) in v_ee.iter().zip(command) {
                     assert!(
                         (got - want).abs() < tol,
                         "{robot:?} step {k}: v_ee {v_ee:?}"

@@ -9,7 +9,10 @@ fn speed_of(v: [f64; 3]) -> f64 {
 
 #[test]
 fn pushes_move_the_puck_along_the_push() {
-    for (robot, centre) in [(Robot::Point, [0.0, 0.0]), (Robot::Iiwa, [-0.45, 0.0])] {
+    for (robot, centre) in [
+        (Robot::Point, [0.0, 0.0]),
+        (Robot::Iiwa, [-0.55, 0.0]), /* every start inside iiwa.max_reach */
+    ] {
         let mut ran = 0;
         for angle_deg in [0.0_f64, 30.0, 90.0, 135.0, 200.0, 300.0, -30.0] {
             let a = angle_deg.to_radians();
@@ -27,8 +30,8 @@ fn pushes_move_the_puck_along_the_push() {
                 continue; // out of the arm's reach
             }
             ran += 1;
-            // 1 m/s for the point; 0.6 m/s for the arm, which near the base needs its elbow
-            // at 95 % of its velocity limit for 1 m/s and then drifts up by 6 %.
+            // 1 m/s for the point; 0.6 m/s for the arm, which does what its speed limits allow
+            // of it (radially ≈ 0.39 m/s), level, along the push.
             let speed = if robot == Robot::Point { 1.0 } else { 0.6 };
             for _ in 0..60 {
                 env.step(&[speed * ux, speed * uy, 0.0]).unwrap();
@@ -41,11 +44,7 @@ fn pushes_move_the_puck_along_the_push() {
                 along > 0.5 * speed,
                 "{robot:?} {angle_deg}°: puck speed along the push {along}"
             );
-            // The arm's striker does not move exactly level: near the base its elbow runs at
-            // its velocity limit and the motors lag the law by ~0.03 rad/s, so the striker
-            // climbs ~6 mm over the approach and meets the puck's upper edge (measured at
-            // 135°: 20 % sideways).
-            let tol = if robot == Robot::Point { 0.05 } else { 0.25 };
+            let tol = 0.05;
             assert!(
                 across < tol * along,
                 "{robot:?} {angle_deg}°: sideways {across} vs along {along}"
@@ -62,7 +61,10 @@ fn pushes_move_the_puck_along_the_push() {
 
 #[test]
 fn passing_over_the_puck_does_not_move_it() {
-    for (robot, centre) in [(Robot::Point, [0.0, 0.0]), (Robot::Iiwa, [-0.45, 0.0])] {
+    for (robot, centre) in [
+        (Robot::Point, [0.0, 0.0]),
+        (Robot::Iiwa, [-0.55, 0.0]), /* every start inside iiwa.max_reach */
+    ] {
         let cfg = EnvConfig {
             robot,
             ..EnvConfig::default()

@@ -1,69 +1,152 @@
-//! Where the PuckHit prior's striker touches the table on the iiwa: EPISODES 1400-step episodes
-//! of the prior's optimum a* (seeds 0, 1, …), counting striker–table contact steps, the lowest
-//! mallet centre, and on contact steps the mallet's tilt from vertical, its centre's height,
-//! its distance from the base, and whether the prior was commanding a descent there.
+//! The PuckHit prior on the iiwa, alone and as CEP-PPO's exploration before any learning:
+//! EPISODES 1400-step episodes (seeds 0, 1, …) per row, counting striker–table contact steps
+//! (rapier's contacts, as r_T counts them) and link contacts, the mallet's tilt from vertical
+//! over every step (99th percentile and largest), the lowest mallet centre, the puck's final
+//! distance from the target against the untouched-puck distance of the same episodes (the
+//! puck's start), the return, and how often the optimiser fell back.
 //!
-//! `cargo run --release -p rl --example prior_on_arm [ORIENTATION_GAIN|-] [EPISODES]` (default,
-//! or `-`: the env's gain; 1 episode)
+//! Rows: the prior's optimum a* (coded, and declared as in `configs/cep_ppo_experts.toml`), and
+//! CEP-PPO with a learned Σ_H and with σ_H = 0.3 fixed through the coded prior, each driven by
+//! an untrained agent: the actor as a run initialises it (orthogonal, output gain 0.01, seeded
+//! from the episode) and a_H drawn from N(μ_θ(s), std0² I) at the default std0 = 1, so that μ_H
+//! and log σ_H are what the first fit explores with.
+//!
+//! `cargo run --release -p rl --example prior_on_arm [EPISODES]` (default 100)
 
-use cep::{PuckHitPrior, PuckHitPriorConfig};
+use std::sync::Arc;
+
+use burn::prelude::Device;
+use cep::{ExpertsPrior, Prior, PuckHitPrior, PuckHitPriorConfig};
 use env::{Env, EnvConfig, PuckHit};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, StandardNormal};
+use rl::{Actor, Method, PpoConfig, compose};
 
-fn main() {
-    let mut cfg = EnvConfig::default();
-    if let Some(gain) = std::env::args().nth(1).filter(|g| g != "-") {
-        cfg.iiwa.orientation_gain = gain.parse().expect("ORIENTATION_GAIN: a number");
-    }
-    let episodes: u64 = std::env::args()
-        .nth(2)
-        .map_or(1, |e| e.parse().expect("EPISODES: a count"));
-    let gain = cfg.iiwa.orientation_gain;
-    let base = cfg.iiwa.base;
-    let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).expect("default prior");
-    let mut env = PuckHit::new(cfg, 0).expect("a reachable start region");
-    let (mut contacts, mut lowest) = (0usize, f64::INFINITY);
-    let (mut tilt_sum, mut height_sum, mut reach_sum) = (0.0, 0.0, 0.0);
-    let (mut tilted, mut descending, mut far, mut episodes_with) = (0, 0, 0, 0);
+fn tilt(env: &PuckHit) -> f64 {
+    let (_, r) = env.link_poses().expect("the iiwa")[7];
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(r[3], r[0], r[1], r[2]));
+    (q * Vector3::z()).angle(&-Vector3::z())
+}
+
+#[derive(Default)]
+struct Row {
+    contacts: usize,
+    link_contacts: usize,
+    episodes_with: usize,
+    tilts: Vec<f64>,
+    lowest: f64,
+    untouched: f64,
+    last: f64,
+    ret: f64,
+    fallbacks: usize,
+}
+
+fn run(episodes: u64, prior: &dyn Prior, method: Method) -> Row {
+    let ppo = PpoConfig::default();
+    let mut env = PuckHit::new(EnvConfig::default(), 0).expect("a reachable start region");
+    let mut row = Row {
+        lowest: f64::INFINITY,
+        ..Row::default()
+    };
+    let agent_dim = method.agent_dim(3);
     for episode in 0..episodes {
+        let mut rng = StdRng::seed_from_u64(episode);
+        let actor = Actor::new(
+            18,
+            &ppo.actor_hidden,
+            agent_dim,
+            ppo.std0,
+            ppo.actor_out_gain,
+            &mut rng,
+            &Device::flex(),
+        )
+        .mean
+        .to_plain();
         let mut obs = env.reset(Some(episode));
-        let before = contacts;
-        for _ in 0..1400 {
-            let a = prior.optimum(&obs, 0).expect("finite observation").action;
-            let step = env.step(&a).expect("a valid action");
-            let p = env.ee_position();
-            lowest = lowest.min(p[2]);
-            if step.info.striker_contact {
-                let r = env.link_poses().expect("the iiwa")[7].1;
-                let q = UnitQuaternion::from_quaternion(Quaternion::new(r[3], r[0], r[1], r[2]));
-                let tilt = (q * Vector3::z()).angle(&-Vector3::z());
-                let reach = (p[0] - base[0]).hypot(p[1] - base[1]);
-                tilt_sum += tilt;
-                height_sum += p[2];
-                reach_sum += reach;
-                tilted += usize::from(tilt > 0.1);
-                descending += usize::from(a[2] < 0.0);
-                far += usize::from(reach > 0.7);
-                contacts += 1;
-            }
+        row.untouched += ((obs[3] - obs[15]).powi(2) + (obs[4] - obs[16]).powi(2)).sqrt();
+        let before = row.contacts;
+        loop {
+            let action = if method == Method::Prior {
+                let d = prior.optimum(&obs, 0).expect("a finite observation");
+                row.fallbacks += usize::from(d.fallback);
+                d.action
+            } else {
+                let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
+                let mean = actor.forward(&x, 1);
+                let a_h: Vec<f64> = mean
+                    .iter()
+                    .map(|&m| {
+                        let e: f64 = StandardNormal.sample(&mut rng);
+                        m as f64 + ppo.std0 * e
+                    })
+                    .collect();
+                compose(method, Some(prior), &obs, &a_h, 0).expect("a finite a_H")
+            };
+            let step = env.step(&action).expect("a valid action");
+            row.lowest = row.lowest.min(env.ee_position()[2]);
+            row.tilts.push(tilt(&env));
+            row.contacts += usize::from(step.info.striker_contact);
+            row.link_contacts += usize::from(step.info.link_collision());
+            row.ret += step.reward;
             let done = step.done();
-            obs = step.obs;
             if done {
+                row.last += step.info.puck_target_distance;
                 break;
             }
+            obs = step.obs;
         }
-        episodes_with += usize::from(contacts > before);
+        row.episodes_with += usize::from(row.contacts > before);
     }
-    let n = contacts.max(1) as f64;
+    row
+}
+
+fn main() {
+    let episodes: u64 = std::env::args()
+        .nth(1)
+        .map_or(100, |e| e.parse().expect("EPISODES: a count"));
+    let cfg = PuckHitPriorConfig::default();
+    let coded: Arc<dyn Prior> = Arc::new(PuckHitPrior::new(cfg.clone()).expect("default prior"));
+    let declared: Arc<dyn Prior> =
+        Arc::new(ExpertsPrior::new(cfg.as_experts(), 18).expect("the declared prior"));
     println!(
-        "orientation gain {gain}, {episodes} episode(s): {contacts} striker-table contact steps \
-         ({:.1} per episode, in {episodes_with} episodes); lowest mallet centre {lowest:.4} m; \
-         on contact steps the mallet centre at {:.4} m on average, tilted {:.3} rad from vertical \
-         ({tilted} steps above 0.1 rad), {:.3} m from the base ({far} beyond 0.7 m), the prior \
-         commanding a descent on {descending}",
-        contacts as f64 / episodes as f64,
-        height_sum / n,
-        tilt_sum / n,
-        reach_sum / n
+        "{episodes} episodes per row (seeds 0..{episodes}), default env (iiwa) and prior configs"
     );
+    println!(
+        "| policy | striker contacts (episodes) | link contacts | tilt p99 / max [rad] | lowest centre [m] | untouched → final distance [m] | return | fallbacks |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let rows: [(&str, &Arc<dyn Prior>, Method); 4] = [
+        ("prior a* (coded)", &coded, Method::Prior),
+        ("prior a* (declared)", &declared, Method::Prior),
+        (
+            "CEP-PPO learned Σ_H, untrained",
+            &coded,
+            Method::CepPpoLearned,
+        ),
+        (
+            "CEP-PPO σ_H = 0.3, untrained",
+            &coded,
+            Method::CepPpoFixed { sigma_h: 0.3 },
+        ),
+    ];
+    for (name, prior, method) in rows {
+        let mut r = run(episodes, prior.as_ref(), method);
+        r.tilts.sort_by(f64::total_cmp);
+        let n = episodes as f64;
+        let p99 = r.tilts[((r.tilts.len() - 1) as f64 * 0.99) as usize];
+        println!(
+            "| {name} | {} ({}) | {} | {p99:.4} / {:.4} | {:.4} | {:.3} → {:.3} | {:.1} | {} |",
+            r.contacts,
+            r.episodes_with,
+            r.link_contacts,
+            r.tilts.last().expect("steps"),
+            r.lowest,
+            r.untouched / n,
+            r.last / n,
+            r.ret / n,
+            r.fallbacks
+        );
+    }
 }

@@ -218,7 +218,8 @@ impl RunConfig {
         check_prior(&mut doc)?;
         let given = |section: &str, key: &str| doc.get(section).and_then(|t| t.get(key)).is_some();
         let gain_given = given("ppo", "actor_out_gain");
-        let geometry_given = ["ee_radius", "max_speed", "table_height"].map(|k| given("prior", k));
+        let geometry_given =
+            ["ee_radius", "puck_radius", "max_speed", "table_height"].map(|k| given("prior", k));
         let mut cfg: RunConfig = into_config(doc, "config")?;
         // Residual PPO's own default: the residual mean starts at exactly zero, so the first
         // actions are the prior's. Resolved here so the run directory's config.toml says it.
@@ -248,12 +249,14 @@ impl RunConfig {
         // The prior's geometry is the env's: taken from [env] unless given, and then it must agree.
         let env_geometry = [
             ("ee_radius", "env.ee_radius", puck_hit.ee_radius),
+            ("puck_radius", "env.puck_radius", puck_hit.puck_radius),
             ("max_speed", "env.ee_max_speed", puck_hit.ee_max_speed),
             ("table_height", "the table surface, z", 0.0),
         ];
         for ((key, source, value), given) in env_geometry.into_iter().zip(geometry_given) {
             let slot = match key {
                 "ee_radius" => &mut prior.ee_radius,
+                "puck_radius" => &mut prior.puck_radius,
                 "max_speed" => &mut prior.max_speed,
                 _ => &mut prior.table_height,
             };
