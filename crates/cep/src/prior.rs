@@ -61,7 +61,8 @@ pub struct PuckHitPriorConfig {
     /// [`StrikeGoal::launch_angle`] (default: 0.4; ours, measured: on the iiwa a level striker
     /// moves radially at most ≈ 0.39 m/s, A4 at its speed limit, and sideways (A1) twice as
     /// fast, so a glancing swing launches the puck faster than a straight strike can; over 100
-    /// prior episodes launch/swing 0.4/0.8 brought the puck 0.42 m closer to the target, 0/0
+    /// prior episodes launch/swing 0.4/0.8 brought the puck 0.42 m closer to the target (0.43 m once
+    /// the arm's torque guard was in), 0/0
     /// (a straight strike, the point model's) 0.12 m, 0.5/0.6 0.40 m, 0.3/1.0 0.31 m).
     pub launch_angle: f64,
     /// Angle (rad) of the striker's path from the strike direction, see
