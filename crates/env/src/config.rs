@@ -69,13 +69,28 @@ impl Robot {
     }
 }
 
+/// What counts as the striker touching the table (`env.table_rule`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TableRule {
+    /// rapier's contacts of the mallet with the table top during the step.
+    #[default]
+    Contacts,
+    /// The paper's: the end effector's lowest point below the surface plus the tolerance.
+    Position,
+}
+
 /// The arm and its Cartesian velocity tracking (`[env.iiwa]`; used when `robot = "iiwa"`).
 ///
 /// Each control step maps the commanded striker velocity v to joint velocities by damped least
-/// squares on the striker's position Jacobian J, q̇ = J⁺v + (I − J⁺J) q̇₀ with
-/// J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹; the null-space term q̇₀ turns the striker towards vertical and pulls the
-/// joints towards `nominal_posture`. q̇ is scaled down uniformly to the joint velocity limits,
-/// and rapier's joint velocity motors, bounded by KUKA's joint torques, track it.
+/// squares on one 5-D task J = [J_p; E J_ω] (the striker's velocity, and the two components of
+/// the angular velocity across the tool axis), in units of the joint speed limits S:
+/// u = J⁺[v; 0] + J⁺[0; ω] + (I − J⁺J) u₀ with J⁺ = (JS)ᵀ(JSSᵀJᵀ + λ²I)⁻¹, where ω turns the
+/// tool axis back to vertical and u₀ pulls the joints towards `nominal_posture`. At the speed
+/// limits the posture term gives way first, then the velocity (scaled along itself), the
+/// levelling last, so the mallet never tilts for speed. The change of q̇ = S u per step is
+/// bounded (`max_joint_acceleration`, and near the speed limits `torque_fraction`), and
+/// rapier's joint velocity motors, bounded by KUKA's joint torques, track it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IiwaConfig {
@@ -172,6 +187,12 @@ pub struct EnvConfig {
     /// collision (r_T) (default: false, the paper's r_T penalises the striker; link contacts are
     /// counted either way).
     pub penalise_links: bool,
+    /// What counts as the striker touching the table for r_T: `"contacts"`, rapier's contacts
+    /// of the mallet with the table top during the step (default; ours, the simulated touch),
+    /// or `"position"`, the paper's definition: the end effector's lowest point (centre −
+    /// `ee_radius`) below the surface plus `table_contact_tolerance` after the step. Link
+    /// contacts are counted by rapier's contacts either way.
+    pub table_rule: TableRule,
     /// Inner length of the playing surface along x (default: 1.96; air-hockey literature, the
     /// standard table of the air-hockey challenge).
     pub table_length: f64,
@@ -269,6 +290,7 @@ impl Default for EnvConfig {
             robot: Robot::Iiwa,
             iiwa: IiwaConfig::default(),
             penalise_links: false,
+            table_rule: TableRule::Contacts,
             table_length: 1.96,
             table_width: 1.02,
             table_thickness: 0.05,

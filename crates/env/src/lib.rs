@@ -13,7 +13,7 @@ mod reach;
 mod space;
 mod vec_env;
 
-pub use config::{EnvConfig, EnvConfigError, IiwaConfig, Region, Robot, Volume};
+pub use config::{EnvConfig, EnvConfigError, IiwaConfig, Region, Robot, TableRule, Volume};
 pub use environment::{Env, Step};
 pub use error::ActionError;
 pub use puck_hit::{ACT_DIM, OBS_DIM, PuckHit, PuckHitInfo, obs_index};

@@ -7,7 +7,7 @@ use rapier3d::prelude::*;
 
 use nalgebra::Vector3;
 
-use crate::config::{EnvConfig, EnvConfigError, Robot};
+use crate::config::{EnvConfig, EnvConfigError, Robot, TableRule};
 use crate::environment::{Env, Step};
 use crate::error::ActionError;
 use crate::iiwa::{self, Iiwa};
@@ -42,7 +42,8 @@ pub struct PuckHitInfo {
     /// Table term r_T: -table_penalty on a collision step, else 0.
     pub reward_table: f64,
     /// A table collision in the sense of r_T: the striker touched the table top during this
-    /// control step (with `env.penalise_links`, also any arm link).
+    /// control step, by rapier's contacts or, with `env.table_rule = "position"`, its lowest
+    /// point's height after it (with `env.penalise_links`, also any arm link).
     pub table_collision: bool,
     /// The striker (the end effector) touched the table top during this control step.
     pub striker_contact: bool,
@@ -672,7 +673,13 @@ impl Env for PuckHit {
         };
         self.t += 1;
 
-        let collision = striker || (self.cfg.penalise_links && links != 0);
+        let touch = match self.cfg.table_rule {
+            TableRule::Contacts => striker,
+            TableRule::Position => {
+                self.ee_position()[2] - self.cfg.ee_radius <= self.cfg.table_contact_tolerance
+            }
+        };
+        let collision = touch || (self.cfg.penalise_links && links != 0);
         let puck = self.puck_position();
         let d2: f64 = (0..3).map(|i| (puck[i] - self.target[i]).powi(2)).sum();
         let info = PuckHitInfo {

@@ -239,3 +239,35 @@ fn joints_stay_inside_their_limits_under_random_commands() {
         }
     }
 }
+
+/// The mallet stays level under white-noise commands of σ ≤ 0.3 m/s per axis per step (the
+/// fidelity bench's measurement, one seed each): the tool axis within 0.05 rad of vertical at
+/// every step and within 0.02 rad at the 99th percentile, whatever the speed limits cut.
+#[test]
+fn the_mallet_stays_level_under_white_noise() {
+    use nalgebra::{Quaternion, UnitQuaternion};
+    use rand_distr::{Distribution, StandardNormal};
+    let mut tilts = Vec::new();
+    for (seed, sigma) in [(0u64, 0.1), (1, 0.3)] {
+        let mut env = PuckHit::new(EnvConfig::default(), 0).unwrap();
+        env.reset(Some(seed));
+        env.set_puck([0.6, 0.4], [0.0, 0.0]);
+        env.set_ee([-0.6, 0.0, 0.1]);
+        let mut rng = StdRng::seed_from_u64(seed);
+        for _ in 0..1400 {
+            let a: [f64; 3] = [0; 3].map(|_| {
+                let e: f64 = StandardNormal.sample(&mut rng);
+                sigma * e
+            });
+            env.step(&a).unwrap();
+            let (_, r) = env.link_poses().unwrap()[7];
+            let r = UnitQuaternion::from_quaternion(Quaternion::new(r[3], r[0], r[1], r[2]));
+            tilts.push((r * Vector3::z()).angle(&-Vector3::z()));
+        }
+    }
+    tilts.sort_by(f64::total_cmp);
+    let p99 = tilts[(tilts.len() - 1) * 99 / 100];
+    let max = *tilts.last().unwrap();
+    eprintln!("tilt p99 {p99:.4} rad, max {max:.4} rad");
+    assert!(p99 <= 0.02 && max <= 0.05, "tilt p99 {p99}, max {max}");
+}

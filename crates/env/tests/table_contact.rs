@@ -57,3 +57,52 @@ fn hovering_just_above_the_surface_is_not_a_collision() {
         assert_eq!(step.info.reward_table, 0.0);
     }
 }
+
+/// `env.table_rule = "position"` (the paper's r_T) on the iiwa: the striker pressed onto the
+/// table is a collision by its height as by rapier's contacts, and a striker held 2 mm above the
+/// surface is neither; the striker_contact bit stays rapier's under either rule.
+#[test]
+fn the_paper_position_rule_counts_the_striker_on_the_table() {
+    for rule in [env::TableRule::Contacts, env::TableRule::Position] {
+        let cfg = EnvConfig {
+            table_rule: rule,
+            ..EnvConfig::default()
+        };
+        let mut env = PuckHit::new(cfg.clone(), 5).unwrap();
+        env.set_puck([0.5, 0.3], [0.0, 0.0]);
+        env.set_ee([-0.6, 0.0, 0.08]);
+        let (mut collisions, mut contacts, mut agree) = (0, 0, 0);
+        for _ in 0..240 {
+            let step = env.step(&[0.0, 0.0, -1.0]).unwrap();
+            collisions += usize::from(step.info.table_collision);
+            contacts += usize::from(step.info.striker_contact);
+            let low = env.ee_position()[2] - cfg.ee_radius <= cfg.table_contact_tolerance;
+            let by_rule = match rule {
+                env::TableRule::Contacts => step.info.striker_contact,
+                env::TableRule::Position => low,
+            };
+            agree += usize::from(step.info.table_collision == by_rule);
+            assert_eq!(
+                step.info.reward_table == -cfg.table_penalty,
+                step.info.table_collision,
+                "{rule:?}: r_T and the collision bit disagree"
+            );
+        }
+        assert_eq!(agree, 240, "{rule:?}");
+        assert!(
+            collisions > 100 && contacts > 100,
+            "{rule:?}: {collisions}, {contacts}"
+        );
+        // Held just above the table: no collision under either rule.
+        let mut env = PuckHit::new(cfg.clone(), 5).unwrap();
+        env.set_puck([0.5, 0.3], [0.0, 0.0]);
+        env.set_ee([-0.6, 0.0, cfg.ee_radius + 0.002]);
+        for _ in 0..120 {
+            let step = env.step(&[0.0, 0.0, 0.0]).unwrap();
+            assert!(
+                !step.info.table_collision,
+                "{rule:?}: hovering is a collision"
+            );
+        }
+    }
+}
