@@ -10,13 +10,13 @@ use train::REPORT_FILES;
 
 /// The point model's sweeps.
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
-/// Every published sweep, the arm's under docs/results/iiwa/, the reaching task's under
-/// docs/results/reach/.
+/// Every published sweep: the first arm's under docs/results/iiwa_first/ (superseded), the
+/// reaching task's under docs/results/reach/.
 const SWEEPS: [&str; 6] = [
     "compare_baselines",
     "ablation_sigma",
-    "iiwa/compare_baselines",
-    "iiwa/ablation_sigma",
+    "iiwa_first/compare_baselines",
+    "iiwa_first/ablation_sigma",
     "reach/compare",
     "reach/compare_bounded",
 ];
@@ -305,13 +305,13 @@ fn reactive_results_aggregate_their_episodes() {
     }
 }
 
-/// On the arm, every contact the runs counted is the striker's: the link-contact column of every
-/// fit of every run is 0 (docs/results.md, "On the arm", claim 2).
+/// On the first arm, every contact the runs counted is the striker's: the link-contact column of
+/// every fit of every run is 0 (docs/results.md, "On the first arm", claim 2).
 #[test]
 fn on_the_arm_only_the_striker_touched_the_table() {
     let link = train::column("link_collisions_per_episode");
     let mut rows = 0;
-    for sweep in ["iiwa/compare_baselines", "iiwa/ablation_sigma"] {
+    for sweep in ["iiwa_first/compare_baselines", "iiwa_first/ablation_sigma"] {
         for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
             let dir = entry.unwrap().path();
             let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) else {
