@@ -271,3 +271,46 @@ fn the_mallet_stays_level_under_white_noise() {
     eprintln!("tilt p99 {p99:.4} rad, max {max:.4} rad");
     assert!(p99 <= 0.02 && max <= 0.05, "tilt p99 {p99}, max {max}");
 }
+
+/// A link on the table: its bit in `link_contacts`, and r_T only with `env.penalise_links`
+/// (the striker's own bit stays clear). Postures are drawn until one lays a link, not the
+/// striker, on the table top.
+#[test]
+fn a_link_on_the_table_sets_its_bit_and_counts_only_with_penalise_links() {
+    let mut rng = StdRng::seed_from_u64(5);
+    let pos = iiwa::position_limits();
+    let mut found = 0;
+    for _ in 0..4000 {
+        let q: [f64; 7] = std::array::from_fn(|i| rng.random_range(-0.9..0.9) * pos[i]);
+        let mut seen = Vec::new();
+        for penalise in [false, true] {
+            let cfg = EnvConfig {
+                penalise_links: penalise,
+                ..EnvConfig::default()
+            };
+            let penalty = cfg.table_penalty;
+            let mut env = PuckHit::new(cfg, 0).unwrap();
+            env.reset(Some(0));
+            env.set_puck([0.6, 0.4], [0.0, 0.0]);
+            env.set_joint_positions(&q);
+            let step = env.step(&[0.0; 3]).unwrap();
+            let info = step.info;
+            if info.link_contacts == 0 || info.striker_contact {
+                break;
+            }
+            assert!(info.link_collision());
+            assert!(info.touching().iter().all(|n| n.starts_with("link_")));
+            assert_eq!(info.table_collision, penalise, "{q:?}");
+            assert_eq!(info.reward_table, if penalise { -penalty } else { 0.0 });
+            seen.push(info.link_contacts);
+        }
+        if seen.len() == 2 {
+            assert_eq!(seen[0], seen[1], "the same links either way");
+            found += 1;
+            if found == 3 {
+                return;
+            }
+        }
+    }
+    panic!("only {found} postures laid a link on the table");
+}
