@@ -314,3 +314,23 @@ fn a_link_on_the_table_sets_its_bit_and_counts_only_with_penalise_links() {
     }
     panic!("only {found} postures laid a link on the table");
 }
+
+/// rapier's contact, with the tracking law's floor clamp out of the way: a striker put 3 mm into
+/// the table top (a posture set directly, no command) is pushed back out by the contact.
+#[test]
+fn the_table_pushes_a_sunken_striker_back_out() {
+    let cfg = EnvConfig::default();
+    let mut env = PuckHit::new(cfg.clone(), 0).unwrap();
+    env.reset(Some(0));
+    env.set_puck([0.6, 0.4], [0.0, 0.0]);
+    let sunk = env.set_ee([-0.6, 0.0, cfg.ee_radius - 0.003]);
+    assert!((sunk[2] - (cfg.ee_radius - 0.003)).abs() < 1e-4, "{sunk:?}");
+    let mut contacts = 0;
+    for _ in 0..120 {
+        contacts += usize::from(env.step(&[0.0; 3]).unwrap().info.striker_contact);
+    }
+    let depth = cfg.ee_radius - env.ee_position()[2];
+    eprintln!("{contacts} contact steps, depth after 0.5 s {depth:.5} m");
+    assert!(contacts > 0, "the sunken striker never touched the table");
+    assert!(depth < 1e-3, "still {depth} m deep after 0.5 s");
+}
