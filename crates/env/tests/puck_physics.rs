@@ -133,7 +133,8 @@ fn fast_shots_never_leave_the_table() {
     let mut deepest = 0.0_f64;
     let mut env = scene(cfg.clone());
     let mut rng = StdRng::seed_from_u64(2024);
-    let mut fastest = 0.0_f64;
+    // Rim hits: a velocity component reversing between two steps, with the speed before it.
+    let (mut fastest_hit, mut fast_hits) = (0.0_f64, 0);
     for shot in 0..1000 {
         env.reset(Some(shot));
         env.set_ee([-0.62, 0.0, 0.15]);
@@ -142,6 +143,7 @@ fn fast_shots_never_leave_the_table() {
         // Away from the arm's reach, anywhere else on the surface.
         let start = [rng.random_range(-0.2..rx), rng.random_range(-ry..ry)];
         env.set_puck(start, [speed * angle.cos(), speed * angle.sin()]);
+        let mut before = env.puck_velocity();
         for step in 0..240 {
             env.step(&[0.0; 3]).unwrap();
             let [x, y, z] = env.puck_position();
@@ -151,9 +153,21 @@ fn fast_shots_never_leave_the_table() {
             );
             deepest = deepest.max(x.abs() - rx).max(y.abs() - ry);
             let v = env.puck_velocity();
-            fastest = fastest.max(v[0].hypot(v[1]));
+            let speed = before[0].hypot(before[1]);
+            if (v[0] * before[0] < 0.0 || v[1] * before[1] < 0.0) && speed > 0.5 {
+                fastest_hit = fastest_hit.max(speed);
+                fast_hits += usize::from(speed > 5.0);
+            }
+            before = v;
         }
     }
-    eprintln!("deepest rim penetration {deepest:.5} m, fastest {fastest:.2} m/s");
-    assert!(fastest > 9.0, "the shots never got fast: {fastest}");
+    eprintln!(
+        "deepest rim penetration {deepest:.5} m, fastest rim hit {fastest_hit:.2} m/s, \
+         {fast_hits} hits above 5 m/s"
+    );
+    // The shots did reach the rims fast: the bound above was tested where it is hardest.
+    assert!(
+        fastest_hit > 8.0 && fast_hits > 100,
+        "{fastest_hit} m/s, {fast_hits}"
+    );
 }
