@@ -84,7 +84,17 @@ fn a_registered_user_env_trains_through_train() {
         "{err}"
     );
     // The coded prior is PuckHit's: another env's prior is declared.
-    let err = config(&out, &["prior.kind=puck_hit"]);
-    assert!(err.is_err());
+    // (`--set prior.kind=puck_hit` alone meets the declared prior's keys first: an unknown key.)
+    let err = config(&out, &["prior.kind=puck_hit"]).unwrap_err();
+    assert_eq!(err.key, "prior.action_dim", "{err}");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/custom_task.toml");
+    let mut doc: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    doc.insert("prior".into(), toml::toml! { kind = "puck_hit" }.into());
+    let file = out.with_extension("puck_hit_prior.toml");
+    std::fs::write(&file, toml::to_string(&doc).unwrap()).unwrap();
+    let err = RunConfig::load(&file, &[]).unwrap_err();
+    std::fs::remove_file(&file).unwrap();
+    assert_eq!(err.key, "prior.kind", "{err}");
+    assert!(err.reason.contains("kind = \"experts\""), "{err}");
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -52,7 +52,12 @@ fn bootstrap_intervals_of_degenerate_samples_are_points() {
     assert_ne!(bootstrap(&xs, mean, 2000, 3), bootstrap(&xs, mean, 2000, 4));
     let ci = bootstrap(&xs, mean, 2000, 3);
     assert!(ci.low < ci.estimate && ci.estimate < ci.high, "{ci:?}");
-    assert!(ci.low >= 1.0 && ci.high <= 8.0, "{ci:?}");
+    // The bootstrap distribution of the mean has the std of the sample's (population) std over
+    // √n, here 2.5 / √6: the 95 % percentile interval spans about 2 · 1.96 of it around 4.5.
+    let sd = 2.5 / 6f64.sqrt();
+    let width = ci.high - ci.low;
+    assert!((width / (2.0 * 1.96 * sd) - 1.0).abs() < 0.15, "{ci:?}");
+    assert!((0.5 * (ci.high + ci.low) - 4.5).abs() < 0.3, "{ci:?}");
 }
 
 #[test]
