@@ -34,6 +34,40 @@ fn closest_point_jacobians_match_finite_differences_and_clearance_is_exact() {
         .map(|p| p.distance)
         .fold(f64::INFINITY, f64::min);
     assert!((min - clearance(&arm, &q, &obstacles, LINK)).abs() < 1e-12);
+    // Independently of the closest-point code both share: each capsule's gap to each sphere by
+    // a dense sampling of its axis (10 001 points, so within 0.1 mm of the exact minimum).
+    let frames = arm.forward(&q);
+    let sampled = |a: usize, b: usize, s: &Sphere| {
+        let (pa, pb) = (frames[a].translation.vector, frames[b].translation.vector);
+        let c = Vector3::from(s.center);
+        (0..=10_000)
+            .map(|i| (pa + (pb - pa) * (i as f64 / 10_000.0) - c).norm())
+            .fold(f64::INFINITY, f64::min)
+            - s.radius
+            - LINK
+    };
+    let mut k = 0;
+    for &(a, b) in &robot::LINKS[1..] {
+        for s in &obstacles {
+            let d = sampled(a, b, s);
+            assert!(
+                prox[k].distance <= d + 1e-9 && d - prox[k].distance < 1e-4,
+                "capsule {a}-{b}: {} vs sampled {d}",
+                prox[k].distance
+            );
+            k += 1;
+        }
+    }
+    let all = robot::LINKS
+        .iter()
+        .flat_map(|&(a, b)| obstacles.iter().map(move |s| (a, b, s)))
+        .map(|(a, b, s)| sampled(a, b, s))
+        .fold(f64::INFINITY, f64::min);
+    let exact = clearance(&arm, &q, &obstacles, LINK);
+    assert!(
+        exact <= all + 1e-9 && all - exact < 1e-4,
+        "{exact} vs {all}"
+    );
     // d(gap)/dq = nᵀ J: the normal times the closest point's Jacobian, by central differences.
     for (k, p) in prox.iter().enumerate() {
         let grad = p.normal.transpose() * &p.jacobian;
