@@ -1,5 +1,5 @@
 //! The results published under docs/ are what `train report` makes of their committed CSVs: the
-//! six sweeps' (two on the point model, the same two on the arm, the reaching task's two) figures and tables and every
+//! sweeps' (two on the point model, the same two on the first arm, compare_baselines on the second, the reaching task's two) figures and tables and every
 //! run's summary.json regenerate byte for byte (and docs/figures holds the same figures); every
 //! training episode of every point-model CEP-PPO run is free of table contacts, and on the arm
 //! no link but the striker ever touched the table.
@@ -10,11 +10,12 @@ use train::REPORT_FILES;
 
 /// The point model's sweeps.
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
-/// Every published sweep: the first arm's under docs/results/iiwa_first/ (superseded), the
-/// reaching task's under docs/results/reach/.
-const SWEEPS: [&str; 6] = [
+/// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
+/// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/.
+const SWEEPS: [&str; 7] = [
     "compare_baselines",
     "ablation_sigma",
+    "iiwa/compare_baselines",
     "iiwa_first/compare_baselines",
     "iiwa_first/ablation_sigma",
     "reach/compare",
@@ -305,13 +306,17 @@ fn reactive_results_aggregate_their_episodes() {
     }
 }
 
-/// On the first arm, every contact the runs counted is the striker's: the link-contact column of
+/// On both arms, every contact the runs counted is the striker's: the link-contact column of
 /// every fit of every run is 0 (docs/results.md, "On the first arm", claim 2).
 #[test]
 fn on_the_arm_only_the_striker_touched_the_table() {
     let link = train::column("link_collisions_per_episode");
     let mut rows = 0;
-    for sweep in ["iiwa_first/compare_baselines", "iiwa_first/ablation_sigma"] {
+    for sweep in [
+        "iiwa/compare_baselines",
+        "iiwa_first/compare_baselines",
+        "iiwa_first/ablation_sigma",
+    ] {
         for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
             let dir = entry.unwrap().path();
             let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) else {
@@ -323,6 +328,29 @@ fn on_the_arm_only_the_striker_touched_the_table() {
             }
         }
     }
-    // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3.
-    assert_eq!(rows, 7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10);
+    // 8 members × 3 seeds (the prior: 10 fits), twice, and 5 × 3.
+    assert_eq!(rows, 2 * (7 * 3 * 48 + 3 * 10) + 4 * 3 * 48 + 3 * 10);
+}
+
+/// On the second arm, CEP-PPO (learned and fixed Σ_H) never touched the table in training: the
+/// collision column of every fit of its 6 runs is 0 (docs/results.md, "The second arm").
+#[test]
+fn on_the_second_arm_cep_ppo_trained_without_a_table_contact() {
+    let coll = train::column("collisions_per_episode");
+    let mut runs = 0;
+    for entry in std::fs::read_dir(docs().join("results/iiwa/compare_baselines")).unwrap() {
+        let dir = entry.unwrap().path();
+        let Ok(config) = std::fs::read_to_string(dir.join("config.toml")) else {
+            continue;
+        };
+        if !config.contains("kind = \"cep_ppo_") {
+            continue;
+        }
+        runs += 1;
+        let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        for row in train::metrics_rows(&csv) {
+            assert_eq!(row[coll], 0.0, "{}", dir.display());
+        }
+    }
+    assert_eq!(runs, 6);
 }
