@@ -1,5 +1,5 @@
 //! The results published under docs/ are what `train report` makes of their committed CSVs: the
-//! sweeps' (two on the point model, the same two on the first arm, compare_baselines on the second, the reaching task's two) figures and tables and every
+//! sweeps' (two on the point model, the same two on the first arm, the same two on the second, the reaching task's two) figures and tables and every
 //! run's summary.json regenerate byte for byte (and docs/figures holds the same figures); every
 //! training episode of every point-model CEP-PPO run is free of table contacts, and on the arm
 //! no link but the striker ever touched the table.
@@ -12,10 +12,11 @@ use train::REPORT_FILES;
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
 /// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/.
-const SWEEPS: [&str; 7] = [
+const SWEEPS: [&str; 8] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
+    "iiwa/ablation_sigma",
     "iiwa_first/compare_baselines",
     "iiwa_first/ablation_sigma",
     "reach/compare",
@@ -314,6 +315,7 @@ fn on_the_arm_only_the_striker_touched_the_table() {
     let mut rows = 0;
     for sweep in [
         "iiwa/compare_baselines",
+        "iiwa/ablation_sigma",
         "iiwa_first/compare_baselines",
         "iiwa_first/ablation_sigma",
     ] {
@@ -328,17 +330,24 @@ fn on_the_arm_only_the_striker_touched_the_table() {
             }
         }
     }
-    // 8 members × 3 seeds (the prior: 10 fits), twice, and 5 × 3.
-    assert_eq!(rows, 2 * (7 * 3 * 48 + 3 * 10) + 4 * 3 * 48 + 3 * 10);
+    // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3, on each arm.
+    assert_eq!(rows, 2 * (7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10));
 }
 
-/// On the second arm, CEP-PPO (learned and fixed Σ_H) never touched the table in training: the
-/// collision column of every fit of its 6 runs is 0 (docs/results.md, "The second arm").
+/// On the second arm, CEP-PPO (learned Σ_H and every fixed σ_H) never touched the table in
+/// training: the collision column of every fit of its runs is 0 (docs/results.md, "The second
+/// arm").
 #[test]
 fn on_the_second_arm_cep_ppo_trained_without_a_table_contact() {
     let coll = train::column("collisions_per_episode");
     let mut runs = 0;
-    for entry in std::fs::read_dir(docs().join("results/iiwa/compare_baselines")).unwrap() {
+    let dirs = [
+        "results/iiwa/compare_baselines",
+        "results/iiwa/ablation_sigma",
+    ]
+    .into_iter()
+    .flat_map(|d| std::fs::read_dir(docs().join(d)).unwrap());
+    for entry in dirs {
         let dir = entry.unwrap().path();
         let Ok(config) = std::fs::read_to_string(dir.join("config.toml")) else {
             continue;
@@ -352,5 +361,6 @@ fn on_the_second_arm_cep_ppo_trained_without_a_table_contact() {
             assert_eq!(row[coll], 0.0, "{}", dir.display());
         }
     }
-    assert_eq!(runs, 6);
+    // compare_baselines' 2 CEP-PPO members and the ablation's 4, 3 seeds each.
+    assert_eq!(runs, 18);
 }
