@@ -81,11 +81,11 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    // (serde_json's default float parser may be one ulp off.)
+    // Read back exactly (serde_json's `float_roundtrip`).
     let (json, last) = (
         summary["wall_seconds"].as_f64().unwrap(),
         *wall.last().unwrap(),
     );
-    assert!((json - last).abs() <= 1e-12 * last, "{json} vs {last}");
+    assert_eq!(json, last);
     std::fs::remove_dir_all(&out).unwrap();
 }
