@@ -126,6 +126,8 @@ struct Tracking {
     axis: Vector3<f64>,
     jp: Jac3,
     jw: Jac3,
+    /// The kinematic model's frames at this configuration.
+    frames: Vec<nalgebra::Isometry3<f64>>,
 }
 
 impl Iiwa {
@@ -252,6 +254,7 @@ impl Iiwa {
             axis,
             jp: j.fixed_view::<3, DOF>(0, 0).into_owned(),
             jw: j.fixed_view::<3, DOF>(3, 0).into_owned(),
+            frames,
         }
     }
 
@@ -401,13 +404,15 @@ impl Iiwa {
         let mut scale = if largest > step { step / largest } else { 1.0 };
         // Near the speed limits, where a saturated motor lets its joint be dragged past them,
         // the accelerations must also fit the motors' torques.
-        let qd = self.qd(world);
-        let speed_limits = model().velocity;
-        let fastest = (0..DOF)
-            .map(|i| qd[i].abs() / speed_limits[i])
-            .fold(0.0, f64::max);
-        if self.cfg.torque_fraction > 0.0 && fastest >= self.cfg.torque_guard {
-            scale = scale.min(self.torque_scale(world, &q, &(change / dt)));
+        if self.cfg.torque_fraction > 0.0 {
+            let qd = self.qd(world);
+            let speed_limits = model().velocity;
+            let fastest = (0..DOF)
+                .map(|i| qd[i].abs() / speed_limits[i])
+                .fold(0.0, f64::max);
+            if fastest >= self.cfg.torque_guard {
+                scale = scale.min(self.torque_scale(world, &t.frames, &(change / dt)));
+            }
         }
         for (last, want) in self.last_command.iter_mut().zip(want) {
             *last += (want - *last) * scale;
@@ -422,8 +427,12 @@ impl Iiwa {
     /// matrix and g the gravity torques of the links' simulated masses and inertias, on the
     /// kinematic model's Jacobians. A torque-limited joint saturates otherwise, and the
     /// saturated joints are dragged past their speed limits by the others' accelerations.
-    fn torque_scale(&self, world: &PhysicsWorld, q: &[f64; DOF], qdd: &Vec7) -> f64 {
-        let frames = self.kin.forward(q);
+    fn torque_scale(
+        &self,
+        world: &PhysicsWorld,
+        frames: &[nalgebra::Isometry3<f64>],
+        qdd: &Vec7,
+    ) -> f64 {
         let mut m = SMatrix::<f64, DOF, DOF>::zeros();
         let mut g = Vec7::zeros();
         let gravity = Vector3::new(0.0, 0.0, -(world.gravity.z.abs() as f64));
@@ -433,7 +442,7 @@ impl Iiwa {
             let mass = props.mass() as f64;
             let com = body.mass_properties().world_com;
             let com = Vector3::new(com.x as f64, com.y as f64, com.z as f64) - self.base;
-            let j = self.kin.point_jacobian(&frames, k, &com);
+            let j = self.kin.point_jacobian(frames, k, &com);
             let jv = j.fixed_view::<3, DOF>(0, 0).into_owned();
             let jw = j.fixed_view::<3, DOF>(3, 0).into_owned();
             let local = props.reconstruct_inertia_matrix();

@@ -15,14 +15,12 @@
 
 use std::sync::Arc;
 
-use burn::prelude::Device;
 use cep::{ExpertsPrior, Prior, PuckHitPrior, PuckHitPriorConfig};
 use env::{Env, EnvConfig, PuckHit};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rand_distr::{Distribution, StandardNormal};
-use rl::{Actor, Method, PpoConfig, compose};
+use rl::{Method, PpoConfig, UntrainedAgent, compose};
 
 fn tilt(env: &PuckHit) -> f64 {
     let (_, r) = env.link_poses().expect("the iiwa")[7];
@@ -53,17 +51,7 @@ fn run(episodes: u64, prior: &dyn Prior, method: Method) -> Row {
     let agent_dim = method.agent_dim(3);
     for episode in 0..episodes {
         let mut rng = StdRng::seed_from_u64(episode);
-        let actor = Actor::new(
-            18,
-            &ppo.actor_hidden,
-            agent_dim,
-            ppo.std0,
-            ppo.actor_out_gain,
-            &mut rng,
-            &Device::flex(),
-        )
-        .mean
-        .to_plain();
+        let agent = UntrainedAgent::new(18, agent_dim, &ppo, &mut rng);
         let mut obs = env.reset(Some(episode));
         row.untouched += ((obs[3] - obs[15]).powi(2) + (obs[4] - obs[16]).powi(2)).sqrt();
         let before = row.contacts;
@@ -73,15 +61,7 @@ fn run(episodes: u64, prior: &dyn Prior, method: Method) -> Row {
                 row.fallbacks += usize::from(d.fallback);
                 d.action
             } else {
-                let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
-                let mean = actor.forward(&x, 1);
-                let a_h: Vec<f64> = mean
-                    .iter()
-                    .map(|&m| {
-                        let e: f64 = StandardNormal.sample(&mut rng);
-                        m as f64 + ppo.std0 * e
-                    })
-                    .collect();
+                let a_h = agent.sample(&obs, &mut rng);
                 compose(method, Some(prior), &obs, &a_h, 0).expect("a finite a_H")
             };
             let step = env.step(&action).expect("a valid action");

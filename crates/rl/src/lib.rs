@@ -27,7 +27,8 @@ pub use evaluation::{EvalMetrics, Rollouts, roll_out};
 pub use gae::{Transition, gae};
 pub use metrics::FitMetrics;
 pub use policy::{
-    Actor, Critic, Mlp, PlainMlp, clipped_surrogate, entropy, log_prob, tanh, tanh_f32,
+    Actor, Critic, Mlp, PlainMlp, UntrainedAgent, clipped_surrogate, entropy, log_prob, tanh,
+    tanh_f32,
 };
 pub use ppo::Ppo;
 pub use stats::StepStats;

@@ -320,3 +320,44 @@ pub fn clipped_surrogate(
     let clipped = ratio.clamp(1.0 - clip, 1.0 + clip) * advantages;
     unclipped.min_pair(clipped).mean().neg()
 }
+
+/// An agent before any learning, as a run's first fit explores: the actor initialised as a run
+/// initialises it (orthogonal, `ppo.actor_out_gain`, from `rng`) and a_H drawn from
+/// N(μ_θ(s), std0² I). For measuring what exploration does before training changes it.
+#[derive(Debug, Clone)]
+pub struct UntrainedAgent {
+    mean: PlainMlp,
+    std0: f64,
+}
+
+impl UntrainedAgent {
+    /// An agent for observations of `obs_dim` and actions a_H of `act_dim`.
+    pub fn new(obs_dim: usize, act_dim: usize, ppo: &crate::PpoConfig, rng: &mut StdRng) -> Self {
+        let actor = Actor::new(
+            obs_dim,
+            &ppo.actor_hidden,
+            act_dim,
+            ppo.std0,
+            ppo.actor_out_gain,
+            rng,
+            &Device::flex(),
+        );
+        Self {
+            mean: actor.mean.to_plain(),
+            std0: ppo.std0,
+        }
+    }
+
+    /// a_H ~ N(μ_θ(obs), std0² I), the noise from `rng`.
+    pub fn sample(&self, obs: &[f64], rng: &mut StdRng) -> Vec<f64> {
+        let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
+        self.mean
+            .forward(&x, 1)
+            .iter()
+            .map(|&m| {
+                let e: f64 = StandardNormal.sample(rng);
+                m as f64 + self.std0 * e
+            })
+            .collect()
+    }
+}

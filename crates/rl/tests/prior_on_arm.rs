@@ -2,13 +2,11 @@
 //! the puck towards the target without touching the table, the declared form decides the same,
 //! and an untrained CEP-PPO agent exploring through it does not touch the table either.
 
-use burn::prelude::Device;
 use cep::{ExpertsPrior, Prior, PuckHitPrior, PuckHitPriorConfig};
 use env::{Env, EnvConfig, PuckHit};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rand_distr::{Distribution, StandardNormal};
-use rl::{Actor, Method, PpoConfig, compose};
+use rl::{Method, PpoConfig, UntrainedAgent, compose};
 
 const EPISODES: u64 = 6;
 
@@ -19,17 +17,7 @@ fn episodes(prior: &dyn Prior, method: Method) -> Vec<(f64, f64, usize)> {
     (0..EPISODES)
         .map(|episode| {
             let mut rng = StdRng::seed_from_u64(episode);
-            let actor = Actor::new(
-                18,
-                &ppo.actor_hidden,
-                method.agent_dim(3),
-                ppo.std0,
-                ppo.actor_out_gain,
-                &mut rng,
-                &Device::flex(),
-            )
-            .mean
-            .to_plain();
+            let agent = UntrainedAgent::new(18, method.agent_dim(3), &ppo, &mut rng);
             let mut obs = env.reset(Some(episode));
             let untouched = (obs[3] - obs[15]).hypot(obs[4] - obs[16]);
             let mut contacts = 0;
@@ -37,15 +25,7 @@ fn episodes(prior: &dyn Prior, method: Method) -> Vec<(f64, f64, usize)> {
                 let action = if method == Method::Prior {
                     prior.optimum(&obs, 0).unwrap().action
                 } else {
-                    let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
-                    let a_h: Vec<f64> = actor
-                        .forward(&x, 1)
-                        .iter()
-                        .map(|&m| {
-                            let e: f64 = StandardNormal.sample(&mut rng);
-                            m as f64 + ppo.std0 * e
-                        })
-                        .collect();
+                    let a_h = agent.sample(&obs, &mut rng);
                     compose(method, Some(prior), &obs, &a_h, 0).unwrap()
                 };
                 let step = env.step(&action).unwrap();

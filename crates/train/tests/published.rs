@@ -1,8 +1,9 @@
-//! The results published under docs/ are what `train report` makes of their committed CSVs: the
-//! sweeps' (two on the point model, the same two on the first arm, the same two on the second, the reaching task's two) figures and tables and every
-//! run's summary.json regenerate byte for byte (and docs/figures holds the same figures); every
-//! training episode of every point-model CEP-PPO run is free of table contacts, and on the arm
-//! no link but the striker ever touched the table.
+//! The results published under docs/ are what `train report` makes of their committed CSVs:
+//! the sweeps' (two on the point model, the same two on each arm, the reaching task's two)
+//! figures and tables and every run's summary.json regenerate byte for byte (and docs/figures
+//! holds the same figures); every training episode of every CEP-PPO run on the point model and
+//! on the second arm is free of table contacts, and on both arms no link but the striker ever
+//! touched the table.
 
 use std::path::{Path, PathBuf};
 
@@ -98,7 +99,11 @@ fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
         train::column("episodes"),
     );
     let mut runs = 0;
-    for sweep in POINT {
+    // The point model's sweeps and the second arm's.
+    let sweeps = POINT
+        .into_iter()
+        .chain(["iiwa/compare_baselines", "iiwa/ablation_sigma"]);
+    for sweep in sweeps {
         for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
             let dir = entry.unwrap().path();
             let Ok(config) = std::fs::read_to_string(dir.join("config.toml")) else {
@@ -121,8 +126,8 @@ fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
             }
         }
     }
-    // compare_baselines: 2 CEP-PPO members × 3 seeds; ablation_sigma: 4 × 3.
-    assert_eq!(runs, 18);
+    // compare_baselines: 2 CEP-PPO members × 3 seeds; ablation_sigma: 4 × 3; on each robot.
+    assert_eq!(runs, 2 * 18);
 }
 
 /// Mean and sample standard deviation, computed here apart from the report's own.
@@ -332,35 +337,4 @@ fn on_the_arm_only_the_striker_touched_the_table() {
     }
     // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3, on each arm.
     assert_eq!(rows, 2 * (7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10));
-}
-
-/// On the second arm, CEP-PPO (learned Σ_H and every fixed σ_H) never touched the table in
-/// training: the collision column of every fit of its runs is 0 (docs/results.md, "The second
-/// arm").
-#[test]
-fn on_the_second_arm_cep_ppo_trained_without_a_table_contact() {
-    let coll = train::column("collisions_per_episode");
-    let mut runs = 0;
-    let dirs = [
-        "results/iiwa/compare_baselines",
-        "results/iiwa/ablation_sigma",
-    ]
-    .into_iter()
-    .flat_map(|d| std::fs::read_dir(docs().join(d)).unwrap());
-    for entry in dirs {
-        let dir = entry.unwrap().path();
-        let Ok(config) = std::fs::read_to_string(dir.join("config.toml")) else {
-            continue;
-        };
-        if !config.contains("kind = \"cep_ppo_") {
-            continue;
-        }
-        runs += 1;
-        let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-        for row in train::metrics_rows(&csv) {
-            assert_eq!(row[coll], 0.0, "{}", dir.display());
-        }
-    }
-    // compare_baselines' 2 CEP-PPO members and the ablation's 4, 3 seeds each.
-    assert_eq!(runs, 18);
 }
