@@ -15,9 +15,10 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use robot::episode::{StartRegion, sample_start};
 use robot::kinematics::Arm;
+use robot::reach::ReachPrior;
 use robot::reach::obs;
 use robot::scene::Scene;
-use robot::{Kinematics, ReactiveCep, clearance};
+use robot::{DiscreteBarrier, Kinematics, ReactiveCep, clearance};
 use serde::{Deserialize, Serialize};
 
 use crate::config::EnvConfigError;
@@ -40,7 +41,9 @@ pub struct ReachConfig {
     pub start: StartRegion,
     /// Control rate, Hz (default: 500, the benchmark's).
     pub rate_hz: f64,
-    /// Steps per episode (default: 1000, 2 s at 500 Hz).
+    /// Steps per episode (default: 2500, 5 s at 500 Hz; ours, see the module docs: the CEP
+    /// alone succeeds in 20–80 % of episodes in every reach config; a fit of 20 episodes is
+    /// 50 000 decisions, 2.5 times the 2 s horizon's).
     pub episode_steps: usize,
     /// |q̈| bound per joint, rad/s² (default: 50, the benchmark's).
     pub max_acceleration: f64,
@@ -52,7 +55,10 @@ pub struct ReachConfig {
     /// collided, m (default: 0.05, the benchmark's).
     pub success_tolerance: f64,
     /// The prior's energies, `[prior] kind = "env"` (default: the benchmark's CEP, with
-    /// N = 1000, I = 2 for speed: a decision per env step).
+    /// N = 1000, I = 2 for speed: a decision per env step, and its obstacle and joint-limit
+    /// rules as the discrete barrier `[env.cep.discrete_barrier]` (ours, issue 25: the paper's
+    /// rules let exploration collide; remove the table for them, as the reactive benchmark
+    /// keeps them)).
     pub cep: ReactiveCep,
     /// The prior also bounds |q̈| by `max_acceleration` (a hard box), so that its argmax is never
     /// saturated by the env (default: false, the benchmark's CEP; ours).
@@ -63,6 +69,7 @@ impl Default for ReachConfig {
     fn default() -> Self {
         let mut cep = ReactiveCep::default();
         cep.optimizer.samples = 1000;
+        cep.discrete_barrier = Some(DiscreteBarrier::default());
         Self {
             scene: "three_obstacles".into(),
             target_spread: 0.05,
@@ -71,7 +78,7 @@ impl Default for ReachConfig {
                 ..StartRegion::default()
             },
             rate_hz: 500.0,
-            episode_steps: 1000,
+            episode_steps: 2500,
             max_acceleration: 50.0,
             link_radius: 0.06,
             collision_penalty: 10.0,
@@ -121,6 +128,29 @@ impl ReachConfig {
         if self.episode_steps == 0 {
             return Err(EnvConfigError::new("episode_steps", "must be at least 1"));
         }
+        if let Some(b) = &self.cep.discrete_barrier {
+            b.validate()
+                .map_err(|e| EnvConfigError::new("cep.discrete_barrier", e.to_string()))?;
+            for (key, theirs, ours, what) in [
+                ("rate_hz", b.rate_hz, self.rate_hz, "rate_hz"),
+                (
+                    "max_acceleration",
+                    b.max_acceleration,
+                    self.max_acceleration,
+                    "max_acceleration",
+                ),
+            ] {
+                if theirs != ours {
+                    return Err(EnvConfigError::new(
+                        format!("cep.discrete_barrier.{key}"),
+                        format!(
+                            "{theirs} must equal the env's `{what}` ({ours}): the barrier predicts \
+                             the env's next control step"
+                        ),
+                    ));
+                }
+            }
+        }
         let arm = Arm::kuka_lwr();
         let s = &self.start;
         if s.home.len() != arm.dof() || s.spread.len() != arm.dof() {
@@ -146,6 +176,21 @@ impl ReachConfig {
             ));
         }
         Ok(())
+    }
+}
+
+impl ReachConfig {
+    /// The prior of this config (`[prior] kind = "env"`): [`ReachPrior`] over the scene's
+    /// obstacles, with the |q̈| box when `cep_bounds_acceleration` is set.
+    pub fn prior(&self) -> Result<ReachPrior, EnvConfigError> {
+        let scene = self.scene()?;
+        let prior = ReachPrior::new(self.cep.clone(), scene.obstacles, self.link_radius)
+            .map_err(|e| EnvConfigError::new("cep", e.to_string()))?;
+        Ok(if self.cep_bounds_acceleration {
+            prior.with_acceleration_bound(self.max_acceleration)
+        } else {
+            prior
+        })
     }
 }
 

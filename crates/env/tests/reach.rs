@@ -4,8 +4,7 @@
 
 use cep::Prior;
 use env::{Env, KukaReach, ReachConfig};
-use robot::reach::{ReachPrior, obs};
-use robot::scene::Scene;
+use robot::reach::obs;
 
 fn env(cfg: ReachConfig, seed: u64) -> KukaReach {
     KukaReach::new(cfg, seed).unwrap()
@@ -47,8 +46,7 @@ fn the_prior_reaches_through_the_obstacles_without_a_collision() {
             scene: scene.into(),
             ..ReachConfig::default()
         };
-        let s = Scene::builtin(scene).unwrap();
-        let prior = ReachPrior::new(cfg.cep.clone(), s.obstacles, cfg.link_radius).unwrap();
+        let prior = cfg.prior().unwrap();
         let mut e = env(cfg, 0);
         for episode in 0..3 {
             let mut o = e.reset(Some(episode));
@@ -134,4 +132,56 @@ fn same_seed_same_episode_and_bad_configs_name_the_key() {
     )
     .unwrap_err();
     assert_eq!(err.key, "rate_hz");
+    // The barrier predicts the env's own step: a rate it does not share is refused, by key.
+    let err = KukaReach::new(
+        ReachConfig {
+            rate_hz: 250.0,
+            ..ReachConfig::default()
+        },
+        0,
+    )
+    .unwrap_err();
+    assert_eq!(err.key, "cep.discrete_barrier.rate_hz");
+    assert!(err.reason.contains("250"), "{err}");
+    let mut cfg = ReachConfig::default();
+    cfg.cep.discrete_barrier.as_mut().unwrap().kappa = 1.5;
+    let err = KukaReach::new(cfg, 0).unwrap_err();
+    assert_eq!(err.key, "cep.discrete_barrier");
+    assert!(err.reason.contains("kappa"), "{err}");
+}
+
+#[test]
+fn the_prior_succeeds_where_it_reaches_and_success_needs_the_end() {
+    // In 3 Obstacles the prior alone ends within 5 cm in every one of 40 episodes after 8 s
+    // (and in about half after the default 5 s), so here success must come true, and only where
+    // the flange is within the tolerance.
+    let cfg = ReachConfig {
+        episode_steps: 4000,
+        ..ReachConfig::default()
+    };
+    let tolerance = cfg.success_tolerance;
+    let prior = cfg.prior().unwrap();
+    let mut e = env(cfg, 0);
+    for episode in 0..2 {
+        let mut o = e.reset(Some(episode));
+        let mut first = true;
+        loop {
+            let step = e.step(&prior.optimum(&o, 0).unwrap().action).unwrap();
+            assert_eq!(step.info.success, step.info.distance <= tolerance);
+            if first {
+                assert!(!step.info.success, "starts are away from the target");
+                first = false;
+            }
+            let done = step.done();
+            o = step.obs;
+            if done {
+                assert!(
+                    step.info.success,
+                    "episode {episode}: {}",
+                    step.info.distance
+                );
+                break;
+            }
+        }
+    }
 }

@@ -80,17 +80,33 @@ pub fn compose(
     a_h: &[f64],
     seed: u64,
 ) -> Result<Vec<f64>, ComposeError> {
+    Ok(compose_step(method, prior, obs, a_h, seed)?.0)
+}
+
+/// [`compose`], with whether the prior's decision fell back (no feasible action found).
+fn compose_step(
+    method: Method,
+    prior: Option<&dyn Prior>,
+    obs: &[f64],
+    a_h: &[f64],
+    seed: u64,
+) -> Result<(Vec<f64>, bool), ComposeError> {
     let prior = || prior.ok_or(ComposeError::MissingPrior(method));
     Ok(match method {
-        Method::Ppo | Method::BcPpo => a_h.to_vec(),
-        Method::Prior => prior()?.optimum(obs, seed)?.action.to_vec(),
+        Method::Ppo | Method::BcPpo => (a_h.to_vec(), false),
+        Method::Prior => {
+            let p = prior()?.optimum(obs, seed)?;
+            (p.action.to_vec(), p.fallback)
+        }
         Method::ResidualPpo => {
-            let a_star = prior()?.optimum(obs, seed)?.action;
-            a_star.iter().zip(a_h).map(|(a, r)| a + r).collect()
+            let p = prior()?.optimum(obs, seed)?;
+            let a = p.action.iter().zip(a_h).map(|(a, r)| a + r).collect();
+            (a, p.fallback)
         }
         Method::CepPpoFixed { sigma_h } => {
             let high = Gaussian::isotropic(a_h, sigma_h * sigma_h)?;
-            prior()?.compose(obs, &high, seed)?.action.to_vec()
+            let p = prior()?.compose(obs, &high, seed)?;
+            (p.action.to_vec(), p.fallback)
         }
         Method::CepPpoLearned => {
             let d = a_h.len() / 2;
@@ -100,7 +116,8 @@ pub fn compose(
                 .map(|l| (2.0 * l.clamp(lo, hi)).exp())
                 .collect();
             let high = Gaussian::diagonal(&a_h[..d], &var)?;
-            prior()?.compose(obs, &high, seed)?.action.to_vec()
+            let p = prior()?.compose(obs, &high, seed)?;
+            (p.action.to_vec(), p.fallback)
         }
     })
 }
@@ -119,6 +136,8 @@ pub struct ComposerTotals {
     pub sigma_h_sum: f64,
     /// Steps that had a σ_H (learned Σ_H only).
     pub sigma_h_steps: u64,
+    /// Steps on which the prior found no feasible action and took its fallback.
+    pub fallbacks: u64,
 }
 
 impl ComposerTotals {
@@ -130,6 +149,7 @@ impl ComposerTotals {
             physics_seconds: self.physics_seconds - earlier.physics_seconds,
             sigma_h_sum: self.sigma_h_sum - earlier.sigma_h_sum,
             sigma_h_steps: self.sigma_h_steps - earlier.sigma_h_steps,
+            fallbacks: self.fallbacks - earlier.fallbacks,
         }
     }
 
@@ -141,6 +161,7 @@ impl ComposerTotals {
             physics_seconds: self.physics_seconds + other.physics_seconds,
             sigma_h_sum: self.sigma_h_sum + other.sigma_h_sum,
             sigma_h_steps: self.sigma_h_steps + other.sigma_h_steps,
+            fallbacks: self.fallbacks + other.fallbacks,
         }
     }
 }
@@ -154,6 +175,8 @@ pub struct ComposedInfo<I> {
     pub env_action: Vec<f64>,
     /// Mean σ_H over the action dimensions on this step, for learned Σ_H.
     pub sigma_h: Option<f64>,
+    /// The prior found no feasible action on this step and took its fallback.
+    pub fallback: bool,
     /// The composer's totals after this step.
     pub totals: ComposerTotals,
 }
@@ -228,7 +251,7 @@ impl<E: Env> Env for Composed<E> {
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
         self.act_space.check(action)?;
         let start = Instant::now();
-        let env_action = compose(
+        let (env_action, fallback) = compose_step(
             self.method,
             self.prior.as_deref(),
             &self.obs,
@@ -255,6 +278,7 @@ impl<E: Env> Env for Composed<E> {
             t.sigma_h_sum += s;
             t.sigma_h_steps += 1;
         }
+        t.fallbacks += u64::from(fallback);
         self.obs = step.obs.clone();
         Ok(Step {
             obs: step.obs,
@@ -265,6 +289,7 @@ impl<E: Env> Env for Composed<E> {
                 inner: step.info,
                 env_action,
                 sigma_h,
+                fallback,
                 totals: self.totals,
             },
         })

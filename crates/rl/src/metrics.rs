@@ -53,6 +53,9 @@ pub struct FitMetrics {
     pub inference_seconds: f64,
     /// Wall seconds of the actor and critic updates.
     pub update_seconds: f64,
+    /// Steps of the fit on which the prior found no feasible action and took its fallback
+    /// (0 without a prior).
+    pub prior_fallbacks: f64,
     /// Each named reward term ([`StepStats::reward_terms`](crate::StepStats::reward_terms))
     /// summed over the fit's steps, per ended episode: they add up to `episodic_return` when
     /// every episode ends inside the fit.

@@ -329,6 +329,7 @@ where
         let fit_totals = self.composers_since_last_fit(&composers);
         m.composer_cpu_seconds = fit_totals.compose_seconds;
         m.physics_cpu_seconds = fit_totals.physics_seconds;
+        m.prior_fallbacks = fit_totals.fallbacks as f64;
         m.mean_sigma_h = if fit_totals.sigma_h_steps > 0 {
             fit_totals.sigma_h_sum / fit_totals.sigma_h_steps as f64
         } else {

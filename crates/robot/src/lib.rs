@@ -28,8 +28,8 @@ pub mod scene;
 
 use crate::kinematics::Arm;
 use cep::{
-    ApproachLimit, CepError, EnergyTree, Gaussian, Optimizer, OptimizerConfig, Outcome,
-    SearchDistribution, TaskMap, go_to_acceleration,
+    ApproachLimit, BoxBounds, CepError, EnergyTree, Gaussian, HalfSpace, Optimizer,
+    OptimizerConfig, Outcome, SearchDistribution, TaskMap, go_to_acceleration,
 };
 use nalgebra::{DMatrix, DVector, Isometry3, Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -249,6 +249,211 @@ pub struct ReactiveCep {
     /// ([`SlowApproach`]); the benchmark's row "CEP + slow approach (ours)".
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slow_approach: Option<SlowApproach>,
+    /// Ours, not the paper's (default: none, the paper's rules): the obstacle and joint-limit
+    /// rules as a discrete-time barrier over the next control step ([`DiscreteBarrier`]); it
+    /// replaces `obstacle`, `joint_limit` and `slow_approach`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub discrete_barrier: Option<DiscreteBarrier>,
+}
+
+/// The obstacle and joint-limit rules as a discrete-time barrier (ours; issue 25). The paper's
+/// rule bounds n·ẍ at the current state, a continuous-time condition that neither looks at the
+/// next control step nor bounds the distance travelled: a link entering γ fast enough keeps
+/// closing while obeying it and crosses the obstacle (measured: `cargo run --release -p rl
+/// --example reach_safety -- rule=paper`, with the prior feasible on every collision step).
+/// This one bounds the state the chosen q̈ produces one control step later, under the env's
+/// own integration (q̇' = q̇ + q̈ dt, q' = q + q̇' dt), for every capsule–obstacle pair (not
+/// only within γ, and not only the closest) and both limits of every joint:
+///
+/// - each distance d (capsule surface to obstacle surface; a joint to its limit with m = 0)
+///   must keep d' − m >= (1 − κ)(d − m): a step may close at most κ of what is left above the
+///   margin m, so d never reaches m. d' is predicted to second order: through the closest
+///   point's Jacobian (∂d/∂q = nᵀ J) and its curvature along the motion, q̇ᵀ ∇²d q̇, taken as
+///   the change of the rate nᵀ J q̇ one step along q̇ (the links' paths curve at the speeds
+///   reached; without it the gap fell 0.6 mm below m under an adversarial agent);
+/// - |q̇'| <= `max_joint_speed` per joint: the braking the barrier needs grows with the joint
+///   speeds, which nothing else bounds (an adversarial agent drove them to 10 rad/s, where no
+///   q̈ in the box met a cage's constraints);
+/// - |q̈| <= `max_acceleration`, the env's saturation, so the action it checks is the action the
+///   env runs.
+///
+/// Rows that no q̈ in the box can violate are left out. Where the sampler finds no action that
+/// meets them all, the arm brakes as hard as the box allows along its motion,
+/// q̈ = −q̇ a_max / v_max (`brake`). That is not proven safe: it keeps the joint-space
+/// direction, and a link keeps moving for up to v_max / a_max ≈ 0.04 s; the adversarial check
+/// counts how often it runs and what follows. `rate_hz` and `max_acceleration` must be the
+/// control loop's (`KukaReach` checks them against its own).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiscreteBarrier {
+    /// Largest fraction of the gap above `margin` one step may close, κ ∈ (0, 1] (default:
+    /// 0.01; ours: holding it needs a deceleration of about κ v / dt at approach speed v, 5 m/s²
+    /// at 1 m/s and 500 Hz, well inside what |q̈| <= 50 gives a link).
+    pub kappa: f64,
+    /// The gap the barrier keeps, m (default: 0.001; ours).
+    pub margin: f64,
+    /// Bound on every joint speed, rad/s (default: 1.92; the KUKA LWR 4's slowest joint limit,
+    /// 110°/s for A1 and A2).
+    pub max_joint_speed: f64,
+    /// The control rate it predicts one step of, Hz (default: 500, `KukaReach`'s and the
+    /// benchmark's).
+    pub rate_hz: f64,
+    /// The |q̈| bound the control loop saturates at, rad/s² (default: 50, likewise).
+    pub max_acceleration: f64,
+}
+
+impl Default for DiscreteBarrier {
+    fn default() -> Self {
+        Self {
+            kappa: 0.01,
+            margin: 0.001,
+            max_joint_speed: 1.92,
+            rate_hz: 500.0,
+            max_acceleration: 50.0,
+        }
+    }
+}
+
+impl DiscreteBarrier {
+    /// Checks each value, naming the key.
+    pub fn validate(&self) -> Result<(), CepError> {
+        let check = |name: &'static str, v: f64, ok: bool, allowed: &'static str| {
+            if ok && v.is_finite() {
+                Ok(())
+            } else {
+                Err(CepError::OutOfRange {
+                    name,
+                    value: v,
+                    allowed,
+                })
+            }
+        };
+        check(
+            "discrete_barrier.kappa",
+            self.kappa,
+            self.kappa > 0.0 && self.kappa <= 1.0,
+            "a number in (0, 1]",
+        )?;
+        check(
+            "discrete_barrier.margin",
+            self.margin,
+            self.margin >= 0.0,
+            "a finite number >= 0",
+        )?;
+        check(
+            "discrete_barrier.max_joint_speed",
+            self.max_joint_speed,
+            self.max_joint_speed > 0.0,
+            "a finite number > 0",
+        )?;
+        check(
+            "discrete_barrier.rate_hz",
+            self.rate_hz,
+            self.rate_hz > 0.0,
+            "a finite number > 0",
+        )?;
+        check(
+            "discrete_barrier.max_acceleration",
+            self.max_acceleration,
+            self.max_acceleration > 0.0,
+            "a finite number > 0",
+        )
+    }
+
+    /// Pushes the barrier's constraints at state (q, q̇) into `tree` (over q̈): every
+    /// capsule–obstacle pair's, every joint limit's and joint speed's, and the box
+    /// |q̈| <= `max_acceleration`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_rows(
+        &self,
+        tree: &mut EnergyTree,
+        arm: &Arm,
+        kin: &Kinematics,
+        q: &[f64],
+        qd: &[f64],
+        obstacles: &[Sphere],
+        link_radius: f64,
+    ) -> Result<(), CepError> {
+        self.validate()?;
+        let n = arm.dof();
+        // Each pair's drift d̈₀ = q̇ᵀ ∇²d q̇ (its acceleration under q̈ = 0: the links' curved
+        // paths), by a difference of the rate r·q̇ one step along q̇.
+        let dt = 1.0 / self.rate_hz;
+        let ahead: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + b * dt).collect();
+        let next = proximities(arm, &Kinematics::new(arm, &ahead), obstacles, link_radius);
+        let rate_of = |p: &Proximity| -> (Vec<f64>, f64) {
+            // ∂d/∂q = nᵀ J (n: away from the obstacle), the gap's rate nᵀ J q̇.
+            let row: Vec<f64> = (0..n)
+                .map(|c| (0..3).map(|r| p.normal[r] * p.jacobian[(r, c)]).sum())
+                .collect();
+            let rate = row.iter().zip(qd).map(|(a, b)| a * b).sum();
+            (row, rate)
+        };
+        for (p, p_next) in proximities(arm, kin, obstacles, link_radius)
+            .iter()
+            .zip(&next)
+        {
+            let (row, rate) = rate_of(p);
+            let drift = (rate_of(p_next).1 - rate) / dt;
+            if let Some(h) = self.constraint(&row, p.distance, rate, drift, self.margin)? {
+                tree.push(1.0, TaskMap::Identity, h)?;
+            }
+        }
+        let (b, v) = (self.max_acceleration, self.max_joint_speed);
+        for (i, joint) in arm.joints.iter().enumerate() {
+            for dir in [1.0, -1.0] {
+                let mut row = vec![0.0; n];
+                row[i] = -dir;
+                let distance = joint.limit - dir * q[i];
+                if let Some(h) = self.constraint(&row, distance, -dir * qd[i], 0.0, 0.0)? {
+                    tree.push(1.0, TaskMap::Identity, h)?;
+                }
+                // dir · (q̇ + q̈ dt) <= v_max, where the box does not already imply it.
+                let c = (v - dir * qd[i]) / dt;
+                if c < b {
+                    let mut normal = vec![0.0; n];
+                    normal[i] = dir;
+                    tree.push(1.0, TaskMap::Identity, HalfSpace::new(&normal, c)?)?;
+                }
+            }
+        }
+        tree.push(
+            1.0,
+            TaskMap::Identity,
+            BoxBounds::new(&vec![-b; n], &vec![b; n])?,
+        )?;
+        Ok(())
+    }
+
+    /// The fallback: q̈ = −q̇ a_max / v_max, clipped to the box (see the type's docs).
+    pub fn brake(&self, qd: &[f64]) -> Vec<f64> {
+        let (b, v) = (self.max_acceleration, self.max_joint_speed);
+        qd.iter().map(|w| (-w * b / v).clamp(-b, b)).collect()
+    }
+
+    /// The half-space n · q̈ <= c over q̈ that keeps a distance d (`distance`, closing at
+    /// ḋ = `rate` = `row` · q̇, `row` its gradient in q, curving at d̈₀ = `drift` = q̇ᵀ ∇²d q̇)
+    /// from closing by more than κ of its part above `margin` within one step; `None` where no
+    /// q̈ in the box can violate it.
+    fn constraint(
+        &self,
+        row: &[f64],
+        distance: f64,
+        rate: f64,
+        drift: f64,
+        margin: f64,
+    ) -> Result<Option<HalfSpace>, CepError> {
+        let dt = 1.0 / self.rate_hz;
+        // Δq = q̇ dt + q̈ dt², d' = d + r·Δq + Δqᵀ ∇²d Δq / 2 ≈ d + ḋ dt + (r·q̈) dt² + d̈₀ dt² / 2;
+        // d' − m >= (1 − κ)(d − m)  ⇔  −r·q̈ <= (κ (d − m) + ḋ dt) / dt² + d̈₀ / 2.
+        let c = (self.kappa * (distance - margin) + rate * dt) / (dt * dt) + 0.5 * drift;
+        let reach: f64 = row.iter().map(|v| v.abs()).sum::<f64>() * self.max_acceleration;
+        if c >= reach || row.iter().all(|v| *v == 0.0) {
+            return Ok(None);
+        }
+        let normal: Vec<f64> = row.iter().map(|v| -v).collect();
+        HalfSpace::new(&normal, c).map(Some)
+    }
 }
 
 /// The obstacle rule of "CEP + slow approach (ours)" ([`ApproachLimit::acceleration_graded`]):
@@ -302,6 +507,7 @@ impl Default for ReactiveCep {
                 ..OptimizerConfig::default()
             },
             slow_approach: None,
+            discrete_barrier: None,
         }
     }
 }
@@ -318,6 +524,20 @@ impl ReactiveCep {
         goal: &Goal,
         obstacles: &[Sphere],
         link_radius: f64,
+    ) -> Result<EnergyTree, CepError> {
+        let mut tree = self.experts(arm, kin, qd, goal)?;
+        self.push_rules(&mut tree, arm, kin, q, qd, obstacles, link_radius)?;
+        Ok(tree)
+    }
+
+    /// The tree's Gaussian experts alone: the Go-To (position, and orientation for a 6-D goal)
+    /// and the configuration-space damping.
+    pub fn experts(
+        &self,
+        arm: &Arm,
+        kin: &Kinematics,
+        qd: &[f64],
+        goal: &Goal,
     ) -> Result<EnergyTree, CepError> {
         let n = arm.dof();
         let qd_v = DVector::from_column_slice(qd);
@@ -358,6 +578,27 @@ impl ReactiveCep {
             TaskMap::Identity,
             Gaussian::isotropic(&damped, self.regulariser_std.powi(2))?,
         )?;
+        Ok(tree)
+    }
+
+    /// The tree's constraints: the paper's obstacle and joint-limit rules, or the discrete
+    /// barrier's rows.
+    #[allow(clippy::too_many_arguments)]
+    fn push_rules(
+        &self,
+        tree: &mut EnergyTree,
+        arm: &Arm,
+        kin: &Kinematics,
+        q: &[f64],
+        qd: &[f64],
+        obstacles: &[Sphere],
+        link_radius: f64,
+    ) -> Result<(), CepError> {
+        let qd_v = DVector::from_column_slice(qd);
+        let n = arm.dof();
+        if let Some(barrier) = &self.discrete_barrier {
+            return barrier.push_rows(tree, arm, kin, q, qd, obstacles, link_radius);
+        }
         for p in proximities(arm, kin, obstacles, link_radius) {
             let v = &p.jacobian * &qd_v;
             let towards = -p.normal;
@@ -389,7 +630,28 @@ impl ReactiveCep {
                 }
             }
         }
-        Ok(tree)
+        Ok(())
+    }
+
+    /// One decision (q̈, and whether it fell back) at state (q, q̇): the argmax of [`tree`]
+    /// with `extra`'s experts added (e.g. the agent's N(μ_H, Σ_H) in the flange's space), by
+    /// [`solve`](Self::solve).
+    #[allow(clippy::too_many_arguments)]
+    pub fn decide(
+        &self,
+        arm: &Arm,
+        kin: &Kinematics,
+        q: &[f64],
+        qd: &[f64],
+        goal: &Goal,
+        obstacles: &[Sphere],
+        link_radius: f64,
+        extra: &dyn Fn(&mut EnergyTree) -> Result<(), CepError>,
+        seed: u64,
+    ) -> Result<(Vec<f64>, bool), CepError> {
+        let mut tree = self.tree(arm, kin, q, qd, goal, obstacles, link_radius)?;
+        extra(&mut tree)?;
+        self.solve(&tree, qd, seed)
     }
 
     /// argmax of `tree` over q̈ by the configured optimiser, started from the product of its
@@ -401,9 +663,26 @@ impl ReactiveCep {
         qd: &[f64],
         seed: u64,
     ) -> Result<(Vec<f64>, bool), CepError> {
+        Ok(match self.argmax(tree, qd.len(), seed)? {
+            Some(a) => (a, false),
+            None => match &self.discrete_barrier {
+                None => (qd.iter().map(|v| -self.kv * v).collect(), true),
+                Some(barrier) => (barrier.brake(qd), true),
+            },
+        })
+    }
+
+    /// The optimiser's argmax of `tree` (see [`solve`](Self::solve)), `None` when no sample (or
+    /// the exact solver) found a feasible action.
+    fn argmax(
+        &self,
+        tree: &EnergyTree,
+        dim: usize,
+        seed: u64,
+    ) -> Result<Option<Vec<f64>>, CepError> {
         let opt = Optimizer::new(self.optimizer.clone())?;
         let broad = SearchDistribution::isotropic(
-            &vec![0.0; qd.len()],
+            &vec![0.0; dim],
             self.regulariser_std * self.proposal_scale,
         )?;
         let init = tree
@@ -419,8 +698,8 @@ impl ReactiveCep {
             outcome = opt.optimize(tree, &broad, seed)?;
         }
         Ok(match outcome {
-            Outcome::Feasible(s) => (s.action, false),
-            Outcome::Infeasible { .. } => (qd.iter().map(|v| -self.kv * v).collect(), true),
+            Outcome::Feasible(s) => Some(s.action),
+            Outcome::Infeasible { .. } => None,
         })
     }
 }
@@ -438,7 +717,8 @@ impl Controller for ReactiveCep {
         seed: u64,
     ) -> Result<Vec<f64>, RobotError> {
         let kin = Kinematics::new(arm, q);
-        let tree = self.tree(arm, &kin, q, qd, goal, obstacles, link_radius)?;
-        Ok(self.solve(&tree, qd, seed)?.0)
+        let none = |_: &mut EnergyTree| Ok(());
+        let (a, _) = self.decide(arm, &kin, q, qd, goal, obstacles, link_radius, &none, seed)?;
+        Ok(a)
     }
 }

@@ -5,7 +5,7 @@
 //! Σ_H)). The prior keeps the benchmark's obstacle and joint-limit rules, so exploration through
 //! it never drives a link into an obstacle faster than the rules allow.
 
-use cep::{CepError, Energy, Gaussian, Prior, PriorAction, TaskMap};
+use cep::{CepError, Energy, EnergyTree, Gaussian, Prior, PriorAction, TaskMap};
 use nalgebra::Vector3;
 
 use crate::kinematics::Arm;
@@ -121,7 +121,30 @@ impl ReachPrior {
             orientation: None,
         };
         let kin = Kinematics::new(&self.arm, q);
-        let mut tree = self.cep.tree(
+        if let Some(h) = high_level
+            && h.dim() != 3
+        {
+            return Err(CepError::DimensionMismatch {
+                what: "high-level Gaussian (the flange's acceleration)",
+                expected: 3,
+                got: h.dim(),
+            });
+        }
+        let j_pos = kin.flange_jacobian.rows(0, 3).into_owned();
+        let extra = |tree: &mut EnergyTree| -> Result<(), CepError> {
+            if let Some(h) = high_level {
+                tree.push(1.0, TaskMap::linear(&j_pos, None)?, h.clone())?;
+            }
+            if let Some(b) = self.bound {
+                tree.push(
+                    1.0,
+                    TaskMap::Identity,
+                    cep::BoxBounds::new(&[-b; 7], &[b; 7])?,
+                )?;
+            }
+            Ok(())
+        };
+        let (action, fallback) = self.cep.decide(
             &self.arm,
             &kin,
             q,
@@ -129,26 +152,9 @@ impl ReachPrior {
             &goal,
             &self.obstacles,
             self.link_radius,
+            &extra,
+            seed,
         )?;
-        if let Some(h) = high_level {
-            if h.dim() != 3 {
-                return Err(CepError::DimensionMismatch {
-                    what: "high-level Gaussian (the flange's acceleration)",
-                    expected: 3,
-                    got: h.dim(),
-                });
-            }
-            let j_pos = kin.flange_jacobian.rows(0, 3).into_owned();
-            tree.push(1.0, TaskMap::linear(&j_pos, None)?, h.clone())?;
-        }
-        if let Some(b) = self.bound {
-            tree.push(
-                1.0,
-                TaskMap::Identity,
-                cep::BoxBounds::new(&[-b; 7], &[b; 7])?,
-            )?;
-        }
-        let (action, fallback) = self.cep.solve(&tree, qd, seed)?;
         Ok(PriorAction { action, fallback })
     }
 

@@ -133,15 +133,7 @@ static REGISTRY: LazyLock<RwLock<BTreeMap<String, Entry>>> = LazyLock::new(|| {
         |cfg, seed| KukaReach::new(cfg.clone(), seed).map_err(|e| e.to_string()),
     );
     reach.prior = Some(typed_prior(|cfg: &ReachConfig| {
-        let scene = cfg.scene().map_err(|e| e.to_string())?;
-        let prior =
-            robot::reach::ReachPrior::new(cfg.cep.clone(), scene.obstacles, cfg.link_radius)
-                .map_err(|e| e.to_string())?;
-        Ok(Arc::new(if cfg.cep_bounds_acceleration {
-            prior.with_acceleration_bound(cfg.max_acceleration)
-        } else {
-            prior
-        }) as Arc<dyn Prior>)
+        Ok(Arc::new(cfg.prior().map_err(|e| e.to_string())?) as Arc<dyn Prior>)
     }));
     map.insert(KUKA_REACH.to_string(), reach);
     RwLock::new(map)

@@ -21,7 +21,7 @@ use crate::error::{TrainError, io};
 
 /// The columns of metrics.csv, in order (CleanRL's names for the shared quantities live in the
 /// TensorBoard tags; the CSV keeps the field names).
-pub const CSV_COLUMNS: [&str; 25] = [
+pub const CSV_COLUMNS: [&str; 26] = [
     "fit",
     "env_steps",
     "episodes",
@@ -47,6 +47,7 @@ pub const CSV_COLUMNS: [&str; 25] = [
     "wall_seconds",
     "link_collisions_per_episode",
     "success_rate",
+    "prior_fallbacks",
 ];
 
 /// TensorBoard tags, under CleanRL's names (charts/…, losses/…) plus ours, and the metrics.csv
@@ -124,6 +125,7 @@ fn csv_values(m: &FitMetrics, bc_loss: f64, wall: f64) -> [f64; CSV_COLUMNS.len(
         wall,
         m.link_collisions_per_episode,
         m.success_rate,
+        m.prior_fallbacks,
     ]
 }
 
@@ -331,9 +333,10 @@ fn execute(
             let seed0 = seed
                 .wrapping_mul(1_000_003)
                 .wrapping_add((fit * cfg.ppo.num_envs) as u64);
+            let fallbacks = std::cell::Cell::new(0);
             let r = roll_out(
                 &mut env,
-                prior_policy(prior.as_ref(), seed),
+                prior_policy(prior.as_ref(), seed, &fallbacks),
                 cfg.ppo.num_envs,
                 seed0,
             );
@@ -351,6 +354,7 @@ fn execute(
                 final_distance: r.metrics.final_distance,
                 success_rate: r.metrics.success_rate,
                 steps_per_second: steps as f64 / t.elapsed().as_secs_f64(),
+                prior_fallbacks: fallbacks.get() as f64,
                 ..nan_metrics()
             };
             write_row(&m, f64::NAN)?;
@@ -381,7 +385,8 @@ fn execute(
             _ if cfg.method == Method::BcPpo => {
                 let prior = prior()?;
                 let mut env = make_env(10_000)?;
-                let policy = prior_policy(prior.as_ref(), seed);
+                let fallbacks = std::cell::Cell::new(0);
+                let policy = prior_policy(prior.as_ref(), seed, &fallbacks);
                 let data = roll_out(&mut env, policy, cfg.bc.episodes, seed.wrapping_add(20_000));
                 let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
                 let bc_path = dir.join("bc_loss.csv");
@@ -587,13 +592,16 @@ pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainEr
 }
 
 /// The prior's optimum as a policy (PuckHit's observations are always finite).
-fn prior_policy(prior: &dyn Prior, seed: u64) -> impl Fn(&[f64]) -> Vec<f64> + '_ {
+/// The prior's optimum as a policy; `fallbacks` counts the decisions that fell back.
+fn prior_policy<'a>(
+    prior: &'a dyn Prior,
+    seed: u64,
+    fallbacks: &'a std::cell::Cell<u64>,
+) -> impl Fn(&[f64]) -> Vec<f64> + 'a {
     move |obs| {
-        prior
-            .optimum(obs, seed)
-            .expect("finite observation")
-            .action
-            .to_vec()
+        let d = prior.optimum(obs, seed).expect("finite observation");
+        fallbacks.set(fallbacks.get() + u64::from(d.fallback));
+        d.action.to_vec()
     }
 }
 

@@ -50,8 +50,10 @@ fn cep_ppo_on_the_arm_explores_through_the_benchmarks_cep() {
             0.0,
             "through the prior's rules"
         );
-        assert!((0.0..=1.0).contains(&r[column("success_rate")]));
+        // 200 steps (0.4 s) never reach the target.
+        assert_eq!(r[column("success_rate")], 0.0);
         assert!(r[column("mean_sigma_h")].is_finite());
+        assert!(r[column("prior_fallbacks")] >= 0.0);
         assert!(r[column("final_distance")] > 0.0);
     }
     // The same seed, the same numbers; another scene, other numbers.
@@ -65,6 +67,28 @@ fn cep_ppo_on_the_arm_explores_through_the_benchmarks_cep() {
     )
     .unwrap();
     assert_ne!(common::learning_rows(&cross), common::learning_rows(&dir));
+    // The prior alone reaches the target in 8 s from every start (40 of 40 episodes measured
+    // in 3 Obstacles), never falling back: the success rate must say so.
+    let d = run(
+        &tiny(
+            "reach_prior.toml",
+            &out,
+            &[
+                "env.episode_steps=4000",
+                "ppo.steps_per_fit=16000",
+                "env.cep.optimizer.samples=1000",
+            ],
+        ),
+        "S",
+        |_| {},
+        &stop,
+    )
+    .unwrap();
+    for r in common::rows(&d) {
+        assert_eq!(r[column("success_rate")], 1.0);
+        assert_eq!(r[column("prior_fallbacks")], 0.0);
+        assert!(r[column("final_distance")] <= 0.05);
+    }
     // The prior alone, PPO and residual PPO run through the same entry point.
     for file in [
         "reach_prior.toml",
