@@ -205,5 +205,26 @@ fn bad_plans_and_jobs_fail_cleanly() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no job 6") && err.contains("0..5"), "{err}");
+    // A directory that is not a plan says so (not "no job 0 (jobs are 0..0)").
+    let out = train(&["job", "nowhere", "0"], &root);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not a planned sweep directory"), "{err}");
+    // Values the cluster would only reject later are config errors (exit 2), by key, and write
+    // nothing.
+    for (extra, key) in [
+        ("[slurm]\ncpus_per_task = 0\n", "slurm.cpus_per_task"),
+        ("[slurm]\ntrain = \"/no/such/train\"\n", "slurm.train"),
+    ] {
+        std::fs::write(root.join("bad.toml"), format!("{text}\n{extra}")).unwrap();
+        let out = train(&["plan", "bad.toml", "--out", "out2"], &root);
+        assert_eq!(out.status.code(), Some(2), "{key}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(key), "{err}");
+        assert!(!root.join("out2").exists());
+    }
+    // A requeued task appends to its log files.
+    let script = std::fs::read_to_string(root.join(&dir).join("sbatch.sh")).unwrap();
+    assert!(script.contains("#SBATCH --open-mode=append"), "{script}");
     std::fs::remove_dir_all(&root).unwrap();
 }

@@ -173,6 +173,7 @@ impl Sweep {
                 format!("seed {s} is listed twice; seeds must be distinct"),
             ));
         }
+        file.slurm.validate()?;
         if file.members.is_empty() {
             return Err(ConfigError::new(
                 "member",

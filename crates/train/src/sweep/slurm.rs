@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Sweep;
 use super::runner::{run_or_resume, sweep_stamp};
-use crate::config::RunConfig;
+use crate::config::{ConfigError, RunConfig};
 use crate::error::TrainError;
 use crate::run::write_atomic;
 
@@ -53,6 +53,30 @@ impl Default for SlurmSection {
     }
 }
 
+impl SlurmSection {
+    /// Checks the values `plan` would otherwise write into a script that fails on the cluster,
+    /// naming the key.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.cpus_per_task == 0 {
+            return Err(ConfigError::new(
+                "slurm.cpus_per_task",
+                "0: must be at least 1 (a run's env and learner threads use two)",
+            ));
+        }
+        if !self.train.is_empty() && !Path::new(&self.train).is_file() {
+            return Err(ConfigError::new(
+                "slurm.train",
+                format!(
+                    "`{}` is not a file: give the path of a built train binary (e.g. \
+                     target/release/train), or leave it empty for the binary that plans",
+                    self.train
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The resolved config of job `k` inside a planned sweep directory.
 fn job_config(dir: &Path, k: usize) -> PathBuf {
     dir.join("jobs").join(format!("job_{k}.toml"))
@@ -68,12 +92,8 @@ fn quote(s: &str) -> String {
 /// (job, member, seed, run directory, config) and `sbatch.sh`, and the folder `slurm/` for the
 /// tasks' output and error files. Nothing runs. Returns the directory.
 pub fn plan_sweep(sweep: &Sweep, stamp: &str) -> Result<PathBuf, TrainError> {
+    // (`Sweep::load` has checked `[slurm]`.)
     let slurm = &sweep.file.slurm;
-    if slurm.cpus_per_task == 0 {
-        return Err(TrainError::Build(
-            "slurm.cpus_per_task: must be at least 1".into(),
-        ));
-    }
     let out = &sweep.file.sweep.out_dir;
     let dir = out.join(format!("{}__{stamp}", sweep.file.sweep.name));
     let io = |path: &Path| {
@@ -157,6 +177,9 @@ fn sbatch(sweep: &Sweep, dir: &Path, cwd: &Path, train: &str) -> String {
     }
     let _ = writeln!(text, "#SBATCH --output={}/%A_%a.out", logs.display());
     let _ = writeln!(text, "#SBATCH --error={}/%A_%a.err", logs.display());
+    // A requeued task appends to its files instead of truncating them (its earlier lines, e.g.
+    // the checkpoint it stopped with, stay).
+    let _ = writeln!(text, "#SBATCH --open-mode=append");
     // Requeued after preemption or a node failure; a task that finds its run finished exits.
     let _ = writeln!(text, "#SBATCH --requeue");
     // SIGTERM a minute before the time limit, to the batch shell (B:), which `exec` makes the
@@ -195,6 +218,12 @@ pub fn run_job(
     stop: &AtomicBool,
 ) -> Result<JobOutcome, TrainError> {
     let path = job_config(dir, k);
+    if !dir.join("jobs.tsv").is_file() {
+        return Err(TrainError::Build(format!(
+            "{}: not a planned sweep directory (no jobs.tsv; `train plan` makes one)",
+            dir.display()
+        )));
+    }
     if !path.is_file() {
         let jobs = fs::read_dir(dir.join("jobs")).map_or(0, |d| d.count());
         return Err(TrainError::Build(format!(
