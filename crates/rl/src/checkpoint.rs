@@ -79,10 +79,15 @@ impl Checkpoint {
     }
 }
 
-const CHECKPOINT_MAGIC: &[u8; 8] = b"CEPRLCK1";
+/// The format since checkpoints carry a checksum: the body of [`LEGACY_MAGIC`] then the CRC-32
+/// of everything before it (crc32fast), so a garbled file is told from an intact one.
+const CHECKPOINT_MAGIC: &[u8; 8] = b"CEPRLCK2";
+/// The first format, without a checksum; still read.
+const LEGACY_MAGIC: &[u8; 8] = b"CEPRLCK1";
 
 impl Checkpoint {
-    /// One self-describing byte blob: magic, counters, then four length-prefixed parts.
+    /// One self-describing byte blob: magic, counters, four length-prefixed parts, and the
+    /// CRC-32 of all of it.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = CHECKPOINT_MAGIC.to_vec();
         for v in [self.seed, self.fit as u64, self.env_steps as u64] {
@@ -92,15 +97,28 @@ impl Checkpoint {
             out.extend_from_slice(&(part.len() as u64).to_le_bytes());
             out.extend_from_slice(part);
         }
+        let crc = crc32fast::hash(&out);
+        out.extend_from_slice(&crc.to_le_bytes());
         out
     }
 
     /// Parses [`Checkpoint::to_bytes`]; a truncated or foreign blob is an error, never a panic.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, RlError> {
         let bad = |why: &str| RlError::Checkpoint(format!("not a cep-rl checkpoint: {why}"));
-        if bytes.get(..8) != Some(CHECKPOINT_MAGIC.as_slice()) {
-            return Err(bad("wrong magic bytes"));
-        }
+        let bytes = match bytes.get(..8) {
+            Some(m) if m == CHECKPOINT_MAGIC.as_slice() => {
+                let Some(split) = bytes.len().checked_sub(4).filter(|&s| s >= 8) else {
+                    return Err(bad("truncated header"));
+                };
+                let (body, crc) = bytes.split_at(split);
+                if crc32fast::hash(body).to_le_bytes() != crc {
+                    return Err(bad("checksum mismatch (the file is truncated or garbled)"));
+                }
+                body
+            }
+            Some(m) if m == LEGACY_MAGIC.as_slice() => bytes,
+            _ => return Err(bad("wrong magic bytes")),
+        };
         let mut at = 8;
         let mut word = || -> Result<u64, RlError> {
             let w = bytes

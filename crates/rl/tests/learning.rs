@@ -174,6 +174,14 @@ fn restoring_a_checkpoint_continues_exactly() {
     // A truncated blob, a foreign seed and a mid-episode learner are refused.
     assert!(rl::Checkpoint::from_bytes(&blob[..blob.len() - 1]).is_err());
     assert!(rl::Checkpoint::from_bytes(b"not a checkpoint").is_err());
+    // A garbled byte anywhere (here inside the actor's weights) fails the checksum, where the
+    // lengths alone would let it load.
+    let mut garbled = blob.clone();
+    garbled[blob.len() / 2] ^= 0x10;
+    let err = rl::Checkpoint::from_bytes(&garbled)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("checksum"), "{err}");
     let envs = (0..4).map(Reach::new).collect();
     let mut other = Ppo::new(envs, config(1, true), 12).unwrap();
     assert!(

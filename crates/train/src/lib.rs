@@ -19,7 +19,8 @@ pub use registry::{
 };
 pub use run::{
     CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, evaluate,
-    latest_checkpoint, metrics_rows, render_episode, resume, run, timestamp, write_atomic,
+    latest_checkpoint, metrics_rows, newest_intact_checkpoint, render_episode, resume, run,
+    timestamp, write_atomic,
 };
 pub use sweep::{
     Job, JobOutcome, Member, REPORT_FILES, STATISTICS_COLUMNS, SlurmSection, Sweep, SweepFile,

@@ -225,9 +225,49 @@ pub fn latest_checkpoint(dir: &Path) -> Result<Option<PathBuf>, TrainError> {
     Ok(files.pop())
 }
 
-/// Continues the run in `dir` from its last checkpoint (or, for the prior, its last metrics
-/// row): metrics.csv keeps the rows up to that fit and grows from there, so the finished run
-/// has the same metrics as an uninterrupted one.
+/// The newest checkpoint of a run directory that reads back intact, with its path. A newer one
+/// that does not (truncated or garbled: its checksum fails) is skipped with a warning naming
+/// it. `Ok(None)` when the run has no checkpoint at all; an error naming every file when none
+/// is intact.
+pub fn newest_intact_checkpoint(
+    dir: &Path,
+) -> Result<Option<(PathBuf, rl::Checkpoint)>, TrainError> {
+    let ckpt_dir = dir.join("checkpoints");
+    let mut files: Vec<PathBuf> = fs::read_dir(&ckpt_dir)
+        .map_err(io(&ckpt_dir))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ckpt"))
+        .collect();
+    files.sort();
+    let mut broken = Vec::new();
+    for path in files.iter().rev() {
+        let bytes = fs::read(path).map_err(io(path))?;
+        match rl::Checkpoint::from_bytes(&bytes) {
+            Ok(ckpt) => return Ok(Some((path.clone(), ckpt))),
+            Err(e) => {
+                eprintln!(
+                    "warning: {}: {e}; falling back to an older checkpoint",
+                    path.display()
+                );
+                broken.push(format!("{}: {e}", path.display()));
+            }
+        }
+    }
+    if broken.is_empty() {
+        Ok(None)
+    } else {
+        Err(TrainError::Build(format!(
+            "no intact checkpoint in {}: {}",
+            ckpt_dir.display(),
+            broken.join("; ")
+        )))
+    }
+}
+
+/// Continues the run in `dir` from its newest intact checkpoint (or, for the prior, its last
+/// metrics row): metrics.csv keeps the rows up to that fit and grows from there, so the
+/// finished run has the same metrics as an uninterrupted one. A run stopped before its first
+/// checkpoint (killed hard) starts again from fit 0.
 pub fn resume(
     dir: &Path,
     on_fit: impl FnMut(&FitMetrics),
@@ -243,15 +283,17 @@ pub fn resume(
     let (fits_done, ckpt) = if cfg.method == Method::Prior {
         (text.lines().count().saturating_sub(1), None)
     } else {
-        let path = latest_checkpoint(dir)?.ok_or_else(|| {
-            TrainError::Build(format!(
-                "{} has no checkpoint to resume from",
-                dir.display()
-            ))
-        })?;
-        let bytes = fs::read(&path).map_err(io(&path))?;
-        let ckpt = rl::Checkpoint::from_bytes(&bytes)?;
-        (ckpt.fit, Some(ckpt))
+        match newest_intact_checkpoint(dir)? {
+            Some((_, ckpt)) => (ckpt.fit, Some(ckpt)),
+            None => {
+                eprintln!(
+                    "warning: {} has no checkpoint (stopped before its first); starting it \
+                     again from fit 0",
+                    dir.display()
+                );
+                (0, None)
+            }
+        }
     };
     let kept: Vec<&str> = text.lines().take(1 + fits_done).collect();
     write_atomic(&csv_path, format!("{}\n", kept.join("\n")).as_bytes())?;
@@ -526,9 +568,8 @@ fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy), Tra
         let dim = env.action_space().dim();
         return Ok((cfg, env, Box::new(move |_: &[f64]| vec![0.0; dim])));
     }
-    let path = latest_checkpoint(dir)?
+    let (_, ckpt) = newest_intact_checkpoint(dir)?
         .ok_or_else(|| build(format!("{} has no checkpoint to evaluate", dir.display())))?;
-    let ckpt = rl::Checkpoint::from_bytes(&fs::read(&path).map_err(io(&path))?)?;
     // A one-env learner with the run's shapes, to load the networks into.
     let mut ppo_cfg = cfg.ppo.clone();
     ppo_cfg.num_envs = 1;

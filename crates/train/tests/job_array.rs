@@ -166,6 +166,67 @@ fn array_jobs_write_the_run_directories_of_the_local_runner() {
     }
     let md = train::report(&dir).unwrap();
     assert!(!md.contains("missing or unfinished"), "{md}");
+
+    // A bad newest checkpoint costs that checkpoint, not the run: job 0's run, unfinished again
+    // (no summary.json), with its last checkpoint garbled, resumes from the one before with a
+    // warning that names the file, and ends with the uninterrupted run's numbers.
+    let name = format!("cep__seed4__{STAMP}");
+    let run = dir.join(&name);
+    let ckpts = |run: &Path| {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(run.join("checkpoints"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        v.sort();
+        v
+    };
+    let garble = |path: &Path| {
+        let mut bytes = std::fs::read(path).unwrap();
+        let mid = bytes.len() / 2;
+        bytes[mid] ^= 0x55;
+        std::fs::write(path, bytes).unwrap();
+    };
+    let files = ckpts(&run);
+    assert_eq!(files.len(), 2, "{files:?}");
+    garble(&files[1]);
+    std::fs::remove_file(run.join("summary.json")).unwrap();
+    let out = train(&["job", &d, "0"], &root);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("warning") && err.contains(&*files[1].file_name().unwrap().to_string_lossy()),
+        "{err}"
+    );
+    assert_eq!(
+        common::learning_rows(&run),
+        common::learning_rows(&aside.join(&name))
+    );
+    // Killed hard before its first checkpoint (rows written, no checkpoint): it starts again
+    // from fit 0 and ends the same, instead of failing for good.
+    for f in ckpts(&run) {
+        std::fs::remove_file(f).unwrap();
+    }
+    std::fs::remove_file(run.join("summary.json")).unwrap();
+    let out = train(&["job", &d, "0"], &root);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("from fit 0"), "{err}");
+    assert_eq!(
+        common::learning_rows(&run),
+        common::learning_rows(&aside.join(&name))
+    );
+    // Every checkpoint bad: an error that names them, exit 1.
+    for f in ckpts(&run) {
+        garble(&f);
+    }
+    std::fs::remove_file(run.join("summary.json")).unwrap();
+    let out = train(&["job", &d, "0"], &root);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("no intact checkpoint") && err.contains("checksum"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&root).unwrap();
 }
 

@@ -12,8 +12,9 @@ use train::REPORT_FILES;
 /// The point model's sweeps.
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
-/// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/.
-const SWEEPS: [&str; 8] = [
+/// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/ and,
+/// before the discrete barrier, docs/results/reach_first/ (superseded).
+const SWEEPS: [&str; 9] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
@@ -21,7 +22,8 @@ const SWEEPS: [&str; 8] = [
     "iiwa_first/compare_baselines",
     "iiwa_first/ablation_sigma",
     "reach/compare",
-    "reach/compare_bounded",
+    "reach_first/compare",
+    "reach_first/compare_bounded",
 ];
 
 fn docs() -> PathBuf {
