@@ -15,7 +15,19 @@ train="${TRAIN:-${CARGO_TARGET_DIR:-$here/../../target}/release/train}"
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   echo "slurm test: installing slurm-wlm and munge from Debian's packages"
   as_root=()
-  [ "$(id -u)" -eq 0 ] || as_root=(sudo -n)
+  if [ "$(id -u)" -ne 0 ]; then
+    if ! sudo -n true 2>/dev/null; then
+      echo "slurm test: Slurm is not installed and installing it needs root or passwordless sudo;" \
+        "run this as root, or install slurm-wlm and munge first (it then runs as any user)" >&2
+      exit 2
+    fi
+    as_root=(sudo -n)
+  fi
+  if ! command -v apt-get >/dev/null; then
+    echo "slurm test: Slurm is not installed and this is not a Debian-like system (no apt-get);" \
+      "install slurmctld, slurmd and munged with your package manager, then run it again" >&2
+    exit 2
+  fi
   "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null
   "${as_root[@]}" env DEBIAN_FRONTEND=noninteractive \
     apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null

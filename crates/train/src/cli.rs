@@ -279,12 +279,14 @@ fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
                 unfinished.len()
             );
             eprintln!(
-                "resume the whole sweep with: cargo run --release -p train -- --resume {}",
+                "resume the whole sweep with: cargo run {}-p train -- --resume {}",
+                profile_flag(),
                 dir.display()
             );
             for run in unfinished {
                 eprintln!(
-                    "  (or one run: cargo run --release -p train -- --resume {})",
+                    "  (or one run: cargo run {}-p train -- --resume {})",
+                    profile_flag(),
                     run.display()
                 );
             }
@@ -581,7 +583,8 @@ pub fn cli_main() -> ExitCode {
         }
         Err(TrainError::Interrupted { dir, fit }) => {
             eprintln!(
-                "interrupted after fit {fit}, checkpoint written; resume with: cargo run --release -p train -- --resume {}",
+                "interrupted after fit {fit}, checkpoint written; resume with: cargo run {}-p train -- --resume {}",
+                profile_flag(),
                 dir.display()
             );
             ExitCode::from(130)
@@ -590,5 +593,15 @@ pub fn cli_main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(1)
         }
+    }
+}
+
+/// `--release ` when this binary was built with the release profile, so the commands it prints
+/// reuse the build the user already has (a dev build's resume must not start a release build).
+fn profile_flag() -> &'static str {
+    if cfg!(debug_assertions) {
+        ""
+    } else {
+        "--release "
     }
 }

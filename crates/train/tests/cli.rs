@@ -151,6 +151,14 @@ fn sigint_checkpoints_exits_130_and_the_run_resumes() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("resume with"), "{stderr}");
+    // The command it prints reuses this binary's profile (a dev build is not sent to a fresh
+    // release build).
+    let profile = if cfg!(debug_assertions) {
+        "cargo run -p train"
+    } else {
+        "cargo run --release -p train"
+    };
+    assert!(stderr.contains(profile), "{stderr}");
     // A loadable checkpoint at the fit metrics.csv ends on; every row complete.
     let ckpt = train::latest_checkpoint(&run)
         .unwrap()
