@@ -110,22 +110,75 @@ pub fn apply_override(
     let mut defaults = Some(template);
     let parts: Vec<&str> = path.split('.').collect();
     for (i, part) in parts.iter().enumerate() {
+        let last = i + 1 == parts.len();
+        let (name, index) = split_index(part, path)?;
         let table = node
             .as_table_mut()
             .ok_or_else(|| ConfigError::new(path, "is not inside a table"))?;
-        if i + 1 == parts.len() {
-            table.insert(part.to_string(), value);
+        let Some(k) = index else {
+            if last {
+                table.insert(name.to_string(), value);
+                return Ok(());
+            }
+            defaults = defaults.and_then(|d| d.get(name));
+            let seed = match defaults {
+                // A top-level section fills its own defaults; a nested table from the template.
+                Some(d) if i > 0 && d.is_table() => d.clone(),
+                _ => toml::Value::Table(toml::Table::new()),
+            };
+            node = table.entry(name.to_string()).or_insert(seed);
+            continue;
+        };
+        // `name[k]`: entry k of a list the config already has (`prior.expert[1].beta=2`).
+        let list_key = parts[..i]
+            .iter()
+            .chain(std::iter::once(&name))
+            .copied()
+            .collect::<Vec<_>>()
+            .join(".");
+        let list = table
+            .get_mut(name)
+            .and_then(|v| v.as_array_mut())
+            .ok_or_else(|| {
+                ConfigError::new(
+                    &list_key,
+                    format!("is not a list in this config, so `{list_key}[{k}]` names nothing"),
+                )
+            })?;
+        let len = list.len();
+        let slot = list.get_mut(k).ok_or_else(|| {
+            ConfigError::new(
+                format!("{list_key}[{k}]"),
+                format!("out of range: the list has {len} entries, indices 0..{len}"),
+            )
+        })?;
+        if last {
+            *slot = value;
             return Ok(());
         }
-        defaults = defaults.and_then(|d| d.get(*part));
-        let seed = match defaults {
-            // A top-level section fills its own defaults; a nested table from the template.
-            Some(d) if i > 0 && d.is_table() => d.clone(),
-            _ => toml::Value::Table(toml::Table::new()),
-        };
-        node = table.entry(part.to_string()).or_insert(seed);
+        defaults = None;
+        node = slot;
     }
     Err(ConfigError::new(assignment, "empty key"))
+}
+
+/// `expert[1]` as ("expert", Some(1)), `beta` as ("beta", None).
+fn split_index<'a>(part: &'a str, path: &str) -> Result<(&'a str, Option<usize>), ConfigError> {
+    let Some(open) = part.find('[') else {
+        return Ok((part, None));
+    };
+    let index = part[open + 1..]
+        .strip_suffix(']')
+        .and_then(|k| k.parse::<usize>().ok())
+        .ok_or_else(|| {
+            ConfigError::new(
+                path,
+                format!(
+                    "`{part}`: a list entry is NAME[INDEX] with a whole number, e.g. expert[1]"
+                ),
+            )
+        })?;
+    Ok((&part[..open], Some(index)))
 }
 
 /// `name` can name a run or sweep directory: non-empty ASCII letters, digits, '_', '-'; else
@@ -177,8 +230,39 @@ pub fn into_config<T: serde::de::DeserializeOwned>(
     doc: toml::Value,
     key: &str,
 ) -> Result<T, ConfigError> {
-    doc.try_into()
-        .map_err(|e: toml::de::Error| ConfigError::new(key, e.message().to_string()))
+    deserialize(doc, "").map_err(|e| {
+        if e.key.is_empty() {
+            ConfigError::new(key, e.reason)
+        } else {
+            e
+        }
+    })
+}
+
+/// `value`, the table at dotted key `prefix` of a config (`"env"`, `"prior.expert[1]"`), as a
+/// `T`; a value serde refuses (a wrong type, an unknown variant) is an error at its full key,
+/// e.g. `env.robot` (serde_path_to_error), not at the table's.
+pub fn into_config_at<T: serde::de::DeserializeOwned>(
+    value: toml::Value,
+    prefix: &str,
+) -> Result<T, ConfigError> {
+    deserialize(value, prefix)
+}
+
+fn deserialize<T: serde::de::DeserializeOwned>(
+    value: toml::Value,
+    prefix: &str,
+) -> Result<T, ConfigError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let key = match (prefix, path.as_str()) {
+            (p, ".") => p.to_string(),
+            ("", path) => path.to_string(),
+            (p, path) => format!("{p}.{path}"),
+        };
+        let inner: toml::de::Error = e.into_inner();
+        ConfigError::new(key, inner.message().to_string())
+    })
 }
 
 /// Whether a config text has a top-level table `name` (`[sweep]`, `[reactive]`), which makes

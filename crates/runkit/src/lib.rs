@@ -8,7 +8,7 @@ mod files;
 pub mod plot;
 
 pub use config::{
-    ConfigError, apply_override, check_keys, check_run_name, has_table, into_config, parse_config,
-    read_config,
+    ConfigError, apply_override, check_keys, check_run_name, has_table, into_config,
+    into_config_at, parse_config, read_config,
 };
 pub use files::{FileError, write_atomic};

@@ -134,19 +134,16 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
             ConfigError::new("prior.expert", "must be a list of [[prior.expert]] tables")
         })?;
         for (i, e) in list.iter().enumerate() {
-            e.clone()
-                .try_into::<ExpertConfig>()
-                .map_err(|err| ConfigError::new(format!("prior.expert[{i}]"), err.message()))?;
+            runkit::into_config_at::<ExpertConfig>(e.clone(), &format!("prior.expert[{i}]"))?;
         }
     }
     // A value of the wrong type or an unknown variant (`optimizer.solver = "exat"`) is an
     // error under `prior`, not the whole config.
-    let typed = match kind.as_str() {
-        Some("puck_hit") => body.try_into::<PuckHitPriorConfig>().map(drop),
+    match kind.as_str() {
+        Some("puck_hit") => runkit::into_config_at::<PuckHitPriorConfig>(body, "prior").map(drop),
         Some("env") => Ok(()),
-        _ => body.try_into::<ExpertsPriorConfig>().map(drop),
-    };
-    typed.map_err(|e| ConfigError::new("prior", e.message().to_string()))
+        _ => runkit::into_config_at::<ExpertsPriorConfig>(body, "prior").map(drop),
+    }
 }
 
 /// A prior's error under its key: `prior.<key>` for the prior's own parameters,

@@ -163,9 +163,7 @@ where
     let defaults = to_table(&C::default());
     let make = Arc::new(make);
     let typed = |t: toml::Table| -> Result<C, ConfigError> {
-        toml::Value::Table(t)
-            .try_into()
-            .map_err(|e: toml::de::Error| ConfigError::new("env", e.message().to_string()))
+        runkit::into_config_at(toml::Value::Table(t), "env")
     };
     let make_typed = make.clone();
     Entry {

@@ -36,7 +36,43 @@ fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
     let bad_file = dir.join("bad_section.toml");
     std::fs::write(&bad_file, "[envv]\n").unwrap();
     let bad_file = bad_file.to_str().unwrap();
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let experts = configs.join("cep_ppo_experts.toml");
+    let experts = experts.to_str().unwrap();
+    let reactive = configs.join("reactive_3d.toml");
+    let reactive = reactive.to_str().unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
+        // serde's errors carry the key's full path.
+        (
+            vec!["--config", config, "--set", "env.robot=ur5"],
+            "env.robot: unknown variant `ur5`",
+        ),
+        (
+            vec!["--config", reactive, "--set", "reactive.starts=-5"],
+            "reactive.starts",
+        ),
+        (
+            vec![
+                "--config",
+                experts,
+                "--set",
+                "prior.expert[1].kind=\"boxx\"",
+            ],
+            "prior.expert[1].kind: unknown variant `boxx`",
+        ),
+        // `--set` reaches list entries by index, and says when an index names nothing.
+        (
+            vec!["--config", experts, "--set", "prior.expert[9].beta=2"],
+            "prior.expert[9]: out of range: the list has 3 entries",
+        ),
+        (
+            vec!["--config", experts, "--set", "prior.expert[x].beta=2"],
+            "NAME[INDEX]",
+        ),
+        (
+            vec!["--config", config, "--set", "ppo.gamma[0]=1"],
+            "is not a list",
+        ),
         (
             vec!["--config", config, "--set", "ppo.lr_actor=-1"],
             "ppo.lr_actor",
@@ -100,6 +136,20 @@ fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
         assert!(!out.exists(), "{args:?} left {}", out.display());
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn set_reaches_a_list_entry() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/cep_ppo_experts.toml");
+    let base = train::RunConfig::load(&path, &[]).unwrap().to_toml();
+    let cfg = train::RunConfig::load(&path, &["prior.expert[0].gain=7.5".into()]).unwrap();
+    let text = cfg.to_toml();
+    assert!(
+        text.contains("gain = 7.5") && !base.contains("gain = 7.5"),
+        "{text}"
+    );
+    // Only that entry changed: the rest of the text is the same.
+    assert_eq!(text.replace("gain = 7.5", "gain = 4.0"), base);
 }
 
 fn csv_rows(run: &Path) -> Vec<String> {
