@@ -22,8 +22,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
         let path = p.to_path_buf();
         move |source| FileError { path, source }
     };
-    let mut f = File::create(&tmp).map_err(err(&tmp))?;
-    f.write_all(bytes).map_err(err(&tmp))?;
-    f.sync_all().map_err(err(&tmp))?;
+    let written = File::create(&tmp)
+        .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()))
+        .map_err(err(&tmp));
+    if written.is_err() {
+        // A full disk leaves no half-written temporary behind (and the old file as it was).
+        let _ = fs::remove_file(&tmp);
+    }
+    written?;
     fs::rename(&tmp, path).map_err(err(path))
 }
