@@ -1,5 +1,5 @@
 //! How faithfully PuckHit's iiwa follows its Cartesian velocity commands, next to the paper-style
-//! PyBullet arm under the same commands (`../shared/anchors/bullet_iiwa_fidelity.py`).
+//! PyBullet arm under the same commands (`benches/anchors/bullet_iiwa_fidelity.py`).
 //! `cargo bench -p env --bench fidelity [-- KEY=VALUE ...]`, KEY an `[env.iiwa]` key (e.g.
 //! `max_joint_acceleration=100`), to measure another setting.
 //!
@@ -15,7 +15,7 @@
 //! - over everything: the largest joint speed and angle as a fraction of KUKA's limits.
 //!
 //! Without the anchor's virtualenv (`/tmp/anchors/venv` or `$ANCHORS_VENV`, made by
-//! `../shared/anchors/setup.sh`) the noise comes from our own seeded RNG and the PyBullet column
+//! `benches/anchors/setup.sh`) the noise comes from our own seeded RNG and the PyBullet column
 //! stays empty.
 
 use std::collections::BTreeMap;
@@ -150,7 +150,7 @@ fn anchor(robot: &str) -> Option<(BTreeMap<String, String>, PathBuf)> {
     let python = format!("{venv}/bin/python");
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/anchors/bullet_iiwa_fidelity.py"
+        "/../../benches/anchors/bullet_iiwa_fidelity.py"
     );
     if !Path::new(&python).exists() || !Path::new(script).exists() {
         println!("PyBullet anchor skipped: no {python} or no {script}; noise from our RNG\n");

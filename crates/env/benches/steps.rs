@@ -3,8 +3,8 @@
 //! 2 threads, over the same episodes. `cargo bench -p env`
 //!
 //! Then, if a Python virtualenv with PyBullet exists at `/tmp/anchors/venv` (or
-//! `$ANCHORS_VENV`; `../shared/anchors/setup.sh` makes one), the anchor right after: the same
-//! scene in PyBullet (`../shared/anchors/bullet_iiwa_puck.py`: pybullet_data's kuka_iiwa, a
+//! `$ANCHORS_VENV`; `benches/anchors/setup.sh` makes one), the anchor right after: the same
+//! scene in PyBullet (`benches/anchors/bullet_iiwa_puck.py`: pybullet_data's kuka_iiwa, a
 //! table, a puck, a Jacobian pseudo-inverse velocity controller at 240 Hz), and the ratio of
 //! the iiwa PuckHit's single-thread steps/s to it.
 
@@ -113,7 +113,7 @@ fn anchor() -> Option<f64> {
     let python = format!("{venv}/bin/python");
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/anchors/bullet_iiwa_puck.py"
+        "/../../benches/anchors/bullet_iiwa_puck.py"
     );
     if !std::path::Path::new(&python).exists() || !std::path::Path::new(script).exists() {
         println!("anchor skipped: no {python} or no {script}");

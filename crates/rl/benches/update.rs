@@ -4,9 +4,9 @@
 //! observations through both networks; and one CEP-PPO fit (learned Σ_H) on PuckHit.
 //!
 //! `cargo bench -p rl --bench update` prints seconds per update and µs per inference. With the
-//! PyTorch anchor set up (`../shared/anchors/setup.sh`, or just `python3 -m venv /tmp/anchors/venv
+//! PyTorch anchor set up (`benches/anchors/setup.sh`, or just `python3 -m venv /tmp/anchors/venv
 //! && /tmp/anchors/venv/bin/pip install mushroom-rl`), it also runs
-//! `../shared/anchors/mushroom_ppo_fit.py 2 2` (Mushroom-RL's PPO, 2 threads, 2 fits) right
+//! `benches/anchors/mushroom_ppo_fit.py 2 2` (Mushroom-RL's PPO, 2 threads, 2 fits) right
 //! after, and prints the ratios against the targets of issue 13. `ANCHORS_VENV` names another
 //! virtualenv; `BENCH_SKIP=anchor,fit` skips parts.
 
@@ -168,7 +168,7 @@ fn anchor() -> Option<f64> {
     let venv = std::env::var("ANCHORS_VENV").unwrap_or_else(|_| "/tmp/anchors/venv".into());
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../../shared/anchors/mushroom_ppo_fit.py"
+        "/../../benches/anchors/mushroom_ppo_fit.py"
     );
     let out = Command::new(format!("{venv}/bin/python"))
         .args([script, "2", "2"])
