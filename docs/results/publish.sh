@@ -18,7 +18,7 @@ for run in "$src"/*__seed*; do
   done
 done
 cd "$root"
-train="${CARGO_TARGET_DIR:-$root/target}/release/train"
+train="${TRAIN:-${CARGO_TARGET_DIR:-$root/target}/release/train}"
 if [ -x "$train" ]; then "$train" report "$out" > /dev/null
 else cargo run --release -q -p train -- report "$out" > /dev/null; fi
 for png in "$out"/*.png; do

@@ -1,9 +1,9 @@
 //! The results published under docs/ are what `train report` makes of their committed CSVs:
-//! the sweeps' (two on the point model, the same two on each arm, the reaching task's two)
+//! the sweeps' (two on the point model, the same two on each arm, the reaching task's three)
 //! figures and tables and every run's summary.json regenerate byte for byte (and docs/figures
 //! holds the same figures); every training episode of every CEP-PPO run on the point model and
-//! on the second arm is free of table contacts, and on both arms no link but the striker ever
-//! touched the table.
+//! on the second arm is free of table contacts, on both arms no link but the striker ever
+//! touched the table, and CEP-PPO on the reaching arm (the discrete barrier) never collided.
 
 use std::path::{Path, PathBuf};
 
@@ -94,42 +94,51 @@ fn committed_sweeps_regenerate_their_figures_and_tables() {
     }
 }
 
-#[test]
-fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
+/// Checks that every CEP-PPO run of the published `sweep` has `fits` rows of `episodes`
+/// episodes, none with a collision (a table contact on PuckHit, a link in an obstacle on the
+/// reaching arm); returns how many runs it checked.
+fn cep_ppo_runs_never_collide(sweep: &str, fits: usize, episodes: f64) -> usize {
     let (coll, eps) = (
         train::column("collisions_per_episode"),
         train::column("episodes"),
     );
     let mut runs = 0;
-    // The point model's sweeps and the second arm's.
-    let sweeps = POINT
-        .into_iter()
-        .chain(["iiwa/compare_baselines", "iiwa/ablation_sigma"]);
-    for sweep in sweeps {
-        for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
-            let dir = entry.unwrap().path();
-            let Ok(config) = std::fs::read_to_string(dir.join("config.toml")) else {
-                continue;
-            };
-            if !config.contains("kind = \"cep_ppo_") {
-                continue;
-            }
-            runs += 1;
-            let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-            let rows: Vec<Vec<f64>> = csv
-                .lines()
-                .skip(1)
-                .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-                .collect();
-            assert_eq!(rows.len(), 48, "{}", dir.display());
-            for (fit, row) in rows.iter().enumerate() {
-                assert_eq!(row[eps], 30.0, "{} fit {fit}", dir.display());
-                assert_eq!(row[coll], 0.0, "{} fit {fit}: contacts", dir.display());
-            }
+    for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
+        let dir = entry.unwrap().path();
+        let Ok(config) = std::fs::read_to_string(dir.join("config.toml")) else {
+            continue;
+        };
+        if !config.contains("kind = \"cep_ppo_") {
+            continue;
+        }
+        runs += 1;
+        let rows = train::metrics_rows(&std::fs::read_to_string(dir.join("metrics.csv")).unwrap());
+        assert_eq!(rows.len(), fits, "{}", dir.display());
+        for (fit, row) in rows.iter().enumerate() {
+            assert_eq!(row[eps], episodes, "{} fit {fit}", dir.display());
+            assert_eq!(row[coll], 0.0, "{} fit {fit}: collisions", dir.display());
         }
     }
-    // compare_baselines: 2 CEP-PPO members × 3 seeds; ablation_sigma: 4 × 3; on each robot.
+    runs
+}
+
+#[test]
+fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
+    // The point model's sweeps and the second arm's: compare_baselines has 2 CEP-PPO members ×
+    // 3 seeds, ablation_sigma 4 × 3, on each robot.
+    let runs: usize = POINT
+        .into_iter()
+        .chain(["iiwa/compare_baselines", "iiwa/ablation_sigma"])
+        .map(|sweep| cep_ppo_runs_never_collide(sweep, 48, 30.0))
+        .sum();
     assert_eq!(runs, 2 * 18);
+}
+
+#[test]
+fn every_cep_ppo_training_episode_on_the_reaching_arm_is_collision_free() {
+    // The reach sweep with the discrete barrier, two scenes × 3 seeds: CEP-PPO's exploration
+    // never drove a link into an obstacle in any fit.
+    assert_eq!(cep_ppo_runs_never_collide("reach/compare", 12, 20.0), 6);
 }
 
 /// Mean and sample standard deviation, computed here apart from the report's own.
