@@ -78,7 +78,7 @@ fn bad_expert_entries_name_their_key() {
     assert_eq!(e.key, "prior.expert[0]");
     assert!(e.reason.contains("variance_floor"), "{e}");
     let e = err(&text.replace("kind = \"box\"", "kind = \"boxx\""));
-    assert_eq!(e.key, "prior.expert[2]");
+    assert_eq!(e.key, "prior.expert[2].kind");
     assert!(
         e.reason.contains("`box`") && e.reason.contains("`half_space`"),
         "{e}"
@@ -98,9 +98,9 @@ fn bad_expert_entries_name_their_key() {
     assert!(e.reason.contains("prior.init_std_scale"), "{e}");
     let e = err(&text.replace("kind = \"experts\"", "kind = \"expert\""));
     assert_eq!(e.key, "prior.kind");
-    // A bad value inside the prior is an error under it, naming what is accepted.
+    // A bad value inside the prior is an error at its full key, naming what is accepted.
     let e = err("[prior.optimizer]\nsolver = \"exat\"\n");
-    assert_eq!(e.key, "prior");
+    assert_eq!(e.key, "prior.optimizer.solver");
     assert!(e.reason.contains("`sampling` or `exact`"), "{e}");
     // The coded prior's keys are checked as before.
     let e = err("[prior]\ngian = 1.0\n");

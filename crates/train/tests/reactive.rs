@@ -29,10 +29,11 @@ fn cep_passes_one_obstacle_without_touching_it_and_reaches_a_pose() {
 fn bad_benchmark_configs_name_the_key() {
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
     let text = std::fs::read_to_string(configs.join("reactive_3d.toml")).unwrap();
-    let cases: [(&str, &str); 8] = [
+    let cases: [(&str, &str); 9] = [
         ("reactive.rate_hz=100.0", "reactive.rate_hz"),
         ("reactive.starts=0", "reactive.starts"),
-        ("reactive.task=\"joint\"", "config"),
+        ("reactive.task=\"joint\"", "reactive.task: unknown variant `joint`"),
+        ("reactive.starts=-5", "reactive.starts: invalid value"),
         ("reactive.methods=[]", "reactive.methods"),
         ("reactive.methds=[]", "reactive.methods"),
         ("start.home=[0.0]", "start.home"),
