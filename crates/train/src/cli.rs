@@ -427,7 +427,8 @@ fn plan(config: &str, set: &[String], out: Option<&Path>) -> ExitCode {
             println!("{}", dir.display());
             eprintln!(
                 "planned {n} jobs ({m} members × {s} seeds) in {d}: jobs.tsv, jobs/, sbatch.sh\n\
-                 submit with: sbatch {d}/sbatch.sh\nthen: cargo run --release -p train -- report {d}",
+                 submit with: sbatch {d}/sbatch.sh\nthen: cargo run {p}-p train -- report {d}",
+                p = profile_flag(),
                 n = sweep.jobs.len(),
                 m = sweep.file.members.len(),
                 s = sweep.file.sweep.seeds.len(),
