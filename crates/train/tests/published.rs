@@ -14,7 +14,7 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
 /// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/ and,
 /// before the discrete barrier, docs/results/reach_first/ (superseded).
-const SWEEPS: [&str; 9] = [
+const SWEEPS: [&str; 10] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
@@ -22,6 +22,7 @@ const SWEEPS: [&str; 9] = [
     "iiwa_first/compare_baselines",
     "iiwa_first/ablation_sigma",
     "reach/compare",
+    "reach/long",
     "reach_first/compare",
     "reach_first/compare_bounded",
 ];
@@ -59,7 +60,9 @@ fn committed_sweeps_regenerate_their_figures_and_tables() {
             .map(|e| e.unwrap().path())
             .filter(|p| p.join("summary.json").is_file())
             .collect();
-        assert!(runs.len() >= 10, "{sweep}: {} runs", runs.len());
+        // Every sweep has 10 runs or more but the long reach run's one member × 3 seeds.
+        let least = if sweep == "reach/long" { 3 } else { 10 };
+        assert!(runs.len() >= least, "{sweep}: {} runs", runs.len());
         for run in &runs {
             std::fs::remove_file(tmp.join(run.file_name().unwrap()).join("summary.json")).unwrap();
         }
@@ -136,9 +139,11 @@ fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
 
 #[test]
 fn every_cep_ppo_training_episode_on_the_reaching_arm_is_collision_free() {
-    // The reach sweep with the discrete barrier, two scenes × 3 seeds: CEP-PPO's exploration
-    // never drove a link into an obstacle in any fit.
+    // The reach sweeps with the discrete barrier (two scenes × 3 seeds; 3 Obstacles × 3 seeds
+    // for three times as long): CEP-PPO's exploration never drove a link into an obstacle in
+    // any fit.
     assert_eq!(cep_ppo_runs_never_collide("reach/compare", 12, 20.0), 6);
+    assert_eq!(cep_ppo_runs_never_collide("reach/long", 36, 20.0), 3);
 }
 
 /// Mean and sample standard deviation, computed here apart from the report's own.
@@ -225,7 +230,9 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
             assert_eq!(cells[11], format!("{sps:.0}"), "{sweep} {label}: steps/s");
             checked += 1;
         }
-        assert!(checked >= 4, "{sweep}: {checked} members checked");
+        // Every sweep has 4 members or more but the long reach run's one.
+        let least = if sweep == "reach/long" { 1 } else { 4 };
+        assert!(checked >= least, "{sweep}: {checked} members checked");
     }
 }
 

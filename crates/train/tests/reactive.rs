@@ -32,7 +32,10 @@ fn bad_benchmark_configs_name_the_key() {
     let cases: [(&str, &str); 9] = [
         ("reactive.rate_hz=100.0", "reactive.rate_hz"),
         ("reactive.starts=0", "reactive.starts"),
-        ("reactive.task=\"joint\"", "reactive.task: unknown variant `joint`"),
+        (
+            "reactive.task=\"joint\"",
+            "reactive.task: unknown variant `joint`",
+        ),
         ("reactive.starts=-5", "reactive.starts: invalid value"),
         ("reactive.methods=[]", "reactive.methods"),
         ("reactive.methds=[]", "reactive.methods"),
