@@ -2,8 +2,10 @@
 //! the KUKA LWR reaching a target through an obstacle scene in joint accelerations, with the
 //! agent's high-level Gaussian N(μ_H, Σ_H) over the flange's task-space acceleration pulled back
 //! through the position Jacobian (paper eq. hrl_policy: π(q̈ | s) ∝ π_q(q̈ | s) · N(J q̈ | μ_H,
-//! Σ_H)). The prior keeps the benchmark's obstacle and joint-limit rules, so exploration through
-//! it never drives a link into an obstacle faster than the rules allow.
+//! Σ_H)). The prior keeps the benchmark's obstacle and joint-limit rules (the paper's), or, as
+//! `KukaReach` configures it by default, their discrete barrier ([`crate::DiscreteBarrier`]),
+//! under which exploration through it keeps every link at least a margin off every obstacle
+//! (measured: `cargo run --release -p rl --example reach_safety`).
 
 use cep::{CepError, Energy, EnergyTree, Gaussian, Prior, PriorAction, TaskMap};
 use nalgebra::Vector3;
