@@ -14,7 +14,7 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
 /// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/ and,
 /// before the discrete barrier, docs/results/reach_first/ (superseded).
-const SWEEPS: [&str; 10] = [
+const SWEEPS: [&str; 11] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
@@ -23,6 +23,7 @@ const SWEEPS: [&str; 10] = [
     "iiwa_first/ablation_sigma",
     "reach/compare",
     "reach/long",
+    "reach/long_cross",
     "reach_first/compare",
     "reach_first/compare_bounded",
 ];
@@ -60,8 +61,12 @@ fn committed_sweeps_regenerate_their_figures_and_tables() {
             .map(|e| e.unwrap().path())
             .filter(|p| p.join("summary.json").is_file())
             .collect();
-        // Every sweep has 10 runs or more but the long reach run's one member × 3 seeds.
-        let least = if sweep == "reach/long" { 3 } else { 10 };
+        // Every sweep has 10 runs or more but the long reach runs' one member × 3 seeds.
+        let least = if sweep.starts_with("reach/long") {
+            3
+        } else {
+            10
+        };
         assert!(runs.len() >= least, "{sweep}: {} runs", runs.len());
         for run in &runs {
             std::fs::remove_file(tmp.join(run.file_name().unwrap()).join("summary.json")).unwrap();
@@ -139,11 +144,12 @@ fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
 
 #[test]
 fn every_cep_ppo_training_episode_on_the_reaching_arm_is_collision_free() {
-    // The reach sweeps with the discrete barrier (two scenes × 3 seeds; 3 Obstacles × 3 seeds
-    // for three times as long): CEP-PPO's exploration never drove a link into an obstacle in
+    // The reach sweeps with the discrete barrier (two scenes × 3 seeds, and each scene × 3
+    // seeds for three times as long): CEP-PPO's exploration never drove a link into an obstacle in
     // any fit.
     assert_eq!(cep_ppo_runs_never_collide("reach/compare", 12, 20.0), 6);
     assert_eq!(cep_ppo_runs_never_collide("reach/long", 36, 20.0), 3);
+    assert_eq!(cep_ppo_runs_never_collide("reach/long_cross", 36, 20.0), 3);
 }
 
 /// Mean and sample standard deviation, computed here apart from the report's own.
@@ -230,8 +236,12 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
             assert_eq!(cells[11], format!("{sps:.0}"), "{sweep} {label}: steps/s");
             checked += 1;
         }
-        // Every sweep has 4 members or more but the long reach run's one.
-        let least = if sweep == "reach/long" { 1 } else { 4 };
+        // Every sweep has 4 members or more but the long reach runs' one.
+        let least = if sweep.starts_with("reach/long") {
+            1
+        } else {
+            4
+        };
         assert!(checked >= least, "{sweep}: {checked} members checked");
     }
 }
