@@ -213,16 +213,20 @@ pub fn run(
     Ok(dir)
 }
 
-/// The newest checkpoint of a run directory, if any.
-pub fn latest_checkpoint(dir: &Path) -> Result<Option<PathBuf>, TrainError> {
-    let ckpt_dir = dir.join("checkpoints");
-    let mut files: Vec<PathBuf> = fs::read_dir(&ckpt_dir)
-        .map_err(io(&ckpt_dir))?
+/// The `.ckpt` files of a checkpoint folder, oldest first (names sort by fit).
+fn checkpoint_files(ckpt_dir: &Path) -> Result<Vec<PathBuf>, TrainError> {
+    let mut files: Vec<PathBuf> = fs::read_dir(ckpt_dir)
+        .map_err(io(ckpt_dir))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "ckpt"))
         .collect();
     files.sort();
-    Ok(files.pop())
+    Ok(files)
+}
+
+/// The newest checkpoint of a run directory, if any.
+pub fn latest_checkpoint(dir: &Path) -> Result<Option<PathBuf>, TrainError> {
+    Ok(checkpoint_files(&dir.join("checkpoints"))?.pop())
 }
 
 /// The newest checkpoint of a run directory that reads back intact, with its path. A newer one
@@ -233,12 +237,7 @@ pub fn newest_intact_checkpoint(
     dir: &Path,
 ) -> Result<Option<(PathBuf, rl::Checkpoint)>, TrainError> {
     let ckpt_dir = dir.join("checkpoints");
-    let mut files: Vec<PathBuf> = fs::read_dir(&ckpt_dir)
-        .map_err(io(&ckpt_dir))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "ckpt"))
-        .collect();
-    files.sort();
+    let files = checkpoint_files(&ckpt_dir)?;
     let mut broken = Vec::new();
     for path in files.iter().rev() {
         let bytes = fs::read(path).map_err(io(path))?;
@@ -663,12 +662,7 @@ fn nan_metrics() -> FitMetrics {
 
 /// Keeps the newest `keep` checkpoints (names sort by fit).
 fn prune(dir: &Path, keep: usize) -> Result<(), TrainError> {
-    let mut files: Vec<PathBuf> = fs::read_dir(dir)
-        .map_err(io(dir))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "ckpt"))
-        .collect();
-    files.sort();
+    let files = checkpoint_files(dir)?;
     let excess = files.len().saturating_sub(keep);
     for f in &files[..excess] {
         fs::remove_file(f).map_err(io(f))?;
