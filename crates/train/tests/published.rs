@@ -9,6 +9,9 @@ use std::path::{Path, PathBuf};
 
 use train::REPORT_FILES;
 
+#[path = "common/tables.rs"]
+mod tables;
+
 /// The point model's sweeps.
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
@@ -160,9 +163,48 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-/// The member table of each committed summary.md agrees with its runs' metrics.csv: seeds,
-/// fits, and the mean ± std of the last fit's return, collisions and distance, recomputed from
-/// the CSVs here, and the wall time (cumulative over resumes) and steps/s means.
+/// A run of a published sweep: its seed, its method's kind and its metrics rows.
+struct Run {
+    seed: u64,
+    kind: String,
+    rows: Vec<Vec<f64>>,
+}
+
+/// The runs of `sweep` named `name`, by seed.
+fn runs_of(sweep: &Path, name: &str) -> Vec<Run> {
+    let mut runs = Vec::new();
+    for entry in std::fs::read_dir(sweep).unwrap() {
+        let dir = entry.unwrap().path();
+        let Ok(cfg) = std::fs::read_to_string(dir.join("config.toml")) else {
+            continue;
+        };
+        let cfg: toml::Table = toml::from_str(&cfg).unwrap();
+        if cfg["run"]["name"].as_str() != Some(name) {
+            continue;
+        }
+        runs.push(Run {
+            seed: cfg["run"]["seed"].as_integer().unwrap() as u64,
+            kind: cfg["method"]["kind"].as_str().unwrap().to_string(),
+            rows: train::metrics_rows(&std::fs::read_to_string(dir.join("metrics.csv")).unwrap()),
+        });
+    }
+    runs.sort_by_key(|r| r.seed);
+    runs
+}
+
+/// A metrics row's table-contact (or collision) steps: per-episode count × episodes.
+fn contact_steps(row: &[f64]) -> f64 {
+    row[train::column("collisions_per_episode")] * row[train::column("episodes")]
+}
+
+/// Every cell of each committed summary.md's member and per-run tables, and every estimate of
+/// its statistics.csv, recomputed here from the runs' metrics.csv: seeds, fits, env steps; the
+/// mean ± std over seeds of the last fit's return, collisions, distance and success rate (the
+/// prior's rows: of each seed's mean over its evaluation fits); training collisions and prior
+/// fallbacks summed over every fit of every seed; wall time (cumulative over resumes) and
+/// steps/s; per run the first, best (the last of equal best fits) and final return, its
+/// collisions and the fits with one; the mean and IQM of the three scores with intervals that
+/// hold them inside the runs' range, and the probability of improvement.
 #[test]
 fn summary_tables_are_the_means_and_stds_of_the_runs() {
     let col = train::column;
@@ -170,70 +212,169 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
         let dir = docs().join("results").join(sweep);
         let file: toml::Table =
             toml::from_str(&std::fs::read_to_string(dir.join("sweep.toml")).unwrap()).unwrap();
-        let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+        let summary = tables::markdown(&std::fs::read_to_string(dir.join("summary.md")).unwrap());
+        let (members, per_run) = (&summary[0], &summary[1]);
+        let statistics = tables::csv(&std::fs::read_to_string(dir.join("statistics.csv")).unwrap());
+        let mut scores: Vec<(String, [Vec<f64>; 3])> = Vec::new();
         let mut checked = 0;
         for member in file["member"].as_array().unwrap() {
             let (name, label) = (
                 member["name"].as_str().unwrap(),
                 member["label"].as_str().unwrap(),
             );
-            let mut lasts = Vec::new();
-            let mut walls = Vec::new();
-            for entry in std::fs::read_dir(&dir).unwrap() {
-                let run = entry.unwrap().path();
-                let Ok(cfg) = std::fs::read_to_string(run.join("config.toml")) else {
-                    continue;
-                };
-                let cfg: toml::Table = toml::from_str(&cfg).unwrap();
-                // The prior's row averages over its evaluation fits instead.
-                if cfg["run"]["name"].as_str() != Some(name)
-                    || cfg["method"]["kind"].as_str() == Some("prior")
-                {
-                    continue;
-                }
-                let rows =
-                    train::metrics_rows(&std::fs::read_to_string(run.join("metrics.csv")).unwrap());
-                let wall: Vec<f64> = rows.iter().map(|r| r[col("wall_seconds")]).collect();
-                walls.push(train::cumulative_wall(&wall));
-                lasts.push(rows.last().unwrap().clone());
-            }
-            let row = summary
-                .lines()
-                .find(|l| l.starts_with(&format!("| {label} |")))
-                .unwrap_or_else(|| panic!("{sweep}: no summary row for {label}"));
-            let cells: Vec<&str> = row.split('|').map(str::trim).collect();
-            if lasts.is_empty() {
+            let runs = runs_of(&dir, name);
+            if runs.is_empty() {
                 continue;
             }
-            let stat = |name: &str, digits: usize| {
-                let (m, s) = mean_std(&lasts.iter().map(|r| r[col(name)]).collect::<Vec<_>>());
+            let what = format!("{sweep} {label}");
+            let rows = members.rows_where("member", label);
+            assert_eq!(rows.len(), 1, "{what}: one member row");
+            let row = rows[0];
+            let cell = |h: &str| members.cell(row, h);
+            let prior = runs[0].kind == "prior";
+            // A seed's value of a column: its last fit's, or the prior's mean over its fits.
+            let per_seed = |c: &str| -> Vec<f64> {
+                runs.iter()
+                    .map(|r| {
+                        if prior {
+                            mean_std(&r.rows.iter().map(|x| x[col(c)]).collect::<Vec<_>>()).0
+                        } else {
+                            r.rows.last().unwrap()[col(c)]
+                        }
+                    })
+                    .collect()
+            };
+            let stat = |c: &str, digits: usize| {
+                let (m, s) = mean_std(&per_seed(c));
                 format!("{m:.digits$} ± {s:.digits$}")
             };
-            assert_eq!(cells[3], lasts.len().to_string(), "{sweep} {label}: seeds");
+            assert_eq!(cell("seeds"), runs.len().to_string(), "{what}: seeds");
+            assert_eq!(cell("fits"), runs[0].rows.len().to_string(), "{what}: fits");
+            let steps: Vec<f64> = runs
+                .iter()
+                .map(|r| r.rows.last().unwrap()[col("env_steps")])
+                .collect();
             assert_eq!(
-                cells[6],
-                stat("episodic_return", 1),
-                "{sweep} {label}: return"
+                cell("env steps"),
+                format!("{:.0}", mean_std(&steps).0),
+                "{what}: env steps"
             );
+            assert_eq!(cell("final return"), stat("episodic_return", 1), "{what}");
             assert_eq!(
-                cells[7],
+                cell("final collisions / episode"),
                 stat("collisions_per_episode", 3),
-                "{sweep} {label}"
+                "{what}"
             );
             assert_eq!(
-                cells[8],
+                cell("final distance [m]"),
                 stat("final_distance", 3),
-                "{sweep} {label}: distance"
+                "{what}"
             );
-            let wall = mean_std(&walls).0;
+            if members.column("final success rate").is_some() {
+                assert_eq!(
+                    cell("final success rate"),
+                    stat("success_rate", 2),
+                    "{what}"
+                );
+            }
+            let all_rows = || runs.iter().flat_map(|r| r.rows.iter());
+            let contacts: f64 = all_rows().map(|x| contact_steps(x)).sum();
             assert_eq!(
-                cells[10],
-                format!("{wall:.0}"),
-                "{sweep} {label}: wall time"
+                cell("training collisions"),
+                format!("{contacts:.0}"),
+                "{what}: training collisions"
             );
-            let steps = lasts[0][col("env_steps")];
-            let sps = mean_std(&walls.iter().map(|w| steps / w).collect::<Vec<_>>()).0;
-            assert_eq!(cells[11], format!("{sps:.0}"), "{sweep} {label}: steps/s");
+            if members.column("prior fallbacks").is_some() {
+                let want = if runs[0].kind == "ppo" {
+                    "—".to_string()
+                } else {
+                    format!(
+                        "{:.0}",
+                        all_rows().map(|x| x[col("prior_fallbacks")]).sum::<f64>()
+                    )
+                };
+                assert_eq!(cell("prior fallbacks"), want, "{what}: prior fallbacks");
+            }
+            let walls: Vec<f64> = runs
+                .iter()
+                .map(|r| {
+                    train::cumulative_wall(
+                        &r.rows
+                            .iter()
+                            .map(|x| x[col("wall_seconds")])
+                            .collect::<Vec<_>>(),
+                    )
+                })
+                .collect();
+            assert_eq!(
+                cell("wall time [s]"),
+                format!("{:.0}", mean_std(&walls).0),
+                "{what}: wall time"
+            );
+            let sps: Vec<f64> = steps.iter().zip(&walls).map(|(s, w)| s / w).collect();
+            assert_eq!(
+                cell("steps/s"),
+                format!("{:.0}", mean_std(&sps).0),
+                "{what}: steps/s"
+            );
+
+            // The per-run table.
+            for r in &runs {
+                let what = format!("{what} seed {}", r.seed);
+                let rows: Vec<&Vec<String>> = per_run
+                    .rows_where("member", label)
+                    .into_iter()
+                    .filter(|x| per_run.cell(x, "seed") == r.seed.to_string())
+                    .collect();
+                assert_eq!(rows.len(), 1, "{what}: one per-run row");
+                let cell = |h: &str| per_run.cell(rows[0], h);
+                let ret: Vec<f64> = r.rows.iter().map(|x| x[col("episodic_return")]).collect();
+                let best = ret.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let at = ret.iter().rposition(|&x| x == best).unwrap();
+                let contacts: Vec<f64> = r.rows.iter().map(|x| contact_steps(x)).collect();
+                assert_eq!(cell("fits"), r.rows.len().to_string(), "{what}");
+                assert_eq!(cell("first-fit return"), format!("{:.1}", ret[0]), "{what}");
+                assert_eq!(
+                    cell("best-fit return (fit)"),
+                    format!("{best:.1} ({at})"),
+                    "{what}"
+                );
+                assert_eq!(
+                    cell("final return"),
+                    format!("{:.1}", ret.last().unwrap()),
+                    "{what}"
+                );
+                assert_eq!(
+                    cell("training collisions"),
+                    format!("{:.0}", contacts.iter().sum::<f64>()),
+                    "{what}"
+                );
+                assert_eq!(
+                    cell("fits with a collision"),
+                    contacts.iter().filter(|&&c| c > 0.0).count().to_string(),
+                    "{what}"
+                );
+            }
+            assert_eq!(
+                per_run.rows_where("member", label).len(),
+                runs.len(),
+                "{what}: per-run rows"
+            );
+
+            // The three scores of statistics.csv, per run.
+            let score = |f: &dyn Fn(&Run) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
+            scores.push((
+                label.to_string(),
+                [
+                    score(&|r| *r.rows.last().unwrap().get(col("episodic_return")).unwrap()),
+                    score(&|r| {
+                        let k = r.rows.len().div_ceil(4);
+                        let tail = &r.rows[r.rows.len() - k..];
+                        tail.iter().map(|x| x[col("episodic_return")]).sum::<f64>() / k as f64
+                    }),
+                    score(&|r| r.rows.iter().map(|x| contact_steps(x)).sum()),
+                ],
+            ));
             checked += 1;
         }
         // Every sweep has 4 members or more but the long reach runs' one.
@@ -243,6 +384,82 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
             4
         };
         assert!(checked >= least, "{sweep}: {checked} members checked");
+        assert_eq!(
+            members.rows.len(),
+            checked,
+            "{sweep}: member rows without a run"
+        );
+
+        // statistics.csv: every (score, statistic, member[, versus]) row.
+        let names = ["final_return", "last_quarter_return", "training_collisions"];
+        let n = scores.len();
+        assert_eq!(
+            statistics.rows.len(),
+            3 * (2 * n + n * (n - 1) / 2),
+            "{sweep}: statistics.csv rows"
+        );
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+        for r in &statistics.rows {
+            let get = |h: &str| statistics.cell(r, h);
+            let num = |h: &str| get(h).parse::<f64>().unwrap();
+            let si = names.iter().position(|&s| s == get("score")).unwrap();
+            let of = |label: &str| {
+                &scores
+                    .iter()
+                    .find(|(l, _)| l == label)
+                    .unwrap_or_else(|| panic!("{sweep}: statistics.csv names {label}"))
+                    .1[si]
+            };
+            let xs = of(get("member"));
+            let what = format!("{sweep} statistics.csv {r:?}");
+            let (est, low, high) = (num("estimate"), num("ci_low"), num("ci_high"));
+            assert!(
+                low <= est && est <= high,
+                "{what}: interval around estimate"
+            );
+            match get("statistic") {
+                "mean" | "iqm" => {
+                    let mut v = xs.clone();
+                    v.sort_by(f64::total_cmp);
+                    let cut = if get("statistic") == "iqm" {
+                        v.len() / 4
+                    } else {
+                        0
+                    };
+                    let kept = &v[cut..v.len() - cut];
+                    let want = kept.iter().sum::<f64>() / kept.len() as f64;
+                    assert!(close(est, want), "{what}: estimate {want}");
+                    assert_eq!(get("runs"), xs.len().to_string(), "{what}");
+                    let (lo, hi) = (v[0], v[v.len() - 1]);
+                    assert!(
+                        low >= lo - 1e-9 * lo.abs().max(1.0)
+                            && high <= hi + 1e-9 * hi.abs().max(1.0),
+                        "{what}: interval inside the runs' range [{lo}, {hi}]"
+                    );
+                }
+                "probability_of_improvement" => {
+                    let ys = of(get("versus"));
+                    let higher = si < 2;
+                    let mut wins = 0.0;
+                    for x in xs {
+                        for y in ys {
+                            let (a, b) = if higher { (*x, *y) } else { (*y, *x) };
+                            wins += if a > b {
+                                1.0
+                            } else if a == b {
+                                0.5
+                            } else {
+                                0.0
+                            };
+                        }
+                    }
+                    let want = wins / (xs.len() * ys.len()) as f64;
+                    assert!(close(est, want), "{what}: P = {want}");
+                    assert!((0.0..=1.0).contains(&low) && high <= 1.0, "{what}");
+                }
+                other => panic!("{what}: statistic {other}"),
+            }
+        }
     }
 }
 

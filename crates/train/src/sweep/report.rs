@@ -338,11 +338,37 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
         }
         let _ = writeln!(md);
     }
+    // Tasks with a goal region (the reaching arm) log a success rate, and runs since the
+    // discrete barrier log the prior's fallbacks: their columns, where every run has them.
+    let every_run = |name: &str| {
+        groups.iter().flat_map(|g| &g.runs).all(|r| {
+            r.rows
+                .last()
+                .and_then(|row| row.get(column(name)))
+                .is_some_and(|v| v.is_finite())
+        })
+    };
+    let (with_success, with_fallbacks) = (every_run("success_rate"), every_run("prior_fallbacks"));
     let _ = writeln!(
         md,
-        "| member | method | seeds | fits | env steps | final return | final collisions / episode | final distance [m] | training collisions | wall time [s] | steps/s |"
+        "| member | method | seeds | fits | env steps | final return | final collisions / episode | final distance [m] |{} training collisions |{} wall time [s] | steps/s |",
+        if with_success {
+            " final success rate |"
+        } else {
+            ""
+        },
+        if with_fallbacks {
+            " prior fallbacks |"
+        } else {
+            ""
+        },
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|---|---|---|---|{}{}---|---|",
+        if with_success { "---|" } else { "" },
+        if with_fallbacks { "---|" } else { "" },
+    );
     let pm = |v: &[f64], digits: usize| {
         let (m, s) = mean_std(v);
         format!("{m:.digits$} ± {s:.digits$}")
@@ -399,9 +425,29 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             })
             .collect();
         let sps: Vec<f64> = steps.iter().zip(&walls).map(|(s, w)| s / w).collect();
+        let success = if with_success {
+            format!(" {} |", pm(&pick("success_rate"), 2))
+        } else {
+            String::new()
+        };
+        // Fallbacks over every fit of every seed; a method without a prior has none to count.
+        let fallbacks = match (with_fallbacks, g.method) {
+            (false, _) => String::new(),
+            (true, Method::Ppo) => " — |".into(),
+            (true, _) => {
+                let col = column("prior_fallbacks");
+                let n: f64 = g
+                    .runs
+                    .iter()
+                    .flat_map(|r| r.rows.iter())
+                    .map(|row| row[col])
+                    .sum();
+                format!(" {n:.0} |")
+            }
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {:.0} | {} | {} | {} | {:.0} | {:.0} | {:.0} |",
+            "| {} | {} | {} | {} | {:.0} | {} | {} | {} |{success} {:.0} |{fallbacks} {:.0} | {:.0} |",
             g.label,
             method_name(&g.method),
             g.runs.len(),

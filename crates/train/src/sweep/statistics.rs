@@ -72,11 +72,22 @@ const SCORES: [Score; 3] = [
     },
 ];
 
+/// A CSV field as RFC 4180 writes it: quoted (with quotes doubled) where it holds a comma, a
+/// quote or a line break, as member labels such as "CEP-PPO, 3 Obstacles" do.
+fn csv_field(field: &str) -> std::borrow::Cow<'_, str> {
+    if field.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", field.replace('"', "\"\"")).into()
+    } else {
+        field.into()
+    }
+}
+
 fn csv_row(out: &mut String, fields: [&str; 5], ci: &Interval) {
+    let [a, b, c, d, e] = fields.map(csv_field);
     let _ = writeln!(
         out,
-        "{},{},{},{},{},{:?},{:?},{:?}",
-        fields[0], fields[1], fields[2], fields[3], fields[4], ci.estimate, ci.low, ci.high
+        "{a},{b},{c},{d},{e},{:?},{:?},{:?}",
+        ci.estimate, ci.low, ci.high
     );
 }
 
