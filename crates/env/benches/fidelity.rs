@@ -246,11 +246,13 @@ fn main() {
     let mut all = Extremes::default();
 
     println!(
-        "0.5 m/s steps from {START:?}: fraction realised after 5 / 10 / 20 / 50 steps, max tilt (rad)"
+        "0.5 m/s steps from {START:?}, 100 steps; PyBullet: {robot}.urdf, IK each step, velocity \
+         control at the URDF's torques (vel100)\n"
     );
     println!(
-        "  PyBullet: {robot}.urdf, IK each step, velocity control at the URDF's torques (vel100)"
+        "| command | ours: realised after 5 / 10 / 20 / 50 steps | ours: max tilt [rad] | ours: joint nearest its speed limit | PyBullet: realised after 5 / 10 / 20 / 50 steps | PyBullet: max tilt [rad] |"
     );
+    println!("|---|---|---|---|---|---|");
     for (name, dir) in STEPS {
         let mut ext = Extremes::default();
         let rows = drive(&cfg, 100, &mut ext, |_, _| dir.map(|d| 0.5 * d));
@@ -266,8 +268,7 @@ fn main() {
         let mut env_ext = Extremes::default();
         let _ = drive(&cfg, 50, &mut env_ext, |_, _| dir.map(|d| 0.5 * d));
         println!(
-            "  {name:>4}: ours {:.2} / {:.2} / {:.2} / {:.2}, tilt {:.3}, A{} nearest its speed limit ({:.2}×) \
-             | PyBullet {}, tilt {}",
+            "| {name} | {:.2} / {:.2} / {:.2} / {:.2} | {:.3} | A{} ({:.2}×) | {} | {} |",
             along(5),
             along(10),
             along(20),
@@ -283,9 +284,13 @@ fn main() {
 
     println!(
         "\nwhite noise N(0, σ²) per axis per step, {NOISE_STEPS} steps, seeds 0–{}: slope of \
-         realised on commanded x-velocity (mean over seeds), max tilt, striker contacts",
+         realised on commanded x-velocity (mean over seeds), max tilt, striker contacts\n",
         SEEDS - 1
     );
+    println!(
+        "| mean | σ [m/s] | ours: slope | ours: max tilt [rad] | ours: striker contacts | PyBullet: slope | PyBullet: max tilt [rad] |"
+    );
+    println!("|---|---|---|---|---|---|---|");
     let mut tilts_low = Vec::new();
     for mean in ["zero", "slow"] {
         for sigma in SIGMAS {
@@ -318,8 +323,7 @@ fn main() {
             let theirs =
                 (!theirs.is_empty()).then(|| theirs.iter().sum::<f64>() / theirs.len() as f64);
             println!(
-                "  mean {mean}, σ = {sigma}: ours slope {ours:.2}, tilt {tilt_max:.3}, \
-                 contacts {contacts}  | PyBullet slope {}, tilt {}",
+                "| {mean} | {sigma} | {ours:.2} | {tilt_max:.3} | {contacts} | {} | {} |",
                 cell(theirs),
                 if theirs.is_some() {
                     format!("{their_tilt:.3}")
@@ -332,13 +336,16 @@ fn main() {
     tilts_low.sort_by(f64::total_cmp);
     let p99 = tilts_low[(0.99 * (tilts_low.len() - 1) as f64) as usize];
     println!(
-        "\ntool tilt over the noise runs with σ ≤ 0.3: 99th percentile {p99:.4} rad, max {:.4} rad \
-         (target ≤ 0.02 and ≤ 0.05)",
-        tilts_low.last().unwrap()
+        "\nover everything above (targets: tilt ≤ 0.02 rad at the 99th percentile, ≤ 0.05 at most; \
+         joints within their limits, ≤ 1)\n"
     );
     println!(
-        "largest joint speed: A{} at {:.3}× its limit; largest joint angle: A{} at {:.3}× its limit \
-         (target ≤ 1)",
+        "| tilt p99, noise σ ≤ 0.3 [rad] | tilt max, noise σ ≤ 0.3 [rad] | largest joint speed / its limit | largest joint angle / its limit |"
+    );
+    println!("|---|---|---|---|");
+    println!(
+        "| {p99:.4} | {:.4} | A{} {:.3}× | A{} {:.3}× |",
+        tilts_low.last().unwrap(),
         all.speed.1 + 1,
         all.speed.0,
         all.angle.1 + 1,

@@ -98,7 +98,7 @@ fn main() {
     }
     println!();
     println!(
-        "| scenes | task | environment | states, constraint binding | cost ratio median | max | |Δq̈| median [rad/s²] | max |"
+        "| scenes | task | environment | states, constraint binding | cost ratio median | cost ratio max | ‖Δq̈‖ median [rad/s²] | ‖Δq̈‖ max [rad/s²] |"
     );
     println!("|---|---|---|---|---|---|---|---|");
     for (set, task, name, (binding, ratios, dists)) in gaps {

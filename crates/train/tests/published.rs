@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use train::REPORT_FILES;
 
+#[allow(dead_code)]
 #[path = "common/tables.rs"]
 mod tables;
 
@@ -16,8 +17,9 @@ mod tables;
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
 /// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/ and,
-/// before the discrete barrier, docs/results/reach_first/ (superseded).
-const SWEEPS: [&str; 11] = [
+/// before the discrete barrier, docs/results/reach_first/ (superseded); reach/horizon is the CEP
+/// alone at six episode lengths.
+const SWEEPS: [&str; 12] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
@@ -27,6 +29,7 @@ const SWEEPS: [&str; 11] = [
     "reach/compare",
     "reach/long",
     "reach/long_cross",
+    "reach/horizon",
     "reach_first/compare",
     "reach_first/compare_bounded",
 ];
@@ -465,7 +468,8 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
 
 /// The published reactive tables' results.csv is the aggregate of their episodes.csv: per
 /// method and environment the number of starts, successes and collisions, and the mean errors
-/// and decision time, recomputed here.
+/// and decision time, recomputed here; failures.csv counts the episodes' causes; results.md
+/// shows both, cell for cell.
 #[test]
 fn reactive_results_aggregate_their_episodes() {
     let table = |path: PathBuf| -> Vec<Vec<String>> {
@@ -554,6 +558,43 @@ fn reactive_results_aggregate_their_episodes() {
                 assert_eq!(f[i], k.to_string(), "{what}: {cause}");
             }
         }
+        // results.md shows those CSVs: its success / collision table and its failure table.
+        let md = tables::markdown(&std::fs::read_to_string(dir.join("results.md")).unwrap());
+        let (rates, causes_md) = (&md[0], &md[2]);
+        let shown = |key: &str| match key {
+            "rmp" => "Riemannian Motion Policies",
+            "apf" => "Artificial Potential Fields",
+            "cep" => "Composable Energy Policies",
+            "cep_exact" => "CEP, exact argmax (ours)",
+            "cep_slow_approach" => "CEP + slow approach (ours)",
+            other => panic!("{task}: method {other}"),
+        };
+        assert_eq!(rates.rows.len(), methods, "{task}: results.md rows");
+        for r in &results {
+            let what = format!("{task} results.md {} {}", r[0], r[1]);
+            let row = rates.rows_where("Methods", shown(&r[0]));
+            assert_eq!(row.len(), 1, "{what}");
+            for (h, i) in [("Success", 3), ("Collide", 4)] {
+                assert_eq!(
+                    rates.cell(row[0], &format!("{} {h}", r[1])),
+                    format!("{}/{}", r[i], r[2]),
+                    "{what}: {h}"
+                );
+            }
+        }
+        assert_eq!(causes_md.rows.len(), 6 * methods, "{task}: failure rows");
+        for f in &failures {
+            let what = format!("{task} results.md failures {} {}", f[0], f[1]);
+            let row: Vec<&Vec<String>> = causes_md
+                .rows_where("Method", shown(&f[0]))
+                .into_iter()
+                .filter(|x| causes_md.cell(x, "Environment") == f[1])
+                .collect();
+            assert_eq!(row.len(), 1, "{what}");
+            for (i, cause) in causes.iter().enumerate().skip(2) {
+                assert_eq!(causes_md.cell(row[0], cause), f[i], "{what}: {cause}");
+            }
+        }
     }
 }
 
@@ -582,4 +623,53 @@ fn on_the_arm_only_the_striker_touched_the_table() {
     }
     // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3, on each arm.
     assert_eq!(rows, 2 * (7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10));
+}
+
+/// The calibration's calibration.md shows its candidates.csv: per candidate the baselines'
+/// successes of its starts, the distance to the paper's rates, and the chosen one in bold.
+#[test]
+fn the_calibration_table_is_its_candidates() {
+    let dir = docs().join("reactive/calibration");
+    let csv = tables::csv(&std::fs::read_to_string(dir.join("candidates.csv")).unwrap());
+    let md = tables::markdown(&std::fs::read_to_string(dir.join("calibration.md")).unwrap());
+    let md = &md[0];
+    assert_eq!(md.rows.len(), csv.rows.len(), "one row per candidate");
+    for (c, m) in csv.rows.iter().zip(&md.rows) {
+        let get = |h: &str| csv.cell(c, h);
+        let chosen = get("chosen") == "1";
+        let bold = |s: &str| {
+            if chosen {
+                format!("**{s}**")
+            } else {
+                s.to_string()
+            }
+        };
+        let what = format!("{} {}", get("environment"), get("parameters"));
+        assert_eq!(
+            md.cell(m, "Environment"),
+            bold(get("environment")),
+            "{what}"
+        );
+        assert_eq!(md.cell(m, "Candidate"), bold(get("parameters")), "{what}");
+        if get("starts") == "0" {
+            assert_eq!(md.cell(m, "RMP success"), "no start clears it", "{what}");
+            continue;
+        }
+        for (h, k) in [
+            ("RMP success", "rmp_success"),
+            ("APF success", "apf_success"),
+        ] {
+            assert_eq!(
+                md.cell(m, h),
+                format!("{}/{}", get(k), get("starts")),
+                "{what}: {h}"
+            );
+        }
+        let distance: f64 = get("distance").parse().unwrap();
+        assert_eq!(
+            md.cell(m, "distance [pp]"),
+            bold(&format!("{distance:.1}")),
+            "{what}: distance"
+        );
+    }
 }

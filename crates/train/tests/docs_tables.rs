@@ -1,0 +1,400 @@
+//! Every table of docs/results.md and docs/reactive.md is held by a committed file: the line
+//! before each table is a marker, `<!-- table: SOURCE ... -->` or `<!-- table: prose -->`.
+//!
+//! - A SOURCE is a file under docs/ (a markdown or text file with markdown tables, or a CSV),
+//!   optionally `FILE#HEADING`: only the tables under that heading. Every header of the docs
+//!   table must be a header of a source table, and every row must be, cell for cell, a row of
+//!   that source table (the docs may leave columns out and reorder them). Cells compare after
+//!   dropping `**`, reading `−` as `-` and `8 016` as `8016`; a docs cell `X` also matches a
+//!   source `X ± 0.000` (a zero spread), and a number with k decimals matches a CSV number that
+//!   rounds to it.
+//! - A docs column headed `output` names, in each row, the source file (of the marker's, by
+//!   file name) that this row comes from.
+//! - A docs row whose text cell reads `all` is the sum (`min …` columns: the minimum) of the
+//!   source rows that agree with its other text cells.
+//! - A `prose` table shows no measured-looking number in its rows (a decimal, a percentage, a
+//!   ratio), link targets and code spans aside.
+//!
+//! The sources are themselves held: summary.md, statistics.csv and the reactive results are
+//! regenerated or recomputed from their CSVs by `published.rs` and `reactive.rs`; the example
+//! and benchmark outputs are what their commands printed (each named next to its table).
+
+use std::path::{Path, PathBuf};
+
+#[allow(dead_code)]
+#[path = "common/tables.rs"]
+mod tables;
+use tables::Table;
+
+fn docs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs")
+}
+
+/// A cell as compared: bold dropped, `−` read as `-`, digit groups joined, spaces trimmed.
+fn norm(cell: &str) -> String {
+    let s = cell
+        .replace("**", "")
+        .replace('−', "-")
+        .replace(['\u{a0}', '\u{2009}'], " ");
+    let chars: Vec<char> = s.chars().collect();
+    let mut out = String::new();
+    for (i, &c) in chars.iter().enumerate() {
+        // "8 016": a space between a digit and exactly three digits that end the number.
+        let grouped = c == ' '
+            && i > 0
+            && chars[i - 1].is_ascii_digit()
+            && chars.len() > i + 3
+            && chars[i + 1..i + 4].iter().all(char::is_ascii_digit)
+            && chars.get(i + 4).is_none_or(|c| !c.is_ascii_digit());
+        if !grouped {
+            out.push(c);
+        }
+    }
+    out.trim().to_string()
+}
+
+/// Whether the docs cell `doc` shows the source cell `src`.
+fn shows(doc: &str, src: &str, csv: bool) -> bool {
+    let (d, s) = (norm(doc), norm(src));
+    if d == s {
+        return true;
+    }
+    if let Some((mean, spread)) = s.split_once(" ± ")
+        && spread.chars().all(|c| c == '0' || c == '.')
+        && d == mean
+    {
+        return true;
+    }
+    if csv
+        && let (Ok(x), Some(k)) = (s.parse::<f64>(), decimals(&d))
+        && format!("{x:.k$}") == d
+    {
+        return true;
+    }
+    false
+}
+
+/// The number of decimals of a plain number, if `s` is one.
+fn decimals(s: &str) -> Option<usize> {
+    s.parse::<f64>().ok()?;
+    Some(s.split_once('.').map_or(0, |(_, f)| f.len()))
+}
+
+/// A marker's source tables, with the file each came from and whether it is a CSV.
+struct Source {
+    file: String,
+    csv: bool,
+    table: Table,
+}
+
+fn sources(spec: &str, at: &str) -> Vec<Source> {
+    let mut out = Vec::new();
+    for item in spec.split_whitespace() {
+        let (file, heading) = match item.split_once('#') {
+            Some((f, h)) => (f, Some(h.replace('_', " "))),
+            None => (item, None),
+        };
+        let path = docs().join(file);
+        let text = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{at}: source {}: {e}", path.display()));
+        let name = Path::new(file)
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        if file.ends_with(".csv") {
+            out.push(Source {
+                file: name,
+                csv: true,
+                table: tables::csv(&text),
+            });
+            continue;
+        }
+        // Under a heading: from the heading's line to the next heading of any level.
+        let lines: Vec<&str> = text.lines().collect();
+        let (from, to) = match &heading {
+            None => (0, lines.len()),
+            Some(h) => {
+                let from = lines
+                    .iter()
+                    .position(|l| l.starts_with('#') && l.trim_start_matches('#').trim() == h)
+                    .unwrap_or_else(|| panic!("{at}: no heading `{h}` in {file}"));
+                let to = lines[from + 1..]
+                    .iter()
+                    .position(|l| l.starts_with('#'))
+                    .map_or(lines.len(), |k| from + 1 + k);
+                (from, to)
+            }
+        };
+        for table in tables::markdown(&lines[from..to].join("\n")) {
+            out.push(Source {
+                file: name.clone(),
+                csv: false,
+                table,
+            });
+        }
+    }
+    assert!(!out.is_empty(), "{at}: `{spec}` holds no table");
+    out
+}
+
+/// Is a cell text (a key), not a number?
+fn is_text(cell: &str) -> bool {
+    let c = norm(cell);
+    !c.is_empty() && c.parse::<f64>().is_err() && c != "all"
+}
+
+/// Checks one docs row against the source tables; returns why it fails.
+fn check_row(doc: &Table, row: &[String], srcs: &[Source]) -> Result<(), String> {
+    let output = doc.column("output");
+    let mut why = Vec::new();
+    for src in srcs {
+        if let Some(o) = output
+            && norm(&row[o]) != src.file
+        {
+            continue;
+        }
+        // The docs columns in this source table (all of them but `output`).
+        let cols: Option<Vec<(usize, usize)>> = doc
+            .header
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| Some(*i) != output)
+            .map(|(i, h)| {
+                // A header the source repeats names no one column.
+                let h = norm(h);
+                let mut at = src
+                    .table
+                    .header
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, x)| **x == h);
+                match (at.next(), at.next()) {
+                    (Some((j, _)), None) => Some((i, j)),
+                    _ => None,
+                }
+            })
+            .collect();
+        let Some(cols) = cols else {
+            why.push(format!("{}: lacks a header (or repeats it)", src.file));
+            continue;
+        };
+        let all: Vec<usize> = cols
+            .iter()
+            .filter(|(i, _)| norm(&row[*i]) == "all")
+            .map(|&(i, _)| i)
+            .collect();
+        if all.is_empty() {
+            let hit = src
+                .table
+                .rows
+                .iter()
+                .any(|s| cols.iter().all(|&(i, j)| shows(&row[i], &s[j], src.csv)));
+            if hit {
+                return Ok(());
+            }
+            why.push(format!("{}: no such row", src.file));
+        } else {
+            // A sum row: the source rows agreeing on the other text cells.
+            let keys: Vec<(usize, usize)> = cols
+                .iter()
+                .copied()
+                .filter(|(i, _)| !all.contains(i) && is_text(&row[*i]))
+                .collect();
+            let group: Vec<&Vec<String>> = src
+                .table
+                .rows
+                .iter()
+                .filter(|s| keys.iter().all(|&(i, j)| shows(&row[i], &s[j], src.csv)))
+                .collect();
+            if group.is_empty() {
+                why.push(format!("{}: no rows to sum", src.file));
+                continue;
+            }
+            let ok = cols
+                .iter()
+                .filter(|(i, _)| !all.contains(i) && !keys.iter().any(|(k, _)| k == i))
+                .all(|&(i, j)| {
+                    let v: Option<Vec<f64>> =
+                        group.iter().map(|s| norm(&s[j]).parse().ok()).collect();
+                    let Some(v) = v else { return false };
+                    let agg = if doc.header[i].starts_with("min") {
+                        v.iter().copied().fold(f64::INFINITY, f64::min)
+                    } else {
+                        v.iter().sum()
+                    };
+                    let d = norm(&row[i]);
+                    decimals(&d).is_some_and(|k| format!("{agg:.k$}") == d)
+                });
+            if ok {
+                return Ok(());
+            }
+            why.push(format!("{}: the sums differ", src.file));
+        }
+    }
+    Err(why.join("; "))
+}
+
+/// Whether a prose cell shows a measured-looking number outside link targets `](…)` and code
+/// spans: a decimal (`0.3`), a percentage (`45 %`) or a ratio (`30/30`). Names such as
+/// "3 Obstacles" are not numbers.
+fn prose_number(cell: &str) -> bool {
+    let (mut code, mut link, mut prev) = (false, false, ' ');
+    let mut plain = String::new();
+    for c in cell.chars() {
+        match c {
+            '`' => code = !code,
+            '(' if prev == ']' => link = true,
+            ')' if link => link = false,
+            c if !code && !link => plain.push(c),
+            _ => {}
+        }
+        prev = c;
+    }
+    let chars: Vec<char> = plain.chars().collect();
+    (1..chars.len()).any(|i| {
+        let digit_before = chars[i - 1].is_ascii_digit();
+        let digit_after = chars.get(i + 1).is_some_and(char::is_ascii_digit);
+        match chars[i] {
+            '.' | '/' => digit_before && digit_after,
+            '%' => digit_before || (chars[i - 1] == ' ' && i > 1 && chars[i - 2].is_ascii_digit()),
+            _ => false,
+        }
+    })
+}
+
+/// Checks every table of a docs file; returns the number of tables and rows checked and what
+/// failed.
+fn check_doc(name: &str) -> (usize, usize, Vec<String>) {
+    let text = std::fs::read_to_string(docs().join(name)).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let (mut n_tables, mut n_rows, mut failures) = (0, 0, Vec::new());
+    for table in tables::markdown(&text) {
+        let at = format!("docs/{name}:{}", table.line);
+        let marker = lines[..table.line - 1]
+            .iter()
+            .rev()
+            .find(|l| !l.trim().is_empty())
+            .and_then(|l| l.trim().strip_prefix("<!-- table:"))
+            .and_then(|l| l.strip_suffix("-->"))
+            .map(str::trim);
+        n_tables += 1;
+        let Some(marker) = marker else {
+            failures.push(format!(
+                "{at}: no `<!-- table: … -->` marker before the table"
+            ));
+            continue;
+        };
+        if marker == "prose" {
+            for row in table
+                .rows
+                .iter()
+                .filter(|r| r.iter().any(|c| prose_number(c)))
+            {
+                failures.push(format!("{at}: a prose table with a number: {row:?}"));
+            }
+            continue;
+        }
+        let mut names: Vec<String> = table.header.iter().map(|h| norm(h)).collect();
+        names.sort();
+        names.dedup();
+        if names.len() != table.header.len() {
+            failures.push(format!("{at}: a header repeats: {:?}", table.header));
+            continue;
+        }
+        let srcs = sources(marker, &at);
+        for row in &table.rows {
+            n_rows += 1;
+            if let Err(why) = check_row(&table, row, &srcs) {
+                failures.push(format!("{at}: row {row:?} is not in {marker}: {why}"));
+            }
+        }
+    }
+    (n_tables, n_rows, failures)
+}
+
+#[test]
+fn every_table_of_the_results_docs_is_held_by_a_committed_file() {
+    let (t1, r1, mut failures) = check_doc("results.md");
+    let (t2, r2, more) = check_doc("reactive.md");
+    failures.extend(more);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    println!("results.md: {t1} tables, {r1} rows; reactive.md: {t2} tables, {r2} rows");
+    assert!(t1 >= 20 && t2 >= 10, "tables found: {t1}, {t2}");
+}
+
+/// The checker itself: a mistyped cell, a header the source lacks, a wrong sum, a number in a
+/// prose table and a missing marker are each caught.
+#[test]
+fn the_checker_catches_a_mistyped_cell() {
+    let dir = std::env::temp_dir().join(format!("cep-rl-docs-tables-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = "| member | seed | return | steps |\n|---|---|---|---|\n| A | 0 | -1.5 ± 0.000 | 8016 |\n| A | 1 | -2.0 ± 0.1 | 4 |\n";
+    std::fs::write(dir.join("src.md"), src).unwrap();
+    let srcs = sources(&format!("{}/src.md", dir.display()), "test");
+    let doc = |header: &[&str], row: &[&str]| {
+        let t = Table {
+            line: 1,
+            header: header.iter().map(|s| s.to_string()).collect(),
+            rows: vec![row.iter().map(|s| s.to_string()).collect()],
+        };
+        check_row(&t, &t.rows[0], &srcs)
+    };
+    assert!(doc(&["member", "return", "steps"], &["A", "−1.5", "8 016"]).is_ok());
+    assert!(doc(&["member", "return"], &["A", "-1.6"]).is_err());
+    assert!(
+        doc(&["member", "return"], &["A", "-2.0"]).is_err(),
+        "a spread of 0.1 dropped"
+    );
+    assert!(doc(&["member", "wall"], &["A", "1"]).is_err());
+    assert!(doc(&["member", "seed", "steps"], &["A", "all", "8020"]).is_ok());
+    assert!(doc(&["member", "seed", "steps"], &["A", "all", "8021"]).is_err());
+    assert!(prose_number("ablation 0.03") && prose_number("45 %") && prose_number("30/30"));
+    assert!(!prose_number("3 Obstacles ![](a/1_obstacle.png) `x=0.5`"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// docs/reactive/paper.md is the paper's two tables as printed: every cell against the LaTeX
+/// source, where it is at hand (`CEP_PAPER_TEX`, or ../shared/paper/ next to the repository;
+/// skipped with a printed reason elsewhere, e.g. on CI).
+#[test]
+fn the_paper_tables_are_the_papers() {
+    let tex = std::env::var_os("CEP_PAPER_TEX")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../../shared/paper/composable_energy_policies.tex")
+        });
+    let Ok(tex) = std::fs::read_to_string(&tex) else {
+        println!(
+            "skipped: no paper source at {} (set CEP_PAPER_TEX)",
+            tex.display()
+        );
+        return;
+    };
+    // The LaTeX rows of the two tables: "Method~\cite{…} & 100/100 & … \\", in print order.
+    let strip = |cell: &str| {
+        let mut c = cell.trim().replace("\\textbf{", "").replace('}', "");
+        if let Some(i) = c.find("~\\cite") {
+            c.truncate(i);
+        }
+        c.replace("(Ours)", "")
+            .replace("\\\\", "")
+            .trim()
+            .to_string()
+    };
+    let rows: Vec<Vec<String>> = tex
+        .lines()
+        .filter(|l| l.contains("/100") && l.contains('&'))
+        .map(|l| l.split('&').map(strip).collect())
+        .collect();
+    assert_eq!(rows.len(), 6, "the paper's 3-D and 6-D rows");
+    let paper =
+        tables::markdown(&std::fs::read_to_string(docs().join("reactive/paper.md")).unwrap());
+    let ours: Vec<&Vec<String>> = paper.iter().flat_map(|t| &t.rows).collect();
+    assert_eq!(ours.len(), 6);
+    for (theirs, ours) in rows.iter().zip(ours) {
+        assert_eq!(theirs, ours, "paper.md against the paper");
+    }
+}
