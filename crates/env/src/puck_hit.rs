@@ -708,6 +708,45 @@ impl Env for PuckHit {
 mod tests {
     use super::*;
 
+    /// rapier's table contact alone holds the arm's striker up: the tracking law, given a floor
+    /// 5 cm below the table (its landing clamp out of the way), drives the striker down at
+    /// 0.2 m/s for 0.5 s from 1 cm above the table, and only the contact stops it (without the
+    /// contact it would end 9 cm deep).
+    #[test]
+    fn the_table_contact_alone_holds_the_striker_up() {
+        let cfg = EnvConfig::default();
+        let mut env = PuckHit::new(cfg.clone(), 0).unwrap();
+        env.reset(Some(0));
+        env.set_puck([0.6, 0.4], [0.0, 0.0]);
+        env.set_ee([-0.6, 0.0, cfg.ee_radius + 0.01]);
+        let [rx, ry] = cfg.ee_reach();
+        let below = [[-rx, -ry, -0.05], [rx, ry, cfg.ee_max_height]];
+        let (mut contacts, mut lowest) = (0, f64::INFINITY);
+        for _ in 0..120 {
+            let Driver::Iiwa(arm) = &mut env.driver else {
+                panic!("the default robot is the iiwa")
+            };
+            arm.command(
+                &mut env.world,
+                Vector3::new(0.0, 0.0, -0.2),
+                cfg.ctrl_dt,
+                below,
+            );
+            for _ in 0..cfg.substeps() {
+                env.world.step();
+                contacts += usize::from(env.table_contacts().0);
+            }
+            lowest = lowest.min(env.ee_position()[2]);
+        }
+        let depth = cfg.ee_radius - lowest;
+        eprintln!("{contacts} contact substeps, deepest {depth:.5} m");
+        assert!(
+            contacts > 50,
+            "the striker touched the table on {contacts} substeps"
+        );
+        assert!(depth < 2e-3, "the striker sank {depth} m into the table");
+    }
+
     #[test]
     fn bad_actions_leave_the_state_unchanged() {
         let mut env = PuckHit::new(EnvConfig::default(), 3).unwrap();

@@ -165,9 +165,12 @@ fn fast_shots_never_leave_the_table() {
         "deepest rim penetration {deepest:.5} m, fastest rim hit {fastest_hit:.2} m/s, \
          {fast_hits} hits above 5 m/s"
     );
-    // The shots did reach the rims fast: the bound above was tested where it is hardest.
+    // The shots did reach the rims fast, again and again: the bound above was tested where it
+    // is hardest. (2490 hits above 5 m/s here; a puck damped at 2 /s, which loses speed on its
+    // way, makes 562, at 10 /s 139; a shot starting next to a rim hits at its set speed, so the
+    // count, not the fastest, is what tells.)
     assert!(
-        fastest_hit > 8.0 && fast_hits > 100,
+        fastest_hit > 8.0 && fast_hits > 1500,
         "{fastest_hit} m/s, {fast_hits}"
     );
 }
