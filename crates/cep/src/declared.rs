@@ -19,10 +19,11 @@ use crate::energy::{BoxBounds, Energy, Gaussian, HalfSpace};
 use crate::energy_tree::EnergyTree;
 use crate::error::{CepError, check_finite, check_range};
 use crate::go_to::go_to_velocity;
-use crate::optimizer::{Optimizer, OptimizerConfig, Outcome, SearchDistribution};
+use crate::optimizer::{Optimizer, OptimizerConfig};
 use crate::prior::{
     Prior, PriorAction, PuckHitPrior, PuckHitPriorConfig, StrikeGoal, gaussian_product, project,
 };
+use crate::search::{Outcome, SearchDistribution};
 use crate::task_map::TaskMap;
 
 /// `[prior]` of a run config: the paper's coded PuckHit prior, or a tree declared expert by

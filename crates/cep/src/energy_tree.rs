@@ -4,7 +4,7 @@
 use crate::batch::Batch;
 use crate::energy::{Energy, HalfSpace, PulledBack, Quadratic};
 use crate::error::{CepError, check_range};
-use crate::optimizer::SearchDistribution;
+use crate::search::SearchDistribution;
 use crate::task_map::TaskMap;
 
 #[derive(Debug)]

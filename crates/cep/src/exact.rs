@@ -10,7 +10,7 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeCone
 use crate::energy::Energy;
 use crate::energy_tree::Qp;
 use crate::error::CepError;
-use crate::optimizer::{Outcome, Solution};
+use crate::search::{Outcome, Solution};
 
 /// Each constraint is tightened by this (relative to its size) before solving, so that the
 /// interior-point solution, exact only to the solver's tolerance, lies inside the original one

@@ -12,6 +12,7 @@ mod exact;
 mod go_to;
 mod optimizer;
 mod prior;
+mod search;
 mod task_map;
 
 pub use approach_limit::{ApproachLimit, table_avoidance};
@@ -24,10 +25,9 @@ pub use energy::{BoxBounds, Energy, Gaussian, HalfSpace, PulledBack, Quadratic};
 pub use energy_tree::{EnergyTree, Qp};
 pub use error::{CepError, check_finite};
 pub use go_to::{go_to_acceleration, go_to_velocity};
-pub use optimizer::{
-    Optimizer, OptimizerConfig, Outcome, SearchDistribution, Solution, Solver, UpdateRule,
-};
+pub use optimizer::{Optimizer, OptimizerConfig, Solver, UpdateRule};
 pub use prior::{
     Prior, PriorAction, PuckHitPrior, PuckHitPriorConfig, StrikeGoal, gaussian_product, obs_layout,
 };
+pub use search::{Outcome, SearchDistribution, Solution};
 pub use task_map::TaskMap;

@@ -15,7 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::batch::Batch;
 use crate::energy::Energy;
-use crate::error::{CepError, check_finite, check_range};
+use crate::error::{CepError, check_range};
+use crate::search::{Outcome, SearchDistribution, Solution};
 
 /// How (μ, Σ) are refitted from a scored iteration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -165,80 +166,6 @@ impl OptimizerConfig {
     }
 }
 
-/// The initial sampling distribution N(μ_0, Σ_0).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SearchDistribution {
-    /// μ_0.
-    pub mean: Vec<f64>,
-    /// Σ_0, symmetric positive definite.
-    pub covariance: DMatrix<f64>,
-}
-
-impl SearchDistribution {
-    /// N(mean, std² I).
-    pub fn isotropic(mean: &[f64], std: f64) -> Result<Self, CepError> {
-        check_range("initial std", std, std > 0.0, "a finite number > 0")?;
-        let d = mean.len();
-        Self::new(mean, DMatrix::from_diagonal_element(d, d, std * std))
-    }
-
-    /// N(mean, covariance), checked.
-    pub fn new(mean: &[f64], covariance: DMatrix<f64>) -> Result<Self, CepError> {
-        check_finite("initial mean", mean)?;
-        if covariance.shape() != (mean.len(), mean.len()) {
-            return Err(CepError::DimensionMismatch {
-                what: "initial covariance",
-                expected: mean.len(),
-                got: covariance.nrows(),
-            });
-        }
-        if covariance.clone().cholesky().is_none() || mean.is_empty() {
-            return Err(CepError::NotPositiveDefinite {
-                what: "initial covariance",
-            });
-        }
-        Ok(Self {
-            mean: mean.to_vec(),
-            covariance,
-        })
-    }
-}
-
-/// The best feasible action found.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Solution {
-    /// argmax of the energy over every sample scored.
-    pub action: Vec<f64>,
-    /// Its energy (finite).
-    pub energy: f64,
-    /// Fraction of feasible samples in the last iteration.
-    pub feasible_fraction: f64,
-    /// Iterations in which no sample was feasible (the search was widened).
-    pub widened: usize,
-}
-
-/// What the optimiser found.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Outcome {
-    /// At least one sample had a finite energy.
-    Feasible(Solution),
-    /// Every sample of every iteration was forbidden; the caller chooses an explicit fallback.
-    Infeasible {
-        /// Samples scored in total.
-        samples: usize,
-    },
-}
-
-impl Outcome {
-    /// The solution, if one was found.
-    pub fn solution(&self) -> Option<&Solution> {
-        match self {
-            Self::Feasible(s) => Some(s),
-            Self::Infeasible { .. } => None,
-        }
-    }
-}
-
 /// The optimiser of Algorithm 1 with a validated config.
 #[derive(Debug, Clone)]
 pub struct Optimizer {
@@ -314,7 +241,8 @@ impl Optimizer {
         &self.cfg
     }
 
-    /// Maximises `energy` starting from `init`; `seed` fixes every sample.
+    /// Maximises `energy` starting from `init`; `seed` fixes every sample. Algorithm 1 of the
+    /// paper: sample and score, keep the best, select, refit.
     ///
     /// Sample 0 of each iteration is the current mean μ_i itself, so a converged search also
     /// scores its centre, and the mean of the last refit is scored after the last iteration.
@@ -336,215 +264,24 @@ impl Optimizer {
             return crate::exact::solve(energy);
         }
         let cfg = &self.cfg;
-        let (n, chunk) = (cfg.samples, cfg.chunk_size.min(cfg.samples));
-        let mut mean = init.mean.clone();
-        let mut cov = init.covariance.clone();
-        // Buffers are reused from the last call on this thread (no zero-fill: every entry is
-        // written before it is read).
-        let mut guard = WORKSPACE.with(|w| w.take());
-        let Workspace {
-            samples,
-            noise,
-            noise_key: cached,
-            energies,
-            scratch,
-            candidates,
-            selected,
-            kept,
-        } = &mut guard;
-        let resize = |v: &mut Vec<f64>, len: usize| {
-            if v.len() < len {
-                v.resize(len, 0.0);
-            }
-            v.truncate(len);
-        };
-        resize(samples, n * d);
-        let noise_key = (seed, n, d, chunk);
-        let noise_cached = cfg.reuse_noise && *cached == Some(noise_key) && noise.len() == n * d;
-        if cfg.reuse_noise && !noise_cached {
-            resize(noise, n * d);
-        }
-        resize(energies, n);
-        let mut best: Option<(f64, Vec<f64>)> = None;
-        let mut feasible_fraction = 0.0;
-        let mut widened = 0;
-
+        let mut search = Search::begin(cfg, seed, d);
+        let (mut mean, mut cov) = (init.mean.clone(), init.covariance.clone());
+        let (mut best, mut feasible_fraction, mut widened) = (None::<(f64, Vec<f64>)>, 0.0, 0);
         for iteration in 0..cfg.iterations {
-            let l = cov
-                .clone()
-                .cholesky()
-                .ok_or(CepError::NotPositiveDefinite {
-                    what: "search covariance",
-                })?
-                .l();
-            let l: Vec<f64> = (0..d * d).map(|ij| l[(ij / d, ij % d)]).collect();
-            let draw = cfg.reuse_noise && iteration == 0 && !noise_cached;
-            let work = |(c, ((buf, out), noise)): (usize, ChunkSlices<'_>)| {
-                if draw {
-                    draw_noise(&mut chunk_rng(seed, 0, c), noise);
-                } else if !cfg.reuse_noise {
-                    draw_noise(&mut chunk_rng(seed, iteration, c), buf);
-                }
-                transform_and_score(energy, &mean, &l, noise, buf, out);
-                if c == 0 {
-                    // Sample 0 is the mean: overwrite and rescore it alone.
-                    let len = out.len();
-                    for i in 0..d {
-                        buf[i * len] = mean[i];
-                    }
-                    out[0] = energy.energy(&mean);
-                }
-            };
-            // Without reuse there is no noise buffer: give every chunk an empty slice.
-            let noise_chunk = if cfg.reuse_noise {
-                chunk * d
-            } else {
-                usize::MAX
-            };
-            let chunks = samples.len().div_ceil(chunk * d);
-            if cfg.parallel {
-                let noise_parts: Vec<&mut [f64]> = split_or_empty(noise, noise_chunk, chunks);
-                samples
-                    .par_chunks_mut(chunk * d)
-                    .zip(energies.par_chunks_mut(chunk))
-                    .zip(noise_parts)
-                    .enumerate()
-                    .for_each(work);
-            } else {
-                let noise_parts: Vec<&mut [f64]> = split_or_empty(noise, noise_chunk, chunks);
-                samples
-                    .chunks_mut(chunk * d)
-                    .zip(energies.chunks_mut(chunk))
-                    .zip(noise_parts)
-                    .enumerate()
-                    .for_each(work);
-            }
-
-            // One pass: reject NaN and +∞, count the feasible, find the best energy.
-            let (mut bad, mut feasible, mut e_best) = (false, 0usize, f64::NEG_INFINITY);
-            for &e in energies.iter() {
-                // `!(e < ∞)` holds exactly for NaN and +∞: one compare, and with the plain
-                // compare below (not f64::max's NaN handling) the loop stays branch-free.
-                #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                {
-                    bad |= !(e < f64::INFINITY);
-                }
-                feasible += usize::from(e > f64::NEG_INFINITY);
-                e_best = if e > e_best { e } else { e_best };
-            }
-            if bad {
-                let k = energies
-                    .iter()
-                    .position(|e| e.is_nan() || *e == f64::INFINITY)
-                    .unwrap_or(0);
-                return Err(CepError::NonFinite {
-                    what: "energy of a sample",
-                    index: k,
-                    value: energies[k],
-                });
-            }
-            feasible_fraction = feasible as f64 / n as f64;
+            search.sample_and_score(energy, &mean, &cov, iteration)?;
+            let (feasible, e_best) = search.feasible_and_best()?;
+            feasible_fraction = feasible as f64 / cfg.samples as f64;
             if feasible == 0 {
+                // Every sample forbidden: widen the search and draw again.
                 cov *= cfg.widen_factor * cfg.widen_factor;
                 widened += 1;
                 continue;
             }
             if best.as_ref().is_none_or(|(e, _)| e_best > *e) {
-                // The first sample with the best energy.
-                let k = energies.iter().position(|&e| e == e_best).unwrap_or(0);
-                let (c, r) = (k / chunk, k % chunk);
-                let len = chunk.min(n - c * chunk);
-                let action = (0..d)
-                    .map(|i| samples[c * chunk * d + i * len + r])
-                    .collect();
-                best = Some((e_best, action));
+                best = Some((e_best, search.first_with(e_best)));
             }
-
-            // The samples the refit uses, gathered sample-major in sample order, into
-            // `selected`, and their weights into `kept` (normalised to sum to 1 below).
-            match cfg.update {
-                UpdateRule::CrossEntropy { elite_fraction } => {
-                    let m = ((elite_fraction * n as f64).ceil() as usize).clamp(1, feasible);
-                    // The m-th largest energy; elites are those above it, then ties in order.
-                    // −∞ sorts lowest and m <= feasible, so the threshold is finite. Selection
-                    // runs on order-preserving integer keys (cheaper than float compares), and
-                    // first a pivot from a fixed subsample of 64 keys cuts the candidates to about
-                    // 2m: when at least m keys reach the pivot, the m largest are all among them,
-                    // so the elites are exactly those of a selection over all n.
-                    let stride = (n / 64).max(1);
-                    scratch.clear();
-                    scratch.extend(energies.iter().step_by(stride).map(|&e| sort_key(e)));
-                    let s = scratch.len();
-                    let rank = (2 * m * s).div_ceil(n).clamp(1, s);
-                    let (_, &mut pivot, _) = scratch.select_nth_unstable(s - rank);
-                    let pivot = from_sort_key(pivot);
-                    candidates.clear();
-                    for (k, &e) in energies.iter().enumerate() {
-                        if e >= pivot {
-                            candidates.push(k);
-                        }
-                    }
-                    if candidates.len() < m {
-                        candidates.clear();
-                        candidates.extend(0..n);
-                    }
-                    scratch.clear();
-                    scratch.extend(candidates.iter().map(|&k| sort_key(energies[k])));
-                    let c = scratch.len();
-                    let (_, &mut threshold, _) = scratch.select_nth_unstable(c - m);
-                    let threshold = from_sort_key(threshold);
-                    let above = candidates
-                        .iter()
-                        .filter(|&&k| energies[k] > threshold)
-                        .count();
-                    let mut ties = m - above;
-                    // Gathered sample-major in sample order (candidates are in index order).
-                    selected.clear();
-                    kept.clear();
-                    for &k in candidates.iter() {
-                        let e = energies[k];
-                        let elite = e > threshold || (e == threshold && ties > 0);
-                        if elite {
-                            if e == threshold {
-                                ties -= 1;
-                            }
-                            kept.push(1.0);
-                            let (c, r) = (k / chunk, k % chunk);
-                            let len = chunk.min(n - c * chunk);
-                            selected.extend((0..d).map(|i| samples[c * chunk * d + i * len + r]));
-                        }
-                    }
-                }
-                UpdateRule::RewardWeighted { temperature } => {
-                    selected.clear();
-                    kept.clear();
-                    let mut gather = |weight: &mut dyn FnMut(f64) -> f64| {
-                        for (c, block) in samples.chunks(chunk * d).enumerate() {
-                            let len = block.len() / d;
-                            for (r, &e) in energies[c * chunk..c * chunk + len].iter().enumerate() {
-                                let w = weight(e);
-                                if w > 0.0 {
-                                    kept.push(w);
-                                    selected.extend((0..d).map(|i| block[i * len + r]));
-                                }
-                            }
-                        }
-                    };
-                    let finite = || energies.iter().copied().filter(|e| *e > f64::NEG_INFINITY);
-                    let e_mean = finite().sum::<f64>() / feasible as f64;
-                    let var = finite().map(|e| (e - e_mean).powi(2)).sum::<f64>() / feasible as f64;
-                    let scale = temperature * var.sqrt();
-                    gather(&mut |e| match e {
-                        f64::NEG_INFINITY => 0.0,
-                        // At least the best sample keeps weight 1.
-                        _ if scale > 0.0 => ((e - e_best) / scale).exp(),
-                        _ => 1.0,
-                    });
-                }
-            }
-            let total: f64 = kept.iter().sum();
-            kept.iter_mut().for_each(|w| *w /= total);
-            let (new_mean, new_cov) = weighted_moments(selected, kept, d, cfg.min_std);
+            search.select(feasible, e_best);
+            let (new_mean, new_cov) = search.refit();
             let s = cfg.smoothing;
             for (m, new) in mean.iter_mut().zip(&new_mean) {
                 *m = s * new + (1.0 - s) * *m;
@@ -559,10 +296,7 @@ impl Optimizer {
                 action.copy_from_slice(&mean);
             }
         }
-        if cfg.reuse_noise {
-            *cached = Some(noise_key);
-        }
-        WORKSPACE.with(|w| w.set(guard));
+        search.finish();
         Ok(match best {
             Some((energy, action)) => Outcome::Feasible(Solution {
                 action,
@@ -571,9 +305,294 @@ impl Optimizer {
                 widened,
             }),
             None => Outcome::Infeasible {
-                samples: n * cfg.iterations,
+                samples: cfg.samples * cfg.iterations,
             },
         })
+    }
+}
+
+/// One call of [`Optimizer::optimize`]: its sizes and the thread's workspace, taken at the
+/// start and put back by [`Search::finish`] (a search that fails leaves a fresh one behind).
+struct Search<'c> {
+    cfg: &'c OptimizerConfig,
+    ws: Workspace,
+    seed: u64,
+    /// Samples, dimension, samples per chunk.
+    n: usize,
+    d: usize,
+    chunk: usize,
+    /// The noise buffer holds this search's noise already (reused from an earlier call).
+    noise_cached: bool,
+}
+
+impl<'c> Search<'c> {
+    /// Takes the thread's workspace and sizes it (no zero-fill: every entry is written before
+    /// it is read).
+    fn begin(cfg: &'c OptimizerConfig, seed: u64, d: usize) -> Self {
+        let (n, chunk) = (cfg.samples, cfg.chunk_size.min(cfg.samples));
+        let mut ws = WORKSPACE.with(|w| w.take());
+        let resize = |v: &mut Vec<f64>, len: usize| {
+            if v.len() < len {
+                v.resize(len, 0.0);
+            }
+            v.truncate(len);
+        };
+        resize(&mut ws.samples, n * d);
+        let noise_cached =
+            cfg.reuse_noise && ws.noise_key == Some((seed, n, d, chunk)) && ws.noise.len() == n * d;
+        if cfg.reuse_noise && !noise_cached {
+            resize(&mut ws.noise, n * d);
+        }
+        resize(&mut ws.energies, n);
+        Self {
+            cfg,
+            ws,
+            seed,
+            n,
+            d,
+            chunk,
+            noise_cached,
+        }
+    }
+
+    /// Writes N samples of N(mean, cov) into the workspace (coordinate-major per chunk), sample
+    /// 0 the mean itself, and scores them; chunk by chunk, in parallel where configured, each
+    /// chunk's noise from its own RNG stream.
+    fn sample_and_score(
+        &mut self,
+        energy: &dyn Energy,
+        mean: &[f64],
+        cov: &DMatrix<f64>,
+        iteration: usize,
+    ) -> Result<(), CepError> {
+        let (cfg, seed, d, chunk) = (self.cfg, self.seed, self.d, self.chunk);
+        let l = cov
+            .clone()
+            .cholesky()
+            .ok_or(CepError::NotPositiveDefinite {
+                what: "search covariance",
+            })?
+            .l();
+        let l: Vec<f64> = (0..d * d).map(|ij| l[(ij / d, ij % d)]).collect();
+        let draw = cfg.reuse_noise && iteration == 0 && !self.noise_cached;
+        let work = |(c, ((buf, out), noise)): (usize, ChunkSlices<'_>)| {
+            if draw {
+                draw_noise(&mut chunk_rng(seed, 0, c), noise);
+            } else if !cfg.reuse_noise {
+                draw_noise(&mut chunk_rng(seed, iteration, c), buf);
+            }
+            transform_and_score(energy, mean, &l, noise, buf, out);
+            if c == 0 {
+                // Sample 0 is the mean: overwrite and rescore it alone.
+                let len = out.len();
+                for i in 0..d {
+                    buf[i * len] = mean[i];
+                }
+                out[0] = energy.energy(mean);
+            }
+        };
+        // Without reuse there is no noise buffer: give every chunk an empty slice.
+        let noise_chunk = if cfg.reuse_noise {
+            chunk * d
+        } else {
+            usize::MAX
+        };
+        let Workspace {
+            samples,
+            noise,
+            energies,
+            ..
+        } = &mut self.ws;
+        let chunks = samples.len().div_ceil(chunk * d);
+        let noise_parts: Vec<&mut [f64]> = split_or_empty(noise, noise_chunk, chunks);
+        if cfg.parallel {
+            samples
+                .par_chunks_mut(chunk * d)
+                .zip(energies.par_chunks_mut(chunk))
+                .zip(noise_parts)
+                .enumerate()
+                .for_each(work);
+        } else {
+            samples
+                .chunks_mut(chunk * d)
+                .zip(energies.chunks_mut(chunk))
+                .zip(noise_parts)
+                .enumerate()
+                .for_each(work);
+        }
+        Ok(())
+    }
+
+    /// The samples that are feasible (energy above −∞) and the best energy, in one pass; a NaN
+    /// or +∞ energy is an error naming the first such sample.
+    fn feasible_and_best(&self) -> Result<(usize, f64), CepError> {
+        let energies = &self.ws.energies;
+        let (mut bad, mut feasible, mut e_best) = (false, 0usize, f64::NEG_INFINITY);
+        for &e in energies.iter() {
+            // `!(e < ∞)` holds exactly for NaN and +∞: one compare, and with the plain
+            // compare below (not f64::max's NaN handling) the loop stays branch-free.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            {
+                bad |= !(e < f64::INFINITY);
+            }
+            feasible += usize::from(e > f64::NEG_INFINITY);
+            e_best = if e > e_best { e } else { e_best };
+        }
+        if bad {
+            let k = energies
+                .iter()
+                .position(|e| e.is_nan() || *e == f64::INFINITY)
+                .unwrap_or(0);
+            return Err(CepError::NonFinite {
+                what: "energy of a sample",
+                index: k,
+                value: energies[k],
+            });
+        }
+        Ok((feasible, e_best))
+    }
+
+    /// Coordinate `i` of sample `k` (samples are coordinate-major within each chunk).
+    fn coordinate(&self, k: usize, i: usize) -> f64 {
+        let (c, r) = (k / self.chunk, k % self.chunk);
+        let len = self.chunk.min(self.n - c * self.chunk);
+        self.ws.samples[c * self.chunk * self.d + i * len + r]
+    }
+
+    /// The first sample with energy `e`.
+    fn first_with(&self, e: f64) -> Vec<f64> {
+        let k = self.ws.energies.iter().position(|&x| x == e).unwrap_or(0);
+        (0..self.d).map(|i| self.coordinate(k, i)).collect()
+    }
+
+    /// Gathers the samples the refit uses, sample-major in sample order, with their weights
+    /// normalised to sum to 1: the elites with weight 1 (cross-entropy) or every feasible
+    /// sample weighted by its energy (reward-weighted).
+    fn select(&mut self, feasible: usize, e_best: f64) {
+        self.ws.selected.clear();
+        self.ws.kept.clear();
+        match self.cfg.update {
+            UpdateRule::CrossEntropy { elite_fraction } => {
+                let m = ((elite_fraction * self.n as f64).ceil() as usize).clamp(1, feasible);
+                self.elites(m);
+            }
+            UpdateRule::RewardWeighted { temperature } => {
+                self.weighted(temperature, feasible, e_best);
+            }
+        }
+        let total: f64 = self.ws.kept.iter().sum();
+        self.ws.kept.iter_mut().for_each(|w| *w /= total);
+    }
+
+    /// The `m` samples of the largest energies (ties in sample order), with weight 1.
+    ///
+    /// The m-th largest energy is the threshold; elites are those above it, then ties in
+    /// order. −∞ sorts lowest and m <= feasible, so the threshold is finite. Selection runs on
+    /// order-preserving integer keys (cheaper than float compares), and first a pivot from a
+    /// fixed subsample of 64 keys cuts the candidates to about 2m: when at least m keys reach
+    /// the pivot, the m largest are all among them, so the elites are exactly those of a
+    /// selection over all n.
+    fn elites(&mut self, m: usize) {
+        let n = self.n;
+        let Workspace {
+            energies,
+            scratch,
+            candidates,
+            ..
+        } = &mut self.ws;
+        let stride = (n / 64).max(1);
+        scratch.clear();
+        scratch.extend(energies.iter().step_by(stride).map(|&e| sort_key(e)));
+        let s = scratch.len();
+        let rank = (2 * m * s).div_ceil(n).clamp(1, s);
+        let (_, &mut pivot, _) = scratch.select_nth_unstable(s - rank);
+        let pivot = from_sort_key(pivot);
+        candidates.clear();
+        for (k, &e) in energies.iter().enumerate() {
+            if e >= pivot {
+                candidates.push(k);
+            }
+        }
+        if candidates.len() < m {
+            candidates.clear();
+            candidates.extend(0..n);
+        }
+        scratch.clear();
+        scratch.extend(candidates.iter().map(|&k| sort_key(energies[k])));
+        let c = scratch.len();
+        let (_, &mut threshold, _) = scratch.select_nth_unstable(c - m);
+        let threshold = from_sort_key(threshold);
+        let above = candidates
+            .iter()
+            .filter(|&&k| energies[k] > threshold)
+            .count();
+        let mut ties = m - above;
+        // Gathered sample-major in sample order (candidates are in index order).
+        let chosen: Vec<usize> = candidates
+            .iter()
+            .copied()
+            .filter(|&k| {
+                let e = energies[k];
+                let elite = e > threshold || (e == threshold && ties > 0);
+                if elite && e == threshold {
+                    ties -= 1;
+                }
+                elite
+            })
+            .collect();
+        for k in chosen {
+            self.ws.kept.push(1.0);
+            for i in 0..self.d {
+                let x = self.coordinate(k, i);
+                self.ws.selected.push(x);
+            }
+        }
+    }
+
+    /// Every feasible sample, weighted by exp((e − e_best) / (temperature · std of the
+    /// feasible energies)), so the best keeps weight 1 (all 1 when the energies are equal).
+    fn weighted(&mut self, temperature: f64, feasible: usize, e_best: f64) {
+        let (d, chunk) = (self.d, self.chunk);
+        let Workspace {
+            samples,
+            energies,
+            selected,
+            kept,
+            ..
+        } = &mut self.ws;
+        let finite = || energies.iter().copied().filter(|e| *e > f64::NEG_INFINITY);
+        let e_mean = finite().sum::<f64>() / feasible as f64;
+        let var = finite().map(|e| (e - e_mean).powi(2)).sum::<f64>() / feasible as f64;
+        let scale = temperature * var.sqrt();
+        let weight = |e: f64| match e {
+            f64::NEG_INFINITY => 0.0,
+            _ if scale > 0.0 => ((e - e_best) / scale).exp(),
+            _ => 1.0,
+        };
+        for (c, block) in samples.chunks(chunk * d).enumerate() {
+            let len = block.len() / d;
+            for (r, &e) in energies[c * chunk..c * chunk + len].iter().enumerate() {
+                let w = weight(e);
+                if w > 0.0 {
+                    kept.push(w);
+                    selected.extend((0..d).map(|i| block[i * len + r]));
+                }
+            }
+        }
+    }
+
+    /// The weighted mean and covariance (+ min_std² I) of the selected samples.
+    fn refit(&self) -> (Vec<f64>, DMatrix<f64>) {
+        weighted_moments(&self.ws.selected, &self.ws.kept, self.d, self.cfg.min_std)
+    }
+
+    /// Puts the workspace back for the thread's next search, its noise marked as this
+    /// search's.
+    fn finish(mut self) {
+        if self.cfg.reuse_noise {
+            self.ws.noise_key = Some((self.seed, self.n, self.d, self.chunk));
+        }
+        WORKSPACE.with(|w| w.set(self.ws));
     }
 }
 

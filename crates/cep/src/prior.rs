@@ -14,7 +14,8 @@ use crate::energy::{BoxBounds, Energy, Gaussian, HalfSpace};
 use crate::energy_tree::EnergyTree;
 use crate::error::{CepError, check_finite, check_range};
 use crate::go_to::go_to_velocity;
-use crate::optimizer::{Optimizer, OptimizerConfig, Outcome, SearchDistribution};
+use crate::optimizer::{Optimizer, OptimizerConfig};
+use crate::search::{Outcome, SearchDistribution};
 use crate::task_map::TaskMap;
 
 /// Offsets of the blocks of PuckHit's observation (`env::obs_index`, three entries each).

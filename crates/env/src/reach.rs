@@ -18,7 +18,7 @@ use robot::kinematics::Arm;
 use robot::reach::ReachPrior;
 use robot::reach::obs;
 use robot::scene::Scene;
-use robot::{DiscreteBarrier, Kinematics, ReactiveCep, clearance};
+use robot::{DiscreteBarrier, Kinematics, ReactiveCep, gaps_of};
 use serde::{Deserialize, Serialize};
 
 use crate::config::EnvConfigError;
@@ -194,6 +194,22 @@ impl ReachConfig {
     }
 }
 
+/// A collision step's deepest capsule–obstacle pair, with its gap over the last three steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReachContact {
+    /// The episode's step (1 = the first step after the reset).
+    pub step: usize,
+    /// The link capsule, as in `robot::LINKS` (0 = the fixed base column).
+    pub capsule: usize,
+    /// The obstacle, as listed in the scene.
+    pub obstacle: usize,
+    /// The pair's gap two steps before, one step before and after this step, m (the first
+    /// steps of an episode repeat the reset's gap).
+    pub gaps: [f64; 3],
+    /// How fast the pair closed over this step, m/s (the gap's fall over the control period).
+    pub approach: f64,
+}
+
 /// What a step of KukaReach reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReachInfo {
@@ -206,6 +222,8 @@ pub struct ReachInfo {
     /// The flange is within `success_tolerance` of the target and no step of the episode so far
     /// collided (on the last step: the episode succeeded).
     pub success: bool,
+    /// On a collision step, its deepest pair (`None` otherwise).
+    pub contact: Option<ReachContact>,
 }
 
 /// The reaching task (see the module docs).
@@ -219,6 +237,8 @@ pub struct KukaReach {
     target: [f64; 3],
     t: usize,
     collided: bool,
+    /// Every capsule–obstacle gap two steps and one step back.
+    gaps: [Vec<f64>; 2],
     rng: StdRng,
     obs_space: BoxSpace,
     act_space: BoxSpace,
@@ -239,6 +259,7 @@ impl KukaReach {
             target: [0.0; 3],
             t: 0,
             collided: false,
+            gaps: [Vec::new(), Vec::new()],
             rng: StdRng::seed_from_u64(seed),
             cfg,
         };
@@ -249,6 +270,15 @@ impl KukaReach {
     /// The scene's obstacles.
     pub fn scene(&self) -> &Scene {
         &self.scene
+    }
+
+    /// Every capsule–obstacle gap now (`robot::gaps_of`; their least is the clearance).
+    fn pair_gaps(&self) -> Vec<f64> {
+        gaps_of(
+            &self.arm.forward(&self.q),
+            &self.scene.obstacles,
+            self.cfg.link_radius,
+        )
     }
 
     fn observation(&self) -> Vec<f64> {
@@ -302,6 +332,8 @@ impl Env for KukaReach {
         self.qd = vec![0.0; 7];
         self.t = 0;
         self.collided = false;
+        let now = self.pair_gaps();
+        self.gaps = [now.clone(), now];
         self.observation()
     }
 
@@ -324,14 +356,25 @@ impl Env for KukaReach {
         let o = self.observation();
         let distance =
             (o[obs::ERROR].powi(2) + o[obs::ERROR + 1].powi(2) + o[obs::ERROR + 2].powi(2)).sqrt();
-        let gap = clearance(
-            &self.arm,
-            &self.q,
-            &self.scene.obstacles,
-            self.cfg.link_radius,
-        );
+        let gaps = self.pair_gaps();
+        let gap = gaps.iter().copied().fold(f64::INFINITY, f64::min);
         let collision = gap < 0.0;
         self.collided |= collision;
+        let contact = collision.then(|| {
+            let k = (0..gaps.len())
+                .min_by(|&a, &b| gaps[a].total_cmp(&gaps[b]))
+                .expect("a collision has a pair");
+            let n = self.scene.obstacles.len();
+            ReachContact {
+                step: self.t,
+                capsule: k / n,
+                obstacle: k % n,
+                gaps: [self.gaps[0][k], self.gaps[1][k], gaps[k]],
+                approach: (self.gaps[1][k] - gaps[k]) * self.cfg.rate_hz,
+            }
+        });
+        let [_, before] = std::mem::take(&mut self.gaps);
+        self.gaps = [before, gaps];
         Ok(Step {
             obs: o,
             reward: -distance
@@ -347,6 +390,7 @@ impl Env for KukaReach {
                 distance,
                 clearance: gap,
                 success: !self.collided && distance <= self.cfg.success_tolerance,
+                contact,
             },
         })
     }

@@ -185,3 +185,67 @@ fn the_prior_succeeds_where_it_reaches_and_success_needs_the_end() {
         }
     }
 }
+
+/// A collision step reports its deepest pair: the gap after the step is the clearance (the least
+/// of every capsule's gap, recomputed here from the posture), the gaps before are that pair's
+/// one and two steps back, and the approach is the fall of the gap over the control period.
+#[test]
+fn a_collision_step_names_its_deepest_pair_and_its_gaps() {
+    let cfg = ReachConfig {
+        scene: "cross".into(),
+        episode_steps: 400,
+        ..ReachConfig::default()
+    };
+    let (radius, rate) = (cfg.link_radius, cfg.rate_hz);
+    let mut e = env(cfg, 1);
+    e.reset(Some(1));
+    let obstacles = e.scene().obstacles.clone();
+    let arm = robot::kinematics::Arm::kuka_lwr();
+    let pair = |q: &[f64]| robot::gaps_of(&arm.forward(q), &obstacles, radius);
+    let mut history: Vec<Vec<f64>> = Vec::new();
+    let mut seen = 0;
+    for t in 1..=400 {
+        let s = e.step(&[50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
+        let gaps = pair(&s.obs[obs::Q..obs::Q + 7]);
+        match s.info.contact {
+            None => assert!(!s.info.collision, "step {t}: a collision without its pair"),
+            Some(c) => {
+                assert!(s.info.collision);
+                let k = c.capsule * obstacles.len() + c.obstacle;
+                assert_eq!(c.step, t);
+                assert_eq!(c.gaps[2], s.info.clearance, "step {t}: the deepest pair");
+                assert_eq!(gaps[k], c.gaps[2], "step {t}: recomputed from the posture");
+                let back = |n: usize| history.len().checked_sub(n).map(|i| history[i][k]);
+                assert_eq!(Some(c.gaps[1]), back(1), "step {t}: one step back");
+                assert_eq!(Some(c.gaps[0]), back(2), "step {t}: two steps back");
+                assert!((c.approach - (c.gaps[1] - c.gaps[2]) * rate).abs() < 1e-9);
+                seen += 1;
+            }
+        }
+        history.push(gaps);
+    }
+    assert!(seen > 0, "swinging joint 1 through the cross hits it");
+}
+
+/// The paper's rule on the reaching task, whose default is the barrier: `discrete_barrier =
+/// false` in TOML, written back as `false`, and `true` refused with what is accepted.
+#[test]
+fn the_papers_rule_is_said_in_toml_and_survives_a_round_trip() {
+    let paper: ReachConfig = toml::from_str("[cep]\ndiscrete_barrier = false\n").unwrap();
+    assert!(paper.cep.discrete_barrier.is_none());
+    let text = toml::to_string(&paper).unwrap();
+    assert!(text.contains("discrete_barrier = false"), "{text}");
+    let again: ReachConfig = toml::from_str(&text).unwrap();
+    assert_eq!(again, paper);
+    let barrier: ReachConfig = toml::from_str("[cep.discrete_barrier]\nkappa = 0.02\n").unwrap();
+    assert_eq!(barrier.cep.discrete_barrier.unwrap().kappa, 0.02);
+    let barrier: ReachConfig = toml::from_str(&toml::to_string(&barrier).unwrap()).unwrap();
+    assert_eq!(barrier.cep.discrete_barrier.unwrap().kappa, 0.02);
+    let err = toml::from_str::<ReachConfig>("[cep]\ndiscrete_barrier = true\n").unwrap_err();
+    assert!(
+        err.to_string().contains("`false` for the paper's rules"),
+        "{err}"
+    );
+    let err = toml::from_str::<ReachConfig>("[cep.discrete_barrier]\nkapa = 1.0\n").unwrap_err();
+    assert!(err.to_string().contains("kapa"), "{err}");
+}

@@ -20,7 +20,9 @@ use env::{EnvConfig, PuckHit};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
-use rl::{Actor, Batch, Composed, Critic, Learner, Method, Ppo, PpoConfig, UpdateSeeds, update};
+use rl::{
+    Actor, Composed, Critic, Learner, Method, Ppo, PpoConfig, UpdateBatch, UpdateSeeds, update,
+};
 
 const ROWS: usize = 42_000;
 const OBS: usize = 18;
@@ -54,7 +56,7 @@ fn learner(cfg: &PpoConfig, device: &Device) -> Learner {
 
 /// Observations in [-1, 1], actions ~ N(0, 1) with their log-likelihood under N(0, I),
 /// advantages and returns ~ N(0, 1).
-fn batch() -> Batch {
+fn batch() -> UpdateBatch {
     let mut rng = StdRng::seed_from_u64(7);
     let mut normal = |k: usize| -> Vec<f32> {
         (0..k)
@@ -74,7 +76,7 @@ fn batch() -> Batch {
         })
         .collect();
     let mut rng = StdRng::seed_from_u64(8);
-    Batch {
+    UpdateBatch {
         obs: (0..ROWS * OBS)
             .map(|_| rng.random_range(-1.0..1.0))
             .collect(),

@@ -177,6 +177,8 @@ pub struct ComposedInfo<I> {
     pub sigma_h: Option<f64>,
     /// The prior found no feasible action on this step and took its fallback.
     pub fallback: bool,
+    /// The same on the episode's step before (false on its first).
+    pub fallback_before: bool,
     /// The composer's totals after this step.
     pub totals: ComposerTotals,
 }
@@ -190,6 +192,8 @@ pub struct Composed<E: Env> {
     act_space: BoxSpace,
     obs: Vec<f64>,
     totals: ComposerTotals,
+    /// The last step fell back (false after a reset).
+    fell_back: bool,
 }
 
 impl<E: Env> Composed<E> {
@@ -223,6 +227,7 @@ impl<E: Env> Composed<E> {
             act_space,
             obs,
             totals: ComposerTotals::default(),
+            fell_back: false,
         }
     }
 
@@ -245,6 +250,7 @@ impl<E: Env> Env for Composed<E> {
 
     fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
         self.obs = self.inner.reset(seed);
+        self.fell_back = false;
         self.obs.clone()
     }
 
@@ -279,6 +285,7 @@ impl<E: Env> Env for Composed<E> {
             t.sigma_h_steps += 1;
         }
         t.fallbacks += u64::from(fallback);
+        let fallback_before = std::mem::replace(&mut self.fell_back, fallback);
         self.obs = step.obs.clone();
         Ok(Step {
             obs: step.obs,
@@ -290,6 +297,7 @@ impl<E: Env> Env for Composed<E> {
                 env_action,
                 sigma_h,
                 fallback,
+                fallback_before,
                 totals: self.totals,
             },
         })

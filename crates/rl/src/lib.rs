@@ -31,5 +31,5 @@ pub use policy::{
     tanh_f32,
 };
 pub use ppo::Ppo;
-pub use stats::StepStats;
-pub use update::{Batch, Learner, UpdateSeeds, UpdateStats, update};
+pub use stats::{CollisionRecord, StepStats};
+pub use update::{Learner, UpdateBatch, UpdateSeeds, UpdateStats, update};

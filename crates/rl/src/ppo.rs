@@ -18,7 +18,7 @@ use crate::error::RlError;
 use crate::metrics::{EpisodeTotals, FitMetrics, FitTotals};
 use crate::policy::{Actor, Critic};
 use crate::rollout::{Rollout, advantages};
-use crate::stats::StepStats;
+use crate::stats::{CollisionRecord, StepStats};
 use crate::update::{Learner, UpdateSeeds, update};
 
 /// The seed of stream `stream` of fit `fit` (SplitMix64 finaliser over the mixed inputs).
@@ -44,6 +44,9 @@ pub struct Ppo<E: Env + Send + 'static> {
     composer_seen: Vec<ComposerTotals>,
     fit: usize,
     env_steps: usize,
+    /// The collision steps since the last [`Ppo::take_collisions`], with their env's index,
+    /// when logging them ([`Ppo::log_collisions`]).
+    collisions: Option<Vec<(usize, CollisionRecord)>>,
 }
 
 fn to_f32(xs: &[f64]) -> Vec<f32> {
@@ -114,7 +117,22 @@ where
             composer_seen: vec![ComposerTotals::default(); cfg_envs],
             fit: 0,
             env_steps: 0,
+            collisions: None,
         })
+    }
+
+    /// Keeps every training step's [`CollisionRecord`] (where the env reports one) for
+    /// [`Ppo::take_collisions`]; nothing is kept otherwise.
+    pub fn log_collisions(&mut self) {
+        self.collisions.get_or_insert_with(Vec::new);
+    }
+
+    /// The collision steps kept since the last call, in step order, each with its env's index.
+    pub fn take_collisions(&mut self) -> Vec<(usize, CollisionRecord)> {
+        self.collisions
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
     }
 
     /// The config.
@@ -301,6 +319,9 @@ where
             m.env_seconds += t1.elapsed().as_secs_f64();
             for (i, info) in step.infos.iter().enumerate() {
                 composers[i] = info.composer_totals();
+                if let (Some(log), Some(record)) = (&mut self.collisions, info.collision_record()) {
+                    log.push((i, record));
+                }
                 let ended = step.terminated[i] || step.truncated[i];
                 r.rewards.push(step.rewards[i] * self.cfg.reward_scale);
                 r.terminated.push(step.terminated[i]);

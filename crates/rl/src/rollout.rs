@@ -1,5 +1,5 @@
 //! One fit's transitions and their advantages: what `collect` gathers and `advantages` turns
-//! into the update's [`Batch`].
+//! into the update's [`UpdateBatch`].
 //!
 //! The rollout stores observations, not values: the critic runs once over the whole rollout
 //! after it (one large batched forward instead of two small ones per step), and V(s_{t+1}) is
@@ -9,7 +9,7 @@ use burn::prelude::*;
 
 use crate::gae::{Transition, gae};
 use crate::policy::Mlp;
-use crate::update::Batch;
+use crate::update::UpdateBatch;
 
 /// One fit's transitions, time-major: row `t * envs + i` is env i at step t.
 #[derive(Debug, Clone, Default)]
@@ -85,7 +85,7 @@ pub(crate) fn advantages(
     gamma: f64,
     lambda: f64,
     device: &Device,
-) -> (Batch, f64) {
+) -> (UpdateBatch, f64) {
     let (n, d) = (rollout.envs, rollout.obs_dim);
     let rows = rollout.log_probs.len();
     let steps = rows / n;
@@ -137,7 +137,7 @@ pub(crate) fn advantages(
     } else {
         f64::NAN
     };
-    let batch = Batch {
+    let batch = UpdateBatch {
         obs: rollout.obs,
         actions: rollout.actions,
         log_probs: rollout.log_probs,

@@ -4,6 +4,24 @@ use env::PuckHitInfo;
 
 use crate::composer::{ComposedInfo, ComposerTotals};
 
+/// A collision step in detail, for a run's collision log (envs that know their contact pairs:
+/// the reaching task).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CollisionRecord {
+    /// The episode's step.
+    pub step: usize,
+    /// The link capsule of the deepest pair (`robot::LINKS`, 0 = the base column).
+    pub capsule: usize,
+    /// The obstacle of the deepest pair, as the scene lists it.
+    pub obstacle: usize,
+    /// That pair's gap two steps before, one step before and after the step, m.
+    pub gaps: [f64; 3],
+    /// How fast it closed over the step, m/s.
+    pub approach: f64,
+    /// The prior fell back on the step before and on this one (a composer's; false without).
+    pub fallback: [bool; 2],
+}
+
 /// Per-step quantities the per-fit metrics aggregate.
 pub trait StepStats {
     /// The step counts as a collision (PuckHit: the end effector touched the table).
@@ -31,6 +49,10 @@ pub trait StepStats {
     /// logging; none by default.
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
+    }
+    /// A collision step's details, where the env reports them (none by default).
+    fn collision_record(&self) -> Option<CollisionRecord> {
+        None
     }
 }
 
@@ -64,6 +86,17 @@ impl StepStats for env::ReachInfo {
     fn success(&self) -> Option<bool> {
         Some(self.success)
     }
+
+    fn collision_record(&self) -> Option<CollisionRecord> {
+        self.contact.map(|c| CollisionRecord {
+            step: c.step,
+            capsule: c.capsule,
+            obstacle: c.obstacle,
+            gaps: c.gaps,
+            approach: c.approach,
+            fallback: [false; 2],
+        })
+    }
 }
 
 impl<I: StepStats> StepStats for ComposedInfo<I> {
@@ -89,6 +122,13 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
 
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
         self.inner.reward_terms()
+    }
+
+    fn collision_record(&self) -> Option<CollisionRecord> {
+        self.inner.collision_record().map(|r| CollisionRecord {
+            fallback: [self.fallback_before, self.fallback],
+            ..r
+        })
     }
 }
 

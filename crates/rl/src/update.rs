@@ -18,7 +18,7 @@ use crate::policy::{Actor, Critic, clipped_surrogate, entropy, log_prob};
 
 /// The rollout as the update reads it: one row per env step, in f32 like the networks.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Batch {
+pub struct UpdateBatch {
     /// Observations, row-major `[rows, obs_dim]`.
     pub obs: Vec<f32>,
     /// The agent's actions a_H, row-major `[rows, act_dim]`.
@@ -35,7 +35,7 @@ pub struct Batch {
     pub act_dim: usize,
 }
 
-impl Batch {
+impl UpdateBatch {
     /// Number of rows.
     pub fn rows(&self) -> usize {
         self.log_probs.len()
@@ -82,7 +82,7 @@ pub struct UpdateSeeds {
 /// parameter stayed finite. `fit` labels errors.
 pub fn update(
     learner: &mut Learner,
-    batch: &Batch,
+    batch: &UpdateBatch,
     cfg: &PpoConfig,
     seeds: UpdateSeeds,
     concurrent: bool,
@@ -184,7 +184,7 @@ type ActorResult = (Actor, ModuleOptimizer, (f64, f64, f64));
 fn update_actor(
     mut actor: Actor,
     mut opt: ModuleOptimizer,
-    batch: &Batch,
+    batch: &UpdateBatch,
     cfg: &PpoConfig,
     seed: u64,
     device: &Device,
@@ -233,7 +233,7 @@ fn update_actor(
 fn update_critic(
     mut critic: Critic,
     mut opt: ModuleOptimizer,
-    batch: &Batch,
+    batch: &UpdateBatch,
     cfg: &PpoConfig,
     seed: u64,
     device: &Device,

@@ -22,7 +22,7 @@ use cep::Energy;
 use robot::bench::Bench;
 use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
-use robot::scene::Method;
+use robot::scene::ControllerKind;
 use robot::{Controller, Kinematics};
 
 fn main() {
@@ -46,8 +46,16 @@ fn main() {
                 .expect("a start");
             // States along a CEP episode (q only: the velocity is recomputed by differences).
             let mut trace = Vec::new();
-            run_episode(cfg, Method::Cep, env, e, 0, &q0, Some((&mut trace, 50)))
-                .expect("the episode runs");
+            run_episode(
+                cfg,
+                ControllerKind::Cep,
+                env,
+                e,
+                0,
+                &q0,
+                Some((&mut trace, 50)),
+            )
+            .expect("the episode runs");
             let states: Vec<(Vec<f64>, Vec<f64>)> = trace
                 .windows(2)
                 .map(|w| {
@@ -67,11 +75,11 @@ fn main() {
                 suboptimality(&bench, e, &states),
             ));
             for method in [
-                Method::Cep,
-                Method::CepExact,
-                Method::CepSlowApproach,
-                Method::Apf,
-                Method::Rmp,
+                ControllerKind::Cep,
+                ControllerKind::CepExact,
+                ControllerKind::CepSlowApproach,
+                ControllerKind::Apf,
+                ControllerKind::Rmp,
             ] {
                 let controller = cfg.controller(method);
                 let mut best = f64::INFINITY;
@@ -126,7 +134,7 @@ fn suboptimality(
     let r = &cfg.reactive;
     let arm = Arm::kuka_lwr();
     let goal = env.goal(r.task);
-    let exact = cfg.controller(Method::CepExact);
+    let exact = cfg.controller(ControllerKind::CepExact);
     let (mut binding, mut ratios, mut dists) = (0, Vec::new(), Vec::new());
     for (q, qd) in states {
         let kin = Kinematics::new(&arm, q);

@@ -17,13 +17,13 @@ use crate::kinematics::Arm;
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::{Controller, Goal, Kinematics, RobotError, Sphere, orientation_error, proximities};
+use crate::{Controller, GoalPose, Kinematics, RobotError, Sphere, orientation_error, proximities};
 
 /// The Go-To's task: Jacobian rows and desired acceleration (position, then orientation).
 fn go_to_task(
     kin: &Kinematics,
     qd: &DVector<f64>,
-    goal: &Goal,
+    goal: &GoalPose,
     kp: f64,
     kv: f64,
 ) -> Vec<(DMatrix<f64>, DVector<f64>)> {
@@ -101,7 +101,7 @@ impl Controller for Apf {
         arm: &Arm,
         q: &[f64],
         qd: &[f64],
-        goal: &Goal,
+        goal: &GoalPose,
         obstacles: &[Sphere],
         link_radius: f64,
         _seed: u64,
@@ -238,7 +238,7 @@ impl Controller for Rmp {
         arm: &Arm,
         q: &[f64],
         qd: &[f64],
-        goal: &Goal,
+        goal: &GoalPose,
         obstacles: &[Sphere],
         link_radius: f64,
         _seed: u64,

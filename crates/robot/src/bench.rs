@@ -20,7 +20,7 @@ use runkit::{
 use crate::RobotError;
 use crate::episode::{BenchConfig, run_episode, start_configuration};
 use crate::kinematics::Arm;
-use crate::scene::{EpisodeOutcome, Failure, Method, Scene, Task};
+use crate::scene::{ControllerKind, EpisodeOutcome, Failure, Scene, Task};
 
 /// Why a benchmark run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -268,7 +268,7 @@ pub fn run_bench(
     );
     write_atomic(&dir.join("config.toml"), resolved.as_bytes())?;
 
-    let jobs: Vec<(Method, usize, usize)> = r
+    let jobs: Vec<(ControllerKind, usize, usize)> = r
         .methods
         .iter()
         .flat_map(|&m| {
@@ -322,8 +322,8 @@ pub fn run_bench(
     // the last method of the table.
     let pictures = dir.join("pictures");
     fs::create_dir(&pictures).map_err(io_error(&pictures))?;
-    let method = if r.methods.contains(&Method::Cep) {
-        Method::Cep
+    let method = if r.methods.contains(&ControllerKind::Cep) {
+        ControllerKind::Cep
     } else {
         *r.methods.last().expect("validated: at least one method")
     };
@@ -386,7 +386,7 @@ pub fn slug(name: &str) -> String {
 fn tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
     let r = &bench.cfg.reactive;
     let envs = &bench.environments;
-    let of = |m: Method, e: usize| {
+    let of = |m: ControllerKind, e: usize| {
         episodes
             .iter()
             .filter(move |x| x.method == m && x.environment == e)
@@ -425,7 +425,7 @@ fn tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
         "method,environment,starts,success,collide,mean_position_error,mean_orientation_error,mean_decision_us\n",
     );
     let mut detail = String::from(
-        "\n| Method | Environment | mean final position error [m] | mean final orientation error [rad] | least clearance [m] | decision [µs] | rate [Hz] |\n|---|---|---|---|---|---|---|\n",
+        "\n| ControllerKind | Environment | mean final position error [m] | mean final orientation error [rad] | least clearance [m] | decision [µs] | rate [Hz] |\n|---|---|---|---|---|---|---|\n",
     );
     for &m in &r.methods {
         let _ = write!(md, "| {} |", m.title());
@@ -479,7 +479,7 @@ pub fn failure_tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, St
          **closing** — the position error fell ≥ {CLOSING_DISTANCE} m (or the orientation error \
          ≥ {CLOSING_ANGLE} rad) over the last {WINDOW_S} s; **oscillating** — not closing but \
          moving (flange path ≥ {MOVING_PATH} m over those {WINDOW_S} s); **stopped** elsewhere \
-         (not moving, every link beyond γ).\n\n| Method | Environment | failed |",
+         (not moving, every link beyond γ).\n\n| ControllerKind | Environment | failed |",
         bench.cfg.cep.obstacle.gamma
     );
     let mut csv = String::from("method,environment,failed");

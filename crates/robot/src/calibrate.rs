@@ -25,10 +25,10 @@ use crate::bench::{Bench, BenchError, io_error, new_run_dir, slug};
 use crate::episode::{run_episode, start_configuration};
 use crate::family::Family;
 use crate::kinematics::Arm;
-use crate::scene::{Method, Scene};
+use crate::scene::{ControllerKind, Scene};
 
 /// The baselines the scenes are calibrated on, in table order; CEP is never run here.
-pub const CALIBRATION_METHODS: [Method; 2] = [Method::Rmp, Method::Apf];
+pub const CALIBRATION_METHODS: [ControllerKind; 2] = [ControllerKind::Rmp, ControllerKind::Apf];
 
 /// `[calibration]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

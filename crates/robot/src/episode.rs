@@ -23,7 +23,7 @@ use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use crate::kinematics::Arm;
-use crate::scene::{EpisodeOutcome, FinalMotion, Method, Scene, Task, WINDOW_S};
+use crate::scene::{ControllerKind, EpisodeOutcome, FinalMotion, Scene, Task, WINDOW_S};
 use crate::{
     Apf, Controller, Kinematics, ReactiveCep, Rmp, RobotError, clearance, clearance_of, goal_errors,
 };
@@ -53,7 +53,7 @@ pub struct ReactiveSection {
     /// Radius of the link capsules, m (default: 0.06).
     pub link_radius: f64,
     /// Methods, in table order (default: rmp, apf, cep, the paper's order).
-    pub methods: Vec<Method>,
+    pub methods: Vec<ControllerKind>,
     /// Environment files, relative to this config's folder, in table order.
     pub environments: Vec<String>,
     /// Parent folder of the run directory (default: "runs").
@@ -73,7 +73,11 @@ impl Default for ReactiveSection {
             orientation_tolerance: 0.1,
             max_acceleration: 50.0,
             link_radius: 0.06,
-            methods: vec![Method::Rmp, Method::Apf, Method::Cep],
+            methods: vec![
+                ControllerKind::Rmp,
+                ControllerKind::Apf,
+                ControllerKind::Cep,
+            ],
             environments: Vec::new(),
             out_dir: PathBuf::from("runs"),
         }
@@ -126,21 +130,21 @@ pub struct BenchConfig {
 impl BenchConfig {
     /// The configured controller of `method` (`cep_exact`: `[cep]` with the exact solver;
     /// `cep_slow_approach`: `[cep]` with the obstacle rule of `[slow_approach]`).
-    pub fn controller(&self, method: Method) -> Box<dyn Controller> {
+    pub fn controller(&self, method: ControllerKind) -> Box<dyn Controller> {
         match method {
-            Method::Cep => Box::new(self.cep.clone()),
-            Method::CepExact => {
+            ControllerKind::Cep => Box::new(self.cep.clone()),
+            ControllerKind::CepExact => {
                 let mut cep = self.cep.clone();
                 cep.optimizer.solver = cep::Solver::Exact;
                 Box::new(cep)
             }
-            Method::CepSlowApproach => {
+            ControllerKind::CepSlowApproach => {
                 let mut cep = self.cep.clone();
                 cep.slow_approach = Some(self.slow_approach);
                 Box::new(cep)
             }
-            Method::Apf => Box::new(self.apf.clone()),
-            Method::Rmp => Box::new(self.rmp.clone()),
+            ControllerKind::Apf => Box::new(self.apf.clone()),
+            ControllerKind::Rmp => Box::new(self.rmp.clone()),
         }
     }
 }
@@ -199,7 +203,7 @@ pub fn sample_start(
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode(
     cfg: &BenchConfig,
-    method: Method,
+    method: ControllerKind,
     env: &Scene,
     env_index: usize,
     start: usize,

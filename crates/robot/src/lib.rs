@@ -61,7 +61,7 @@ pub trait Controller: Sync {
         arm: &Arm,
         q: &[f64],
         qd: &[f64],
-        goal: &Goal,
+        goal: &GoalPose,
         obstacles: &[Sphere],
         link_radius: f64,
         seed: u64,
@@ -80,7 +80,7 @@ pub struct Sphere {
 
 /// What the flange must reach: a position, and for the 6-D task an orientation.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Goal {
+pub struct GoalPose {
     /// Target flange position (m, base frame).
     pub position: [f64; 3],
     /// Target flange orientation (6-D task), `None` for the 3-D task.
@@ -185,16 +185,25 @@ pub fn clearance(arm: &Arm, q: &[f64], obstacles: &[Sphere], link_radius: f64) -
 
 /// [`clearance`] from the arm's frames (`Arm::forward`), already computed.
 pub fn clearance_of(frames: &[Isometry3<f64>], obstacles: &[Sphere], link_radius: f64) -> f64 {
-    let mut min = f64::INFINITY;
+    gaps_of(frames, obstacles, link_radius)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The gap between every link capsule ([`LINKS`], the base column first) and every obstacle,
+/// capsule by capsule: entry `k` is capsule `k / obstacles.len()` against obstacle
+/// `k % obstacles.len()` (m; negative = intersecting).
+pub fn gaps_of(frames: &[Isometry3<f64>], obstacles: &[Sphere], link_radius: f64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(LINKS.len() * obstacles.len());
     for &(a, b) in &LINKS {
         let (pa, pb) = (frames[a].translation.vector, frames[b].translation.vector);
         for o in obstacles {
             let c = Vector3::from(o.center);
             let p = pa + (pb - pa) * closest_on_segment(&pa, &pb, &c);
-            min = min.min((p - c).norm() - o.radius - link_radius);
+            out.push((p - c).norm() - o.radius - link_radius);
         }
     }
-    min
+    out
 }
 
 /// Whether any link capsule intersects an obstacle.
@@ -209,7 +218,7 @@ pub fn orientation_error(current: &Rotation3<f64>, target: &Rotation3<f64>) -> V
 }
 
 /// The flange's position error and, for a 6-D goal, its orientation error (norms in m, rad).
-pub fn goal_errors(kin: &Kinematics, goal: &Goal) -> (f64, f64) {
+pub fn goal_errors(kin: &Kinematics, goal: &GoalPose) -> (f64, f64) {
     let pos = (kin.flange() - Vector3::from(goal.position)).norm();
     let ori = goal.orientation.map_or(0.0, |r| {
         orientation_error(&kin.flange_rotation(), &r).norm()
@@ -251,9 +260,62 @@ pub struct ReactiveCep {
     pub slow_approach: Option<SlowApproach>,
     /// Ours, not the paper's (default: none, the paper's rules): the obstacle and joint-limit
     /// rules as a discrete-time barrier over the next control step ([`DiscreteBarrier`]); it
-    /// replaces `obstacle`, `joint_limit` and `slow_approach`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// replaces `obstacle`, `joint_limit` and `slow_approach`. In TOML a table, or `false` for
+    /// the paper's rules (so that a config whose default is the barrier, the reaching task's,
+    /// can say so; a resolved config writes `false` rather than leaving the key out).
+    #[serde(with = "barrier_or_false")]
     pub discrete_barrier: Option<DiscreteBarrier>,
+}
+
+/// `discrete_barrier` in TOML: its table, or `false` for none.
+mod barrier_or_false {
+    use std::fmt;
+
+    use serde::de::{self, MapAccess, Visitor};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use super::DiscreteBarrier;
+
+    pub fn serialize<S: Serializer>(
+        barrier: &Option<DiscreteBarrier>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        match barrier {
+            Some(b) => b.serialize(s),
+            None => s.serialize_bool(false),
+        }
+    }
+
+    struct Form;
+
+    impl<'de> Visitor<'de> for Form {
+        type Value = Option<DiscreteBarrier>;
+
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a discrete barrier's table, or `false` for the paper's rules")
+        }
+
+        fn visit_bool<E: de::Error>(self, on: bool) -> Result<Self::Value, E> {
+            if on {
+                Err(E::custom(
+                    "`true` is not a barrier: give its table (empty for the defaults) or \
+                     `false` for the paper's rules",
+                ))
+            } else {
+                Ok(None)
+            }
+        }
+
+        fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+            DiscreteBarrier::deserialize(de::value::MapAccessDeserializer::new(map)).map(Some)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Option<DiscreteBarrier>, D::Error> {
+        d.deserialize_any(Form)
+    }
 }
 
 /// The obstacle and joint-limit rules as a discrete-time barrier (ours; issue 25). The paper's
@@ -521,7 +583,7 @@ impl ReactiveCep {
         kin: &Kinematics,
         q: &[f64],
         qd: &[f64],
-        goal: &Goal,
+        goal: &GoalPose,
         obstacles: &[Sphere],
         link_radius: f64,
     ) -> Result<EnergyTree, CepError> {
@@ -537,7 +599,7 @@ impl ReactiveCep {
         arm: &Arm,
         kin: &Kinematics,
         qd: &[f64],
-        goal: &Goal,
+        goal: &GoalPose,
     ) -> Result<EnergyTree, CepError> {
         let n = arm.dof();
         let qd_v = DVector::from_column_slice(qd);
@@ -643,7 +705,7 @@ impl ReactiveCep {
         kin: &Kinematics,
         q: &[f64],
         qd: &[f64],
-        goal: &Goal,
+        goal: &GoalPose,
         obstacles: &[Sphere],
         link_radius: f64,
         extra: &dyn Fn(&mut EnergyTree) -> Result<(), CepError>,
@@ -711,7 +773,7 @@ impl Controller for ReactiveCep {
         arm: &Arm,
         q: &[f64],
         qd: &[f64],
-        goal: &Goal,
+        goal: &GoalPose,
         obstacles: &[Sphere],
         link_radius: f64,
         seed: u64,

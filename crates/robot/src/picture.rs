@@ -8,7 +8,7 @@ use crate::LINKS;
 use crate::kinematics::Arm;
 use plotters::prelude::*;
 
-use crate::scene::{EpisodeOutcome, Method, Scene, Task};
+use crate::scene::{ControllerKind, EpisodeOutcome, Scene, Task};
 use runkit::plot::{FAMILY, PlotError, circle, draw_legend, plot_error, register_font};
 
 /// Pixel size of the picture.
@@ -22,7 +22,7 @@ pub fn episode_png(
     path: &Path,
     env: &Scene,
     task: Task,
-    method: Method,
+    method: ControllerKind,
     episode: &EpisodeOutcome,
     trace: &[Vec<f64>],
     link_radius: f64,

@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 
 use crate::kinematics::Arm;
 use crate::scene::Scene;
-use crate::{Goal, Kinematics, ReactiveCep, Sphere};
+use crate::{GoalPose, Kinematics, ReactiveCep, Sphere};
 
 /// Entries of the reaching task's observation (`env::KukaReach`), each a block of the arm's.
 pub mod obs {
@@ -118,7 +118,7 @@ impl ReachPrior {
         }
         cep::check_finite("observation", o)?;
         let (q, qd) = (&o[obs::Q..obs::Q + 7], &o[obs::QD..obs::QD + 7]);
-        let goal = Goal {
+        let goal = GoalPose {
             position: [o[obs::TARGET], o[obs::TARGET + 1], o[obs::TARGET + 2]],
             orientation: None,
         };

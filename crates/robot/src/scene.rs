@@ -5,7 +5,7 @@ use nalgebra::Rotation3;
 use serde::{Deserialize, Serialize};
 
 use crate::family::Family;
-use crate::{Goal, Sphere};
+use crate::{GoalPose, Sphere};
 
 /// A scene or config value that cannot be used: its key and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -36,10 +36,11 @@ pub enum Task {
     Pose,
 }
 
-/// A method of the comparison (each a [`Controller`](crate::Controller)).
+/// A method of the comparison (each a [`Controller`](crate::Controller)); named apart from
+/// `rl::Method`, the RL methods.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Method {
+pub enum ControllerKind {
     /// Riemannian motion policies.
     Rmp,
     /// Artificial potential fields.
@@ -54,7 +55,7 @@ pub enum Method {
     CepSlowApproach,
 }
 
-impl Method {
+impl ControllerKind {
     /// The config and CSV key (`rmp`, `apf`, `cep`, `cep_exact`, `cep_slow_approach`).
     pub fn key(&self) -> &'static str {
         match self {
@@ -100,9 +101,9 @@ pub struct Scene {
 
 impl Scene {
     /// The goal for `task`.
-    pub fn goal(&self, task: Task) -> Goal {
+    pub fn goal(&self, task: Task) -> GoalPose {
         let [r, p, y] = self.target_rpy;
-        Goal {
+        GoalPose {
             position: self.target,
             orientation: (task == Task::Pose).then(|| Rotation3::from_euler_angles(r, p, y)),
         }
@@ -172,7 +173,7 @@ impl Scene {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EpisodeOutcome {
     /// The method.
-    pub method: Method,
+    pub method: ControllerKind,
     /// Environment index.
     pub environment: usize,
     /// Start index.

@@ -5,7 +5,7 @@
 use nalgebra::{Rotation3, Vector3};
 use robot::kinematics::Arm;
 use robot::{
-    Apf, Controller, Goal, Kinematics, ReactiveCep, Rmp, Sphere, clearance, in_collision,
+    Apf, Controller, GoalPose, Kinematics, ReactiveCep, Rmp, Sphere, clearance, in_collision,
     orientation_error, proximities,
 };
 
@@ -113,8 +113,8 @@ fn orientation_error_is_the_rotation_vector_between_the_frames() {
     assert!((e - Vector3::z() * 0.25).norm() < 1e-12, "{e}");
 }
 
-fn free_goal() -> Goal {
-    Goal {
+fn free_goal() -> GoalPose {
+    GoalPose {
         position: [0.45, 0.3, 0.5],
         orientation: None,
     }

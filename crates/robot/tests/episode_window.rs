@@ -8,7 +8,7 @@ use nalgebra::{DVector, Vector3};
 use robot::bench::Bench;
 use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
-use robot::scene::{Method, WINDOW_S};
+use robot::scene::{ControllerKind, WINDOW_S};
 use robot::{Kinematics, clearance};
 
 #[test]
@@ -20,7 +20,7 @@ fn final_motion_is_the_last_window_of_the_trace() {
     let r = &cfg.reactive;
     let dt = 1.0 / r.rate_hz;
     for (e, scene) in bench.environments.iter().enumerate().take(3) {
-        for method in [Method::Rmp, Method::Apf] {
+        for method in [ControllerKind::Rmp, ControllerKind::Apf] {
             let q0 =
                 start_configuration(&arm, &cfg.start, scene, r.link_radius, r.seed, 0).unwrap();
             let mut trace = Vec::new();

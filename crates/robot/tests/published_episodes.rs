@@ -9,7 +9,7 @@ use std::path::Path;
 use robot::bench::Bench;
 use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
-use robot::scene::Method;
+use robot::scene::ControllerKind;
 
 fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -37,7 +37,7 @@ fn published(dir: &str) -> Vec<(String, String, usize, Vec<String>)> {
         .collect()
 }
 
-fn check(config: &str, dir: &str, methods: &[(Method, usize)]) {
+fn check(config: &str, dir: &str, methods: &[(ControllerKind, usize)]) {
     let bench = Bench::load(&root().join("configs").join(config), &[], None).expect("the config");
     let cfg = &bench.cfg;
     let r = &cfg.reactive;
@@ -87,7 +87,11 @@ fn position_task_episodes_are_the_published_ones() {
     check(
         "reactive_3d.toml",
         "3d",
-        &[(Method::Rmp, 3), (Method::Apf, 3), (Method::Cep, 1)],
+        &[
+            (ControllerKind::Rmp, 3),
+            (ControllerKind::Apf, 3),
+            (ControllerKind::Cep, 1),
+        ],
     );
 }
 
@@ -96,6 +100,10 @@ fn pose_task_episodes_are_the_published_ones() {
     check(
         "reactive_6d.toml",
         "6d",
-        &[(Method::Rmp, 3), (Method::Apf, 3), (Method::Cep, 1)],
+        &[
+            (ControllerKind::Rmp, 3),
+            (ControllerKind::Apf, 3),
+            (ControllerKind::Cep, 1),
+        ],
     );
 }

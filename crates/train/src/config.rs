@@ -30,6 +30,10 @@ pub struct RunSection {
     pub keep_checkpoints: usize,
     /// Parent folder of run directories (default: "runs").
     pub out_dir: PathBuf,
+    /// Write collisions.csv: every training step that collided, with its deepest pair and that
+    /// pair's gaps over the last three steps, for envs that report them (the reaching task;
+    /// default: false).
+    pub log_collisions: bool,
 }
 
 impl Default for RunSection {
@@ -41,6 +45,7 @@ impl Default for RunSection {
             checkpoint_every: 5,
             keep_checkpoints: 3,
             out_dir: PathBuf::from("runs"),
+            log_collisions: false,
         }
     }
 }

@@ -18,9 +18,9 @@ pub use registry::{
     KUKA_REACH, PUCK_HIT, StepInfo, TrainEnv, env_names, register_env, register_env_with_prior,
 };
 pub use run::{
-    CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, evaluate,
-    latest_checkpoint, metrics_rows, newest_intact_checkpoint, render_episode, resume, run,
-    timestamp, write_atomic,
+    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS,
+    column, cumulative_wall, evaluate, latest_checkpoint, metrics_rows, newest_intact_checkpoint,
+    render_episode, resume, run, timestamp, write_atomic,
 };
 pub use sweep::{
     Job, JobOutcome, Member, REPORT_FILES, STATISTICS_COLUMNS, SlurmSection, Sweep, SweepFile,

@@ -12,7 +12,7 @@ use rl::StepStats;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::config::{ConfigError, check_keys};
+use runkit::{ConfigError, check_keys};
 
 /// The name of the built-in task, the default of `env.name`.
 pub const PUCK_HIT: &str = "puck_hit";
@@ -32,6 +32,8 @@ pub struct StepInfo {
     pub success: Option<bool>,
     /// The reward's named terms.
     pub reward_terms: Vec<(&'static str, f64)>,
+    /// A collision step's details, if the env reports them.
+    pub collision_record: Option<rl::CollisionRecord>,
 }
 
 impl StepStats for StepInfo {
@@ -53,6 +55,10 @@ impl StepStats for StepInfo {
 
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
         self.reward_terms.clone()
+    }
+
+    fn collision_record(&self) -> Option<rl::CollisionRecord> {
+        self.collision_record
     }
 }
 
@@ -88,6 +94,7 @@ where
             distance: s.info.distance(),
             success: s.info.success(),
             reward_terms: s.info.reward_terms(),
+            collision_record: s.info.collision_record(),
         };
         Ok(Step {
             obs: s.obs,

@@ -207,11 +207,37 @@ pub fn run(
     fs::write(dir.join("config.toml"), cfg.to_toml()).map_err(io(&dir))?;
     let csv_path = dir.join("metrics.csv");
     fs::write(&csv_path, format!("{}\n", CSV_COLUMNS.join(","))).map_err(io(&csv_path))?;
+    if cfg.run.log_collisions {
+        let path = dir.join(COLLISIONS_CSV);
+        fs::write(&path, format!("{}\n", COLLISION_COLUMNS.join(","))).map_err(io(&path))?;
+    }
     let ckpt_dir = dir.join("checkpoints");
     fs::create_dir(&ckpt_dir).map_err(io(&ckpt_dir))?;
     execute(cfg, &dir, None, on_fit, stop)?;
     Ok(dir)
 }
+
+/// The collision log of a run with `run.log_collisions`.
+pub const COLLISIONS_CSV: &str = "collisions.csv";
+
+/// collisions.csv's columns: the fit, the env's index in the vector env, the episode's step,
+/// the deepest capsule–obstacle pair (`robot::LINKS` index, 0 = the base column; the scene's
+/// obstacle index), that pair's gap two steps before, one step before and after the step (m),
+/// its approach speed over the step (m/s), and whether the prior fell back on the step before
+/// and on this one (empty for methods without a prior).
+pub const COLLISION_COLUMNS: [&str; 11] = [
+    "fit",
+    "env",
+    "step",
+    "capsule",
+    "obstacle",
+    "gap_two_before",
+    "gap_one_before",
+    "gap_after",
+    "approach",
+    "fallback_before",
+    "fallback_now",
+];
 
 /// The `.ckpt` files of a checkpoint folder, oldest first (names sort by fit).
 fn checkpoint_files(ckpt_dir: &Path) -> Result<Vec<PathBuf>, TrainError> {
@@ -296,28 +322,72 @@ pub fn resume(
     };
     let kept: Vec<&str> = text.lines().take(1 + fits_done).collect();
     write_atomic(&csv_path, format!("{}\n", kept.join("\n")).as_bytes())?;
+    // The collision log keeps the fits before the resumed one, as metrics.csv does.
+    let log = dir.join(COLLISIONS_CSV);
+    if cfg.run.log_collisions {
+        let text = match fs::read_to_string(&log) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+            Err(e) => return Err(io(&log)(e)),
+        };
+        let mut kept = vec![COLLISION_COLUMNS.join(",")];
+        kept.extend(
+            text.lines()
+                .skip(1)
+                .filter(|l| {
+                    l.split(',')
+                        .next()
+                        .and_then(|f| f.parse::<usize>().ok())
+                        .is_some_and(|f| f < fits_done)
+                })
+                .map(str::to_string),
+        );
+        write_atomic(&log, format!("{}\n", kept.join("\n")).as_bytes())?;
+    }
     execute(&cfg, dir, Some((fits_done, ckpt)), on_fit, stop)?;
     Ok(cfg)
 }
 
 /// The fits of a run from `from` (fits done, checkpoint) to `run.fits`, appending to the run
-/// directory's metrics.csv.
+/// directory's metrics.csv: the prior's evaluation fits, or the learner's (after behavioural
+/// cloning for BC + PPO), then summary.json.
 fn execute(
     cfg: &RunConfig,
     dir: &Path,
     from: Option<(usize, Option<rl::Checkpoint>)>,
-    mut on_fit: impl FnMut(&FitMetrics),
+    on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<(), TrainError> {
-    let csv_path = dir.join("metrics.csv");
-    let mut csv = fs::OpenOptions::new()
-        .append(true)
-        .open(&csv_path)
-        .map_err(io(&csv_path))?;
-    let ckpt_dir = dir.join("checkpoints");
-    // Wall time is cumulative across resumes: a resumed run continues from the last kept row.
-    let wall_before = match from {
-        Some(_) => {
+    let mut log = RunLog::open(dir, from.is_some())?;
+    if cfg.method == Method::Prior {
+        prior_fits(cfg, from.map_or(0, |f| f.0), &mut log, on_fit, stop)?;
+    } else {
+        learner_fits(cfg, from, &mut log, on_fit, stop)?;
+    }
+    write_summary((&cfg.run.name, cfg.run.seed, cfg.method), dir)?;
+    Ok(())
+}
+
+/// Where a run's fits are written: metrics.csv (the source of truth) and TensorBoard.
+struct RunLog {
+    dir: PathBuf,
+    csv_path: PathBuf,
+    csv: fs::File,
+    tb: tensorboard_rs::summary_writer::SummaryWriter,
+    /// Wall seconds of the run before this process (cumulative across resumes).
+    wall_before: f64,
+    start: Instant,
+}
+
+impl RunLog {
+    fn open(dir: &Path, resumed: bool) -> Result<Self, TrainError> {
+        let csv_path = dir.join("metrics.csv");
+        let csv = fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .map_err(io(&csv_path))?;
+        // A resumed run continues from the last kept row's wall time.
+        let wall_before = if resumed {
             let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
             let walls: Vec<f64> = metrics_rows(&text)
                 .iter()
@@ -328,147 +398,230 @@ fn execute(
             } else {
                 cumulative_wall(&walls)
             }
+        } else {
+            0.0
+        };
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            csv_path,
+            csv,
+            // One TensorBoard writer per run directory (tensorboard-rs: two opened in the same
+            // second overwrite each other).
+            tb: tensorboard_rs::summary_writer::SummaryWriter::new(dir),
+            wall_before,
+            start: Instant::now(),
+        })
+    }
+
+    /// One fit's row, in metrics.csv and in TensorBoard (with the named reward terms, which
+    /// metrics.csv leaves out).
+    fn row(&mut self, m: &FitMetrics, bc_loss: f64) -> Result<(), TrainError> {
+        let wall = self.wall_before + self.start.elapsed().as_secs_f64();
+        let values = csv_values(m, bc_loss, wall);
+        let row: Vec<String> = values.iter().map(f64::to_string).collect();
+        writeln!(self.csv, "{}", row.join(",")).map_err(io(&self.csv_path))?;
+        self.csv.flush().map_err(io(&self.csv_path))?;
+        for (tag, name) in TENSORBOARD_TAGS {
+            let v = values[column(name)];
+            if v.is_finite() {
+                self.tb.add_scalar(tag, v as f32, m.env_steps);
+            }
         }
-        None => 0.0,
-    };
-    let start = Instant::now();
+        for (name, v) in &m.reward_terms {
+            if v.is_finite() {
+                self.tb
+                    .add_scalar(&format!("rewards/{name}"), *v as f32, m.env_steps);
+            }
+        }
+        self.tb.flush();
+        Ok(())
+    }
+
+    /// An error that stops the run after `fit` fits, to be resumed.
+    fn interrupted(&self, fit: usize) -> TrainError {
+        TrainError::Interrupted {
+            dir: self.dir.clone(),
+            fit,
+        }
+    }
+}
+
+/// The prior's evaluation fits: each "fit" is num_envs episodes of the prior, seeded by its
+/// index.
+fn prior_fits(
+    cfg: &RunConfig,
+    first_fit: usize,
+    log: &mut RunLog,
+    mut on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<(), TrainError> {
+    let seed = cfg.run.seed;
+    let mut env = cfg.make_env(seed)?;
+    let prior = cfg.build_prior(env.observation_space().dim())?;
+    // Envs with a fixed horizon (`episode_steps`, PuckHit's) count num_envs full episodes per
+    // fit, as training does; others the steps taken.
+    let horizon = cfg.env.get("episode_steps").and_then(|v| v.as_integer());
+    let mut env_steps = 0;
+    for fit in first_fit..cfg.run.fits {
+        let t = Instant::now();
+        let seed0 = seed
+            .wrapping_mul(1_000_003)
+            .wrapping_add((fit * cfg.ppo.num_envs) as u64);
+        let fallbacks = std::cell::Cell::new(0);
+        let r = roll_out(
+            &mut env,
+            prior_policy(prior.as_ref(), seed, &fallbacks),
+            cfg.ppo.num_envs,
+            seed0,
+        );
+        let steps = r.obs.len() / env.observation_space().dim();
+        env_steps = match horizon {
+            Some(h) => (fit + 1) * cfg.ppo.num_envs * h as usize,
+            None => env_steps + steps,
+        };
+        let m = FitMetrics {
+            fit,
+            env_steps,
+            episodes: r.metrics.episodes,
+            episodic_return: r.metrics.episodic_return,
+            collisions_per_episode: r.metrics.collisions_per_episode,
+            final_distance: r.metrics.final_distance,
+            success_rate: r.metrics.success_rate,
+            steps_per_second: steps as f64 / t.elapsed().as_secs_f64(),
+            prior_fallbacks: fallbacks.get() as f64,
+            ..nan_metrics()
+        };
+        log.row(&m, f64::NAN)?;
+        on_fit(&m);
+        if stop.load(Ordering::SeqCst) && fit + 1 < cfg.run.fits {
+            return Err(log.interrupted(fit + 1));
+        }
+    }
+    Ok(())
+}
+
+/// The learner's fits from `from` (a checkpoint restored, or behavioural cloning first for
+/// BC + PPO), with a checkpoint every `run.checkpoint_every` fits, at the end and on a stop.
+fn learner_fits(
+    cfg: &RunConfig,
+    from: Option<(usize, Option<rl::Checkpoint>)>,
+    log: &mut RunLog,
+    mut on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<(), TrainError> {
     let seed = cfg.run.seed;
     let make_env = |i: u64| cfg.make_env(seed.wrapping_add(i));
     let obs_dim = make_env(0)?.observation_space().dim();
     let prior = || cfg.build_prior(obs_dim);
+    let envs = (0..cfg.ppo.num_envs as u64)
+        .map(|i| {
+            let p: Option<Arc<dyn Prior>> = if cfg.method.uses_prior() {
+                Some(prior()?)
+            } else {
+                None
+            };
+            Ok(Composed::new(make_env(i)?, cfg.method, p, seed))
+        })
+        .collect::<Result<Vec<_>, TrainError>>()?;
+    let mut ppo = Ppo::new(envs, cfg.ppo.clone(), seed)?;
     let first_fit = from.as_ref().map_or(0, |f| f.0);
-    // One TensorBoard writer per run directory (tensorboard-rs: two opened in the same second
-    // overwrite each other); metrics.csv stays the source of truth.
-    let mut tb = tensorboard_rs::summary_writer::SummaryWriter::new(dir);
-    let mut write_row = |m: &FitMetrics, bc_loss: f64| -> Result<(), TrainError> {
-        let values = csv_values(m, bc_loss, wall_before + start.elapsed().as_secs_f64());
-        let row: Vec<String> = values.iter().map(f64::to_string).collect();
-        writeln!(csv, "{}", row.join(",")).map_err(io(&csv_path))?;
-        csv.flush().map_err(io(&csv_path))?;
-        for (tag, name) in TENSORBOARD_TAGS {
-            let v = values[column(name)];
-            if v.is_finite() {
-                tb.add_scalar(tag, v as f32, m.env_steps);
-            }
+    let mut bc_loss = f64::NAN;
+    match from {
+        Some((_, Some(ckpt))) => ppo.restore(&ckpt)?,
+        _ if cfg.method == Method::BcPpo => {
+            let mut env = make_env(10_000)?;
+            bc_loss = clone_prior(cfg, &log.dir, prior()?.as_ref(), &mut env, &mut ppo)?;
         }
-        // The named reward terms, TensorBoard only (metrics.csv keeps its columns).
-        for (name, v) in &m.reward_terms {
-            if v.is_finite() {
-                tb.add_scalar(&format!("rewards/{name}"), *v as f32, m.env_steps);
-            }
-        }
-        tb.flush();
-        Ok(())
-    };
-
-    if cfg.method == Method::Prior {
-        // Evaluation only: each "fit" is num_envs episodes of the prior, seeded by its index.
-        let prior = prior()?;
-        let mut env = make_env(0)?;
-        // Envs with a fixed horizon (`episode_steps`, PuckHit's) count num_envs full episodes
-        // per fit, as training does; others the steps taken.
-        let horizon = cfg.env.get("episode_steps").and_then(|v| v.as_integer());
-        let mut env_steps = 0;
-        for fit in first_fit..cfg.run.fits {
-            let t = Instant::now();
-            let seed0 = seed
-                .wrapping_mul(1_000_003)
-                .wrapping_add((fit * cfg.ppo.num_envs) as u64);
-            let fallbacks = std::cell::Cell::new(0);
-            let r = roll_out(
-                &mut env,
-                prior_policy(prior.as_ref(), seed, &fallbacks),
-                cfg.ppo.num_envs,
-                seed0,
-            );
-            let steps = r.obs.len() / env.observation_space().dim();
-            env_steps = match horizon {
-                Some(h) => (fit + 1) * cfg.ppo.num_envs * h as usize,
-                None => env_steps + steps,
-            };
-            let m = FitMetrics {
+        _ => {}
+    }
+    if cfg.run.log_collisions {
+        ppo.log_collisions();
+    }
+    let ckpt_dir = log.dir.join("checkpoints");
+    for fit in first_fit..cfg.run.fits {
+        let m = ppo.fit()?;
+        log.row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
+        if cfg.run.log_collisions {
+            append_collisions(
+                &log.dir,
                 fit,
-                env_steps,
-                episodes: r.metrics.episodes,
-                episodic_return: r.metrics.episodic_return,
-                collisions_per_episode: r.metrics.collisions_per_episode,
-                final_distance: r.metrics.final_distance,
-                success_rate: r.metrics.success_rate,
-                steps_per_second: steps as f64 / t.elapsed().as_secs_f64(),
-                prior_fallbacks: fallbacks.get() as f64,
-                ..nan_metrics()
-            };
-            write_row(&m, f64::NAN)?;
-            on_fit(&m);
-            if stop.load(Ordering::SeqCst) && fit + 1 < cfg.run.fits {
-                return Err(TrainError::Interrupted {
-                    dir: dir.to_path_buf(),
-                    fit: fit + 1,
-                });
-            }
+                &ppo.take_collisions(),
+                cfg.method.uses_prior(),
+            )?;
         }
-    } else {
-        let ppo_cfg = cfg.ppo.clone();
-        let envs = (0..ppo_cfg.num_envs as u64)
-            .map(|i| {
-                let p: Option<Arc<dyn Prior>> = if cfg.method.uses_prior() {
-                    Some(prior()?)
-                } else {
-                    None
-                };
-                Ok(Composed::new(make_env(i)?, cfg.method, p, seed))
-            })
-            .collect::<Result<Vec<_>, TrainError>>()?;
-        let mut ppo = Ppo::new(envs, ppo_cfg, seed)?;
-        let mut bc_loss = f64::NAN;
-        match from {
-            Some((_, Some(ckpt))) => ppo.restore(&ckpt)?,
-            _ if cfg.method == Method::BcPpo => {
-                let prior = prior()?;
-                let mut env = make_env(10_000)?;
-                let fallbacks = std::cell::Cell::new(0);
-                let policy = prior_policy(prior.as_ref(), seed, &fallbacks);
-                let data = roll_out(&mut env, policy, cfg.bc.episodes, seed.wrapping_add(20_000));
-                let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
-                let bc_path = dir.join("bc_loss.csv");
-                let text: String = std::iter::once("epoch,loss\n".to_string())
-                    .chain(losses.iter().enumerate().map(|(e, l)| format!("{e},{l}\n")))
-                    .collect();
-                write_atomic(&bc_path, text.as_bytes())?;
-                bc_loss = *losses.last().unwrap_or(&f64::NAN);
-            }
-            _ => {}
-        }
-        for fit in first_fit..cfg.run.fits {
-            let m = ppo.fit()?;
-            write_row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
-            on_fit(&m);
-            let last = fit + 1 == cfg.run.fits;
-            let interrupted = stop.load(Ordering::SeqCst) && !last;
-            let due = cfg.run.checkpoint_every > 0 && (fit + 1) % cfg.run.checkpoint_every == 0;
-            if last || due || interrupted {
-                match ppo.checkpoint() {
-                    Ok(ckpt) => {
-                        let path = ckpt_dir.join(format!("fit_{:06}.ckpt", fit + 1));
-                        write_atomic(&path, &ckpt.to_bytes())?;
-                        prune(&ckpt_dir, cfg.run.keep_checkpoints)?;
-                    }
-                    // Envs mid-episode (steps_per_fit not a multiple of num_envs × episode
-                    // length): an exact checkpoint cannot be taken; the run goes on.
-                    Err(e) => eprintln!("warning: no checkpoint after fit {}: {e}", fit + 1),
+        on_fit(&m);
+        let last = fit + 1 == cfg.run.fits;
+        let interrupted = stop.load(Ordering::SeqCst) && !last;
+        let due = cfg.run.checkpoint_every > 0 && (fit + 1) % cfg.run.checkpoint_every == 0;
+        if last || due || interrupted {
+            match ppo.checkpoint() {
+                Ok(ckpt) => {
+                    let path = ckpt_dir.join(format!("fit_{:06}.ckpt", fit + 1));
+                    write_atomic(&path, &ckpt.to_bytes())?;
+                    prune(&ckpt_dir, cfg.run.keep_checkpoints)?;
                 }
+                // Envs mid-episode (steps_per_fit not a multiple of num_envs × episode
+                // length): an exact checkpoint cannot be taken; the run goes on.
+                Err(e) => eprintln!("warning: no checkpoint after fit {}: {e}", fit + 1),
             }
-            if interrupted {
-                return Err(TrainError::Interrupted {
-                    dir: dir.to_path_buf(),
-                    fit: fit + 1,
-                });
-            }
+        }
+        if interrupted {
+            return Err(log.interrupted(fit + 1));
         }
     }
-
-    write_summary((&cfg.run.name, cfg.run.seed, cfg.method), dir)?;
     Ok(())
+}
+
+/// Behavioural cloning for BC + PPO: the actor's mean fitted to the prior's actions on
+/// `bc.episodes` of its roll-outs, the losses written to bc_loss.csv; returns the last loss.
+fn clone_prior(
+    cfg: &RunConfig,
+    dir: &Path,
+    prior: &dyn Prior,
+    env: &mut TrainEnv,
+    ppo: &mut Ppo<Composed<TrainEnv>>,
+) -> Result<f64, TrainError> {
+    let seed = cfg.run.seed;
+    let fallbacks = std::cell::Cell::new(0);
+    let policy = prior_policy(prior, seed, &fallbacks);
+    let data = roll_out(env, policy, cfg.bc.episodes, seed.wrapping_add(20_000));
+    let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
+    let bc_path = dir.join("bc_loss.csv");
+    let text: String = std::iter::once("epoch,loss\n".to_string())
+        .chain(losses.iter().enumerate().map(|(e, l)| format!("{e},{l}\n")))
+        .collect();
+    write_atomic(&bc_path, text.as_bytes())?;
+    Ok(*losses.last().unwrap_or(&f64::NAN))
+}
+
+/// Appends one fit's collision steps to the run's collisions.csv.
+fn append_collisions(
+    dir: &Path,
+    fit: usize,
+    records: &[(usize, rl::CollisionRecord)],
+    prior: bool,
+) -> Result<(), TrainError> {
+    let path = dir.join(COLLISIONS_CSV);
+    let mut text = String::new();
+    for (env, r) in records {
+        let [g2, g1, g0] = r.gaps;
+        let fallback = |b: bool| if prior { b.to_string() } else { String::new() };
+        text.push_str(&format!(
+            "{fit},{env},{},{},{},{g2},{g1},{g0},{},{},{}\n",
+            r.step,
+            r.capsule,
+            r.obstacle,
+            r.approach,
+            fallback(r.fallback[0]),
+            fallback(r.fallback[1]),
+        ));
+    }
+    let mut file = fs::OpenOptions::new()
+        .append(true)
+        .open(&path)
+        .map_err(io(&path))?;
+    file.write_all(text.as_bytes()).map_err(io(&path))?;
+    file.flush().map_err(io(&path))
 }
 
 /// The rows of a metrics.csv text (header skipped), in [`CSV_COLUMNS`] order; an empty or

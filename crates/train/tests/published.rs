@@ -673,3 +673,50 @@ fn the_calibration_table_is_its_candidates() {
         );
     }
 }
+
+/// The first reach sweeps' CEP-PPO and residual PPO runs carry the collision log of their
+/// re-run (docs/results/reach_first/relog.sh, which checks the re-run's metrics against these):
+/// one row per collision step that metrics.csv counts, fit by fit, each a pair inside its
+/// obstacle after the step.
+#[test]
+fn the_first_reach_runs_collision_logs_are_their_collisions() {
+    let mut runs = 0;
+    for sweep in ["reach_first/compare", "reach_first/compare_bounded"] {
+        for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
+            let dir = entry.unwrap().path();
+            let Ok(config) = std::fs::read_to_string(dir.join("config.toml")) else {
+                continue;
+            };
+            if !(config.contains("kind = \"cep_ppo_learned\"")
+                || config.contains("kind = \"residual_ppo\""))
+            {
+                continue;
+            }
+            let what = dir.display().to_string();
+            let log = tables::csv(
+                &std::fs::read_to_string(dir.join(train::COLLISIONS_CSV))
+                    .unwrap_or_else(|e| panic!("{what}: {e}")),
+            );
+            assert_eq!(log.header, train::COLLISION_COLUMNS, "{what}");
+            let rows =
+                train::metrics_rows(&std::fs::read_to_string(dir.join("metrics.csv")).unwrap());
+            for (fit, row) in rows.iter().enumerate() {
+                let logged = log.rows_where("fit", &fit.to_string()).len();
+                assert_eq!(logged as f64, contact_steps(row), "{what} fit {fit}");
+            }
+            assert_eq!(
+                log.rows.len() as f64,
+                rows.iter().map(|r| contact_steps(r)).sum::<f64>(),
+                "{what}: rows outside the fits"
+            );
+            for r in &log.rows {
+                assert!(
+                    log.cell(r, "gap_after").parse::<f64>().unwrap() < 0.0,
+                    "{what}"
+                );
+            }
+            runs += 1;
+        }
+    }
+    assert_eq!(runs, 24, "6 CEP-PPO and 6 residual runs in each sweep");
+}

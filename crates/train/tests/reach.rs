@@ -107,3 +107,60 @@ fn cep_ppo_on_the_arm_explores_through_the_benchmarks_cep() {
     assert_eq!(err.key, "env.scene");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// `run.log_collisions` writes collisions.csv: one row per training collision step, as many as
+/// metrics.csv counts, each naming a pair whose gap after the step is negative, with empty
+/// fallback cells for PPO (no prior); a resume keeps the rows of the fits before it.
+#[test]
+fn the_collision_log_has_a_row_per_counted_collision() {
+    let out = std::env::temp_dir().join(format!("cep-rl-reach-log-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let stop = AtomicBool::new(false);
+    let cfg = tiny(
+        "reach_ppo.toml",
+        &out,
+        &[
+            "run.log_collisions=true",
+            "run.fits=3",
+            "run.checkpoint_every=1",
+            "env.scene=\"cross\"",
+            "env.episode_steps=1000",
+            "ppo.steps_per_fit=4000",
+            "ppo.std0=40.0",
+        ],
+    );
+    let dir = run(&cfg, "A", |_| {}, &stop).unwrap();
+    let counted = |dir: &Path| -> Vec<usize> {
+        common::rows(dir)
+            .iter()
+            .map(|r| (r[column("collisions_per_episode")] * r[column("episodes")]).round() as usize)
+            .collect()
+    };
+    let log = |dir: &Path| std::fs::read_to_string(dir.join(train::COLLISIONS_CSV)).unwrap();
+    let text = log(&dir);
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some(train::COLLISION_COLUMNS.join(",").as_str())
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let per_fit = counted(&dir);
+    assert!(
+        per_fit.iter().sum::<usize>() > 10,
+        "{per_fit:?}: wild PPO collides"
+    );
+    for (fit, &n) in per_fit.iter().enumerate() {
+        let of_fit = rows.iter().filter(|r| r[0] == fit.to_string()).count();
+        assert_eq!(of_fit, n, "fit {fit}: logged rows against metrics.csv");
+    }
+    for r in &rows {
+        let gap_after: f64 = r[7].parse().unwrap();
+        assert!(gap_after < 0.0, "{r:?}");
+        assert_eq!((r[9], r[10]), ("", ""), "PPO has no prior to fall back");
+    }
+    // Resumed from fit 2's checkpoint, the log is the uninterrupted run's.
+    std::fs::remove_file(dir.join("checkpoints/fit_000003.ckpt")).unwrap();
+    train::resume(&dir, |_| {}, &stop).unwrap();
+    assert_eq!(log(&dir), text, "the resumed log");
+    std::fs::remove_dir_all(&out).unwrap();
+}

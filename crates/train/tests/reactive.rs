@@ -6,7 +6,7 @@ use std::path::Path;
 use robot::bench::{Bench, run_bench};
 use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
-use robot::scene::{Method, Task};
+use robot::scene::{ControllerKind, Task};
 
 #[test]
 fn cep_passes_one_obstacle_without_touching_it_and_reaches_a_pose() {
@@ -18,7 +18,7 @@ fn cep_passes_one_obstacle_without_touching_it_and_reaches_a_pose() {
     let r = &bench.cfg.reactive;
     // Start 2 of the benchmark, past the sphere to the target pose.
     let q0 = start_configuration(&arm, &bench.cfg.start, env, r.link_radius, r.seed, 2).unwrap();
-    let ep = run_episode(&bench.cfg, Method::Cep, env, 0, 2, &q0, None).unwrap();
+    let ep = run_episode(&bench.cfg, ControllerKind::Cep, env, 0, 2, &q0, None).unwrap();
     assert!(!ep.collided && ep.min_clearance > 0.0, "{ep:?}");
     assert!(ep.success, "{ep:?}");
     assert!(ep.orientation_error < r.orientation_tolerance, "{ep:?}");

@@ -15,6 +15,7 @@ use crate::config::{
     resolve_config_path,
 };
 
+mod group;
 mod report;
 mod runner;
 mod slurm;

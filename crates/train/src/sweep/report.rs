@@ -10,24 +10,10 @@ use rl::Method;
 use plotters::chart::SeriesLabelPosition;
 
 use super::SweepFile;
+use super::group::{Group, RunRows, contacts};
 use crate::error::TrainError;
 use crate::plot::{Curve, Reference, curves_png};
 use crate::run::{CSV_COLUMNS, column, cumulative_wall, metrics_rows, write_atomic, write_summary};
-
-/// One run's rows, read back from its directory.
-pub(super) struct RunRows {
-    pub(super) seed: u64,
-    pub(super) rows: Vec<Vec<f64>>,
-    /// The fits its config asks for (0 where an old config does not say).
-    pub(super) fits: usize,
-}
-
-/// One member's runs.
-pub(super) struct Group {
-    pub(super) label: String,
-    pub(super) method: Method,
-    pub(super) runs: Vec<RunRows>,
-}
 
 /// Mean and sample standard deviation (n − 1; 0 for one value).
 fn mean_std(v: &[f64]) -> (f64, f64) {
@@ -226,11 +212,6 @@ fn curve(g: &Group, name: &str) -> Curve {
     c
 }
 
-/// Table-contact steps over a metrics row's training episodes.
-pub(super) fn contacts(row: &[f64]) -> f64 {
-    row[column("collisions_per_episode")] * row[column("episodes")]
-}
-
 /// The prior's level of a column: its mean over every fit of every seed.
 fn level(g: &Group, name: &str) -> f64 {
     let col = column(name);
@@ -259,6 +240,48 @@ pub const REPORT_FILES: [&str; 6] = [
 /// returns summary.md's text.
 pub fn report(dir: &Path) -> Result<String, TrainError> {
     let (name, groups, missing) = groups(dir)?;
+    figures(dir, &name, &groups)?;
+    let mut md = String::new();
+    let seeds: Vec<String> = groups
+        .iter()
+        .flat_map(|g| g.runs.iter().map(|r| r.seed))
+        .collect::<std::collections::BTreeSet<_>>()
+        .iter()
+        .map(u64::to_string)
+        .collect();
+    let _ = writeln!(md, "# Sweep `{name}`\n");
+    let _ = writeln!(
+        md,
+        "{} members × seeds {{{}}}. \"Final\" is the last fit's training episodes, mean ± std \
+         (n − 1) over seeds; training collisions count table contacts over every training \
+         episode of every seed; the prior's row averages all its evaluation episodes. \
+         Regenerate with `cargo run --release -p train -- report SWEEP_DIR`.\n",
+        groups.len(),
+        seeds.join(", "),
+    );
+    if !missing.is_empty() {
+        let _ = writeln!(
+            md,
+            "**Incomplete: {} of the sweep's runs are missing or unfinished** (finish them with \
+             `train job SWEEP_DIR K`, `sbatch SWEEP_DIR/sbatch.sh` or `train --resume \
+             SWEEP_DIR`):\n",
+            missing.len()
+        );
+        for line in &missing {
+            let _ = writeln!(md, "- {line}");
+        }
+        let _ = writeln!(md);
+    }
+    member_table(&mut md, &groups);
+    per_run_table(&mut md, &groups);
+    md.push_str(&super::statistics::statistics(dir, &name, &groups)?);
+    write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+    Ok(md)
+}
+
+/// returns.png, returns_zoom.png and collisions.png: the learners' curves, mean ± std over
+/// seeds, with the prior's level as a reference line.
+fn figures(dir: &Path, name: &str, groups: &[Group]) -> Result<(), TrainError> {
     let (learners, priors): (Vec<&Group>, Vec<&Group>) =
         groups.iter().partition(|g| g.method != Method::Prior);
     let prior = priors.first();
@@ -306,40 +329,12 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             late,
         )?;
     }
+    Ok(())
+}
 
-    let mut md = String::new();
-    let seeds: Vec<String> = groups
-        .iter()
-        .flat_map(|g| g.runs.iter().map(|r| r.seed))
-        .collect::<std::collections::BTreeSet<_>>()
-        .iter()
-        .map(u64::to_string)
-        .collect();
-    let _ = writeln!(md, "# Sweep `{name}`\n");
-    let _ = writeln!(
-        md,
-        "{} members × seeds {{{}}}. \"Final\" is the last fit's training episodes, mean ± std \
-         (n − 1) over seeds; training collisions count table contacts over every training \
-         episode of every seed; the prior's row averages all its evaluation episodes. \
-         Regenerate with `cargo run --release -p train -- report SWEEP_DIR`.\n",
-        groups.len(),
-        seeds.join(", "),
-    );
-    if !missing.is_empty() {
-        let _ = writeln!(
-            md,
-            "**Incomplete: {} of the sweep's runs are missing or unfinished** (finish them with \
-             `train job SWEEP_DIR K`, `sbatch SWEEP_DIR/sbatch.sh` or `train --resume \
-             SWEEP_DIR`):\n",
-            missing.len()
-        );
-        for line in &missing {
-            let _ = writeln!(md, "- {line}");
-        }
-        let _ = writeln!(md);
-    }
-    // Tasks with a goal region (the reaching arm) log a success rate, and runs since the
-    // discrete barrier log the prior's fallbacks: their columns, where every run has them.
+/// The member table's header: the success and fallback columns appear where every run logs
+/// them (the reaching arm's success rate; the prior's fallbacks since the discrete barrier).
+fn member_header(md: &mut String, groups: &[Group]) -> (bool, bool) {
     let every_run = |name: &str| {
         groups.iter().flat_map(|g| &g.runs).all(|r| {
             r.rows
@@ -369,11 +364,19 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
         if with_success { "---|" } else { "" },
         if with_fallbacks { "---|" } else { "" },
     );
+    (with_success, with_fallbacks)
+}
+
+/// summary.md's member table: per member the seeds, fits, env steps, the final fit's mean ±
+/// std over seeds (the prior's: of each seed's mean over its evaluation fits), the training
+/// collisions, and where every run logs them the success rate and the prior's fallbacks.
+fn member_table(md: &mut String, groups: &[Group]) {
+    let (with_success, with_fallbacks) = member_header(md, groups);
     let pm = |v: &[f64], digits: usize| {
         let (m, s) = mean_std(v);
         format!("{m:.digits$} ± {s:.digits$}")
     };
-    for g in &groups {
+    for g in groups {
         let last = |name: &str| -> Vec<f64> {
             g.runs
                 .iter()
@@ -461,6 +464,10 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             mean_std(&sps).0,
         );
     }
+}
+
+/// summary.md's per-run table: first, best and final return, collisions and fits with one.
+fn per_run_table(md: &mut String, groups: &[Group]) {
     let _ = writeln!(
         md,
         "\n## Per run\n\nReturns are the mean over each fit's training episodes (the prior's: \
@@ -472,7 +479,7 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
         "| member | seed | fits | first-fit return | best-fit return (fit) | final return | training collisions | fits with a collision |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-    for g in &groups {
+    for g in groups {
         for r in &g.runs {
             let ret: Vec<f64> = r
                 .rows
@@ -501,7 +508,4 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
             );
         }
     }
-    md.push_str(&super::statistics::statistics(dir, &name, &groups)?);
-    write_atomic(&dir.join("summary.md"), md.as_bytes())?;
-    Ok(md)
 }

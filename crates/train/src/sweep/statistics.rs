@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::report::{Group, contacts};
+use super::group::{Group, contacts};
 use crate::error::TrainError;
 use crate::plot::profiles_png;
 use crate::run::{column, write_atomic};

@@ -1,0 +1,203 @@
+#!/usr/bin/env python3
+"""The workspace's structure, read from its sources (issue 26, item 7).
+
+Prints, and exits 1 if any is found unless --report:
+- import circles between the files of one crate (`use crate::a::b`, `super::`, `mod` paths);
+- crates that import a crate above them (from the Cargo.toml dependency graph: a dependency
+  cycle is impossible for cargo, so this lists each crate's workspace dependencies);
+- functions over LIMIT lines outside tests (`fn` bodies by brace matching, strings and comments
+  skipped);
+- type names (struct, enum, trait, type) defined in more than one crate.
+
+    python3 tests/structure/check.py [--report] [--limit 120]
+"""
+import os
+import re
+import sys
+from collections import defaultdict
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+CRATES = os.path.join(ROOT, "crates")
+
+
+def strip(src):
+    """The source with comments, strings and char literals blanked (lengths kept)."""
+    out, i, n = [], 0, len(src)
+    while i < n:
+        c = src[i]
+        if src.startswith("//", i):
+            j = src.find("\n", i)
+            j = n if j < 0 else j
+            out.append(" " * (j - i))
+            i = j
+        elif src.startswith("/*", i):
+            j = src.find("*/", i + 2)
+            j = n if j < 0 else j + 2
+            out.append(re.sub(r"[^\n]", " ", src[i:j]))
+            i = j
+        elif c == "r" and re.match(r'r#*"', src[i:]):
+            m = re.match(r'r(#*)"', src[i:])
+            end = '"' + m.group(1)
+            j = src.find(end, i + len(m.group(0)))
+            j = n if j < 0 else j + len(end)
+            out.append(re.sub(r"[^\n]", " ", src[i:j]))
+            i = j
+        elif c == '"':
+            j = i + 1
+            while j < n and src[j] != '"':
+                j += 2 if src[j] == "\\" else 1
+            out.append(re.sub(r"[^\n]", " ", src[i : j + 1]))
+            i = j + 1
+        elif c == "'" and re.match(r"'(\\.|[^\\'])'", src[i:]):
+            m = re.match(r"'(\\.|[^\\'])'", src[i:])
+            out.append(" " * len(m.group(0)))
+            i += len(m.group(0))
+        else:
+            out.append(c)
+            i += 1
+    return "".join(out)
+
+
+def without_tests(src):
+    """Drops `#[cfg(test)] mod … { … }` blocks."""
+    while True:
+        m = re.search(r"#\[cfg\(test\)\]\s*mod\s+\w+\s*\{", src)
+        if not m:
+            return src
+        depth, j = 1, m.end()
+        while j < len(src) and depth:
+            depth += {"{": 1, "}": -1}.get(src[j], 0)
+            j += 1
+        src = src[: m.start()] + re.sub(r"[^\n]", " ", src[m.start() : j]) + src[j:]
+
+
+def crate_files(crate):
+    base = os.path.join(CRATES, crate, "src")
+    for dirpath, _, files in os.walk(base):
+        for f in files:
+            if f.endswith(".rs"):
+                path = os.path.join(dirpath, f)
+                rel = os.path.relpath(path, base)[:-3].replace(os.sep, "::")
+                rel = re.sub(r"(::)?mod$", "", rel)
+                yield ("crate" if rel in ("lib", "main", "") else "crate::" + rel), path
+
+
+def module_of(path_mod, target, known):
+    """The longest known module that `target` (a `crate::…` path) names."""
+    parts = target.split("::")
+    for k in range(len(parts), 0, -1):
+        cand = "::".join(parts[:k])
+        if cand in known:
+            return cand
+    return None
+
+
+def imports(mod, src, known):
+    out = set()
+    for m in re.finditer(r"\b(crate|super)((?:::\w+)+|::\{)", src):
+        head, rest = m.group(1), m.group(2)
+        if rest == "::{":
+            # `use crate::{a, b::c}`: each item.
+            j = src.find("}", m.end())
+            items = re.findall(r"(\w+)", src[m.end() : j])
+            targets = [f"crate::{x}" for x in items] if head == "crate" else []
+        elif head == "super":
+            parent = mod.rsplit("::", 1)[0] if "::" in mod else "crate"
+            targets = [parent + rest]
+        else:
+            targets = ["crate" + rest]
+        for t in targets:
+            dep = module_of(mod, t, known)
+            if dep and dep != mod and not mod.startswith(dep + "::") and dep != "crate":
+                out.add(dep)
+    return out
+
+
+def cycles(graph):
+    """Strongly connected components with more than one node (Tarjan)."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    sys.setrecursionlimit(10000)
+    for v in list(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def long_functions(path, src, limit):
+    lines = src.count("\n")
+    out = []
+    for m in re.finditer(r"\bfn\s+(\w+)[^;{]*\{", src):
+        depth, j = 1, m.end()
+        while j < len(src) and depth:
+            depth += {"{": 1, "}": -1}.get(src[j], 0)
+            j += 1
+        first = src.count("\n", 0, m.start()) + 1
+        last = src.count("\n", 0, j) + 1
+        if last - first + 1 > limit:
+            out.append((last - first + 1, f"{path}:{first} fn {m.group(1)}"))
+    return out
+
+
+def main():
+    report = "--report" in sys.argv
+    limit = int(sys.argv[sys.argv.index("--limit") + 1]) if "--limit" in sys.argv else 120
+    problems = 0
+    types = defaultdict(set)
+    longs = []
+    crates = sorted(d for d in os.listdir(CRATES) if os.path.isdir(os.path.join(CRATES, d, "src")))
+    for crate in crates:
+        files = dict(crate_files(crate))
+        graph = {}
+        for mod, path in files.items():
+            src = without_tests(strip(open(path).read()))
+            graph[mod] = imports(mod, src, files)
+            for m in re.finditer(r"^\s*pub(?:\([^)]*\))?\s+(?:struct|enum|trait|type)\s+(\w+)", src, re.M):
+                types[m.group(1)].add(crate)
+            longs += long_functions(os.path.relpath(path, ROOT), src, limit)
+        for comp in cycles(graph):
+            print(f"circle in {crate}: {' <-> '.join(comp)}")
+            problems += 1
+    deps = {}
+    for crate in crates:
+        toml = open(os.path.join(CRATES, crate, "Cargo.toml")).read()
+        section = re.split(r"^\[dependencies\]\s*$", toml, flags=re.M)
+        body = re.split(r"^\[", section[1], flags=re.M)[0] if len(section) > 1 else ""
+        deps[crate] = sorted(c for c in crates if re.search(rf"^{c}\s*[.=]", body, re.M))
+    for crate in crates:
+        print(f"{crate} depends on: {', '.join(deps[crate]) or '(no workspace crate)'}")
+    for n, where in sorted(longs, reverse=True):
+        print(f"function of {n} lines (limit {limit}): {where}")
+        problems += 1
+    for name, cs in sorted(types.items()):
+        if len(cs) > 1:
+            print(f"type `{name}` defined in {', '.join(sorted(cs))}")
+            problems += 1
+    print(f"{problems} findings")
+    return 0 if report or problems == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
