@@ -92,3 +92,61 @@ pub(crate) fn solve(energy: &dyn Energy) -> Result<Outcome, CepError> {
         }),
     }
 }
+
+/// The action in the box `lo..=hi` whose worst linear constraint keeps the most room: maximise
+/// t subject to `rows[k] · a + t · scales[k] <= bounds[k]` for every k, a linear programme
+/// solved by clarabel. Returns (a, t*): t* >= 0 when some action in the box meets every row, and
+/// then `a` meets them all; otherwise no action does, and `a` violates the worst row the least
+/// (in the units the scales give each row's slack).
+pub fn least_violating(
+    rows: &[Vec<f64>],
+    bounds: &[f64],
+    scales: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+) -> Result<(Vec<f64>, f64), CepError> {
+    let d = lo.len();
+    // x = (a, t); rows, then a <= hi, −a <= −lo, and t <= 1 (room beyond that is never needed
+    // and keeps the programme bounded without rows).
+    let m = rows.len() + 2 * d + 1;
+    let at = |r: usize, c: usize| -> f64 {
+        let k = rows.len();
+        if r < k {
+            if c < d { rows[r][c] } else { scales[r] }
+        } else if r < k + d {
+            f64::from(u8::from(c == r - k))
+        } else if r < k + 2 * d {
+            -f64::from(u8::from(c == r - k - d))
+        } else {
+            f64::from(u8::from(c == d))
+        }
+    };
+    let a = csc(m, d + 1, at, |_, _| true);
+    let mut b: Vec<f64> = bounds.to_vec();
+    b.extend_from_slice(hi);
+    b.extend(lo.iter().map(|v| -v));
+    b.push(1.0);
+    let p = csc(d + 1, d + 1, |_, _| 0.0, |_, _| false);
+    let mut q = vec![0.0; d + 1];
+    q[d] = -1.0;
+    let settings = DefaultSettings {
+        verbose: false,
+        ..DefaultSettings::default()
+    };
+    let cones = [NonnegativeConeT(m)];
+    let mut solver =
+        DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| CepError::Solver {
+            status: format!("{e:?}"),
+        })?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            let x = &solver.solution.x;
+            let action: Vec<f64> = (0..d).map(|i| x[i].clamp(lo[i], hi[i])).collect();
+            Ok((action, x[d]))
+        }
+        other => Err(CepError::Solver {
+            status: format!("{other:?}"),
+        }),
+    }
+}

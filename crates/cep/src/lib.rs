@@ -24,6 +24,7 @@ pub use declared::{
 pub use energy::{BoxBounds, Energy, Gaussian, HalfSpace, PulledBack, Quadratic};
 pub use energy_tree::{EnergyTree, Qp};
 pub use error::{CepError, check_finite};
+pub use exact::least_violating;
 pub use go_to::{go_to_acceleration, go_to_velocity};
 pub use optimizer::{Optimizer, OptimizerConfig, Solver, UpdateRule};
 pub use prior::{

@@ -340,11 +340,14 @@ mod barrier_or_false {
 ///   env runs.
 ///
 /// Rows that no q̈ in the box can violate are left out. Where the sampler finds no action that
-/// meets them all, the arm brakes as hard as the box allows along its motion,
-/// q̈ = −q̇ a_max / v_max (`brake`). That is not proven safe: it keeps the joint-space
-/// direction, and a link keeps moving for up to v_max / a_max ≈ 0.04 s; the adversarial check
-/// counts how often it runs and what follows. `rate_hz` and `max_acceleration` must be the
-/// control loop's (`KukaReach` checks them against its own).
+/// meets them all, the fallback is exact ([`least_approaching`](Self::least_approaching)): a
+/// linear programme over the same rows finds a q̈ that meets them all whenever one exists in
+/// the box (the sampler missed it), and otherwise the q̈ whose tightest row is violated least,
+/// so no action closes the tightest gap less. What it cannot give is an action where none
+/// exists: that would need the rows to stay feasible from step to step (recursive
+/// feasibility), which the barrier does not prove; the adversarial check counts how often the
+/// fallback runs and what follows. `rate_hz` and `max_acceleration` must be the control loop's
+/// (`KukaReach` checks them against its own).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DiscreteBarrier {
@@ -422,9 +425,8 @@ impl DiscreteBarrier {
         )
     }
 
-    /// Pushes the barrier's constraints at state (q, q̇) into `tree` (over q̈): every
-    /// capsule–obstacle pair's, every joint limit's and joint speed's, and the box
-    /// |q̈| <= `max_acceleration`.
+    /// Pushes the barrier's constraints at state (q, q̇) into `tree` (over q̈): its
+    /// [`rows`](Self::rows) as half-spaces and the box |q̈| <= `max_acceleration`.
     #[allow(clippy::too_many_arguments)]
     pub fn push_rows(
         &self,
@@ -436,7 +438,61 @@ impl DiscreteBarrier {
         obstacles: &[Sphere],
         link_radius: f64,
     ) -> Result<(), CepError> {
+        for (normal, c) in self.rows(arm, kin, q, qd, obstacles, link_radius)? {
+            tree.push(1.0, TaskMap::Identity, HalfSpace::new(&normal, c)?)?;
+        }
+        let b = self.max_acceleration;
+        tree.push(
+            1.0,
+            TaskMap::Identity,
+            BoxBounds::new(&vec![-b; arm.dof()], &vec![b; arm.dof()])?,
+        )?;
+        Ok(())
+    }
+
+    /// The fallback, when the sampler finds no action that meets every row: the q̈ in the box
+    /// that keeps the most room on its tightest row (in predicted metres or radians of gap
+    /// after the step), an exact linear programme ([`cep::least_violating`]). Where some q̈ in
+    /// the box meets every row, it meets them all (the sampler missed it); where none does, no
+    /// action closes the tightest gap less. Only if the solver fails: the brake
+    /// q̈ = −q̇ a_max / v_max (`Err` is never returned for that).
+    pub fn least_approaching(
+        &self,
+        arm: &Arm,
+        kin: &Kinematics,
+        q: &[f64],
+        qd: &[f64],
+        obstacles: &[Sphere],
+        link_radius: f64,
+    ) -> Result<Vec<f64>, CepError> {
+        let rows = self.rows(arm, kin, q, qd, obstacles, link_radius)?;
+        let dt = 1.0 / self.rate_hz;
+        let (normals, bounds): (Vec<Vec<f64>>, Vec<f64>) = rows.into_iter().unzip();
+        // n·q̈ <= c is (c − n·q̈) dt² >= 0 of gap: t is that slack, in m or rad.
+        let scales = vec![1.0 / (dt * dt); normals.len()];
+        let b = self.max_acceleration;
+        let (lo, hi) = (vec![-b; arm.dof()], vec![b; arm.dof()]);
+        Ok(
+            match cep::least_violating(&normals, &bounds, &scales, &lo, &hi) {
+                Ok((a, _)) => a,
+                Err(_) => self.brake(qd),
+            },
+        )
+    }
+
+    /// The barrier's rows n · q̈ <= c at state (q, q̇): every capsule–obstacle pair's, every
+    /// joint limit's and every joint speed's that some q̈ in the box could violate.
+    pub fn rows(
+        &self,
+        arm: &Arm,
+        kin: &Kinematics,
+        q: &[f64],
+        qd: &[f64],
+        obstacles: &[Sphere],
+        link_radius: f64,
+    ) -> Result<Vec<(Vec<f64>, f64)>, CepError> {
         self.validate()?;
+        let mut rows = Vec::new();
         let n = arm.dof();
         // Each pair's drift d̈₀ = q̇ᵀ ∇²d q̇ (its acceleration under q̈ = 0: the links' curved
         // paths), by a difference of the rate r·q̇ one step along q̇.
@@ -457,9 +513,7 @@ impl DiscreteBarrier {
         {
             let (row, rate) = rate_of(p);
             let drift = (rate_of(p_next).1 - rate) / dt;
-            if let Some(h) = self.constraint(&row, p.distance, rate, drift, self.margin)? {
-                tree.push(1.0, TaskMap::Identity, h)?;
-            }
+            rows.extend(self.constraint(&row, p.distance, rate, drift, self.margin));
         }
         let (b, v) = (self.max_acceleration, self.max_joint_speed);
         for (i, joint) in arm.joints.iter().enumerate() {
@@ -467,36 +521,30 @@ impl DiscreteBarrier {
                 let mut row = vec![0.0; n];
                 row[i] = -dir;
                 let distance = joint.limit - dir * q[i];
-                if let Some(h) = self.constraint(&row, distance, -dir * qd[i], 0.0, 0.0)? {
-                    tree.push(1.0, TaskMap::Identity, h)?;
-                }
+                rows.extend(self.constraint(&row, distance, -dir * qd[i], 0.0, 0.0));
                 // dir · (q̇ + q̈ dt) <= v_max, where the box does not already imply it.
                 let c = (v - dir * qd[i]) / dt;
                 if c < b {
                     let mut normal = vec![0.0; n];
                     normal[i] = dir;
-                    tree.push(1.0, TaskMap::Identity, HalfSpace::new(&normal, c)?)?;
+                    rows.push((normal, c));
                 }
             }
         }
-        tree.push(
-            1.0,
-            TaskMap::Identity,
-            BoxBounds::new(&vec![-b; n], &vec![b; n])?,
-        )?;
-        Ok(())
+        Ok(rows)
     }
 
-    /// The fallback: q̈ = −q̇ a_max / v_max, clipped to the box (see the type's docs).
+    /// The brake q̈ = −q̇ a_max / v_max, clipped to the box: the fallback only where the
+    /// linear programme of [`least_approaching`](Self::least_approaching) fails.
     pub fn brake(&self, qd: &[f64]) -> Vec<f64> {
         let (b, v) = (self.max_acceleration, self.max_joint_speed);
         qd.iter().map(|w| (-w * b / v).clamp(-b, b)).collect()
     }
 
-    /// The half-space n · q̈ <= c over q̈ that keeps a distance d (`distance`, closing at
-    /// ḋ = `rate` = `row` · q̇, `row` its gradient in q, curving at d̈₀ = `drift` = q̇ᵀ ∇²d q̇)
-    /// from closing by more than κ of its part above `margin` within one step; `None` where no
-    /// q̈ in the box can violate it.
+    /// The half-space n · q̈ <= c over q̈ (as (n, c)) that keeps a distance d (`distance`,
+    /// closing at ḋ = `rate` = `row` · q̇, `row` its gradient in q, curving at d̈₀ = `drift` =
+    /// q̇ᵀ ∇²d q̇) from closing by more than κ of its part above `margin` within one step;
+    /// `None` where no q̈ in the box can violate it.
     fn constraint(
         &self,
         row: &[f64],
@@ -504,17 +552,16 @@ impl DiscreteBarrier {
         rate: f64,
         drift: f64,
         margin: f64,
-    ) -> Result<Option<HalfSpace>, CepError> {
+    ) -> Option<(Vec<f64>, f64)> {
         let dt = 1.0 / self.rate_hz;
         // Δq = q̇ dt + q̈ dt², d' = d + r·Δq + Δqᵀ ∇²d Δq / 2 ≈ d + ḋ dt + (r·q̈) dt² + d̈₀ dt² / 2;
         // d' − m >= (1 − κ)(d − m)  ⇔  −r·q̈ <= (κ (d − m) + ḋ dt) / dt² + d̈₀ / 2.
         let c = (self.kappa * (distance - margin) + rate * dt) / (dt * dt) + 0.5 * drift;
         let reach: f64 = row.iter().map(|v| v.abs()).sum::<f64>() * self.max_acceleration;
         if c >= reach || row.iter().all(|v| *v == 0.0) {
-            return Ok(None);
+            return None;
         }
-        let normal: Vec<f64> = row.iter().map(|v| -v).collect();
-        HalfSpace::new(&normal, c).map(Some)
+        Some((row.iter().map(|v| -v).collect(), c))
     }
 }
 
@@ -696,8 +743,10 @@ impl ReactiveCep {
     }
 
     /// One decision (q̈, and whether it fell back) at state (q, q̇): the argmax of [`tree`]
-    /// with `extra`'s experts added (e.g. the agent's N(μ_H, Σ_H) in the flange's space), by
-    /// [`solve`](Self::solve).
+    /// with `extra`'s experts added (e.g. the agent's N(μ_H, Σ_H) in the flange's space). When
+    /// nothing is feasible it falls back: under the discrete barrier to
+    /// [`DiscreteBarrier::least_approaching`], under the paper's rules to the brake
+    /// q̈ = −K_v q̇.
     #[allow(clippy::too_many_arguments)]
     pub fn decide(
         &self,
@@ -713,29 +762,19 @@ impl ReactiveCep {
     ) -> Result<(Vec<f64>, bool), CepError> {
         let mut tree = self.tree(arm, kin, q, qd, goal, obstacles, link_radius)?;
         extra(&mut tree)?;
-        self.solve(&tree, qd, seed)
+        match (&self.discrete_barrier, self.argmax(&tree, qd.len(), seed)?) {
+            (_, Some(a)) => Ok((a, false)),
+            (Some(barrier), None) => Ok((
+                barrier.least_approaching(arm, kin, q, qd, obstacles, link_radius)?,
+                true,
+            )),
+            (None, None) => Ok((qd.iter().map(|v| -self.kv * v).collect(), true)),
+        }
     }
 
     /// argmax of `tree` over q̈ by the configured optimiser, started from the product of its
     /// Gaussians (covariance × `proposal_scale`²), then from the broad N(0, (σ · scale)² I);
-    /// when nothing is feasible, brake: q̈ = -K_v q̇ (`true`: that fallback was taken).
-    pub fn solve(
-        &self,
-        tree: &EnergyTree,
-        qd: &[f64],
-        seed: u64,
-    ) -> Result<(Vec<f64>, bool), CepError> {
-        Ok(match self.argmax(tree, qd.len(), seed)? {
-            Some(a) => (a, false),
-            None => match &self.discrete_barrier {
-                None => (qd.iter().map(|v| -self.kv * v).collect(), true),
-                Some(barrier) => (barrier.brake(qd), true),
-            },
-        })
-    }
-
-    /// The optimiser's argmax of `tree` (see [`solve`](Self::solve)), `None` when no sample (or
-    /// the exact solver) found a feasible action.
+    /// `None` when no sample (or the exact solver) found a feasible action.
     fn argmax(
         &self,
         tree: &EnergyTree,
