@@ -38,6 +38,26 @@ fn csc(
     CscMatrix::new(m, n, colptr, rowval, nzval)
 }
 
+/// clarabel's solution of min ½ xᵀ P x + qᵀ x s.t. A x + s = b, s >= 0 (quiet).
+fn solved(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+) -> Result<DefaultSolver<f64>, CepError> {
+    let settings = DefaultSettings {
+        verbose: false,
+        ..DefaultSettings::default()
+    };
+    let cones = [NonnegativeConeT(b.len())];
+    let mut solver =
+        DefaultSolver::new(p, q, a, b, &cones, settings).map_err(|e| CepError::Solver {
+            status: format!("{e:?}"),
+        })?;
+    solver.solve();
+    Ok(solver)
+}
+
 /// argmax of `energy` when it is a tree of quadratics and linear constraints:
 /// [`Outcome::Feasible`] with the optimum, [`Outcome::Infeasible`] when the constraints admit no
 /// action.
@@ -55,16 +75,7 @@ pub(crate) fn solve(energy: &dyn Energy) -> Result<Outcome, CepError> {
         .iter()
         .map(|v| v - TIGHTEN * (1.0 + v.abs()))
         .collect();
-    let cones = [NonnegativeConeT(m)];
-    let settings = DefaultSettings {
-        verbose: false,
-        ..DefaultSettings::default()
-    };
-    let mut solver =
-        DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| CepError::Solver {
-            status: format!("{e:?}"),
-        })?;
-    solver.solve();
+    let solver = solved(&p, &q, &a, &b)?;
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             let action = solver.solution.x.clone();
@@ -129,16 +140,7 @@ pub fn least_violating(
     let p = csc(d + 1, d + 1, |_, _| 0.0, |_, _| false);
     let mut q = vec![0.0; d + 1];
     q[d] = -1.0;
-    let settings = DefaultSettings {
-        verbose: false,
-        ..DefaultSettings::default()
-    };
-    let cones = [NonnegativeConeT(m)];
-    let mut solver =
-        DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| CepError::Solver {
-            status: format!("{e:?}"),
-        })?;
-    solver.solve();
+    let solver = solved(&p, &q, &a, &b)?;
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             let x = &solver.solution.x;
