@@ -192,7 +192,7 @@ pub fn validate(cfg: &BenchConfig) -> Result<(), ConfigError> {
     if r.methods.is_empty() {
         return Err(ConfigError::new(
             "reactive.methods",
-            "list at least one of \"rmp\", \"apf\", \"cep\", \"cep_exact\", \"cep_slow_approach\"",
+            "list at least one of \"rmp\", \"apf\", \"cep\", \"cep_exact\", \"cep_slow_approach\", \"cep_barrier\"",
         ));
     }
     if r.environments.is_empty() {

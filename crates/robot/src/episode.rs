@@ -129,7 +129,9 @@ pub struct BenchConfig {
 
 impl BenchConfig {
     /// The configured controller of `method` (`cep_exact`: `[cep]` with the exact solver;
-    /// `cep_slow_approach`: `[cep]` with the obstacle rule of `[slow_approach]`).
+    /// `cep_slow_approach`: `[cep]` with the obstacle rule of `[slow_approach]`;
+    /// `cep_barrier`: `[cep]` with the discrete barrier at the benchmark's rate and
+    /// saturation).
     pub fn controller(&self, method: ControllerKind) -> Box<dyn Controller> {
         match method {
             ControllerKind::Cep => Box::new(self.cep.clone()),
@@ -141,6 +143,15 @@ impl BenchConfig {
             ControllerKind::CepSlowApproach => {
                 let mut cep = self.cep.clone();
                 cep.slow_approach = Some(self.slow_approach);
+                Box::new(cep)
+            }
+            ControllerKind::CepBarrier => {
+                let mut cep = self.cep.clone();
+                cep.discrete_barrier = Some(crate::DiscreteBarrier {
+                    rate_hz: self.reactive.rate_hz,
+                    max_acceleration: self.reactive.max_acceleration,
+                    ..crate::DiscreteBarrier::default()
+                });
                 Box::new(cep)
             }
             ControllerKind::Apf => Box::new(self.apf.clone()),

@@ -53,10 +53,15 @@ pub enum ControllerKind {
     /// Composable energy policies whose obstacle rule lets a link approach slowly inside γ
     /// ([`SlowApproach`](crate::SlowApproach)); ours, not the paper's.
     CepSlowApproach,
+    /// Composable energy policies whose obstacle and joint-limit rules are the discrete
+    /// barrier over the next control step ([`DiscreteBarrier`](crate::DiscreteBarrier), the
+    /// reaching task's default); ours, not the paper's.
+    CepBarrier,
 }
 
 impl ControllerKind {
-    /// The config and CSV key (`rmp`, `apf`, `cep`, `cep_exact`, `cep_slow_approach`).
+    /// The config and CSV key (`rmp`, `apf`, `cep`, `cep_exact`, `cep_slow_approach`,
+    /// `cep_barrier`).
     pub fn key(&self) -> &'static str {
         match self {
             Self::Rmp => "rmp",
@@ -64,6 +69,7 @@ impl ControllerKind {
             Self::Cep => "cep",
             Self::CepExact => "cep_exact",
             Self::CepSlowApproach => "cep_slow_approach",
+            Self::CepBarrier => "cep_barrier",
         }
     }
 
@@ -75,6 +81,7 @@ impl ControllerKind {
             Self::Cep => "Composable Energy Policies",
             Self::CepExact => "CEP, exact argmax (ours)",
             Self::CepSlowApproach => "CEP + slow approach (ours)",
+            Self::CepBarrier => "CEP + discrete barrier (ours)",
         }
     }
 }
