@@ -362,8 +362,9 @@ impl EnvConfig {
         ]
     }
 
-    /// Checks that the configuration describes a scene that can be simulated.
-    pub fn validate(&self) -> Result<(), EnvConfigError> {
+    /// Each number within its range: the sizes, masses and steps above 0, frictions, dampings
+    /// and weights at least 0, restitutions in [0, 1].
+    fn validate_ranges(&self) -> Result<(), EnvConfigError> {
         let positive = [
             ("table_length", self.table_length),
             ("table_width", self.table_width),
@@ -420,6 +421,12 @@ impl EnvConfig {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// Checks that the configuration describes a scene that can be simulated.
+    pub fn validate(&self) -> Result<(), EnvConfigError> {
+        self.validate_ranges()?;
         if self.rim_height <= self.puck_height {
             return Err(EnvConfigError::new(
                 "rim_height",

@@ -17,6 +17,40 @@ pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
 /// Half-extent of each view, m (both views are 1.5 m square).
 const VIEW: f64 = 0.75;
 
+/// Every frame's origin at each q of `trace`.
+fn frame_origins(trace: &[Vec<f64>]) -> Vec<Vec<nalgebra::Vector3<f64>>> {
+    let arm = Arm::kuka_lwr();
+    trace
+        .iter()
+        .map(|q| {
+            arm.forward(q)
+                .iter()
+                .map(|f| f.translation.vector)
+                .collect()
+        })
+        .collect()
+}
+
+/// The picture's title: scene, task, method and how the episode ended.
+fn title(env: &Scene, task: Task, method: ControllerKind, episode: &EpisodeOutcome) -> String {
+    format!(
+        "{} ({}, {}): start 0, {}{}, final error {:.3} m",
+        env.name,
+        match task {
+            Task::Position => "3-D",
+            Task::Pose => "6-D",
+        },
+        method.title(),
+        if episode.success {
+            "success"
+        } else {
+            "no success"
+        },
+        if episode.collided { ", collided" } else { "" },
+        episode.position_error
+    )
+}
+
 /// Writes the picture to `path` (PNG, [`PICTURE_SIZE`]); `trace` holds q along the episode.
 pub fn episode_png(
     path: &Path,
@@ -28,36 +62,12 @@ pub fn episode_png(
     link_radius: f64,
 ) -> Result<(), PlotError> {
     register_font();
-    let arm = Arm::kuka_lwr();
-    let poses: Vec<Vec<nalgebra::Vector3<f64>>> = trace
-        .iter()
-        .map(|q| {
-            arm.forward(q)
-                .iter()
-                .map(|f| f.translation.vector)
-                .collect()
-        })
-        .collect();
+    let poses = frame_origins(trace);
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, PICTURE_SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
-        let title = format!(
-            "{} ({}, {}): start 0, {}{}, final error {:.3} m",
-            env.name,
-            match task {
-                Task::Position => "3-D",
-                Task::Pose => "6-D",
-            },
-            method.title(),
-            if episode.success {
-                "success"
-            } else {
-                "no success"
-            },
-            if episode.collided { ", collided" } else { "" },
-            episode.position_error
-        );
+        let title = title(env, task, method, episode);
         let root = root
             .titled(&title, (FAMILY, 20))
             .map_err(|e| plot_error(path, e))?;

@@ -108,6 +108,50 @@ pub fn is_sweep(text: &str) -> bool {
     crate::config::has_table(text, "sweep")
 }
 
+/// Every member × seed run config of a sweep file (member configs at resolved paths), loaded
+/// and validated; an error names the member and its config.
+fn jobs(file: &SweepFile) -> Result<Vec<Job>, ConfigError> {
+    let mut jobs = Vec::new();
+    for &seed in &file.sweep.seeds {
+        for (i, m) in file.members.iter().enumerate() {
+            let path = PathBuf::from(&m.config);
+            let member_text = fs::read_to_string(&path).map_err(|e| {
+                ConfigError::new(
+                    format!("member[{i}].config"),
+                    format!("cannot read {}: {e}", path.display()),
+                )
+            })?;
+            if is_sweep(&member_text) {
+                return Err(ConfigError::new(
+                    format!("member[{i}].config"),
+                    format!("{} is a sweep; members must be run configs", path.display()),
+                ));
+            }
+            let sets: Vec<String> = file
+                .sweep
+                .set
+                .iter()
+                .chain(&m.set)
+                .cloned()
+                .chain([format!("run.name={:?}", m.name), format!("run.seed={seed}")])
+                .collect();
+            let cfg = RunConfig::from_toml(&member_text, &sets).map_err(|e| {
+                ConfigError::new(
+                    e.key,
+                    format!(
+                        "{} (member `{}`, config {})",
+                        e.reason,
+                        m.name,
+                        path.display()
+                    ),
+                )
+            })?;
+            jobs.push(Job { member: i, cfg });
+        }
+    }
+    Ok(jobs)
+}
+
 impl Sweep {
     /// Parses and validates a sweep: `stem` names it unless `[sweep] name` does, member configs
     /// are looked up in `configs_dir`, `overrides` (from `--set`) apply to every member after
@@ -204,44 +248,7 @@ impl Sweep {
                 .display()
                 .to_string();
         }
-        let mut jobs = Vec::new();
-        for &seed in &file.sweep.seeds {
-            for (i, m) in file.members.iter().enumerate() {
-                let path = PathBuf::from(&m.config);
-                let member_text = fs::read_to_string(&path).map_err(|e| {
-                    ConfigError::new(
-                        format!("member[{i}].config"),
-                        format!("cannot read {}: {e}", path.display()),
-                    )
-                })?;
-                if is_sweep(&member_text) {
-                    return Err(ConfigError::new(
-                        format!("member[{i}].config"),
-                        format!("{} is a sweep; members must be run configs", path.display()),
-                    ));
-                }
-                let sets: Vec<String> = file
-                    .sweep
-                    .set
-                    .iter()
-                    .chain(&m.set)
-                    .cloned()
-                    .chain([format!("run.name={:?}", m.name), format!("run.seed={seed}")])
-                    .collect();
-                let cfg = RunConfig::from_toml(&member_text, &sets).map_err(|e| {
-                    ConfigError::new(
-                        e.key,
-                        format!(
-                            "{} (member `{}`, config {})",
-                            e.reason,
-                            m.name,
-                            path.display()
-                        ),
-                    )
-                })?;
-                jobs.push(Job { member: i, cfg });
-            }
-        }
+        let jobs = jobs(&file)?;
         Ok(Self { file, jobs })
     }
 

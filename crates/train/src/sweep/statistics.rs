@@ -191,7 +191,14 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
         }
         let _ = writeln!(md);
     }
-    // Performance profiles of the final return over the range every run's score spans.
+    profiles(dir, name, groups)?;
+    write_atomic(&dir.join("statistics.csv"), csv.as_bytes())?;
+    Ok(md)
+}
+
+/// profiles.png: the performance profiles of the final-fit return, over the range every run's
+/// score spans.
+fn profiles(dir: &Path, name: &str, groups: &[Group]) -> Result<(), TrainError> {
     let finals: Vec<Vec<f64>> = groups
         .iter()
         .map(|g| g.runs.iter().map(|r| final_return(&r.rows)).collect())
@@ -225,6 +232,5 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
         &thresholds,
         &profiles,
     )?;
-    write_atomic(&dir.join("statistics.csv"), csv.as_bytes())?;
-    Ok(md)
+    Ok(())
 }
