@@ -425,7 +425,7 @@ fn tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
         "method,environment,starts,success,collide,mean_position_error,mean_orientation_error,mean_decision_us\n",
     );
     let mut detail = String::from(
-        "\n| ControllerKind | Environment | mean final position error [m] | mean final orientation error [rad] | least clearance [m] | decision [µs] | rate [Hz] |\n|---|---|---|---|---|---|---|\n",
+        "\n| Method | Environment | mean final position error [m] | mean final orientation error [rad] | least clearance [m] | decision [µs] | rate [Hz] |\n|---|---|---|---|---|---|---|\n",
     );
     for &m in &r.methods {
         let _ = write!(md, "| {} |", m.title());
@@ -479,7 +479,7 @@ pub fn failure_tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, St
          **closing** — the position error fell ≥ {CLOSING_DISTANCE} m (or the orientation error \
          ≥ {CLOSING_ANGLE} rad) over the last {WINDOW_S} s; **oscillating** — not closing but \
          moving (flange path ≥ {MOVING_PATH} m over those {WINDOW_S} s); **stopped** elsewhere \
-         (not moving, every link beyond γ).\n\n| ControllerKind | Environment | failed |",
+         (not moving, every link beyond γ).\n\n| Method | Environment | failed |",
         bench.cfg.cep.obstacle.gamma
     );
     let mut csv = String::from("method,environment,failed");

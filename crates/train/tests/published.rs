@@ -490,12 +490,14 @@ fn reactive_results_aggregate_their_episodes() {
             .collect()
     };
     // The paper's three methods, CEP with the exact argmax and CEP + slow approach, on the hard
-    // and the calibrated scenes.
+    // and the calibrated scenes; CEP + discrete barrier on the calibrated 3-D ones.
     for (task, methods) in [
         ("3d", 5),
         ("6d", 5),
         ("calibrated_3d", 5),
         ("calibrated_6d", 5),
+        // CEP + discrete barrier alone, on the calibrated 3-D scenes (its variant row).
+        ("barrier_calibrated_3d", 1),
     ] {
         let dir = docs().join("reactive").join(task);
         let episodes = table(dir.join("episodes.csv"));
@@ -567,6 +569,7 @@ fn reactive_results_aggregate_their_episodes() {
             "cep" => "Composable Energy Policies",
             "cep_exact" => "CEP, exact argmax (ours)",
             "cep_slow_approach" => "CEP + slow approach (ours)",
+            "cep_barrier" => "CEP + discrete barrier (ours)",
             other => panic!("{task}: method {other}"),
         };
         assert_eq!(rates.rows.len(), methods, "{task}: results.md rows");

@@ -81,6 +81,8 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
         "| CEP, exact argmax (ours) |",
         "| CEP + slow approach (ours) |",
         "## Failures by cause",
+        "| Method | Environment | failed |",
+        "| Method | Environment | mean final position error [m] |",
     ] {
         assert!(md.contains(row), "{md}");
     }
