@@ -493,11 +493,14 @@ impl<'c> Search<'c> {
     /// the pivot, the m largest are all among them, so the elites are exactly those of a
     /// selection over all n.
     fn elites(&mut self, m: usize) {
-        let n = self.n;
+        let (n, d, chunk) = (self.n, self.d, self.chunk);
         let Workspace {
+            samples,
             energies,
             scratch,
             candidates,
+            selected,
+            kept,
             ..
         } = &mut self.ws;
         let stride = (n / 64).max(1);
@@ -528,23 +531,17 @@ impl<'c> Search<'c> {
             .count();
         let mut ties = m - above;
         // Gathered sample-major in sample order (candidates are in index order).
-        let chosen: Vec<usize> = candidates
-            .iter()
-            .copied()
-            .filter(|&k| {
-                let e = energies[k];
-                let elite = e > threshold || (e == threshold && ties > 0);
-                if elite && e == threshold {
+        for &k in candidates.iter() {
+            let e = energies[k];
+            let elite = e > threshold || (e == threshold && ties > 0);
+            if elite {
+                if e == threshold {
                     ties -= 1;
                 }
-                elite
-            })
-            .collect();
-        for k in chosen {
-            self.ws.kept.push(1.0);
-            for i in 0..self.d {
-                let x = self.coordinate(k, i);
-                self.ws.selected.push(x);
+                kept.push(1.0);
+                let (c, r) = (k / chunk, k % chunk);
+                let len = chunk.min(n - c * chunk);
+                selected.extend((0..d).map(|i| samples[c * chunk * d + i * len + r]));
             }
         }
     }
