@@ -16,11 +16,13 @@ use rl::FitMetrics;
 
 /// Train a policy on PuckHit with one of the paper's methods, into runs/<name>__seed<k>__<time>/.
 ///
-/// A sweep config (one with a [sweep] table and [[member]] entries, e.g. compare_baselines.toml)
-/// runs every member × seed in parallel into runs/<sweep>__<time>/ and writes returns.png,
-/// returns_zoom.png, collisions.png, profiles.png, statistics.csv and summary.md there. A reactive benchmark config (one with
-/// a [reactive] table: reactive_3d.toml, reactive_6d.toml) runs RMP, APF and CEP on the KUKA LWR
-/// into runs/<name>__<time>/ (results.md, results.csv, episodes.csv, pictures/).
+/// Each program has its subcommand: `train run` (one run), `train sweep` (every member × seed
+/// of a sweep file in parallel, then its report), `train reactive` (the reactive-motion
+/// benchmark: RMP, APF and CEP on the KUKA LWR), `train calibrate` (the benchmark's scene
+/// calibration), `train plan` / `train job` (a sweep as a Slurm job array), `train report` and
+/// `train eval`. The bare form `train --config FILE` (and `train --resume DIR`) runs whichever
+/// program FILE is for, by the table it opens with: [sweep], [reactive], [calibration], or a
+/// run config.
 #[derive(Parser, Debug)]
 #[command(
     version,
@@ -31,20 +33,29 @@ use rl::FitMetrics;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    #[command(flatten)]
+    args: ConfigArgs,
+}
+
+/// The flags of a program that starts from a config file (or resumes a directory).
+#[derive(clap::Args, Debug, Clone)]
+struct ConfigArgs {
     /// A config file, or a bare name looked up in configs/ (`cep_ppo` or `cep_ppo.toml`).
     #[arg(long, required_unless_present = "resume")]
     config: Option<String>,
     /// Continues the run in RUN_DIR from its last checkpoint (its config.toml is used), or the
     /// sweep in a sweep directory (finished runs kept, interrupted ones resumed, the rest run).
-    #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["config", "seed", "out", "set"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "seed", "out", "set"])]
     resume: Option<PathBuf>,
-    /// Overrides `run.seed`.
+    /// Overrides `run.seed` (a run only: a sweep runs its `sweep.seeds`, the benchmark and the
+    /// calibration take `--set reactive.seed=K` / `--set calibration.seed=K`).
     #[arg(long)]
     seed: Option<u64>,
-    /// Overrides `run.out_dir`, the parent folder of run directories.
+    /// Overrides the parent folder of the run directory (`run.out_dir`, `sweep.out_dir`,
+    /// `reactive.out_dir`, `calibration.out_dir`).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Prints one line per fit instead of a progress bar.
+    /// Prints one line per fit (or episode) instead of a progress bar.
     #[arg(long)]
     quiet: bool,
     /// Sets a config key, validated like the file: `--set ppo.lr_actor=3e-4` (repeatable).
@@ -52,8 +63,66 @@ struct Cli {
     set: Vec<String>,
 }
 
+/// The programs a config file can be for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Program {
+    Run,
+    Sweep,
+    Reactive,
+    Calibrate,
+}
+
+impl Program {
+    fn name(self) -> &'static str {
+        match self {
+            Program::Run => "run",
+            Program::Sweep => "sweep",
+            Program::Reactive => "reactive",
+            Program::Calibrate => "calibrate",
+        }
+    }
+
+    /// What a file of this program opens with, for the messages.
+    fn what(self) -> &'static str {
+        match self {
+            Program::Run => "a run config ([run], [method], [env], [prior], [ppo], [bc])",
+            Program::Sweep => "a sweep ([sweep] and [[member]] tables)",
+            Program::Reactive => "a reactive benchmark ([reactive])",
+            Program::Calibrate => "a scene calibration ([calibration])",
+        }
+    }
+
+    /// The program a config file is for, by its top-level table: the bare `train --config FILE`
+    /// form only, and the explicit subcommands' check that FILE is theirs.
+    fn of_file(text: &str) -> Program {
+        if crate::is_sweep(text) {
+            Program::Sweep
+        } else if robot::bench::is_reactive(text) {
+            Program::Reactive
+        } else if robot::calibrate::is_calibration(text) {
+            Program::Calibrate
+        } else {
+            Program::Run
+        }
+    }
+}
+
 #[derive(clap::Subcommand, Debug)]
 enum Command {
+    /// Trains one run of a run config (cep_ppo.toml, ppo.toml, …) into
+    /// runs/<name>__seed<k>__<time>/, or resumes one (`--resume RUN_DIR`).
+    Run(ConfigArgs),
+    /// Runs every member × seed of a sweep config (compare_baselines.toml, …) in parallel into
+    /// runs/<sweep>__<time>/ and writes returns.png, returns_zoom.png, collisions.png,
+    /// profiles.png, statistics.csv and summary.md there; `--resume SWEEP_DIR` continues one.
+    Sweep(ConfigArgs),
+    /// Runs the reactive-motion benchmark of a [reactive] config (reactive_3d.toml, …): RMP, APF
+    /// and CEP on the KUKA LWR into runs/<name>__<time>/ (results.md, results.csv, episodes.csv,
+    /// pictures/).
+    Reactive(ConfigArgs),
+    /// Calibrates the benchmark's scenes on the baselines (reactive_calibration.toml) into
+    /// runs/<name>__<time>/ (calibration.md, candidates.csv, scenes/).
+    Calibrate(ConfigArgs),
     /// Evaluates a run's last checkpoint: return, collisions and final distance of the
     /// deterministic policy.
     Eval {
@@ -98,7 +167,7 @@ enum Command {
     },
 }
 
-fn load(cli: &Cli, arg: &str) -> Result<(PathBuf, RunConfig), String> {
+fn load(cli: &ConfigArgs, arg: &str) -> Result<(PathBuf, RunConfig), String> {
     let path = resolve_config_path(arg, Path::new("configs"));
     let text = std::fs::read_to_string(&path)
         .map_err(|e| format!("cannot read config {}: {e}", path.display()))?;
@@ -197,7 +266,7 @@ enum SweepFrom<'a> {
 }
 
 /// `train --config SWEEP` (every member × seed, then the report) or `train --resume SWEEP_DIR`.
-fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
+fn sweep(cli: &ConfigArgs, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
     let (sweep, resumed) = match from {
         SweepFrom::Config(path) => {
             if cli.seed.is_some() {
@@ -300,7 +369,7 @@ fn sweep(cli: &Cli, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
 }
 
 /// `train --config reactive_3d.toml`: the reactive-motion benchmark.
-fn reactive(cli: &Cli, path: &Path) -> ExitCode {
+fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
     use robot::bench::{Bench, run_bench};
     if cli.seed.is_some() {
         eprintln!("error: --seed: set the benchmark's seed with --set reactive.seed=K");
@@ -377,7 +446,7 @@ fn report_run_dir(
 }
 
 /// `train --config reactive_calibration.toml`: the scenes' calibration on the baselines.
-fn calibrate(cli: &Cli, path: &Path) -> ExitCode {
+fn calibrate(cli: &ConfigArgs, path: &Path) -> ExitCode {
     use robot::calibrate::{CALIBRATION_METHODS, Calibration};
     if cli.seed.is_some() {
         eprintln!("error: --seed: set the calibration's seed with --set calibration.seed=K");
@@ -478,33 +547,73 @@ fn job(dir: &Path, index: usize, stop: &AtomicBool) -> ExitCode {
 /// 1 a run failed, 2 bad input, 130 interrupted).
 pub fn cli_main() -> ExitCode {
     let cli = Cli::parse();
-    match &cli.command {
+    let (program, args) = match cli.command {
         Some(Command::Eval {
             run_dir,
             episodes,
             render,
-        }) => return eval(run_dir, *episodes, render.as_deref()),
-        Some(Command::Plan { config, set, out }) => return plan(config, set, out.as_deref()),
-        Some(Command::Job { .. }) => {}
-        Some(Command::Report { sweep_dir }) => {
-            return match crate::report(sweep_dir) {
-                Ok(md) => {
-                    println!("{md}");
-                    eprintln!(
-                        "wrote {0}/{{{1}}}",
-                        sweep_dir.display(),
-                        crate::REPORT_FILES.join(",")
-                    );
-                    ExitCode::SUCCESS
-                }
+        }) => return eval(&run_dir, episodes, render.as_deref()),
+        Some(Command::Plan { config, set, out }) => return plan(&config, &set, out.as_deref()),
+        Some(Command::Report { sweep_dir }) => return report(&sweep_dir),
+        Some(Command::Job { sweep_dir, index }) => return job(&sweep_dir, index, &stop_flag()),
+        Some(Command::Run(args)) => (Some(Program::Run), args),
+        Some(Command::Sweep(args)) => (Some(Program::Sweep), args),
+        Some(Command::Reactive(args)) => (Some(Program::Reactive), args),
+        Some(Command::Calibrate(args)) => (Some(Program::Calibrate), args),
+        None => (None, cli.args),
+    };
+    // What the config file or resumed directory is for; a subcommand must be given its own kind.
+    let found = match (&args.config, &args.resume) {
+        (Some(arg), _) => {
+            let path = resolve_config_path(arg, Path::new("configs"));
+            match std::fs::read_to_string(&path) {
+                Ok(text) => Some((Program::of_file(&text), path)),
                 Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
+                    eprintln!("error: cannot read config {}: {e}", path.display());
+                    return ExitCode::from(2);
                 }
-            };
+            }
         }
-        None => {}
+        (None, Some(dir)) if dir.join("sweep.toml").is_file() => {
+            Some((Program::Sweep, dir.clone()))
+        }
+        (None, Some(dir)) => Some((Program::Run, dir.clone())),
+        (None, None) => None,
+    };
+    if let (Some(asked), Some((is, path))) = (program, &found)
+        && asked != *is
+    {
+        eprintln!(
+            "error: `train {}`: {} is {}; run it with `train {}`",
+            asked.name(),
+            path.display(),
+            is.what(),
+            is.name()
+        );
+        return ExitCode::from(2);
     }
+    if args.resume.is_some() && matches!(program, Some(Program::Reactive | Program::Calibrate)) {
+        eprintln!("error: --resume: the benchmark and the calibration start over; give --config");
+        return ExitCode::from(2);
+    }
+    let program = program
+        .or(found.as_ref().map(|(p, _)| *p))
+        .unwrap_or(Program::Run);
+    let stop = stop_flag();
+    match (program, &args.resume) {
+        (Program::Sweep, Some(dir)) => sweep(&args, SweepFrom::Dir(dir), &stop),
+        (Program::Sweep, None) => {
+            let path = found.map(|(_, p)| p).unwrap_or_default();
+            sweep(&args, SweepFrom::Config(&path), &stop)
+        }
+        (Program::Reactive, _) => reactive(&args, &found.map(|(_, p)| p).unwrap_or_default()),
+        (Program::Calibrate, _) => calibrate(&args, &found.map(|(_, p)| p).unwrap_or_default()),
+        (Program::Run, _) => run_one(&args, &stop),
+    }
+}
+
+/// The flag Ctrl-C sets: a run checkpoints at the end of its fit and stops.
+fn stop_flag() -> Arc<AtomicBool> {
     // No "unoptimised build" warning: the dev profile builds every dependency optimised, and
     // a dev-profile run trains at the release binary's speed (docs/benchmarks.md).
     let stop = Arc::new(AtomicBool::new(false));
@@ -512,29 +621,30 @@ pub fn cli_main() -> ExitCode {
     if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
         eprintln!("warning: Ctrl-C will not checkpoint: {e}");
     }
-    if let Some(Command::Job { sweep_dir, index }) = &cli.command {
-        return job(sweep_dir, *index, &stop);
-    }
-    if let Some(arg) = &cli.config {
-        let path = resolve_config_path(arg, Path::new("configs"));
-        let text = std::fs::read_to_string(&path).unwrap_or_default();
-        if crate::is_sweep(&text) {
-            return sweep(&cli, SweepFrom::Config(&path), &stop);
+    stop
+}
+
+/// `train report SWEEP_DIR`.
+fn report(sweep_dir: &Path) -> ExitCode {
+    match crate::report(sweep_dir) {
+        Ok(md) => {
+            println!("{md}");
+            eprintln!(
+                "wrote {0}/{{{1}}}",
+                sweep_dir.display(),
+                crate::REPORT_FILES.join(",")
+            );
+            ExitCode::SUCCESS
         }
-        if robot::bench::is_reactive(&text) {
-            return reactive(&cli, &path);
-        }
-        if robot::calibrate::is_calibration(&text) {
-            return calibrate(&cli, &path);
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
         }
     }
-    if let Some(dir) = cli
-        .resume
-        .as_deref()
-        .filter(|d| d.join("sweep.toml").is_file())
-    {
-        return sweep(&cli, SweepFrom::Dir(dir), &stop);
-    }
+}
+
+/// `train run --config RUN_CONFIG` or `train run --resume RUN_DIR`.
+fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
     // The config is parsed once: a new run's here, a resumed run's by `resume` itself.
     let (fits, label, new_run) = match (&cli.resume, &cli.config) {
         (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
@@ -544,7 +654,7 @@ pub fn cli_main() -> ExitCode {
                 return ExitCode::from(2);
             }
         },
-        (None, Some(arg)) => match load(&cli, arg) {
+        (None, Some(arg)) => match load(cli, arg) {
             Ok((_, c)) => (
                 c.run.fits,
                 format!("{}: {:?}, seed {}", c.run.name, c.method, c.run.seed),
@@ -572,8 +682,8 @@ pub fn cli_main() -> ExitCode {
         }
     };
     let result = match (&cli.resume, new_run) {
-        (_, Some(cfg)) => run(&cfg, &timestamp(), on_fit, &stop),
-        (Some(dir), None) => resume(dir, on_fit, &stop).map(|_| dir.clone()),
+        (_, Some(cfg)) => run(&cfg, &timestamp(), on_fit, stop),
+        (Some(dir), None) => resume(dir, on_fit, stop).map(|_| dir.clone()),
         (None, None) => unreachable!("clap requires --config or --resume"),
     };
     bar.finish_and_clear();

@@ -117,6 +117,19 @@ fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
         (vec!["--config", config, "--seed", "minus-one"], "--seed"),
         (vec!["--config", config, "--bogus"], "--bogus"),
         (vec![], "--config"),
+        // Each subcommand takes its own kind of file and says which one a file is for.
+        (
+            vec!["run", "--config", reactive],
+            "run it with `train reactive`",
+        ),
+        (vec!["sweep", "--config", config], "run it with `train run`"),
+        (vec!["reactive", "--config", config], "is a run config"),
+        (vec!["calibrate", "--config", reactive], "`train calibrate`"),
+        (
+            vec!["run", "--config", config, "--set", "ppo.clip=2"],
+            "ppo.clip",
+        ),
+        (vec!["run"], "--config"),
     ];
     for (i, (args, needle)) in cases.iter().enumerate() {
         let out = dir.join(format!("runs{i}"));
@@ -135,6 +148,52 @@ fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
         );
         assert!(!out.exists(), "{args:?} left {}", out.display());
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn each_program_has_its_subcommand_and_the_bare_form_still_runs() {
+    let dir = scratch("sub");
+    let config = tiny_config(&dir, 1);
+    for (i, form) in [vec!["run", "--config"], vec!["--config"]]
+        .iter()
+        .enumerate()
+    {
+        let out = dir.join(format!("runs{i}"));
+        let status = train()
+            .args(form)
+            .arg(&config)
+            .args(["--quiet", "--out"])
+            .arg(&out)
+            .current_dir(&dir)
+            .status()
+            .unwrap();
+        assert!(status.success(), "{form:?}");
+        let runs: Vec<_> = std::fs::read_dir(&out).unwrap().collect();
+        assert_eq!(runs.len(), 1, "{form:?}");
+        let run = runs[0].as_ref().unwrap().path();
+        assert_eq!(csv_rows(&run).len(), 1, "{form:?}: one fit");
+    }
+    let help = train().arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    for sub in [
+        "run",
+        "sweep",
+        "plan",
+        "job",
+        "report",
+        "eval",
+        "reactive",
+        "calibrate",
+    ] {
+        assert!(
+            help.lines().any(|l| l.trim_start().starts_with(sub)),
+            "`{sub}` not in --help:\n{help}"
+        );
+    }
+    let help = train().args(["sweep", "--help"]).output().unwrap();
+    assert!(help.status.success());
+    assert!(String::from_utf8_lossy(&help.stdout).contains("--resume"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
