@@ -98,7 +98,7 @@ impl ReachConfig {
                 format!(
                     "`{}` is not a scene; accepted: {}",
                     self.scene,
-                    robot::reach::SCENES.map(|(n, _)| n).join(", ")
+                    robot::scene::SCENES.map(|(n, _)| n).join(", ")
                 ),
             )
         })

@@ -87,6 +87,18 @@ impl Bench {
             .enumerate()
             .map(|(i, file)| {
                 let key = format!("reactive.environments[{i}]");
+                if !file.ends_with(".toml") {
+                    return Scene::builtin(file).ok_or_else(|| {
+                        ConfigError::new(
+                            &key,
+                            format!(
+                                "`{file}` is not a built-in scene; accepted: {}, or a scene file \
+                                 (a path ending in .toml, relative to this config)",
+                                crate::scene::SCENES.map(|(n, _)| n).join(", ")
+                            ),
+                        )
+                    });
+                }
                 let path = dir.join(file);
                 let text = fs::read_to_string(&path).map_err(|e| {
                     ConfigError::new(&key, format!("cannot read {}: {e}", path.display()))

@@ -11,7 +11,6 @@ use cep::{CepError, Energy, EnergyTree, Gaussian, Prior, PriorAction, TaskMap};
 use nalgebra::Vector3;
 
 use crate::kinematics::Arm;
-use crate::scene::Scene;
 use crate::{GoalPose, Kinematics, ReactiveCep, Sphere};
 
 /// Entries of the reaching task's observation (`env::KukaReach`), each a block of the arm's.
@@ -28,44 +27,6 @@ pub mod obs {
     pub const ERROR: usize = 20;
     /// The observation's length.
     pub const DIM: usize = 23;
-}
-
-/// The benchmark's environments by file stem (`configs/reactive/<name>.toml`), built in.
-pub const SCENES: [(&str, &str); 6] = [
-    (
-        "one_obstacle",
-        include_str!("../../../configs/reactive/one_obstacle.toml"),
-    ),
-    (
-        "three_obstacles",
-        include_str!("../../../configs/reactive/three_obstacles.toml"),
-    ),
-    (
-        "cross",
-        include_str!("../../../configs/reactive/cross.toml"),
-    ),
-    (
-        "double_cross",
-        include_str!("../../../configs/reactive/double_cross.toml"),
-    ),
-    (
-        "cage_i",
-        include_str!("../../../configs/reactive/cage_i.toml"),
-    ),
-    (
-        "cage_ii",
-        include_str!("../../../configs/reactive/cage_ii.toml"),
-    ),
-];
-
-impl Scene {
-    /// A built-in scene by name (see [`SCENES`]), or `None`.
-    pub fn builtin(name: &str) -> Option<Scene> {
-        SCENES
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, text)| toml::from_str(text).expect("the built-in scenes parse"))
-    }
 }
 
 /// The reaching task's prior: [`ReactiveCep`]'s energies for the observation's state and target,

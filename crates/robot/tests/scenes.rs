@@ -23,9 +23,18 @@ fn sorted(mut s: Vec<Sphere>) -> Vec<[i64; 4]> {
     keys
 }
 
+/// A built-in scene, read from its file (crates/arm/scenes/) like a user's.
 fn scene(file: &str) -> Scene {
-    let text = std::fs::read_to_string(configs().join("reactive").join(file)).unwrap();
-    Scene::parse(&text, file).unwrap()
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../arm/scenes");
+    let text = std::fs::read_to_string(dir.join(file)).unwrap();
+    let parsed = Scene::parse(&text, file).unwrap();
+    let builtin = Scene::builtin(file.trim_end_matches(".toml")).unwrap();
+    assert_eq!(
+        builtin.resolve(file).unwrap(),
+        parsed,
+        "{file}: the built-in scene is the file's"
+    );
+    parsed
 }
 
 /// Five of the hard scenes are members of their families (family.rs's module docs): the
@@ -187,8 +196,11 @@ fn the_committed_calibrated_scenes_are_the_calibrations_choice() {
             best[name].1, chosen[name],
             "{name}: the chosen member is the closest"
         );
-        let file = format!("calibrated/{}.toml", robot::bench::slug(name));
-        let s = scene(&file);
+        let file = configs().join(format!(
+            "reactive/calibrated/{}.toml",
+            robot::bench::slug(name)
+        ));
+        let s: Scene = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         let params = s
             .family
             .expect("a calibrated scene is a family member")
@@ -197,7 +209,7 @@ fn the_committed_calibrated_scenes_are_the_calibrations_choice() {
             .map(|(k, v)| format!("{k}={v}"))
             .collect::<Vec<_>>()
             .join(" ");
-        assert_eq!(params, chosen[name], "{file}");
+        assert_eq!(params, chosen[name], "{}", file.display());
         assert_eq!(&s.name, name);
     }
 }
