@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use env::{EnvConfig, ReachConfig};
+use kuka_reach::ReachConfig;
+use puck_hit::EnvConfig;
 
 #[derive(serde::Deserialize)]
 struct WithEnv {

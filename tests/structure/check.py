@@ -3,8 +3,8 @@
 
 Prints, and exits 1 if any is found unless --report:
 - import circles between the files of one crate (`use crate::a::b`, `super::`, `mod` paths);
-- crates that import a crate above them (from the Cargo.toml dependency graph: a dependency
-  cycle is impossible for cargo, so this lists each crate's workspace dependencies);
+- crates (crates/*, tasks/*) that import a crate on their own floor or above it (FLOORS below,
+  from the Cargo.toml dependency graph; each crate's workspace dependencies are listed);
 - functions over LIMIT lines outside tests (`fn` bodies by brace matching, strings and comments
   skipped);
 - type names (struct, enum, trait, type) defined in more than one crate.
@@ -17,7 +17,25 @@ import sys
 from collections import defaultdict
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
-CRATES = os.path.join(ROOT, "crates")
+# Every workspace crate's folder: the libraries in crates/, one crate per task in tasks/.
+CRATE_DIRS = {
+    d: os.path.join(ROOT, parent, d)
+    for parent in ("crates", "tasks")
+    for d in sorted(os.listdir(os.path.join(ROOT, parent)))
+    if os.path.isdir(os.path.join(ROOT, parent, d, "src"))
+}
+# The floors of the layout (issue 26): a crate may import only crates on floors below its own.
+FLOORS = {
+    "arm": 0,
+    "cep": 0,
+    "env": 0,
+    "runkit": 0,
+    "robot": 1,
+    "rl": 1,
+    "kuka_reach": 2,
+    "puck_hit": 2,
+    "train": 3,
+}
 
 
 def strip(src):
@@ -72,7 +90,7 @@ def without_tests(src):
 
 
 def crate_files(crate):
-    base = os.path.join(CRATES, crate, "src")
+    base = os.path.join(CRATE_DIRS[crate], "src")
     for dirpath, _, files in os.walk(base):
         for f in files:
             if f.endswith(".rs"):
@@ -167,7 +185,7 @@ def main():
     problems = 0
     types = defaultdict(set)
     longs = []
-    crates = sorted(d for d in os.listdir(CRATES) if os.path.isdir(os.path.join(CRATES, d, "src")))
+    crates = sorted(CRATE_DIRS)
     for crate in crates:
         files = dict(crate_files(crate))
         graph = {}
@@ -182,12 +200,20 @@ def main():
             problems += 1
     deps = {}
     for crate in crates:
-        toml = open(os.path.join(CRATES, crate, "Cargo.toml")).read()
+        toml = open(os.path.join(CRATE_DIRS[crate], "Cargo.toml")).read()
         section = re.split(r"^\[dependencies\]\s*$", toml, flags=re.M)
         body = re.split(r"^\[", section[1], flags=re.M)[0] if len(section) > 1 else ""
         deps[crate] = sorted(c for c in crates if re.search(rf"^{c}\s*[.=]", body, re.M))
     for crate in crates:
-        print(f"{crate} depends on: {', '.join(deps[crate]) or '(no workspace crate)'}")
+        print(f"{crate} (floor {FLOORS.get(crate, '?')}) depends on: {', '.join(deps[crate]) or '(no workspace crate)'}")
+        if crate not in FLOORS:
+            print(f"crate `{crate}` has no floor in FLOORS")
+            problems += 1
+            continue
+        for dep in deps[crate]:
+            if FLOORS.get(dep, 99) >= FLOORS[crate]:
+                print(f"{crate} imports {dep}, which is not on a floor below it")
+                problems += 1
     for n, where in sorted(longs, reverse=True):
         print(f"function of {n} lines (limit {limit}): {where}")
         problems += 1

@@ -4,12 +4,10 @@
 //! cep_generic), optimised like the coded priors. A user changes a margin, adds a half-space or a
 //! second Go-To without writing Rust.
 //!
-//! The decision is the same procedure as [`PuckHitPrior`](crate::PuckHitPrior)'s, written for any
-//! tree: the search starts from the closed-form product of the Gaussian experts (the high-level
-//! Gaussian included), and when no sample is feasible the fallback is that product's mean
-//! projected onto each active half-space in turn and clipped to each box.
-
-use std::sync::Arc;
+//! The decision is every prior's procedure ([`decide`](crate::decide)): the search starts from
+//! the closed-form product of the Gaussian experts (the high-level Gaussian included), and when
+//! no sample is feasible the fallback is that product's mean projected onto each active
+//! half-space in turn and clipped to each box.
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
@@ -21,50 +19,9 @@ use crate::error::{CepError, check_finite, check_range};
 use crate::go_to::go_to_velocity;
 use crate::optimizer::{Optimizer, OptimizerConfig};
 use crate::prior::{
-    Prior, PriorAction, PuckHitPrior, PuckHitPriorConfig, StrikeGoal, gaussian_product, project,
+    Prior, PriorAction, SearchStart, StrikeGoal, decide, gaussian_product, project,
 };
-use crate::search::{Outcome, SearchDistribution};
 use crate::task_map::TaskMap;
-
-/// `[prior]` of a run config: the paper's coded PuckHit prior, or a tree declared expert by
-/// expert.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum PriorConfig {
-    /// The coded PuckHit prior (the default; `kind` may be left out).
-    PuckHit(PuckHitPriorConfig),
-    /// A declared tree.
-    Experts(ExpertsPriorConfig),
-    /// The prior the env registers with itself (train's env registry; `kuka_reach`: the
-    /// reactive benchmark's CEP, configured in its `[env]` table).
-    Env,
-}
-
-impl Default for PriorConfig {
-    fn default() -> Self {
-        Self::PuckHit(PuckHitPriorConfig::default())
-    }
-}
-
-impl PriorConfig {
-    /// The prior, for observations of `obs_dim` entries.
-    pub fn build(&self, obs_dim: usize) -> Result<Arc<dyn Prior>, CepError> {
-        Ok(match self {
-            Self::PuckHit(c) => {
-                if obs_dim != crate::obs_layout::DIM {
-                    return Err(CepError::DimensionMismatch {
-                        what: "observation of the puck_hit prior",
-                        expected: crate::obs_layout::DIM,
-                        got: obs_dim,
-                    });
-                }
-                Arc::new(PuckHitPrior::new(c.clone())?)
-            }
-            Self::Experts(c) => Arc::new(ExpertsPrior::new(c.clone(), obs_dim)?),
-            Self::Env => return Err(CepError::BuiltByEnv),
-        })
-    }
-}
 
 /// A prior declared expert by expert.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -82,11 +39,16 @@ pub struct ExpertsPriorConfig {
 
 impl Default for ExpertsPriorConfig {
     fn default() -> Self {
-        let puck_hit = PuckHitPriorConfig::default();
+        // As the coded PuckHit prior's (tasks/puck_hit tests that they agree): one core per
+        // decision, the noise drawn once per decision.
         Self {
             action_dim: 3,
-            init_std_scale: puck_hit.init_std_scale,
-            optimizer: puck_hit.optimizer,
+            init_std_scale: 1.0,
+            optimizer: OptimizerConfig {
+                reuse_noise: true,
+                parallel: false,
+                ..OptimizerConfig::default()
+            },
             expert: Vec::new(),
         }
     }
@@ -559,31 +521,23 @@ impl ExpertsPrior {
             tree.push(1.0, TaskMap::Identity, h.clone())?;
             gaussians.push((1.0, h.clone(), &[]));
         }
-        let (mean, cov) = product(&gaussians, d);
-        let scale = self.cfg.init_std_scale * self.cfg.init_std_scale;
-        let init = SearchDistribution::new(&mean, cov * scale)?;
-        match self.optimizer.optimize(&tree, &init, seed)? {
-            Outcome::Feasible(s) => Ok(PriorAction {
-                action: s.action[..d].to_vec(),
-                fallback: false,
-            }),
-            Outcome::Infeasible { .. } => {
-                let mut a = mean;
-                for h in &half_spaces {
-                    project(&mut a, h);
-                }
-                for (low, high, action) in &boxes {
-                    for k in 0..low.len() {
-                        let i = if action.is_empty() { k } else { action[k] };
-                        a[i] = a[i].clamp(low[k], high[k]);
-                    }
-                }
-                Ok(PriorAction {
-                    action: a,
-                    fallback: true,
-                })
+        let start = SearchStart {
+            product: Some(product(&gaussians, d)),
+            std_scale: self.cfg.init_std_scale,
+            broad: None,
+        };
+        decide(&self.optimizer, &tree, start, seed, |mut a| {
+            for h in &half_spaces {
+                project(&mut a, h);
             }
-        }
+            for (low, high, action) in &boxes {
+                for k in 0..low.len() {
+                    let i = if action.is_empty() { k } else { action[k] };
+                    a[i] = a[i].clamp(low[k], high[k]);
+                }
+            }
+            Ok(a)
+        })
     }
 }
 
@@ -631,50 +585,5 @@ impl Prior for ExpertsPrior {
         seed: u64,
     ) -> Result<PriorAction, CepError> {
         self.decide(obs, Some(high_level), seed)
-    }
-}
-
-impl PuckHitPriorConfig {
-    /// This prior written as declared experts (what `configs/cep_ppo_experts.toml` writes out):
-    /// a Go-To to the strike waypoints, the table's approach limit and the speed box, over
-    /// PuckHit's observation layout.
-    pub fn as_experts(&self) -> ExpertsPriorConfig {
-        let block = |s: usize| vec![s, s + 1, s + 2];
-        let ee = crate::obs_layout::EE_POS;
-        let v = self.max_speed;
-        ExpertsPriorConfig {
-            action_dim: 3,
-            init_std_scale: self.init_std_scale,
-            optimizer: self.optimizer.clone(),
-            expert: vec![
-                ExpertConfig::GoTo(GoToExpert {
-                    beta: self.beta,
-                    action: Vec::new(),
-                    position: block(ee),
-                    goal: Goal::PuckStrike(self.strike_goal()),
-                    gain: self.gain,
-                    alpha: self.alpha,
-                    variance_floor: self.variance_floor,
-                }),
-                ExpertConfig::ApproachLimit(ApproachLimitExpert {
-                    beta: 1.0,
-                    action: Vec::new(),
-                    position: block(ee),
-                    velocity: Vec::new(),
-                    normal: vec![0.0, 0.0, 1.0],
-                    surface: self.table_height,
-                    clearance: self.ee_radius,
-                    gamma: self.table.gamma,
-                    alpha: self.table.alpha,
-                    margin: self.table.beta,
-                }),
-                ExpertConfig::Box(BoxExpert {
-                    beta: 1.0,
-                    action: Vec::new(),
-                    low: vec![-v; 3],
-                    high: vec![v; 3],
-                }),
-            ],
-        }
     }
 }

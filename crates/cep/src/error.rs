@@ -74,9 +74,6 @@ pub enum CepError {
         /// Its status.
         status: String,
     },
-    /// `kind = "env"`: the env's registration builds this prior, not cep.
-    #[error("kind = \"env\" is the prior the env registers with itself; cep cannot build it")]
-    BuiltByEnv,
     /// An error of one expert of a declared prior.
     #[error("expert[{index}]: {source}")]
     Expert {
@@ -99,8 +96,9 @@ pub fn check_finite(what: &'static str, values: &[f64]) -> Result<(), CepError> 
     }
 }
 
-/// Checks `value` against `[lo, hi]` (either end may be open, see `allowed`).
-pub(crate) fn check_range(
+/// Checks `value` against `[lo, hi]` (either end may be open, see `allowed`): a
+/// [`CepError::OutOfRange`] naming `name` otherwise (NaN and ±∞ never pass).
+pub fn check_range(
     name: &'static str,
     value: f64,
     ok: bool,

@@ -1,8 +1,7 @@
 //! Same seed, same bits — on 1 thread, 2 threads, or sequentially.
 
 use cep::{
-    EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig, PuckHitPrior, PuckHitPriorConfig,
-    SearchDistribution, TaskMap,
+    EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig, SearchDistribution, TaskMap,
 };
 
 fn problem() -> EnergyTree {
@@ -61,24 +60,4 @@ fn thread_count_does_not_change_the_bits() {
     assert_eq!(one, run(2, false, 42));
     assert_eq!(one, run(1, true, 42));
     assert_ne!(one, run(1, true, 43));
-}
-
-#[test]
-fn prior_decisions_are_reproducible() {
-    let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
-    let mut obs = vec![0.0; 18];
-    obs[0..3].copy_from_slice(&[-0.7, 0.1, 0.04]);
-    obs[3..6].copy_from_slice(&[-0.4, 0.0, 0.00245]);
-    obs[15..18].copy_from_slice(&[0.6, 0.2, 0.00245]);
-    // Pulls hard into the table, so the constraint is active and the answer depends on the samples.
-    let high = Gaussian::isotropic(&[0.5, 0.5, -1.0], 0.01).unwrap();
-    let a = prior.compose(&obs, &high, 7).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
-    let b = pool.install(|| prior.compose(&obs, &high, 7).unwrap());
-    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&a.action), bits(&b.action));
-    assert_ne!(a.action, prior.compose(&obs, &high, 8).unwrap().action);
 }

@@ -6,7 +6,7 @@ mod common;
 
 use cep::{
     BoxBounds, CepError, Energy, EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig,
-    Outcome, PuckHitPrior, PuckHitPriorConfig, SearchDistribution, Solver, TaskMap,
+    Outcome, SearchDistribution, Solver, TaskMap,
 };
 use nalgebra::DMatrix;
 use rand::rngs::StdRng;
@@ -141,33 +141,4 @@ fn infeasible_and_unsolvable_trees_are_reported() {
         panic!("a half-line is feasible")
     };
     assert!(s.action[0] <= 1.0 && s.energy == 0.0, "{s:?}");
-}
-
-#[test]
-fn the_rl_prior_decides_exactly() {
-    let sampled = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
-    let mut cfg = PuckHitPriorConfig::default();
-    cfg.optimizer.solver = Solver::Exact;
-    let exact = PuckHitPrior::new(cfg).unwrap();
-    let mut rng = StdRng::seed_from_u64(11);
-    for k in 0..200 {
-        let mut obs = vec![0.0; 18];
-        obs[0] = rng.random_range(-0.9..0.0);
-        obs[1] = rng.random_range(-0.4..0.4);
-        obs[2] = rng.random_range(0.031..0.1);
-        obs[3] = rng.random_range(-0.6..0.2);
-        obs[4] = rng.random_range(-0.3..0.3);
-        obs[15] = 0.6;
-        let mean: Vec<f64> = (0..3).map(|_| rng.random_range(-2.0..2.0)).collect();
-        let h = Gaussian::isotropic(&mean, rng.random_range(0.001..1.0)).unwrap();
-        let tree = sampled.tree(&obs, Some(&h)).unwrap();
-        let a = sampled.compose(&obs, &h, k).unwrap();
-        let b = exact.compose(&obs, &h, k).unwrap();
-        assert!(!b.fallback);
-        let (ea, eb) = (tree.energy(&a.action), tree.energy(&b.action));
-        assert!(
-            eb.is_finite() && eb >= ea - 1e-9,
-            "obs {k}: exact {eb} < sampled {ea}"
-        );
-    }
 }

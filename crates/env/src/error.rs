@@ -1,4 +1,4 @@
-//! Why an env refused a step.
+//! Why an env refused a step, and why an env config cannot be simulated.
 
 /// Why an env refused a step. The env's state is unchanged when this is returned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -25,4 +25,24 @@ pub enum ActionError {
     /// The episode ended (terminated or truncated) and `reset` has not been called since.
     #[error("the episode is over; call reset before stepping again")]
     NeedsReset,
+}
+
+/// A config value that cannot be simulated. `key` is the dotted key inside the `[env]` section.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid env config `{key}`: {reason}")]
+pub struct EnvConfigError {
+    /// Dotted path of the offending key, e.g. `puck_start.x`.
+    pub key: String,
+    /// What is wrong and what would be accepted.
+    pub reason: String,
+}
+
+impl EnvConfigError {
+    /// The error of `key` (a dotted path inside `[env]`), and why.
+    pub fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            key: key.into(),
+            reason: reason.into(),
+        }
+    }
 }

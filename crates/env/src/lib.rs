@@ -1,22 +1,16 @@
-//! Environments with Gymnasium semantics: the paper's puck-hitting task on rapier3d, and the
-//! KUKA reaching task of the reactive benchmark for RL (`KukaReach`).
-//! Knows nothing of networks or energies: `rl` joins this crate with `cep`.
+//! Environments with Gymnasium semantics: the [`Env`] trait, its [`BoxSpace`]s, the
+//! [`VecEnv`] that steps N of them on threads, and [`StepStats`], what a step reports beyond its
+//! reward. Knows no task, network or energy: each task (`tasks/puck_hit`, `tasks/kuka_reach`, a
+//! user's crate) implements these, and `rl` joins them with `cep`.
 
-mod config;
 mod environment;
 mod error;
-pub mod iiwa;
-/// The arms' kinematics (the robot crate's, which the iiwa's tracking law shares).
-pub use robot::kinematics;
-mod puck_hit;
-mod reach;
 mod space;
+mod stats;
 mod vec_env;
 
-pub use config::{EnvConfig, EnvConfigError, IiwaConfig, Region, Robot, TableRule, Volume};
 pub use environment::{Env, Step};
-pub use error::ActionError;
-pub use puck_hit::{ACT_DIM, OBS_DIM, PuckHit, PuckHitInfo, obs_index};
-pub use reach::{KukaReach, ReachConfig, ReachInfo};
+pub use error::{ActionError, EnvConfigError};
 pub use space::BoxSpace;
+pub use stats::{CollisionRecord, ComposerTotals, StepStats};
 pub use vec_env::{VecEnv, VecStep, VecStepError};

@@ -15,8 +15,8 @@ use std::time::Instant;
 
 use burn::optim::AdamConfig;
 use burn::prelude::*;
-use cep::{PuckHitPrior, PuckHitPriorConfig};
-use env::{EnvConfig, PuckHit};
+use puck_hit::{EnvConfig, PuckHit};
+use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};

@@ -2,8 +2,8 @@
 //! `cargo run --release -p rl --example ppo_puck -- [method] [fits] [steps_per_fit] [num_envs]`
 //! with method one of ppo, cep_fixed, cep_learned, residual, bc_ppo.
 
-use cep::{PuckHitPrior, PuckHitPriorConfig};
-use env::{EnvConfig, PuckHit};
+use puck_hit::{EnvConfig, PuckHit};
+use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rl::{Composed, Method, Ppo, PpoConfig};
 
 fn main() {

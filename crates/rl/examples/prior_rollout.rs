@@ -4,8 +4,9 @@
 //! A hit towards the target: the puck was set moving (faster than 0.1 m/s) and ends the episode
 //! closer to the target than it started.
 
-use cep::{PuckHitPrior, PuckHitPriorConfig};
-use env::{Env, EnvConfig, PuckHit};
+use env::Env;
+use puck_hit::{EnvConfig, PuckHit};
+use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 
 fn main() {
     let episodes: u64 = std::env::args()

@@ -7,16 +7,8 @@ use std::time::Instant;
 use std::sync::Arc;
 
 use cep::{CepError, Gaussian, Prior};
-use env::{ActionError, BoxSpace, Env, Step};
+use env::{ActionError, BoxSpace, ComposerTotals, Env, Step};
 use serde::{Deserialize, Serialize};
-
-// The prior reads the observation at the env's indices: one layout, checked at compile time.
-const _: () = assert!(
-    cep::obs_layout::EE_POS == env::obs_index::EE_POS
-        && cep::obs_layout::PUCK_POS == env::obs_index::PUCK_POS
-        && cep::obs_layout::TARGET == env::obs_index::TARGET
-        && cep::obs_layout::DIM == env::OBS_DIM
-);
 
 /// How the agent's action becomes the env's action.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -120,50 +112,6 @@ fn compose_step(
             (p.action.to_vec(), p.fallback)
         }
     })
-}
-
-/// What a composer has measured since it was built: the learner reads the difference between
-/// two of these (the end of a fit and the end of the one before) instead of adding up steps.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ComposerTotals {
-    /// Steps composed.
-    pub steps: u64,
-    /// CPU seconds spent composing.
-    pub compose_seconds: f64,
-    /// CPU seconds spent stepping the inner env.
-    pub physics_seconds: f64,
-    /// Sum over steps of the mean σ_H over the action dimensions (learned Σ_H only).
-    pub sigma_h_sum: f64,
-    /// Steps that had a σ_H (learned Σ_H only).
-    pub sigma_h_steps: u64,
-    /// Steps on which the prior found no feasible action and took its fallback.
-    pub fallbacks: u64,
-}
-
-impl ComposerTotals {
-    /// What was measured after `earlier` (totals of the same composer).
-    pub fn since(&self, earlier: &Self) -> Self {
-        Self {
-            steps: self.steps - earlier.steps,
-            compose_seconds: self.compose_seconds - earlier.compose_seconds,
-            physics_seconds: self.physics_seconds - earlier.physics_seconds,
-            sigma_h_sum: self.sigma_h_sum - earlier.sigma_h_sum,
-            sigma_h_steps: self.sigma_h_steps - earlier.sigma_h_steps,
-            fallbacks: self.fallbacks - earlier.fallbacks,
-        }
-    }
-
-    /// The sum of two composers' totals.
-    pub fn plus(&self, other: &Self) -> Self {
-        Self {
-            steps: self.steps + other.steps,
-            compose_seconds: self.compose_seconds + other.compose_seconds,
-            physics_seconds: self.physics_seconds + other.physics_seconds,
-            sigma_h_sum: self.sigma_h_sum + other.sigma_h_sum,
-            sigma_h_steps: self.sigma_h_steps + other.sigma_h_steps,
-            fallbacks: self.fallbacks + other.fallbacks,
-        }
-    }
 }
 
 /// What a composed step adds to the inner env's info.

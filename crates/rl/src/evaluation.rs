@@ -4,7 +4,7 @@
 use env::Env;
 use serde::Serialize;
 
-use crate::stats::StepStats;
+use env::StepStats;
 
 /// What a set of evaluation episodes measured.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]

@@ -18,10 +18,10 @@ mod update;
 
 pub use bc::{BcConfig, behaviour_clone};
 pub use checkpoint::Checkpoint;
-pub use composer::{
-    ComposeError, Composed, ComposedInfo, ComposerTotals, LOG_SIGMA_H_RANGE, Method, compose,
-};
+pub use composer::{ComposeError, Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method, compose};
 pub use config::PpoConfig;
+/// The step statistics are env's (each task implements them); re-exported under their old path.
+pub use env::{CollisionRecord, ComposerTotals, StepStats};
 pub use error::RlError;
 pub use evaluation::{EvalMetrics, Rollouts, roll_out};
 pub use gae::{Transition, gae};
@@ -31,5 +31,4 @@ pub use policy::{
     tanh_f32,
 };
 pub use ppo::Ppo;
-pub use stats::{CollisionRecord, StepStats};
 pub use update::{Learner, UpdateBatch, UpdateSeeds, UpdateStats, update};

@@ -12,14 +12,14 @@ use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::checkpoint::Checkpoint;
-use crate::composer::ComposerTotals;
 use crate::config::PpoConfig;
 use crate::error::RlError;
 use crate::metrics::{EpisodeTotals, FitMetrics, FitTotals};
 use crate::policy::{Actor, Critic};
 use crate::rollout::{Rollout, advantages};
-use crate::stats::{CollisionRecord, StepStats};
 use crate::update::{Learner, UpdateSeeds, update};
+use env::ComposerTotals;
+use env::{CollisionRecord, StepStats};
 
 /// The seed of stream `stream` of fit `fit` (SplitMix64 finaliser over the mixed inputs).
 fn stream_seed(seed: u64, fit: usize, stream: u64) -> u64 {

@@ -2,8 +2,8 @@
 //! the cloned mean is far closer to the prior's action than the initial actor's.
 
 use burn::prelude::*;
-use cep::{PuckHitPrior, PuckHitPriorConfig};
-use env::{EnvConfig, PuckHit};
+use puck_hit::{EnvConfig, PuckHit};
+use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rl::{Actor, BcConfig, behaviour_clone, roll_out};
@@ -27,7 +27,7 @@ fn cloning_fits_the_prior() {
         // table (docs/results.md), and this test is about cloning, not contacts.
         EnvConfig {
             episode_steps: 700,
-            robot: env::Robot::Point,
+            robot: puck_hit::Robot::Point,
             ..EnvConfig::default()
         },
         0,

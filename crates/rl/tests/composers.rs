@@ -2,8 +2,9 @@
 //! optimum; residual PPO adds a_H to the prior's optimum, and at initialisation returns exactly
 //! the prior action.
 
-use cep::{PuckHitPrior, PuckHitPriorConfig};
-use env::{Env, EnvConfig, PuckHit};
+use env::Env;
+use puck_hit::{EnvConfig, PuckHit};
+use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rl::{Method, Ppo, PpoConfig, compose};

@@ -21,7 +21,6 @@ pub mod bench;
 pub mod calibrate;
 pub mod episode;
 mod picture;
-pub mod reach;
 pub mod scene;
 
 use crate::kinematics::Arm;

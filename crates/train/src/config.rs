@@ -3,9 +3,9 @@
 //! range with the key's dotted path and the accepted range.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-use cep::{CepError, ExpertConfig, ExpertsPriorConfig, PriorConfig, PuckHitPriorConfig};
-use env::EnvConfig;
+use cep::{CepError, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, Prior};
 use rl::{BcConfig, Method, PpoConfig};
 pub use runkit::ConfigError;
 pub(crate) use runkit::{
@@ -50,6 +50,23 @@ impl Default for RunSection {
     }
 }
 
+/// `[prior]` of a run config: the task's coded prior, or a tree declared expert by expert.
+/// A task's prior keeps its keys as a table, checked, completed and written back by the
+/// registry with the task's own rules (as `[env]` is).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PriorConfig {
+    /// The coded PuckHit prior (the default; `kind` may be left out): `puck_hit`'s own prior,
+    /// its keys (`puck_hit::PuckHitPriorConfig`) beside `kind`; only with `env.name =
+    /// "puck_hit"`.
+    PuckHit(toml::Table),
+    /// A declared tree.
+    Experts(ExpertsPriorConfig),
+    /// The prior the env registers with itself (`kuka_reach`: the reactive benchmark's CEP,
+    /// `kuka_reach::ReachPriorConfig`), its keys beside `kind`.
+    Env(toml::Table),
+}
+
 /// A whole experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -60,7 +77,7 @@ pub struct RunConfig {
     /// bc_ppo | prior).
     pub method: Method,
     /// `[env]`: `name`, a registered env (default "puck_hit", the PuckHit task of
-    /// `env::EnvConfig`), and that env's own keys, every one written out once loaded.
+    /// `puck_hit::EnvConfig`), and that env's own keys, every one written out once loaded.
     pub env: toml::Table,
     /// `[prior]`: the CEP prior and its optimiser — `kind = "puck_hit"` (the coded prior, the
     /// default) or `kind = "experts"` (a tree declared in `[[prior.expert]]` entries).
@@ -78,7 +95,13 @@ impl Default for RunConfig {
             method: Method::CepPpoLearned,
             env: crate::registry::env_defaults(crate::registry::PUCK_HIT)
                 .expect("puck_hit is built in"),
-            prior: PriorConfig::default(),
+            prior: PriorConfig::PuckHit(
+                crate::registry::prior_defaults(
+                    &crate::registry::env_defaults(crate::registry::PUCK_HIT)
+                        .expect("puck_hit is built in"),
+                )
+                .expect("puck_hit registers its prior"),
+            ),
             ppo: PpoConfig::default(),
             bc: BcConfig::default(),
         }
@@ -103,51 +126,107 @@ fn env_name_of(text: &str, overrides: &[String]) -> String {
     .unwrap_or_else(|| crate::registry::PUCK_HIT.to_string())
 }
 
-/// `[prior]` before it is typed: `kind` defaults to `puck_hit` (configs written before the
-/// declared priors have none); the keys are checked against the kind's, and each
-/// `[[prior.expert]]` entry is typed on its own so that an error names it.
+/// The `[prior]` kind a config names (`prior.kind`, or a `prior.kind=` override); `puck_hit`
+/// when it names none.
+fn prior_kind_of(text: &str, overrides: &[String]) -> String {
+    let over = overrides.iter().rev().find_map(|o| {
+        let (k, v) = o.split_once('=')?;
+        (k.trim() == "prior.kind").then(|| v.trim().trim_matches('"').to_string())
+    });
+    over.or_else(|| {
+        toml::from_str::<toml::Table>(text)
+            .ok()?
+            .get("prior")?
+            .get("kind")?
+            .as_str()
+            .map(str::to_string)
+    })
+    .unwrap_or_else(|| "puck_hit".to_string())
+}
+
+/// `[prior]` before it is typed, after `[env]` is resolved: `kind` defaults to `puck_hit`
+/// (configs written before the declared priors have none). A task's prior (`puck_hit`, `env`)
+/// is checked, completed and written back by the registry; a declared one's keys are checked
+/// and each `[[prior.expert]]` entry typed on its own so that an error names it.
 fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
-    let Some(prior) = doc.get_mut("prior").and_then(|p| p.as_table_mut()) else {
+    let env = doc
+        .get("env")
+        .and_then(|e| e.as_table())
+        .cloned()
+        .unwrap_or_default();
+    let ppo = doc
+        .get("method")
+        .and_then(|m| m.get("kind"))
+        .and_then(|k| k.as_str())
+        == Some("ppo");
+    let Some(root) = doc.as_table_mut() else {
         return Ok(());
+    };
+    let prior = root
+        .entry("prior")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    let Some(prior) = prior.as_table_mut() else {
+        return Err(ConfigError::new("prior", "must be a table"));
     };
     let kind = prior
         .entry("kind")
         .or_insert_with(|| "puck_hit".into())
         .clone();
-    let template = match kind.as_str() {
-        Some("puck_hit") => toml::Value::try_from(PuckHitPriorConfig::default()),
-        Some("experts") => toml::Value::try_from(ExpertsPriorConfig::default()),
-        Some("env") => Ok(toml::Value::Table(toml::Table::new())),
-        _ => {
-            return Err(ConfigError::new(
-                "prior.kind",
-                format!(
-                    "{kind} is not a prior; accepted: \"puck_hit\" (the coded PuckHit prior, the \
-                     default), \"experts\" (a tree declared in [[prior.expert]] entries) or \
-                     \"env\" (the prior the env registers, e.g. kuka_reach's CEP)"
-                ),
-            ));
-        }
-    }
-    .expect("the default priors serialise");
     let mut body = prior.clone();
     body.remove("kind");
-    let body = toml::Value::Table(body);
-    check_keys(&body, &template, "prior")?;
-    if let Some(experts) = prior.get("expert") {
-        let list = experts.as_array().ok_or_else(|| {
-            ConfigError::new("prior.expert", "must be a list of [[prior.expert]] tables")
-        })?;
-        for (i, e) in list.iter().enumerate() {
-            runkit::into_config_at::<ExpertConfig>(e.clone(), &format!("prior.expert[{i}]"))?;
-        }
-    }
-    // A value of the wrong type or an unknown variant (`optimizer.solver = "exat"`) is an
-    // error under `prior`, not the whole config.
+    let env_name = env
+        .get("name")
+        .and_then(|n| n.as_str())
+        .unwrap_or(crate::registry::PUCK_HIT)
+        .to_string();
     match kind.as_str() {
-        Some("puck_hit") => runkit::into_config_at::<PuckHitPriorConfig>(body, "prior").map(drop),
-        Some("env") => Ok(()),
-        _ => runkit::into_config_at::<ExpertsPriorConfig>(body, "prior").map(drop),
+        Some(k @ ("puck_hit" | "env")) => {
+            if k == "puck_hit" && env_name != crate::registry::PUCK_HIT {
+                if ppo && body.is_empty() {
+                    return Ok(()); // PPO on a user's env: the default prior is never built
+                }
+                return Err(ConfigError::new(
+                    "prior.kind",
+                    format!(
+                        "\"puck_hit\" is the prior of env.name = \"puck_hit\", not of \
+                         `{env_name}`; declare the prior of another env with kind = \"experts\" \
+                         and [[prior.expert]] entries"
+                    ),
+                ));
+            }
+            let resolved = crate::registry::resolve_prior(&env, body)?;
+            prior.retain(|key, _| key == "kind");
+            prior.extend(resolved);
+            Ok(())
+        }
+        Some("experts") => {
+            let template = toml::Value::try_from(ExpertsPriorConfig::default())
+                .expect("the default priors serialise");
+            let body = toml::Value::Table(body);
+            check_keys(&body, &template, "prior")?;
+            if let Some(experts) = prior.get("expert") {
+                let list = experts.as_array().ok_or_else(|| {
+                    ConfigError::new("prior.expert", "must be a list of [[prior.expert]] tables")
+                })?;
+                for (i, e) in list.iter().enumerate() {
+                    runkit::into_config_at::<ExpertConfig>(
+                        e.clone(),
+                        &format!("prior.expert[{i}]"),
+                    )?;
+                }
+            }
+            // A value of the wrong type or an unknown variant (`optimizer.solver = "exat"`) is
+            // an error under `prior`, not the whole config.
+            runkit::into_config_at::<ExpertsPriorConfig>(body, "prior").map(drop)
+        }
+        _ => Err(ConfigError::new(
+            "prior.kind",
+            format!(
+                "{kind} is not a prior; accepted: \"puck_hit\" (the coded PuckHit prior, the \
+                 default), \"experts\" (a tree declared in [[prior.expert]] entries) or \
+                 \"env\" (the prior the env registers, e.g. kuka_reach's CEP)"
+            ),
+        )),
     }
 }
 
@@ -184,27 +263,44 @@ fn prior_error(e: CepError) -> ConfigError {
 fn path_of(section: &str, name: &str) -> String {
     let template =
         toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
-    fn find(v: &toml::Value, name: &str, prefix: &str) -> Option<String> {
-        let t = v.as_table()?;
-        if t.contains_key(name) {
-            return Some(format!("{prefix}.{name}"));
-        }
-        t.iter()
-            .find_map(|(k, v)| find(v, name, &format!("{prefix}.{k}")))
-    }
     template
         .get(section)
-        .and_then(|s| find(s, name, section))
+        .and_then(|s| crate::registry::path_in(s, name, section))
         .unwrap_or_else(|| format!("{section}.{name}"))
 }
 
 impl RunConfig {
     /// Parses `text` (a file's contents) with `overrides` (`KEY=VALUE`) applied, then validates.
     pub fn from_toml(text: &str, overrides: &[String]) -> Result<Self, ConfigError> {
+        // A key the env moved out of [env] (kuka_reach's [env.cep]) names its new place, in the
+        // file or in an override.
+        let name = env_name_of(text, overrides);
+        let file_env: Vec<String> = toml::from_str::<toml::Table>(text)
+            .ok()
+            .and_then(|t| {
+                t.get("env")?
+                    .as_table()
+                    .map(|e| e.keys().cloned().collect())
+            })
+            .unwrap_or_default();
+        let overridden = overrides
+            .iter()
+            .filter_map(|o| o.split_once('=')?.0.trim().strip_prefix("env."));
+        crate::registry::check_moved(&name, file_env.iter().map(String::as_str).chain(overridden))?;
         let mut template =
             toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
         // [env]'s keys are those of the env it names.
-        if let Ok(defaults) = crate::registry::env_defaults(&env_name_of(text, overrides)) {
+        if let Ok(defaults) = crate::registry::env_defaults(&name) {
+            // [prior]'s are those of the prior it names: the env's own, or a declared one.
+            let mut prior = match prior_kind_of(text, overrides).as_str() {
+                "experts" => toml::Value::try_from(ExpertsPriorConfig::default())
+                    .ok()
+                    .and_then(|v| v.as_table().cloned()),
+                _ => crate::registry::prior_defaults(&defaults),
+            }
+            .unwrap_or_default();
+            prior.insert("kind".into(), prior_kind_of(text, overrides).into());
+            template["prior"] = toml::Value::Table(prior);
             template["env"] = toml::Value::Table(defaults);
         }
         let mut doc = parse_config(text, overrides, &template)?;
@@ -220,60 +316,11 @@ impl RunConfig {
         check_prior(&mut doc)?;
         let given = |section: &str, key: &str| doc.get(section).and_then(|t| t.get(key)).is_some();
         let gain_given = given("ppo", "actor_out_gain");
-        let geometry_given =
-            ["ee_radius", "puck_radius", "max_speed", "table_height"].map(|k| given("prior", k));
         let mut cfg: RunConfig = into_config(doc, "config")?;
         // Residual PPO's own default: the residual mean starts at exactly zero, so the first
         // actions are the prior's. Resolved here so the run directory's config.toml says it.
         if cfg.method == Method::ResidualPpo && !gain_given {
             cfg.ppo.actor_out_gain = 0.0;
-        }
-        // A declared prior states its own numbers.
-        let (puck_hit, env_name) = (cfg.puck_hit_env(), cfg.env_name().to_string());
-        let PriorConfig::PuckHit(prior) = &mut cfg.prior else {
-            cfg.validate()?;
-            return Ok(cfg);
-        };
-        let Some(puck_hit) = puck_hit else {
-            if cfg.method == Method::Ppo {
-                cfg.validate()?;
-                return Ok(cfg); // PPO on a user's env: the default prior is never built
-            }
-            return Err(ConfigError::new(
-                "prior.kind",
-                format!(
-                    "\"puck_hit\" is the prior of env.name = \"puck_hit\", not of `{}`; declare \
-                     the prior of another env with kind = \"experts\" and [[prior.expert]] entries",
-                    env_name
-                ),
-            ));
-        };
-        // The prior's geometry is the env's: taken from [env] unless given, and then it must agree.
-        let env_geometry = [
-            ("ee_radius", "env.ee_radius", puck_hit.ee_radius),
-            ("puck_radius", "env.puck_radius", puck_hit.puck_radius),
-            ("max_speed", "env.ee_max_speed", puck_hit.ee_max_speed),
-            ("table_height", "the table surface, z", 0.0),
-        ];
-        for ((key, source, value), given) in env_geometry.into_iter().zip(geometry_given) {
-            let slot = match key {
-                "ee_radius" => &mut prior.ee_radius,
-                "puck_radius" => &mut prior.puck_radius,
-                "max_speed" => &mut prior.max_speed,
-                _ => &mut prior.table_height,
-            };
-            if !given {
-                *slot = value;
-            } else if *slot != value {
-                return Err(ConfigError::new(
-                    format!("prior.{key}"),
-                    format!(
-                        "{} differs from {source} = {value}: the prior's geometry is the env's; \
-                         leave prior.{key} out to take it from there",
-                        *slot
-                    ),
-                ));
-            }
         }
         cfg.validate()?;
         Ok(cfg)
@@ -293,7 +340,7 @@ impl RunConfig {
     }
 
     /// `[env]` as PuckHit's config, when the env is PuckHit.
-    pub fn puck_hit_env(&self) -> Option<EnvConfig> {
+    pub fn puck_hit_env(&self) -> Option<puck_hit::EnvConfig> {
         if self.env_name() != crate::registry::PUCK_HIT {
             return None;
         }
@@ -302,17 +349,22 @@ impl RunConfig {
         toml::Value::Table(t).try_into().ok()
     }
 
-    /// The run's prior, for observations of `obs_dim` entries: cep's for `puck_hit` and
-    /// `experts`, the env's registration for `env`.
-    pub fn build_prior(
-        &self,
-        obs_dim: usize,
-    ) -> Result<std::sync::Arc<dyn cep::Prior>, crate::TrainError> {
-        match self.prior {
-            PriorConfig::Env => {
-                crate::registry::make_prior(&self.env).map_err(crate::TrainError::Build)
+    /// `[prior]` as the coded PuckHit prior's config, when it is that prior.
+    pub fn puck_hit_prior(&self) -> Option<puck_hit::PuckHitPriorConfig> {
+        match &self.prior {
+            PriorConfig::PuckHit(t) => toml::Value::Table(t.clone()).try_into().ok(),
+            _ => None,
+        }
+    }
+
+    /// The run's prior, for observations of `obs_dim` entries: the env's own for `puck_hit`
+    /// and `env` (built by its registration), cep's declared prior for `experts`.
+    pub fn build_prior(&self, obs_dim: usize) -> Result<Arc<dyn Prior>, crate::TrainError> {
+        match &self.prior {
+            PriorConfig::Experts(c) => Ok(Arc::new(ExpertsPrior::new(c.clone(), obs_dim)?)),
+            PriorConfig::PuckHit(t) | PriorConfig::Env(t) => {
+                crate::registry::make_prior(&self.env, t).map_err(crate::TrainError::Build)
             }
-            ref other => Ok(other.build(obs_dim)?),
         }
     }
 
@@ -349,7 +401,7 @@ impl RunConfig {
         if !unused_coded || self.env_name() == crate::registry::PUCK_HIT {
             self.build_prior(obs_dim).map_err(|e| match e {
                 crate::TrainError::Prior(e) => prior_error(e),
-                other => ConfigError::new("prior.kind", other.to_string()),
+                other => ConfigError::new("prior", other.to_string()),
             })?;
         }
         if let Method::CepPpoFixed { sigma_h } = self.method
@@ -423,7 +475,7 @@ mod tests {
         assert_eq!(env.puck_start.x, [-0.55, -0.45]);
         assert_eq!(env.puck_start.y, d_env.puck_start.y);
         assert_eq!(env.episode_steps, 10);
-        let (PriorConfig::PuckHit(p), PriorConfig::PuckHit(dp)) = (&cfg.prior, &d.prior) else {
+        let (Some(p), Some(dp)) = (cfg.puck_hit_prior(), d.puck_hit_prior()) else {
             panic!("the coded prior");
         };
         assert_eq!(p.table.beta, 0.1);

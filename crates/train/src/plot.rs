@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use env::EnvConfig;
 use plotters::prelude::*;
+use puck_hit::EnvConfig;
 
 pub(crate) use runkit::plot::{FAMILY, circle, register_font};
 

@@ -7,8 +7,7 @@ use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};
 
 use cep::Prior;
-use env::{ActionError, BoxSpace, Env, EnvConfig, KukaReach, PuckHit, ReachConfig, Step};
-use rl::StepStats;
+use env::{ActionError, BoxSpace, Env, EnvConfigError, Step, StepStats};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -16,7 +15,7 @@ use runkit::{ConfigError, check_keys};
 
 /// The name of the built-in task, the default of `env.name`.
 pub const PUCK_HIT: &str = "puck_hit";
-/// The built-in reaching task of the KUKA LWR (`env::KukaReach`), with its own prior.
+/// The built-in reaching task of the KUKA LWR (`kuka_reach::KukaReach`), with its own prior.
 pub const KUKA_REACH: &str = "kuka_reach";
 
 /// What `train` keeps of a step's diagnostics, whatever the env ([`StepStats`]).
@@ -107,8 +106,20 @@ where
 }
 
 type Make = dyn Fn(&toml::Table, u64) -> Result<TrainEnv, String> + Send + Sync;
-type MakePrior = dyn Fn(&toml::Table) -> Result<Arc<dyn Prior>, String> + Send + Sync;
 type Resolve = dyn Fn(toml::Table) -> Result<toml::Table, ConfigError> + Send + Sync;
+/// A `[prior]` table (without `kind`, given keys only) resolved against a resolved `[env]`.
+type ResolvePrior =
+    dyn Fn(&toml::Table, toml::Table) -> Result<toml::Table, ConfigError> + Send + Sync;
+/// The prior of a resolved `[env]` and a resolved `[prior]`.
+type MakePrior = dyn Fn(&toml::Table, &toml::Table) -> Result<Arc<dyn Prior>, String> + Send + Sync;
+
+/// The prior an env registers with itself (`[prior] kind = "env"`), configured under `[prior]`.
+#[derive(Clone)]
+struct PriorEntry {
+    defaults: toml::Table,
+    resolve: Arc<ResolvePrior>,
+    make: Arc<MakePrior>,
+}
 
 /// One registered env.
 #[derive(Clone)]
@@ -116,46 +127,212 @@ struct Entry {
     defaults: toml::Table,
     resolve: Arc<Resolve>,
     make: Arc<Make>,
-    /// The prior of `[prior] kind = "env"`, if the env has one.
-    prior: Option<Arc<MakePrior>>,
+    prior: Option<PriorEntry>,
+    /// `[env]` keys the env once had, with where they went.
+    moved: Vec<(String, String)>,
 }
 
 static REGISTRY: LazyLock<RwLock<BTreeMap<String, Entry>>> = LazyLock::new(|| {
-    let mut map = BTreeMap::new();
-    map.insert(
-        PUCK_HIT.to_string(),
-        entry::<EnvConfig, _>(
-            |cfg| {
-                cfg.validate()
-                    .map_err(|e| ConfigError::new(format!("env.{}", e.key), e.reason))
-            },
-            |cfg, seed| PuckHit::new(cfg.clone(), seed).map_err(|e| e.to_string()),
-        ),
-    );
-    let mut reach = entry::<ReachConfig, _>(
-        |cfg| {
-            cfg.validate()
-                .map_err(|e| ConfigError::new(format!("env.{}", e.key), e.reason))
-        },
-        |cfg, seed| KukaReach::new(cfg.clone(), seed).map_err(|e| e.to_string()),
-    );
-    reach.prior = Some(typed_prior(|cfg: &ReachConfig| {
-        Ok(Arc::new(cfg.prior().map_err(|e| e.to_string())?) as Arc<dyn Prior>)
-    }));
-    map.insert(KUKA_REACH.to_string(), reach);
-    RwLock::new(map)
+    // The built-in tasks register as a user's crate does (tasks/puck_hit, tasks/kuka_reach).
+    let builtins = [
+        Registration::new(puck_hit::NAME, puck_hit::make)
+            .validated_by(puck_hit::EnvConfig::validate)
+            .with_prior_resolved(
+                |env: &puck_hit::EnvConfig, given: &[&str], prior| {
+                    let prior = puck_hit::resolve_prior(env, given, prior)?;
+                    // Its range checks, under their keys.
+                    puck_hit::prior(&prior).map_err(|e| under_prior(e, &prior))?;
+                    Ok(prior)
+                },
+                |_, prior| puck_hit::prior(prior).map_err(|e| e.to_string()),
+            )
+            .into_parts(),
+        Registration::new(kuka_reach::NAME, kuka_reach::make)
+            .validated_by(kuka_reach::ReachConfig::validate)
+            .with_prior_resolved(
+                |env: &kuka_reach::ReachConfig, _: &[&str], prior: kuka_reach::ReachPriorConfig| {
+                    prior.prior(env).map_err(|e| (e.key, e.reason))?;
+                    Ok(prior)
+                },
+                kuka_reach::prior,
+            )
+            .moved_keys(&kuka_reach::MOVED_KEYS)
+            .into_parts(),
+    ];
+    RwLock::new(builtins.into_iter().collect())
 });
 
-/// A prior builder over an env's typed config.
-fn typed_prior<C: DeserializeOwned + 'static>(
-    make: impl Fn(&C) -> Result<Arc<dyn Prior>, String> + Send + Sync + 'static,
-) -> Arc<MakePrior> {
-    Arc::new(move |t: &toml::Table| {
-        let cfg: C = toml::Value::Table(t.clone())
-            .try_into()
-            .map_err(|e: toml::de::Error| e.message().to_string())?;
-        make(&cfg)
-    })
+/// A task prior's range error under its dotted key in `[prior]` (the first key of that name,
+/// looked up in the prior's own table).
+fn under_prior<P: Serialize>(e: cep::CepError, prior: &P) -> (String, String) {
+    match e {
+        cep::CepError::OutOfRange {
+            name,
+            value,
+            allowed,
+        } => (
+            path_in(&toml::Value::Table(to_table(prior)), name, "prior")
+                .unwrap_or_else(|| format!("prior.{name}")),
+            format!("{value} is out of range: {allowed}"),
+        ),
+        other => ("prior".into(), other.to_string()),
+    }
+}
+
+/// The dotted path under `prefix` of the first key named `name` in `v` (a table's own keys
+/// before those of its tables), for range errors reported by a crate that only knows the
+/// field's name.
+pub(crate) fn path_in(v: &toml::Value, name: &str, prefix: &str) -> Option<String> {
+    let t = v.as_table()?;
+    if t.contains_key(name) {
+        return Some(format!("{prefix}.{name}"));
+    }
+    t.iter()
+        .find_map(|(k, v)| path_in(v, name, &format!("{prefix}.{k}")))
+}
+
+/// An env's registration, built up and then [`register`](Registration::register)ed:
+/// `Registration::new(name, make)`, optionally its own validation, its prior (configured under
+/// `[prior]`, used by `[prior] kind = "env"`) and the keys it moved. [`register_env`] and
+/// [`register_env_with_prior`] are its two common forms; the built-in tasks use it whole.
+pub struct Registration<C> {
+    name: String,
+    entry: Entry,
+    _config: std::marker::PhantomData<fn() -> C>,
+}
+
+impl<C> Registration<C>
+where
+    C: Serialize + DeserializeOwned + Default + 'static,
+{
+    /// The env `name`: its `[env]` table (without `name`) is a `C` (unknown keys are refused with
+    /// the closest key, missing keys take `C::default()`), and `make(&cfg, seed)` builds one env;
+    /// the config is valid when `make(&cfg, 0)` succeeds (its error shown under `env`) unless
+    /// [`validated_by`](Self::validated_by) says otherwise.
+    pub fn new<E>(
+        name: &str,
+        make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + Clone + 'static,
+    ) -> Self
+    where
+        E: Env + Send + 'static,
+        E::Info: StepStats,
+    {
+        let probe = make.clone();
+        let validate = move |cfg: &C| {
+            probe(cfg, 0)
+                .map(drop)
+                .map_err(|reason| ConfigError::new("env", reason))
+        };
+        Self {
+            name: name.to_string(),
+            entry: entry(validate, make),
+            _config: std::marker::PhantomData,
+        }
+    }
+
+    /// Validates `[env]` with the env's own check, whose error names its key under `env`.
+    pub fn validated_by(
+        mut self,
+        validate: impl Fn(&C) -> Result<(), EnvConfigError> + Send + Sync + 'static,
+    ) -> Self {
+        let typed = |t: toml::Table| -> Result<C, ConfigError> {
+            runkit::into_config_at(toml::Value::Table(t), "env")
+        };
+        self.entry.resolve = Arc::new(move |t| {
+            let cfg = typed(t)?;
+            validate(&cfg).map_err(|e| ConfigError::new(format!("env.{}", e.key), e.reason))?;
+            Ok(to_table(&cfg))
+        });
+        self
+    }
+
+    /// The env's own prior, a `P` under `[prior]` (with `kind = "env"`; unknown keys refused,
+    /// missing ones the defaults', table by table), built by `make(&env, &prior)`.
+    pub fn with_prior<P>(
+        self,
+        make: impl Fn(&C, &P) -> Result<Arc<dyn Prior>, String> + Send + Sync + 'static,
+    ) -> Self
+    where
+        P: Serialize + DeserializeOwned + Default + 'static,
+    {
+        self.with_prior_resolved(|_: &C, _: &[&str], p: P| Ok(p), make)
+    }
+
+    /// [`with_prior`](Self::with_prior) whose `[prior]` is completed from the env first:
+    /// `resolve(&env, given keys, prior)`, an error `(key, why)` with the key's dotted path.
+    pub fn with_prior_resolved<P>(
+        mut self,
+        resolve: impl Fn(&C, &[&str], P) -> Result<P, (String, String)> + Send + Sync + 'static,
+        make: impl Fn(&C, &P) -> Result<Arc<dyn Prior>, String> + Send + Sync + 'static,
+    ) -> Self
+    where
+        P: Serialize + DeserializeOwned + Default + 'static,
+    {
+        let defaults = to_table(&P::default());
+        let env_of = |t: &toml::Table| -> Result<C, ConfigError> {
+            runkit::into_config_at(toml::Value::Table(t.clone()), "env")
+        };
+        let template = defaults.clone();
+        self.entry.prior = Some(PriorEntry {
+            defaults: defaults.clone(),
+            resolve: Arc::new(move |env, given| {
+                check_keys(
+                    &toml::Value::Table(given.clone()),
+                    &toml::Value::Table(template.clone()),
+                    "prior",
+                )?;
+                let keys: Vec<&str> = given.keys().map(String::as_str).collect();
+                let mut full = template.clone();
+                merge(&mut full, given.clone());
+                let prior: P = runkit::into_config_at(toml::Value::Table(full), "prior")?;
+                let prior = resolve(&env_of(env)?, &keys, prior)
+                    .map_err(|(key, reason)| ConfigError::new(key, reason))?;
+                Ok(to_table(&prior))
+            }),
+            make: Arc::new(move |env, prior| {
+                let env = env_of(env).map_err(|e| e.to_string())?;
+                let prior: P = runkit::into_config_at(toml::Value::Table(prior.clone()), "prior")
+                    .map_err(|e| e.to_string())?;
+                make(&env, &prior)
+            }),
+        });
+        self
+    }
+
+    /// `[env]` keys the env once had: a config that gives one is refused with `where_now`.
+    pub fn moved_keys(mut self, moved: &[(&str, &str)]) -> Self {
+        self.entry.moved = moved
+            .iter()
+            .map(|(k, w)| (k.to_string(), w.to_string()))
+            .collect();
+        self
+    }
+
+    /// Registers it; a name registered again is replaced.
+    pub fn register(self) {
+        let (name, entry) = self.into_parts();
+        REGISTRY
+            .write()
+            .expect("the env registry is never poisoned")
+            .insert(name, entry);
+    }
+
+    fn into_parts(self) -> (String, Entry) {
+        (self.name, self.entry)
+    }
+}
+
+/// `over`'s keys written into `base`, tables merged key by key (so that a `[prior]` that gives
+/// one key of `[prior.optimizer]` keeps the task's other defaults there).
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
 }
 
 fn entry<C, E>(
@@ -186,20 +363,21 @@ where
             Ok(Box::new(Erased(env)) as TrainEnv)
         }),
         prior: None,
+        moved: Vec::new(),
     }
 }
 
 fn to_table<C: Serialize>(cfg: &C) -> toml::Table {
     match toml::Value::try_from(cfg) {
         Ok(toml::Value::Table(t)) => t,
-        _ => panic!("an env config serialises to a table"),
+        _ => panic!("a config serialises to a table"),
     }
 }
 
 /// Registers the env `name`: its `[env]` table (without `name`) is a `C` (unknown keys are
 /// refused with the closest key, missing keys take `C::default()`), and `make(&cfg, seed)`
 /// builds one env; the config is valid when `make(&cfg, 0)` succeeds, and its error is shown
-/// under `env`. Registering a name again replaces it; `puck_hit` is built in.
+/// under `env`. Registering a name again replaces it; `puck_hit` and `kuka_reach` are built in.
 pub fn register_env<C, E>(
     name: &str,
     make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + Clone + 'static,
@@ -208,37 +386,23 @@ pub fn register_env<C, E>(
     E: Env + Send + 'static,
     E::Info: StepStats,
 {
-    let probe = make.clone();
-    let validate = move |cfg: &C| {
-        probe(cfg, 0)
-            .map(drop)
-            .map_err(|reason| ConfigError::new("env", reason))
-    };
-    REGISTRY
-        .write()
-        .expect("the env registry is never poisoned")
-        .insert(name.to_string(), entry(validate, make));
+    Registration::new(name, make).register();
 }
 
-/// [`register_env`] with the env's own prior, built from the same `[env]` table, for
-/// `[prior] kind = "env"` (as the built-in `kuka_reach` registers the reactive benchmark's CEP).
-pub fn register_env_with_prior<C, E>(
+/// [`register_env`] with the env's own prior for `[prior] kind = "env"`: a `P` read from
+/// `[prior]` (its keys beside `kind`), built with the env's config by `prior(&env, &p)` (as the
+/// built-in `kuka_reach` registers the reactive benchmark's CEP).
+pub fn register_env_with_prior<C, E, P>(
     name: &str,
     make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + Clone + 'static,
-    prior: impl Fn(&C) -> Result<Arc<dyn Prior>, String> + Send + Sync + 'static,
+    prior: impl Fn(&C, &P) -> Result<Arc<dyn Prior>, String> + Send + Sync + 'static,
 ) where
     C: Serialize + DeserializeOwned + Default + 'static,
     E: Env + Send + 'static,
     E::Info: StepStats,
+    P: Serialize + DeserializeOwned + Default + 'static,
 {
-    register_env(name, make);
-    if let Some(e) = REGISTRY
-        .write()
-        .expect("the env registry is never poisoned")
-        .get_mut(name)
-    {
-        e.prior = Some(typed_prior(prior));
-    }
+    Registration::new(name, make).with_prior(prior).register();
 }
 
 /// The registered env names.
@@ -290,6 +454,7 @@ pub(crate) fn resolve_env(mut table: toml::Table) -> Result<toml::Table, ConfigE
         }
     };
     let entry = lookup(&name)?;
+    check_moved(&name, table.keys().map(String::as_str))?;
     check_keys(
         &toml::Value::Table(table.clone()),
         &toml::Value::Table(entry.defaults.clone()),
@@ -300,6 +465,27 @@ pub(crate) fn resolve_env(mut table: toml::Table) -> Result<toml::Table, ConfigE
     out.insert("name".into(), name.into());
     out.extend(resolved);
     Ok(out)
+}
+
+/// Refuses an `[env]` key (its first segment) that env `name` has moved out of `[env]`, with
+/// where it is now; unknown names pass (their lookup reports them).
+pub(crate) fn check_moved<'a>(
+    name: &str,
+    keys: impl IntoIterator<Item = &'a str>,
+) -> Result<(), ConfigError> {
+    let Ok(entry) = lookup(name) else {
+        return Ok(());
+    };
+    for key in keys {
+        let first = key.split(['.', '[']).next().unwrap_or(key);
+        if let Some((_, where_now)) = entry.moved.iter().find(|(k, _)| k == first) {
+            return Err(ConfigError::new(
+                format!("env.{first}"),
+                format!("moved out of [env]: {where_now}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// One env of a resolved `[env]` table.
@@ -313,19 +499,52 @@ pub(crate) fn make_env(table: &toml::Table, seed: u64) -> Result<TrainEnv, Strin
     (entry.make)(&t, seed)
 }
 
-/// The prior a resolved `[env]` table's env registered with itself.
-pub(crate) fn make_prior(table: &toml::Table) -> Result<Arc<dyn Prior>, String> {
-    let mut t = table.clone();
-    let name = match t.remove("name") {
-        Some(toml::Value::String(s)) => s,
+/// The env's own prior of a resolved `[env]` table (`None` if it registers none).
+fn prior_entry(env: &toml::Table) -> Result<(String, Option<PriorEntry>), ConfigError> {
+    let name = match env.get("name") {
+        Some(toml::Value::String(s)) => s.clone(),
         _ => PUCK_HIT.to_string(),
     };
-    let entry = lookup(&name).map_err(|e| e.to_string())?;
-    let make = entry.prior.ok_or_else(|| {
+    let entry = lookup(&name)?;
+    Ok((name, entry.prior))
+}
+
+fn without_name(env: &toml::Table) -> toml::Table {
+    let mut t = env.clone();
+    t.remove("name");
+    t
+}
+
+/// The `[prior]` keys (with every default) of the prior the env of a resolved `[env]`
+/// registered, `None` if it registered none.
+pub(crate) fn prior_defaults(env: &toml::Table) -> Option<toml::Table> {
+    prior_entry(env).ok()?.1.map(|p| p.defaults)
+}
+
+/// A `[prior]` table of the env's own prior (its keys without `kind`) checked, completed and
+/// written back with every key, against a resolved `[env]`.
+pub(crate) fn resolve_prior(
+    env: &toml::Table,
+    given: toml::Table,
+) -> Result<toml::Table, ConfigError> {
+    let (name, prior) = prior_entry(env)?;
+    let prior = prior.ok_or_else(|| no_prior(&name))?;
+    (prior.resolve)(&without_name(env), given)
+}
+
+fn no_prior(name: &str) -> ConfigError {
+    ConfigError::new(
+        "prior.kind",
         format!(
-            "env `{name}` registers no prior of its own; use kind = \"experts\" (or \"puck_hit\" \
-             for puck_hit)"
-        )
-    })?;
-    make(&t)
+            "env `{name}` registers no prior of its own; declare one with kind = \"experts\" \
+             and [[prior.expert]] entries"
+        ),
+    )
+}
+
+/// The prior a resolved `[env]` table's env registered with itself, of a resolved `[prior]`.
+pub(crate) fn make_prior(env: &toml::Table, prior: &toml::Table) -> Result<Arc<dyn Prior>, String> {
+    let (name, entry) = prior_entry(env).map_err(|e| e.to_string())?;
+    let entry = entry.ok_or_else(|| no_prior(&name).to_string())?;
+    (entry.make)(&without_name(env), prior)
 }

@@ -82,7 +82,7 @@ fn the_prior_takes_its_geometry_from_the_env() {
         &["env.ee_max_speed=1".into(), "env.ee_radius=0.025".into()],
     )
     .unwrap();
-    let cep::PriorConfig::PuckHit(prior) = &cfg.prior else {
+    let Some(prior) = cfg.puck_hit_prior() else {
         panic!("the default prior is the coded one: {:?}", cfg.prior);
     };
     assert_eq!(prior.max_speed, 1.0);

@@ -63,7 +63,7 @@ fn a_registered_user_env_trains_through_train() {
             .iter()
             .all(|r| r[col("collisions_per_episode")] == 0.0)
     );
-    if let cep::PriorConfig::Experts(p) = &mut prior.prior
+    if let train::PriorConfig::Experts(p) = &mut prior.prior
         && let cep::ExpertConfig::ApproachLimit(wall) = &mut p.expert[1]
     {
         wall.beta = 0.0;
@@ -83,10 +83,14 @@ fn a_registered_user_env_trains_through_train() {
         err.reason.contains("puck_hit") && err.reason.contains("reach_2d"),
         "{err}"
     );
-    // The coded prior is PuckHit's: another env's prior is declared.
-    // (`--set prior.kind=puck_hit` alone meets the declared prior's keys first: an unknown key.)
+    // The coded prior is PuckHit's: another env's prior is declared, whether the kind is
+    // switched by `--set` or written in the file.
     let err = config(&out, &["prior.kind=puck_hit"]).unwrap_err();
-    assert_eq!(err.key, "prior.action_dim", "{err}");
+    assert_eq!(err.key, "prior.kind", "{err}");
+    // An env registered without a prior of its own refuses kind = "env".
+    let err = config(&out, &["prior.kind=env"]).unwrap_err();
+    assert_eq!(err.key, "prior.kind", "{err}");
+    assert!(err.reason.contains("registers no prior"), "{err}");
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/custom_task.toml");
     let mut doc: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
     doc.insert("prior".into(), toml::toml! { kind = "puck_hit" }.into());

@@ -39,8 +39,8 @@ fn the_declared_puck_hit_prior_trains_bit_for_bit_as_the_coded_one() {
     let _ = std::fs::remove_dir_all(&out);
     let coded = tiny("cep_ppo.toml", &out);
     let declared = tiny("cep_ppo_experts.toml", &out);
-    assert!(matches!(coded.prior, cep::PriorConfig::PuckHit(_)));
-    assert!(matches!(declared.prior, cep::PriorConfig::Experts(_)));
+    assert!(matches!(coded.prior, train::PriorConfig::PuckHit(_)));
+    assert!(matches!(declared.prior, train::PriorConfig::Experts(_)));
     // Everything but the prior's form is the same.
     assert_eq!(
         RunConfig {
@@ -60,7 +60,7 @@ fn the_declared_puck_hit_prior_trains_bit_for_bit_as_the_coded_one() {
     assert!(recorded.contains("kind = \"puck_strike\""), "{recorded}");
     // A different margin is a different prior: the runs part.
     let mut wider = declared.clone();
-    if let cep::PriorConfig::Experts(p) = &mut wider.prior
+    if let train::PriorConfig::Experts(p) = &mut wider.prior
         && let cep::ExpertConfig::ApproachLimit(t) = &mut p.expert[1]
     {
         t.margin = 0.2;

@@ -23,7 +23,7 @@ fn tiny(file: &str, out: &Path, extra: &[&str]) -> RunConfig {
         "ppo.critic_hidden=[16]",
         "ppo.batch_actor=64",
         "ppo.batch_critic=64",
-        "env.cep.optimizer.samples=200",
+        "prior.optimizer.samples=200",
     ]
     .iter()
     .chain(extra)
@@ -76,7 +76,7 @@ fn cep_ppo_on_the_arm_explores_through_the_benchmarks_cep() {
             &[
                 "env.episode_steps=4000",
                 "ppo.steps_per_fit=16000",
-                "env.cep.optimizer.samples=1000",
+                "prior.optimizer.samples=1000",
             ],
         ),
         "S",
@@ -98,11 +98,27 @@ fn cep_ppo_on_the_arm_explores_through_the_benchmarks_cep() {
         let d = run(&tiny(file, &out, &[]), "D", |_| {}, &stop).unwrap();
         assert_eq!(common::rows(&d).len(), 2, "{file}");
     }
-    // An env without a prior of its own refuses kind = "env"; a bad scene names its key.
-    let err = RunConfig::from_toml("[prior]\nkind = \"env\"\n", &[]).unwrap_err();
-    assert_eq!(err.key, "prior.kind");
-    assert!(err.reason.contains("registers no prior"), "{err}");
+    // PuckHit's own prior (kind = "env") is its coded prior; the reaching task's old [env.cep]
+    // keys name their new place; a bad scene names its key.
+    let own = RunConfig::from_toml("[prior]\nkind = \"env\"\n", &[]).unwrap();
+    let (train::PriorConfig::Env(own), Some(coded)) =
+        (&own.prior, RunConfig::default().puck_hit_prior())
+    else {
+        panic!("{:?}", own.prior);
+    };
+    assert_eq!(*own, toml::Table::try_from(&coded).unwrap());
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/reach_cep_ppo.toml");
+    for (set, key) in [
+        ("env.cep.optimizer.samples=200", "env.cep"),
+        (
+            "env.cep_bounds_acceleration=true",
+            "env.cep_bounds_acceleration",
+        ),
+    ] {
+        let err = RunConfig::load(&path, &[set.into()]).unwrap_err();
+        assert_eq!(err.key, key, "{err}");
+        assert!(err.reason.contains("[prior]"), "{err}");
+    }
     let err = RunConfig::load(&path, &["env.scene=cage_iii".into()]).unwrap_err();
     assert_eq!(err.key, "env.scene");
     std::fs::remove_dir_all(&out).unwrap();

@@ -1,0 +1,110 @@
+//! What an env's step reports beyond its reward, for the learner's episode statistics and a
+//! run's logs: [`StepStats`], implemented by each task's step info (and by the composers'
+//! wrappers, which add their own [`ComposerTotals`]).
+
+/// A collision step in detail, for a run's collision log (envs that know their contact pairs:
+/// the reaching task).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CollisionRecord {
+    /// The episode's step.
+    pub step: usize,
+    /// The link capsule of the deepest pair (`arm::LINKS`, 0 = the base column).
+    pub capsule: usize,
+    /// The obstacle of the deepest pair, as the scene lists it.
+    pub obstacle: usize,
+    /// That pair's gap two steps before, one step before and after the step, m.
+    pub gaps: [f64; 3],
+    /// How fast it closed over the step, m/s.
+    pub approach: f64,
+    /// The prior fell back on the step before and on this one (a composer's; false without).
+    pub fallback: [bool; 2],
+}
+
+/// Per-step quantities the per-fit metrics aggregate.
+pub trait StepStats {
+    /// The step counts as a collision (PuckHit: the end effector touched the table).
+    fn collision(&self) -> bool;
+    /// A robot link other than the end effector touched the table (PuckHit's iiwa); counted
+    /// apart from [`StepStats::collision`] (none by default).
+    fn link_collision(&self) -> bool {
+        false
+    }
+    /// A task distance to report at the end of an episode (PuckHit: puck to target), if the env
+    /// has one.
+    fn distance(&self) -> Option<f64>;
+    /// Whether the episode that ends with this step reached its goal (the reaching task: the
+    /// flange within tolerance of the target and no collision in the episode), if the env says;
+    /// read on the last step only (none by default).
+    fn success(&self) -> Option<bool> {
+        None
+    }
+    /// The totals of the composer that produced this step, if one did: it keeps its own timings
+    /// and σ_H, and the learner reports their change over each fit (none by default).
+    fn composer_totals(&self) -> Option<ComposerTotals> {
+        None
+    }
+    /// The step's reward split into named terms that sum to it (PuckHit: distance, table), for
+    /// logging; none by default.
+    fn reward_terms(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
+    /// A collision step's details, where the env reports them (none by default).
+    fn collision_record(&self) -> Option<CollisionRecord> {
+        None
+    }
+}
+
+/// What a composer has measured since it was built: the learner reads the difference between
+/// two of these (the end of a fit and the end of the one before) instead of adding up steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ComposerTotals {
+    /// Steps composed.
+    pub steps: u64,
+    /// CPU seconds spent composing.
+    pub compose_seconds: f64,
+    /// CPU seconds spent stepping the inner env.
+    pub physics_seconds: f64,
+    /// Sum over steps of the mean σ_H over the action dimensions (learned Σ_H only).
+    pub sigma_h_sum: f64,
+    /// Steps that had a σ_H (learned Σ_H only).
+    pub sigma_h_steps: u64,
+    /// Steps on which the prior found no feasible action and took its fallback.
+    pub fallbacks: u64,
+}
+
+impl ComposerTotals {
+    /// What was measured after `earlier` (totals of the same composer).
+    pub fn since(&self, earlier: &Self) -> Self {
+        Self {
+            steps: self.steps - earlier.steps,
+            compose_seconds: self.compose_seconds - earlier.compose_seconds,
+            physics_seconds: self.physics_seconds - earlier.physics_seconds,
+            sigma_h_sum: self.sigma_h_sum - earlier.sigma_h_sum,
+            sigma_h_steps: self.sigma_h_steps - earlier.sigma_h_steps,
+            fallbacks: self.fallbacks - earlier.fallbacks,
+        }
+    }
+
+    /// The sum of two composers' totals.
+    pub fn plus(&self, other: &Self) -> Self {
+        Self {
+            steps: self.steps + other.steps,
+            compose_seconds: self.compose_seconds + other.compose_seconds,
+            physics_seconds: self.physics_seconds + other.physics_seconds,
+            sigma_h_sum: self.sigma_h_sum + other.sigma_h_sum,
+            sigma_h_steps: self.sigma_h_steps + other.sigma_h_steps,
+            fallbacks: self.fallbacks + other.fallbacks,
+        }
+    }
+}
+
+/// Envs without collisions or distances (a user's toy env).
+impl StepStats for () {
+    fn collision(&self) -> bool {
+        false
+    }
+
+    fn distance(&self) -> Option<f64> {
+        None
+    }
+}

@@ -1,0 +1,24 @@
+//! What a PuckHit step reports to the learner: a table contact of the striker is the collision,
+//! the puck–target distance the task distance, the reward's two terms.
+
+use env::StepStats;
+
+use crate::sim::PuckHitInfo;
+
+impl StepStats for PuckHitInfo {
+    fn collision(&self) -> bool {
+        self.table_collision
+    }
+
+    fn link_collision(&self) -> bool {
+        PuckHitInfo::link_collision(self)
+    }
+
+    fn distance(&self) -> Option<f64> {
+        Some(self.puck_target_distance)
+    }
+
+    fn reward_terms(&self) -> Vec<(&'static str, f64)> {
+        PuckHitInfo::reward_terms(self).to_vec()
+    }
+}
