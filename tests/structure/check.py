@@ -29,7 +29,6 @@ FLOORS = {
     "arm": 0,
     "cep": 0,
     "env": 0,
-    "runkit": 0,
     "robot": 1,
     "rl": 1,
     "kuka_reach": 2,

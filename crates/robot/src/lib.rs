@@ -4,29 +4,20 @@
 //! avoiding spherical obstacles and the joint limits. Three controllers share the geometry here:
 //! CEP ([`ReactiveCep`], an energy tree solved by the cep optimiser) and the two baselines the
 //! paper compares against, artificial potential fields ([`Apf`]) and Riemannian motion policies
-//! ([`Rmp`]), each a [`Controller`]. [`episode`] is the paper's protocol for one episode and
-//! [`bench`] runs it over the environments ([`scene`]) into tables, episodes and pictures.
+//! ([`Rmp`]), each a [`Controller`]. The benchmark that runs them (its protocol, tables and
+//! pictures) is an application, `train::reactive`; the reaching task's prior (`tasks/kuka_reach`)
+//! is [`ReactiveCep`] with the agent's Gaussian added.
 //!
-//! [`kinematics`] holds the arms: the LWR 4+ of this benchmark and the LBR iiwa 14 of the RL
-//! task (the env crate's iiwa tracking law shares it).
-//!
-//! The arm's collision model is four capsules around the segments between DH frame origins
-//! (base column 0–1, upper arm 2–3, forearm 4–5, hand 6–7; the other consecutive origins
-//! coincide). Obstacle avoidance acts on the point of each capsule axis closest to each
-//! obstacle, whose Jacobian is exact for a point fixed on that link; the collision test uses the
-//! same capsules, so what a controller avoids is what is checked.
+//! The arm, its kinematics and its collision model (four capsules around the segments between
+//! DH frame origins, whose closest points to each obstacle carry exact Jacobians) are the `arm`
+//! crate's, re-exported here: what a controller avoids is what is checked.
 
 mod baselines;
-pub mod bench;
-pub mod calibrate;
-pub mod episode;
-mod picture;
-pub mod scene;
 
 use crate::kinematics::Arm;
 use cep::{
     ApproachLimit, BoxBounds, CepError, EnergyTree, Gaussian, HalfSpace, Optimizer,
-    OptimizerConfig, Outcome, SearchDistribution, TaskMap, go_to_acceleration,
+    OptimizerConfig, SearchDistribution, SearchStart, TaskMap, go_to_acceleration,
 };
 use nalgebra::DVector;
 use serde::{Deserialize, Serialize};
@@ -606,46 +597,22 @@ impl ReactiveCep {
     ) -> Result<(Vec<f64>, bool), CepError> {
         let mut tree = self.tree(arm, kin, q, qd, goal, obstacles, link_radius)?;
         extra(&mut tree)?;
-        match (&self.discrete_barrier, self.argmax(&tree, qd.len(), seed)?) {
-            (_, Some(a)) => Ok((a, false)),
-            (Some(barrier), None) => Ok((
-                barrier.least_approaching(arm, kin, q, qd, obstacles, link_radius)?,
-                true,
-            )),
-            (None, None) => Ok((qd.iter().map(|v| -self.kv * v).collect(), true)),
-        }
-    }
-
-    /// argmax of `tree` over q̈ by the configured optimiser, started from the product of its
-    /// Gaussians (covariance × `proposal_scale`²), then from the broad N(0, (σ · scale)² I);
-    /// `None` when no sample (or the exact solver) found a feasible action.
-    fn argmax(
-        &self,
-        tree: &EnergyTree,
-        dim: usize,
-        seed: u64,
-    ) -> Result<Option<Vec<f64>>, CepError> {
+        // Every prior's procedure: from the product of the tree's Gaussians (covariance ×
+        // `proposal_scale`²), then from the broad N(0, (σ · scale)² I).
+        let start = SearchStart {
+            product: tree.gaussian_proposal().map(|p| (p.mean, p.covariance)),
+            std_scale: self.proposal_scale,
+            broad: Some(SearchDistribution::isotropic(
+                &vec![0.0; qd.len()],
+                self.regulariser_std * self.proposal_scale,
+            )?),
+        };
         let opt = Optimizer::new(self.optimizer.clone())?;
-        let broad = SearchDistribution::isotropic(
-            &vec![0.0; dim],
-            self.regulariser_std * self.proposal_scale,
-        )?;
-        let init = tree
-            .gaussian_proposal()
-            .and_then(|p| {
-                let s2 = self.proposal_scale * self.proposal_scale;
-                SearchDistribution::new(&p.mean, p.covariance * s2).ok()
-            })
-            .unwrap_or_else(|| broad.clone());
-        let mut outcome = opt.optimize(tree, &init, seed)?;
-        if matches!(outcome, Outcome::Infeasible { .. }) {
-            // The constraints cut the whole proposal: search again from the broad prior.
-            outcome = opt.optimize(tree, &broad, seed)?;
-        }
-        Ok(match outcome {
-            Outcome::Feasible(s) => Some(s.action),
-            Outcome::Infeasible { .. } => None,
-        })
+        let a = cep::decide(&opt, &tree, start, seed, |_| match &self.discrete_barrier {
+            Some(barrier) => barrier.least_approaching(arm, kin, q, qd, obstacles, link_radius),
+            None => Ok(qd.iter().map(|v| -self.kv * v).collect()),
+        })?;
+        Ok((a.action, a.fallback))
     }
 }
 

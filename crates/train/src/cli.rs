@@ -97,9 +97,9 @@ impl Program {
     fn of_file(text: &str) -> Program {
         if crate::is_sweep(text) {
             Program::Sweep
-        } else if robot::bench::is_reactive(text) {
+        } else if crate::reactive::bench::is_reactive(text) {
             Program::Reactive
-        } else if robot::calibrate::is_calibration(text) {
+        } else if crate::reactive::calibrate::is_calibration(text) {
             Program::Calibrate
         } else {
             Program::Run
@@ -370,7 +370,7 @@ fn sweep(cli: &ConfigArgs, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
 
 /// `train --config reactive_3d.toml`: the reactive-motion benchmark.
 fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
-    use robot::bench::{Bench, run_bench};
+    use crate::reactive::bench::{Bench, run_bench};
     if cli.seed.is_some() {
         eprintln!("error: --seed: set the benchmark's seed with --set reactive.seed=K");
         return ExitCode::from(2);
@@ -395,7 +395,7 @@ fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
     );
     let bar = progress_bar(cli.quiet, total, "episodes", None);
     let quiet = cli.quiet;
-    let on_episode = |ep: &robot::scene::EpisodeOutcome| {
+    let on_episode = |ep: &crate::reactive::scene::EpisodeOutcome| {
         let line = format!(
             "{} {} start {}: success {} collided {} error {:.3} m decision {:.0} µs",
             ep.method.key(),
@@ -425,7 +425,7 @@ fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
 /// Prints a finished benchmark or calibration directory's `table` and where it is, or the
 /// error (exit 1).
 fn report_run_dir(
-    result: Result<PathBuf, robot::bench::BenchError>,
+    result: Result<PathBuf, crate::reactive::bench::BenchError>,
     table: &str,
     contents: &str,
 ) -> ExitCode {
@@ -447,7 +447,7 @@ fn report_run_dir(
 
 /// `train --config reactive_calibration.toml`: the scenes' calibration on the baselines.
 fn calibrate(cli: &ConfigArgs, path: &Path) -> ExitCode {
-    use robot::calibrate::{CALIBRATION_METHODS, Calibration};
+    use crate::reactive::calibrate::{CALIBRATION_METHODS, Calibration};
     if cli.seed.is_some() {
         eprintln!("error: --seed: set the calibration's seed with --set calibration.seed=K");
         return ExitCode::from(2);

@@ -5,12 +5,12 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use cep::{CepError, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, Prior};
-use rl::{BcConfig, Method, PpoConfig};
-pub use runkit::ConfigError;
-pub(crate) use runkit::{
+pub use crate::strict_config::ConfigError;
+pub(crate) use crate::strict_config::{
     check_keys, check_run_name, has_table, into_config, parse_config, read_config,
 };
+use cep::{CepError, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, Prior};
+use rl::{BcConfig, Method, PpoConfig};
 use serde::{Deserialize, Serialize};
 
 /// `[run]`: what to run and where its outputs go.
@@ -209,7 +209,7 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
                     ConfigError::new("prior.expert", "must be a list of [[prior.expert]] tables")
                 })?;
                 for (i, e) in list.iter().enumerate() {
-                    runkit::into_config_at::<ExpertConfig>(
+                    crate::strict_config::into_config_at::<ExpertConfig>(
                         e.clone(),
                         &format!("prior.expert[{i}]"),
                     )?;
@@ -217,7 +217,7 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
             }
             // A value of the wrong type or an unknown variant (`optimizer.solver = "exat"`) is
             // an error under `prior`, not the whole config.
-            runkit::into_config_at::<ExpertsPriorConfig>(body, "prior").map(drop)
+            crate::strict_config::into_config_at::<ExpertsPriorConfig>(body, "prior").map(drop)
         }
         _ => Err(ConfigError::new(
             "prior.kind",

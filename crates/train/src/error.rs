@@ -44,7 +44,7 @@ pub enum TrainError {
     Build(String),
     /// A reactive benchmark could not be run or written.
     #[error(transparent)]
-    Bench(#[from] robot::bench::BenchError),
+    Bench(#[from] crate::reactive::bench::BenchError),
     /// A figure could not be drawn or written.
     #[error("plot {path}: {source}")]
     Plot {
@@ -83,8 +83,8 @@ pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ 
     }
 }
 
-impl From<runkit::plot::PlotError> for TrainError {
-    fn from(e: runkit::plot::PlotError) -> Self {
+impl From<crate::figure::PlotError> for TrainError {
+    fn from(e: crate::figure::PlotError) -> Self {
         Self::Plot {
             path: e.path,
             source: e.source,
@@ -92,8 +92,8 @@ impl From<runkit::plot::PlotError> for TrainError {
     }
 }
 
-impl From<runkit::FileError> for TrainError {
-    fn from(e: runkit::FileError) -> Self {
+impl From<crate::atomic::FileError> for TrainError {
+    fn from(e: crate::atomic::FileError) -> Self {
         Self::Io {
             path: e.path,
             source: e.source,

@@ -1,4 +1,4 @@
-//! PNG figures with plotters and the bundled font (runkit::plot), so they render the same on any
+//! PNG figures with plotters and the bundled font (crate::strict_config::plot), so they render the same on any
 //! machine: training curves (mean ± std over seeds vs env steps, a
 //! horizontal reference line) and a top-down picture of one PuckHit episode.
 
@@ -7,7 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use puck_hit::EnvConfig;
 
-pub(crate) use runkit::plot::{FAMILY, circle, register_font};
+pub(crate) use crate::figure::{FAMILY, circle, register_font};
 
 use crate::error::TrainError;
 
@@ -18,7 +18,7 @@ pub(crate) fn draw_legend<'a, 'b: 'a, CT: CoordTranslate>(
     position: SeriesLabelPosition,
     path: &Path,
 ) -> Result<(), TrainError> {
-    Ok(runkit::plot::draw_legend(chart, size, position, path)?)
+    Ok(crate::figure::draw_legend(chart, size, position, path)?)
 }
 
 /// Pixel size of the training-curve figures.
@@ -68,7 +68,7 @@ pub(crate) fn plot_error(
     path: &Path,
     source: impl std::error::Error + Send + Sync + 'static,
 ) -> TrainError {
-    runkit::plot::plot_error(path, source).into()
+    crate::figure::plot_error(path, source).into()
 }
 
 /// The y range covering every band and the reference, with a 5 % margin.

@@ -11,7 +11,7 @@ use env::{ActionError, BoxSpace, Env, EnvConfigError, Step, StepStats};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use runkit::{ConfigError, check_keys};
+use crate::strict_config::{ConfigError, check_keys};
 
 /// The name of the built-in task, the default of `env.name`.
 pub const PUCK_HIT: &str = "puck_hit";
@@ -236,7 +236,7 @@ where
         validate: impl Fn(&C) -> Result<(), EnvConfigError> + Send + Sync + 'static,
     ) -> Self {
         let typed = |t: toml::Table| -> Result<C, ConfigError> {
-            runkit::into_config_at(toml::Value::Table(t), "env")
+            crate::strict_config::into_config_at(toml::Value::Table(t), "env")
         };
         self.entry.resolve = Arc::new(move |t| {
             let cfg = typed(t)?;
@@ -270,7 +270,7 @@ where
     {
         let defaults = to_table(&P::default());
         let env_of = |t: &toml::Table| -> Result<C, ConfigError> {
-            runkit::into_config_at(toml::Value::Table(t.clone()), "env")
+            crate::strict_config::into_config_at(toml::Value::Table(t.clone()), "env")
         };
         let template = defaults.clone();
         self.entry.prior = Some(PriorEntry {
@@ -284,15 +284,19 @@ where
                 let keys: Vec<&str> = given.keys().map(String::as_str).collect();
                 let mut full = template.clone();
                 merge(&mut full, given.clone());
-                let prior: P = runkit::into_config_at(toml::Value::Table(full), "prior")?;
+                let prior: P =
+                    crate::strict_config::into_config_at(toml::Value::Table(full), "prior")?;
                 let prior = resolve(&env_of(env)?, &keys, prior)
                     .map_err(|(key, reason)| ConfigError::new(key, reason))?;
                 Ok(to_table(&prior))
             }),
             make: Arc::new(move |env, prior| {
                 let env = env_of(env).map_err(|e| e.to_string())?;
-                let prior: P = runkit::into_config_at(toml::Value::Table(prior.clone()), "prior")
-                    .map_err(|e| e.to_string())?;
+                let prior: P = crate::strict_config::into_config_at(
+                    toml::Value::Table(prior.clone()),
+                    "prior",
+                )
+                .map_err(|e| e.to_string())?;
                 make(&env, &prior)
             }),
         });
@@ -347,7 +351,7 @@ where
     let defaults = to_table(&C::default());
     let make = Arc::new(make);
     let typed = |t: toml::Table| -> Result<C, ConfigError> {
-        runkit::into_config_at(toml::Value::Table(t), "env")
+        crate::strict_config::into_config_at(toml::Value::Table(t), "env")
     };
     let make_typed = make.clone();
     Entry {

@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
-use robot::bench::{Bench, run_bench};
-use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
-use robot::scene::{ControllerKind, Task};
+use train::reactive::bench::{Bench, run_bench};
+use train::reactive::episode::{run_episode, start_configuration};
+use train::reactive::scene::{ControllerKind, Task};
 
 #[test]
 fn cep_passes_one_obstacle_without_touching_it_and_reaches_a_pose() {
@@ -90,13 +90,16 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
     for env in &bench.environments {
         let png = dir
             .join("pictures")
-            .join(format!("{}.png", robot::bench::slug(&env.name)));
+            .join(format!("{}.png", train::reactive::bench::slug(&env.name)));
         let info = png::Decoder::new(std::fs::File::open(&png).unwrap())
             .read_info()
             .unwrap()
             .info()
             .clone();
-        assert_eq!((info.width, info.height), robot::bench::PICTURE_SIZE);
+        assert_eq!(
+            (info.width, info.height),
+            train::reactive::bench::PICTURE_SIZE
+        );
     }
     // The same config again gives the same episodes (timings aside).
     let again = run_bench(&bench, "U", &|_| {}).unwrap();
@@ -117,7 +120,7 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
 /// write nothing.
 #[test]
 fn a_tiny_calibration_chooses_the_closest_member_and_writes_its_scenes() {
-    use robot::calibrate::Calibration;
+    use train::reactive::calibrate::Calibration;
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
     let out = std::env::temp_dir().join(format!("cep-rl-calibration-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
@@ -160,9 +163,10 @@ fn a_tiny_calibration_chooses_the_closest_member_and_writes_its_scenes() {
         let name = &cal.cfg.calibration.environment[e].name;
         let file = dir
             .join("scenes")
-            .join(format!("{}.toml", robot::bench::slug(name)));
+            .join(format!("{}.toml", train::reactive::bench::slug(name)));
         let scene =
-            robot::scene::Scene::parse(&std::fs::read_to_string(file).unwrap(), "s").unwrap();
+            train::reactive::scene::Scene::parse(&std::fs::read_to_string(file).unwrap(), "s")
+                .unwrap();
         assert_eq!(scene.family, results[i].scene.family);
         assert_eq!(scene.obstacles, results[i].scene.obstacles);
     }

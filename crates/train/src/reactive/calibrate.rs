@@ -16,16 +16,17 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use crate::atomic::write_atomic;
+use crate::strict_config::{ConfigError, check_run_name, into_config, parse_config};
 use rayon::prelude::*;
-use runkit::{ConfigError, check_run_name, into_config, parse_config, write_atomic};
 use serde::{Deserialize, Serialize};
 
-use crate::RobotError;
-use crate::bench::{Bench, BenchError, io_error, new_run_dir, slug};
-use crate::episode::{run_episode, start_configuration};
-use crate::family::Family;
-use crate::kinematics::Arm;
-use crate::scene::{ControllerKind, Scene};
+use crate::reactive::bench::{Bench, BenchError, io_error, new_run_dir, slug};
+use crate::reactive::episode::{run_episode, start_configuration};
+use crate::reactive::scene::{ControllerKind, Scene};
+use arm::family::Family;
+use arm::kinematics::Arm;
+use robot::RobotError;
 
 /// The baselines the scenes are calibrated on, in table order; CEP is never run here.
 pub const CALIBRATION_METHODS: [ControllerKind; 2] = [ControllerKind::Rmp, ControllerKind::Apf];
@@ -123,7 +124,7 @@ pub struct CandidateResult {
 
 /// Whether a config text is a calibration (has a top-level `[calibration]` table).
 pub fn is_calibration(text: &str) -> bool {
-    runkit::has_table(text, "calibration")
+    crate::strict_config::has_table(text, "calibration")
 }
 
 /// The family member of `kind` with parameters `values`; an unknown or missing parameter is an
@@ -146,7 +147,7 @@ impl Calibration {
         overrides: &[String],
         out: Option<&Path>,
     ) -> Result<Self, ConfigError> {
-        let text = runkit::read_config(path)?;
+        let text = crate::strict_config::read_config(path)?;
         let template = toml::Value::try_from(CalibrationConfig::default())
             .expect("the default config serialises");
         let mut cfg: CalibrationConfig =

@@ -11,16 +11,15 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use crate::atomic::{FileError, write_atomic};
+use crate::figure::PlotError;
+use crate::strict_config::{ConfigError, check_run_name, into_config, parse_config, read_config};
 use rayon::prelude::*;
-use runkit::plot::PlotError;
-use runkit::{
-    ConfigError, FileError, check_run_name, into_config, parse_config, read_config, write_atomic,
-};
 
-use crate::RobotError;
-use crate::episode::{BenchConfig, run_episode, start_configuration};
-use crate::kinematics::Arm;
-use crate::scene::{ControllerKind, EpisodeOutcome, Failure, Scene, Task};
+use crate::reactive::episode::{BenchConfig, run_episode, start_configuration};
+use crate::reactive::scene::{ControllerKind, EpisodeOutcome, Failure, Scene, Task};
+use arm::kinematics::Arm;
+use robot::RobotError;
 
 /// Why a benchmark run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -40,7 +39,7 @@ pub enum BenchError {
 }
 
 /// Pixel size of the episode pictures.
-pub use crate::picture::PICTURE_SIZE;
+pub use crate::reactive::picture::PICTURE_SIZE;
 
 /// A benchmark config with its environments read.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,7 +52,7 @@ pub struct Bench {
 
 /// Whether a config text is a reactive benchmark (has a top-level `[reactive]` table).
 pub fn is_reactive(text: &str) -> bool {
-    runkit::has_table(text, "reactive")
+    crate::strict_config::has_table(text, "reactive")
 }
 
 impl Bench {
@@ -94,7 +93,7 @@ impl Bench {
                             format!(
                                 "`{file}` is not a built-in scene; accepted: {}, or a scene file \
                                  (a path ending in .toml, relative to this config)",
-                                crate::scene::SCENES.map(|(n, _)| n).join(", ")
+                                crate::reactive::scene::SCENES.map(|(n, _)| n).join(", ")
                             ),
                         )
                     });
@@ -296,33 +295,10 @@ pub fn run_bench(
         })
         .collect::<Result<_, BenchError>>()?;
 
-    let mut csv = String::from(
-        "method,environment,start,success,collided,position_error,orientation_error,min_clearance,\
-         final_clearance,final_speed,closed,turned,path,cause,decision_us\n",
-    );
-    for ep in &episodes {
-        let m = &ep.motion;
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            ep.method.key(),
-            bench.environments[ep.environment].name,
-            ep.start,
-            u8::from(ep.success),
-            u8::from(ep.collided),
-            ep.position_error,
-            ep.orientation_error,
-            ep.min_clearance,
-            m.clearance,
-            m.speed,
-            m.closed,
-            m.turned,
-            m.path,
-            ep.cause.map_or("", |c| c.key()),
-            ep.decision_seconds * 1e6
-        );
-    }
-    write_atomic(&dir.join("episodes.csv"), csv.as_bytes())?;
+    write_atomic(
+        &dir.join("episodes.csv"),
+        episodes_csv(bench, &episodes).as_bytes(),
+    )?;
     let (mut md, results_csv) = tables(bench, &episodes);
     let (failure_md, failure_csv) = failure_tables(bench, &episodes);
     md.push_str(&failure_md);
@@ -356,11 +332,42 @@ pub fn run_bench(
                 Some((&mut trace, every)),
             )?;
             let file = pictures.join(format!("{}.png", slug(&env.name)));
-            crate::picture::episode_png(&file, env, r.task, method, &ep, &trace, r.link_radius)?;
+            super::picture::episode_png(&file, env, r.task, method, &ep, &trace, r.link_radius)?;
             Ok::<(), BenchError>(())
         })
         .collect::<Result<Vec<()>, BenchError>>()?;
     Ok(dir)
+}
+
+/// episodes.csv: one row per method × environment × start.
+fn episodes_csv(bench: &Bench, episodes: &[EpisodeOutcome]) -> String {
+    let mut csv = String::from(
+        "method,environment,start,success,collided,position_error,orientation_error,min_clearance,\
+         final_clearance,final_speed,closed,turned,path,cause,decision_us\n",
+    );
+    for ep in episodes {
+        let m = &ep.motion;
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            ep.method.key(),
+            bench.environments[ep.environment].name,
+            ep.start,
+            u8::from(ep.success),
+            u8::from(ep.collided),
+            ep.position_error,
+            ep.orientation_error,
+            ep.min_clearance,
+            m.clearance,
+            m.speed,
+            m.closed,
+            m.turned,
+            m.path,
+            ep.cause.map_or("", |c| c.key()),
+            ep.decision_seconds * 1e6
+        );
+    }
+    csv
 }
 
 /// Creates the run directory `<out_dir>/<name>__<stamp>` (and `out_dir`); an existing one is
@@ -482,7 +489,9 @@ fn tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
 /// The failures by cause ([`Failure`]) per method and environment: a markdown section for
 /// results.md and failures.csv.
 pub fn failure_tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
-    use crate::scene::{CLOSING_ANGLE, CLOSING_DISTANCE, MOVING_PATH, STALL_SPEED, WINDOW_S};
+    use crate::reactive::scene::{
+        CLOSING_ANGLE, CLOSING_DISTANCE, MOVING_PATH, STALL_SPEED, WINDOW_S,
+    };
     let r = &bench.cfg.reactive;
     let mut md = format!(
         "\n## Failures by cause\n\nEvery failed episode, by the first cause that holds: collided; \

@@ -6,10 +6,10 @@
 
 use std::path::Path;
 
-use robot::bench::Bench;
-use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
-use robot::scene::ControllerKind;
+use train::reactive::bench::Bench;
+use train::reactive::episode::{run_episode, start_configuration};
+use train::reactive::scene::ControllerKind;
 
 fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))

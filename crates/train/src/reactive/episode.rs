@@ -12,7 +12,7 @@
 //! - Collision: any link capsule intersects an obstacle at any step. Success: no collision and,
 //!   at the last step, the flange within `reactive.position_tolerance` of the target position
 //!   (and, for the 6-D task, within `reactive.orientation_tolerance` of its orientation).
-//! - Failure cause (every failed episode, [`Failure`](crate::scene::Failure)): from the last
+//! - Failure cause (every failed episode, [`Failure`](crate::reactive::scene::Failure)): from the last
 //!   [`WINDOW_S`] of the episode, its final link–obstacle gap and flange speed.
 
 use std::path::PathBuf;
@@ -24,9 +24,9 @@ use serde::{Deserialize, Serialize};
 
 pub use arm::start::{StartRegion, sample_start};
 
-use crate::kinematics::Arm;
-use crate::scene::{ControllerKind, EpisodeOutcome, FinalMotion, Scene, Task, WINDOW_S};
-use crate::{Apf, Controller, Kinematics, ReactiveCep, Rmp, RobotError, clearance_of, goal_errors};
+use crate::reactive::scene::{ControllerKind, EpisodeOutcome, FinalMotion, Scene, Task, WINDOW_S};
+use arm::kinematics::Arm;
+use robot::{Apf, Controller, Kinematics, ReactiveCep, Rmp, RobotError, clearance_of, goal_errors};
 
 /// `[reactive]`: the protocol.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -101,7 +101,7 @@ pub struct BenchConfig {
     /// `[rmp]`.
     pub rmp: Rmp,
     /// `[slow_approach]`: the obstacle rule of `cep_slow_approach` (ours).
-    pub slow_approach: crate::SlowApproach,
+    pub slow_approach: robot::SlowApproach,
 }
 
 impl BenchConfig {
@@ -124,10 +124,10 @@ impl BenchConfig {
             }
             ControllerKind::CepBarrier => {
                 let mut cep = self.cep.clone();
-                cep.discrete_barrier = Some(crate::DiscreteBarrier {
+                cep.discrete_barrier = Some(robot::DiscreteBarrier {
                     rate_hz: self.reactive.rate_hz,
                     max_acceleration: self.reactive.max_acceleration,
-                    ..crate::DiscreteBarrier::default()
+                    ..robot::DiscreteBarrier::default()
                 });
                 Box::new(cep)
             }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use robot::Sphere;
 use robot::family::Family;
-use robot::scene::{Failure, FinalMotion, Scene};
+use train::reactive::scene::{Failure, FinalMotion, Scene};
 
 fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
@@ -198,7 +198,7 @@ fn the_committed_calibrated_scenes_are_the_calibrations_choice() {
         );
         let file = configs().join(format!(
             "reactive/calibrated/{}.toml",
-            robot::bench::slug(name)
+            train::reactive::bench::slug(name)
         ));
         let s: Scene = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         let params = s

@@ -19,11 +19,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use cep::Energy;
-use robot::bench::Bench;
-use robot::episode::{run_episode, start_configuration};
 use robot::kinematics::Arm;
-use robot::scene::ControllerKind;
 use robot::{Controller, Kinematics};
+use train::reactive::bench::Bench;
+use train::reactive::episode::{run_episode, start_configuration};
+use train::reactive::scene::ControllerKind;
 
 fn main() {
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");

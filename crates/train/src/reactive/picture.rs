@@ -4,12 +4,12 @@
 
 use std::path::Path;
 
-use crate::LINKS;
-use crate::kinematics::Arm;
+use arm::LINKS;
+use arm::kinematics::Arm;
 use plotters::prelude::*;
 
-use crate::scene::{ControllerKind, EpisodeOutcome, Scene, Task};
-use runkit::plot::{FAMILY, PlotError, circle, draw_legend, plot_error, register_font};
+use crate::figure::{FAMILY, PlotError, circle, draw_legend, plot_error, register_font};
+use crate::reactive::scene::{ControllerKind, EpisodeOutcome, Scene, Task};
 
 /// Pixel size of the picture.
 pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
