@@ -4,7 +4,7 @@
 # usage (from the project root): python benches/anchors/bullet_iiwa_fidelity.py MODE ROBOT CTRL
 #   MODE  a (0.5 m/s steps along ±x, ±y, ±z, a diagonal) | b (white noise, 5 seeds) | c (puck shots)
 #   ROBOT kuka   : pybullet_data's kuka_iiwa/model.urdf + a striker link (0.12 m rod, mallet r 0.03 m)
-#         iiwa14 : the project's crates/env/robots/iiwa14.urdf (KUKA's torques) + a mallet link
+#         iiwa14 : the project's tasks/puck_hit/robots/iiwa14.urdf (KUKA's torques) + a mallet link
 #   CTRL  vel100 : each step q_ik = calculateInverseKinematics(striker, p + v*dt, tool axis down;
 #                  maxNumIterations=100, residualThreshold=1e-7), VELOCITY_CONTROL at (q_ik - q)/dt,
 #                  forces = URDF effort. PyBullet does not enforce URDF joint speed limits.
@@ -65,7 +65,7 @@ def urdf(robot):
         text = text.replace('filename="meshes/', f'filename="{d}/meshes/')
         text = text.replace("</robot>", STRIKER_KUKA)
     else:
-        text = open(next(iter(sorted(__import__("glob").glob("**/iiwa14.urdf", recursive=True))), "crates/env/robots/iiwa14.urdf")).read()
+        text = open(next(iter(sorted(__import__("glob").glob("**/iiwa14.urdf", recursive=True))), "tasks/puck_hit/robots/iiwa14.urdf")).read()
         text = text.replace("</robot>", MALLET_IIWA14)
     path = os.path.join(tempfile.mkdtemp(), f"{robot}_striker.urdf")
     open(path, "w").write(text)

@@ -586,4 +586,7 @@ impl Prior for ExpertsPrior {
     ) -> Result<PriorAction, CepError> {
         self.decide(obs, Some(high_level), seed)
     }
+    fn obs_dim(&self) -> Option<usize> {
+        Some(self.obs_dim)
+    }
 }

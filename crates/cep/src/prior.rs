@@ -186,6 +186,12 @@ pub trait Prior: std::fmt::Debug + Send + Sync {
     fn high_level_dim(&self) -> Option<usize> {
         None
     }
+
+    /// The length of the observation it reads, where it reads a fixed layout (every prior here
+    /// does); checked against the env's where a run is built. `None` (the default): not said.
+    fn obs_dim(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// Where a prior's search starts (see [`decide`]).

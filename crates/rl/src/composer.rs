@@ -7,7 +7,7 @@ use std::time::Instant;
 use std::sync::Arc;
 
 use cep::{CepError, Gaussian, Prior};
-use env::{ActionError, BoxSpace, ComposerTotals, Env, Step};
+use env::{ActionError, BoxSpace, CollisionRecord, ComposerTotals, Env, Step, StepStats};
 use serde::{Deserialize, Serialize};
 
 /// How the agent's action becomes the env's action.
@@ -248,6 +248,40 @@ impl<E: Env> Env for Composed<E> {
                 fallback_before,
                 totals: self.totals,
             },
+        })
+    }
+}
+
+/// A composed step reports its inner env's statistics and the composer's own totals.
+impl<I: StepStats> StepStats for ComposedInfo<I> {
+    fn collision(&self) -> bool {
+        self.inner.collision()
+    }
+
+    fn link_collision(&self) -> bool {
+        self.inner.link_collision()
+    }
+
+    fn distance(&self) -> Option<f64> {
+        self.inner.distance()
+    }
+
+    fn success(&self) -> Option<bool> {
+        self.inner.success()
+    }
+
+    fn composer_totals(&self) -> Option<ComposerTotals> {
+        Some(self.totals)
+    }
+
+    fn reward_terms(&self) -> Vec<(&'static str, f64)> {
+        self.inner.reward_terms()
+    }
+
+    fn collision_record(&self) -> Option<CollisionRecord> {
+        self.inner.collision_record().map(|r| CollisionRecord {
+            fallback: [self.fallback_before, self.fallback],
+            ..r
         })
     }
 }

@@ -13,7 +13,6 @@ mod metrics;
 mod policy;
 mod ppo;
 mod rollout;
-mod stats;
 mod update;
 
 pub use bc::{BcConfig, behaviour_clone};

@@ -1,4 +1,4 @@
-//! Control rate of the reactive controllers on one core: `cargo bench -p robot --bench reactive`.
+//! Control rate of the reactive controllers on one core: `cargo bench -p train --bench reactive`.
 //!
 //! The decision of each controller (CEP at N = 10 000, I = 2 as configured in
 //! configs/reactive_{3d,6d}.toml; APF; RMP) is timed over the states of one recorded CEP episode

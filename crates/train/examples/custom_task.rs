@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 /// `[env]`: steps per episode and the speed bound (m/s); the period is 0.05 s, the wall y = 0.8.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-struct Reach2dConfig {
+pub(crate) struct Reach2dConfig {
     episode_steps: usize,
     max_speed: f64,
 }
@@ -23,11 +23,11 @@ impl Default for Reach2dConfig {
     }
 }
 
-/// What `train` counts of a step (collisions, final distance), through `rl::StepStats`.
+/// What `train` counts of a step (collisions, final distance), through `env::StepStats`.
 #[derive(Debug, Clone)]
-struct Reach2dInfo(bool, f64);
+pub(crate) struct Reach2dInfo(bool, f64);
 
-impl rl::StepStats for Reach2dInfo {
+impl env::StepStats for Reach2dInfo {
     fn collision(&self) -> bool {
         self.0
     }
@@ -36,7 +36,7 @@ impl rl::StepStats for Reach2dInfo {
     }
 }
 
-struct Reach2d {
+pub(crate) struct Reach2d {
     cfg: Reach2dConfig,
     s: [f64; 4],
     t: usize,
@@ -45,7 +45,7 @@ struct Reach2d {
 }
 
 impl Reach2d {
-    fn new(cfg: &Reach2dConfig, seed: u64) -> Result<Self, String> {
+    pub(crate) fn new(cfg: &Reach2dConfig, seed: u64) -> Result<Self, String> {
         if cfg.episode_steps == 0 || cfg.max_speed.is_nan() || cfg.max_speed <= 0.0 {
             return Err("needs episode_steps >= 1 and max_speed > 0".into());
         }

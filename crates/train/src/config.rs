@@ -359,12 +359,21 @@ impl RunConfig {
 
     /// The run's prior, for observations of `obs_dim` entries: the env's own for `puck_hit`
     /// and `env` (built by its registration), cep's declared prior for `experts`.
+    /// The observation layout is the task's: a prior that reads another length than the env's
+    /// observation is refused here, where every run's prior is built.
     pub fn build_prior(&self, obs_dim: usize) -> Result<Arc<dyn Prior>, crate::TrainError> {
-        match &self.prior {
-            PriorConfig::Experts(c) => Ok(Arc::new(ExpertsPrior::new(c.clone(), obs_dim)?)),
+        let prior: Arc<dyn Prior> = match &self.prior {
+            PriorConfig::Experts(c) => Arc::new(ExpertsPrior::new(c.clone(), obs_dim)?),
             PriorConfig::PuckHit(t) | PriorConfig::Env(t) => {
-                crate::registry::make_prior(&self.env, t).map_err(crate::TrainError::Build)
+                crate::registry::make_prior(&self.env, t).map_err(crate::TrainError::Build)?
             }
+        };
+        match prior.obs_dim() {
+            Some(reads) if reads != obs_dim => Err(crate::TrainError::Build(format!(
+                "the prior reads observations of {reads} entries; env `{}` has {obs_dim}",
+                self.env_name()
+            ))),
+            _ => Ok(prior),
         }
     }
 

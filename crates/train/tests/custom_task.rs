@@ -87,6 +87,27 @@ fn a_registered_user_env_trains_through_train() {
     // switched by `--set` or written in the file.
     let err = config(&out, &["prior.kind=puck_hit"]).unwrap_err();
     assert_eq!(err.key, "prior.kind", "{err}");
+    // A prior whose observation layout is not the env's is refused where the run is built: the
+    // same env registered with PuckHit's coded prior (18 entries) as its own (4).
+    #[derive(Default, serde::Serialize, serde::Deserialize)]
+    struct NoKeys {}
+    train::register_env_with_prior(
+        "reach_2d_puck_prior",
+        custom_task::Reach2d::new,
+        |_, _: &NoKeys| {
+            puck_hit::prior(&puck_hit::PuckHitPriorConfig::default()).map_err(|e| e.to_string())
+        },
+    );
+    let err = config(
+        &out,
+        &["env.name=reach_2d_puck_prior", "prior={kind=\"env\"}"],
+    )
+    .unwrap_err();
+    assert_eq!(err.key, "prior", "{err}");
+    assert!(
+        err.reason.contains("18 entries") && err.reason.contains("has 4"),
+        "{err}"
+    );
     // An env registered without a prior of its own refuses kind = "env".
     let err = config(&out, &["prior.kind=env"]).unwrap_err();
     assert_eq!(err.key, "prior.kind", "{err}");

@@ -217,4 +217,8 @@ impl Prior for ReachPrior {
     fn high_level_dim(&self) -> Option<usize> {
         Some(3)
     }
+
+    fn obs_dim(&self) -> Option<usize> {
+        Some(obs::DIM)
+    }
 }

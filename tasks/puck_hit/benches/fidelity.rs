@@ -1,6 +1,6 @@
 //! How faithfully PuckHit's iiwa follows its Cartesian velocity commands, next to the paper-style
 //! PyBullet arm under the same commands (`benches/anchors/bullet_iiwa_fidelity.py`).
-//! `cargo bench -p env --bench fidelity [-- KEY=VALUE ...]`, KEY an `[env.iiwa]` key (e.g.
+//! `cargo bench -p puck_hit --bench fidelity [-- KEY=VALUE ...]`, KEY an `[env.iiwa]` key (e.g.
 //! `max_joint_acceleration=100`), to measure another setting.
 //!
 //! Both arms start at rest at (-0.6, 0, 0.10), striker vertical, and get a command every 1/240 s:

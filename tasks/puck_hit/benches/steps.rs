@@ -1,6 +1,6 @@
 //! Env steps per second for full PuckHit episodes with random actions, for both robots (the
 //! iiwa, the default, and the point): one env on one thread, and the vectorised runner on 1 and
-//! 2 threads, over the same episodes. `cargo bench -p env`
+//! 2 threads, over the same episodes. `cargo bench -p puck_hit --bench steps`
 //!
 //! Then, if a Python virtualenv with PyBullet exists at `/tmp/anchors/venv` (or
 //! `$ANCHORS_VENV`; `benches/anchors/setup.sh` makes one), the anchor right after: the same

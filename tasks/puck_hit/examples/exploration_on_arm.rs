@@ -4,7 +4,7 @@
 //! mean striker height, the share of steps with the striker above 0.1 m, striker–table
 //! contact steps per episode, and how far the puck ended from where it started.
 //!
-//! `cargo run --release -p rl --example exploration_on_arm [-- <control rate in Hz> [<τ in s>]]`
+//! `cargo run --release -p puck_hit --example exploration_on_arm [-- <control rate in Hz> [<τ in s>]]`
 //!
 //! The control rate (default 240, the paper's) sets `env.ctrl_dt`; the episode keeps its
 //! length in seconds (`episode_steps` scaled), the physics stays at 240 Hz, and each noise draw

@@ -11,7 +11,7 @@
 //! from the episode) and a_H drawn from N(μ_θ(s), std0² I) at the default std0 = 1, so that μ_H
 //! and log σ_H are what the first fit explores with.
 //!
-//! `cargo run --release -p rl --example prior_on_arm [EPISODES]` (default 100)
+//! `cargo run --release -p puck_hit --example prior_on_arm [EPISODES]` (default 100)
 
 use std::sync::Arc;
 

@@ -1,5 +1,5 @@
 //! Runs decisions in a loop for profiling:
-//! `DECISIONS=200 WHICH=reactive cargo run --release -p cep --example profile_decision`.
+//! `DECISIONS=200 WHICH=reactive cargo run --release -p puck_hit --example profile_decision`.
 use cep::{
     EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig, SearchDistribution, TaskMap,
 };

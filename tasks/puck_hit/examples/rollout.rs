@@ -1,6 +1,6 @@
 //! Rolls out PuckHit episodes with random actions and with a scripted pusher and prints a summary.
 //!
-//! `cargo run --release -p env --example rollout -- [--config FILE] [--episodes N] [--seed S]`
+//! `cargo run --release -p puck_hit --example rollout -- [--config FILE] [--episodes N] [--seed S]`
 //!
 //! `--config` reads the `[env]` table of a TOML file (configs/env_demo.toml documents every key).
 

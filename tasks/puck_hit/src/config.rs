@@ -97,7 +97,7 @@ pub struct IiwaConfig {
     /// factor 1 + 1/(d·dt), here 1.0024).
     pub motor_damping: f64,
     /// Largest change of a commanded joint velocity per second, rad/s² (default: 250; ours,
-    /// measured with `cargo bench -p env --bench fidelity`: from 250 on, 0.5 m/s steps are
+    /// measured with `cargo bench -p puck_hit --bench fidelity`: from 250 on, 0.5 m/s steps are
     /// realised within 5 control steps and white-noise commands of σ = 0.1 m/s with a slope
     /// above 0.9; KUKA states no acceleration limit). On its own it does not keep the speed
     /// limits: under ±2 m/s random steps A3 was dragged to 1.6× its limit by the others'
@@ -213,7 +213,7 @@ pub struct EnvConfig {
     pub gravity: f64,
     /// Radius of the end effector (default: 0.03; paper's IIWA striker tip). The mallet is a
     /// vertical cylinder of this radius and twice it in height, centred on the end effector: its
-    /// lowest point is that of a sphere of this radius (crates/env/src/puck_hit.rs says why not
+    /// lowest point is that of a sphere of this radius (tasks/puck_hit/src/sim.rs says why not
     /// a sphere).
     pub ee_radius: f64,
     /// Restitution of an end-effector–puck impact (default: 0.5; ours).
@@ -254,7 +254,7 @@ pub struct EnvConfig {
     /// Solver iterations of rapier per physics step, each a substep that also rebuilds the arm's
     /// mass matrix (default: 1; ours: rapier's default of 4 ran the iiwa scene at 24 700
     /// steps/s, 2 at 41 700, 1 with `solver_pgs_iterations = 4` at 61 500, and every physics
-    /// test in crates/env/tests passes there; docs/benchmarks.md).
+    /// test in tasks/puck_hit/tests passes there; docs/benchmarks.md).
     pub solver_iterations: usize,
     /// Gauss–Seidel passes over the constraints inside each solver iteration (default: 4; ours:
     /// rapier's default of 1 with one solver iteration let a torque-limited joint run 4 % past

@@ -149,6 +149,10 @@ impl Prior for PuckHitPrior {
     ) -> Result<PriorAction, CepError> {
         PuckHitPrior::compose(self, obs, high_level, seed)
     }
+
+    fn obs_dim(&self) -> Option<usize> {
+        Some(OBS_DIM)
+    }
 }
 
 /// The PuckHit prior π_q(a | s) with its optimiser.
