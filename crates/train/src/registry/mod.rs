@@ -3,6 +3,8 @@
 //! [`run`](crate::run), [`run_sweep`](crate::run_sweep) or [`cli_main`](crate::cli_main) and gets
 //! run directories, checkpoints, TensorBoard, sweeps and reports like the built-in task.
 
+mod builtin;
+
 use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};
 
@@ -132,52 +134,8 @@ struct Entry {
     moved: Vec<(String, String)>,
 }
 
-static REGISTRY: LazyLock<RwLock<BTreeMap<String, Entry>>> = LazyLock::new(|| {
-    // The built-in tasks register as a user's crate does (tasks/puck_hit, tasks/kuka_reach).
-    let builtins = [
-        Registration::new(puck_hit::NAME, puck_hit::make)
-            .validated_by(puck_hit::EnvConfig::validate)
-            .with_prior_resolved(
-                |env: &puck_hit::EnvConfig, given: &[&str], prior| {
-                    let prior = puck_hit::resolve_prior(env, given, prior)?;
-                    // Its range checks, under their keys.
-                    puck_hit::prior(&prior).map_err(|e| under_prior(e, &prior))?;
-                    Ok(prior)
-                },
-                |_, prior| puck_hit::prior(prior).map_err(|e| e.to_string()),
-            )
-            .into_parts(),
-        Registration::new(kuka_reach::NAME, kuka_reach::make)
-            .validated_by(kuka_reach::ReachConfig::validate)
-            .with_prior_resolved(
-                |env: &kuka_reach::ReachConfig, _: &[&str], prior: kuka_reach::ReachPriorConfig| {
-                    prior.prior(env).map_err(|e| (e.key, e.reason))?;
-                    Ok(prior)
-                },
-                kuka_reach::prior,
-            )
-            .moved_keys(&kuka_reach::MOVED_KEYS)
-            .into_parts(),
-    ];
-    RwLock::new(builtins.into_iter().collect())
-});
-
-/// A task prior's range error under its dotted key in `[prior]` (the first key of that name,
-/// looked up in the prior's own table).
-fn under_prior<P: Serialize>(e: cep::CepError, prior: &P) -> (String, String) {
-    match e {
-        cep::CepError::OutOfRange {
-            name,
-            value,
-            allowed,
-        } => (
-            path_in(&toml::Value::Table(to_table(prior)), name, "prior")
-                .unwrap_or_else(|| format!("prior.{name}")),
-            format!("{value} is out of range: {allowed}"),
-        ),
-        other => ("prior".into(), other.to_string()),
-    }
-}
+static REGISTRY: LazyLock<RwLock<BTreeMap<String, Entry>>> =
+    LazyLock::new(|| RwLock::new(builtin::builtins().into_iter().collect()));
 
 /// The dotted path under `prefix` of the first key named `name` in `v` (a table's own keys
 /// before those of its tables), for range errors reported by a crate that only knows the
