@@ -16,7 +16,7 @@ pub struct FileError {
 
 /// Writes `bytes` to `path` through a temporary sibling and a rename, so that a reader never sees
 /// a half-written file (checkpoints, CSVs, tables).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+pub fn write(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     let tmp = path.with_extension("tmp");
     let err = |p: &Path| {
         let path = p.to_path_buf();

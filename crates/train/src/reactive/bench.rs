@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use crate::atomic::{FileError, write_atomic};
+use crate::atomic::{self, FileError};
 use crate::figure::PlotError;
 use crate::strict_config::{ConfigError, check_run_name, into_config, parse_config, read_config};
 use rayon::prelude::*;
@@ -277,7 +277,7 @@ pub fn run_bench(
             .collect::<Vec<_>>()
             .join("#\n")
     );
-    write_atomic(&dir.join("config.toml"), resolved.as_bytes())?;
+    atomic::write(&dir.join("config.toml"), resolved.as_bytes())?;
 
     let jobs: Vec<(ControllerKind, usize, usize)> = r
         .methods
@@ -295,16 +295,16 @@ pub fn run_bench(
         })
         .collect::<Result<_, BenchError>>()?;
 
-    write_atomic(
+    atomic::write(
         &dir.join("episodes.csv"),
         episodes_csv(bench, &episodes).as_bytes(),
     )?;
     let (mut md, results_csv) = tables(bench, &episodes);
     let (failure_md, failure_csv) = failure_tables(bench, &episodes);
     md.push_str(&failure_md);
-    write_atomic(&dir.join("results.md"), md.as_bytes())?;
-    write_atomic(&dir.join("results.csv"), results_csv.as_bytes())?;
-    write_atomic(&dir.join("failures.csv"), failure_csv.as_bytes())?;
+    atomic::write(&dir.join("results.md"), md.as_bytes())?;
+    atomic::write(&dir.join("results.csv"), results_csv.as_bytes())?;
+    atomic::write(&dir.join("failures.csv"), failure_csv.as_bytes())?;
 
     // One picture per environment: the first start under the paper's CEP if it ran, else under
     // the last method of the table.
@@ -332,7 +332,15 @@ pub fn run_bench(
                 Some((&mut trace, every)),
             )?;
             let file = pictures.join(format!("{}.png", slug(&env.name)));
-            super::picture::episode_png(&file, env, r.task, method, &ep, &trace, r.link_radius)?;
+            super::picture::arm_episode_png(
+                &file,
+                env,
+                r.task,
+                method,
+                &ep,
+                &trace,
+                r.link_radius,
+            )?;
             Ok::<(), BenchError>(())
         })
         .collect::<Result<Vec<()>, BenchError>>()?;

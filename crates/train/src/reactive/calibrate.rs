@@ -16,7 +16,7 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use crate::atomic::write_atomic;
+use crate::atomic;
 use crate::strict_config::{ConfigError, check_run_name, into_config, parse_config};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -348,16 +348,16 @@ impl Calibration {
                 .map(|l| format!("# {l}\n"))
                 .collect::<String>()
         );
-        write_atomic(&dir.join("config.toml"), record.as_bytes())?;
+        atomic::write(&dir.join("config.toml"), record.as_bytes())?;
         let (md, csv) = self.tables(&results, &chosen);
-        write_atomic(&dir.join("calibration.md"), md.as_bytes())?;
-        write_atomic(&dir.join("candidates.csv"), csv.as_bytes())?;
+        atomic::write(&dir.join("calibration.md"), md.as_bytes())?;
+        atomic::write(&dir.join("candidates.csv"), csv.as_bytes())?;
         let scenes = dir.join("scenes");
         fs::create_dir(&scenes).map_err(io_error(&scenes))?;
         for &i in &chosen {
             let x = &results[i];
             let text = scene_file(&x.scene, c, x);
-            write_atomic(
+            atomic::write(
                 &scenes.join(format!("{}.toml", slug(&x.scene.name))),
                 text.as_bytes(),
             )?;

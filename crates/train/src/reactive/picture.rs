@@ -52,7 +52,7 @@ fn title(env: &Scene, task: Task, method: ControllerKind, episode: &EpisodeOutco
 }
 
 /// Writes the picture to `path` (PNG, [`PICTURE_SIZE`]); `trace` holds q along the episode.
-pub fn episode_png(
+pub fn arm_episode_png(
     path: &Path,
     env: &Scene,
     task: Task,
