@@ -34,6 +34,7 @@ FLOORS = {
     "kuka_reach": 2,
     "puck_hit": 2,
     "train": 3,
+    "python": 4,  # crates/python, the cep_rl Python package over train
 }
 
 

@@ -19,8 +19,8 @@ pub use cli::cli_main;
 pub use config::{ConfigError, PriorConfig, RunConfig, RunSection, resolve_config_path};
 pub use error::TrainError;
 pub use registry::{
-    KUKA_REACH, PUCK_HIT, Registration, StepInfo, TrainEnv, env_names, register_env,
-    register_env_with_prior,
+    KUKA_REACH, PUCK_HIT, Registration, StepInfo, TrainEnv, env_names, make_env, register_env,
+    register_env_with_prior, resolve_env,
 };
 pub use run::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS,

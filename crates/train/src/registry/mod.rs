@@ -403,8 +403,10 @@ pub(crate) fn env_defaults(name: &str) -> Result<toml::Table, ConfigError> {
 }
 
 /// `[env]` checked against its env's keys, typed, validated and written back with every key
-/// (what a run directory's config.toml records), `name` first.
-pub(crate) fn resolve_env(mut table: toml::Table) -> Result<toml::Table, ConfigError> {
+/// (what a run directory's config.toml records), `name` first: an unknown key is refused with the
+/// closest valid one, a bad value under its dotted path (what the Python package's keyword
+/// arguments go through).
+pub fn resolve_env(mut table: toml::Table) -> Result<toml::Table, ConfigError> {
     let name = match table.remove("name") {
         None => PUCK_HIT.to_string(),
         Some(toml::Value::String(s)) => s,
@@ -450,8 +452,8 @@ pub(crate) fn check_moved<'a>(
     Ok(())
 }
 
-/// One env of a resolved `[env]` table.
-pub(crate) fn make_env(table: &toml::Table, seed: u64) -> Result<TrainEnv, String> {
+/// One env of a resolved `[env]` table ([`resolve_env`]), seeded.
+pub fn make_env(table: &toml::Table, seed: u64) -> Result<TrainEnv, String> {
     let mut t = table.clone();
     let name = match t.remove("name") {
         Some(toml::Value::String(s)) => s,

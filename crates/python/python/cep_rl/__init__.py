@@ -1,0 +1,21 @@
+"""cep-rl from Python: its tasks as Gymnasium envs.
+
+Importing the package registers, under Gymnasium's conventions::
+
+    gymnasium.make("cep_rl/PuckHit-v0", robot="iiwa")    # the paper's task on the KUKA iiwa
+    gymnasium.make("cep_rl/PuckHit-v0", robot="point")   # the point end effector
+    gymnasium.make("cep_rl/KukaReach-v0", scene="cross") # the reaching task of the KUKA LWR
+
+The keyword arguments are the env's ``[env]`` keys (README, docs/results.md), checked as a run
+config's are: an unknown key raises ``ValueError`` naming the closest valid key.
+"""
+
+import gymnasium
+
+from ._cep_rl import env_names
+from .envs import CepRlEnv, KukaReachEnv, PuckHitEnv
+
+__all__ = ["CepRlEnv", "KukaReachEnv", "PuckHitEnv", "env_names"]
+
+gymnasium.register(id="cep_rl/PuckHit-v0", entry_point="cep_rl.envs:PuckHitEnv")
+gymnasium.register(id="cep_rl/KukaReach-v0", entry_point="cep_rl.envs:KukaReachEnv")

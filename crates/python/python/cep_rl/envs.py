@@ -1,0 +1,69 @@
+"""Gymnasium envs over the Rust envs of cep-rl's registry (``cep_rl._cep_rl.RustEnv``)."""
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from ._cep_rl import RustEnv
+
+
+class CepRlEnv(gymnasium.Env):
+    """The registered env ``name`` with its ``[env]`` keys as keyword arguments (Gymnasium 1.x).
+
+    Observations and actions are float64 ``Box`` spaces with the Rust env's bounds. ``info``
+    holds the step's ``collision``, ``link_collision``, ``distance``, ``success`` and
+    ``reward_terms``. An action of the wrong shape or with a NaN raises ``ValueError``; stepping
+    a finished episode raises ``RuntimeError`` until ``reset``.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(self, name: str, render_mode: str | None = None, **config: Any):
+        if render_mode is not None:
+            raise ValueError(
+                f"render_mode={render_mode!r}: cep_rl envs do not render yet; give None"
+            )
+        self.render_mode = render_mode
+        self._env = RustEnv(name, config)
+        self.config = self._env.config
+        self.observation_space = spaces.Box(
+            np.array(self._env.observation_low),
+            np.array(self._env.observation_high),
+            dtype=np.float64,
+        )
+        self.action_space = spaces.Box(
+            np.array(self._env.action_low), np.array(self._env.action_high), dtype=np.float64
+        )
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(f"options={options!r}: cep_rl envs take no reset options")
+        # Without a seed the env's own stream goes on, as Gymnasium asks; a seed must fit u64.
+        if seed is not None and not 0 <= seed < 2**64:
+            raise ValueError(f"seed={seed}: give an integer in [0, 2**64)")
+        return self._env.reset(seed), {}
+
+    def step(self, action):
+        a = np.ascontiguousarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(
+                f"action of shape {a.shape}; the action space has shape {self.action_space.shape}"
+            )
+        return self._env.step(a)
+
+
+class PuckHitEnv(CepRlEnv):
+    """``cep_rl/PuckHit-v0``: the paper's puck-hitting task (``robot="iiwa"`` or ``"point"``)."""
+
+    def __init__(self, render_mode: str | None = None, **config: Any):
+        super().__init__("puck_hit", render_mode=render_mode, **config)
+
+
+class KukaReachEnv(CepRlEnv):
+    """``cep_rl/KukaReach-v0``: the KUKA LWR reaching through a scene (``scene="cross"``, …)."""
+
+    def __init__(self, render_mode: str | None = None, **config: Any):
+        super().__init__("kuka_reach", render_mode=render_mode, **config)

@@ -1,0 +1,203 @@
+//! `cep_rl._cep_rl`, the extension module under the `cep_rl` Python package: any env of `train`'s
+//! registry (the built-in `puck_hit` and `kuka_reach`) behind one class, [`RustEnv`], whose
+//! config is the env's `[env]` keys, checked as a run config's are. The Gymnasium classes and
+//! their registration are Python (`python/cep_rl/`).
+//!
+//! A step runs with the GIL released. A bad action raises `ValueError`; a panic inside the env is
+//! caught at the boundary and raised as `RuntimeError`, and the env then needs a reset.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+
+/// One env of the registry, its state behind a lock (the class is shared with Python threads).
+#[pyclass(module = "cep_rl._cep_rl")]
+struct RustEnv {
+    env: Mutex<Inner>,
+    /// The resolved `[env]` table, every key written out, as TOML.
+    #[pyo3(get)]
+    config: String,
+    #[pyo3(get)]
+    observation_low: Vec<f64>,
+    #[pyo3(get)]
+    observation_high: Vec<f64>,
+    #[pyo3(get)]
+    action_low: Vec<f64>,
+    #[pyo3(get)]
+    action_high: Vec<f64>,
+}
+
+struct Inner {
+    env: train::TrainEnv,
+    /// A panic left the env in an unknown state: only `reset` is accepted.
+    broken: bool,
+}
+
+/// A Python value (of a keyword argument) as TOML, or what it is not.
+fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return Ok(toml::Value::Integer(v.extract()?));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(v.extract()?));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        return Ok(toml::Value::Table(table_of(d)?));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.try_iter()?.collect::<PyResult<_>>()?;
+        return Ok(toml::Value::Array(
+            items.iter().map(to_toml).collect::<PyResult<_>>()?,
+        ));
+    }
+    // A NumPy scalar or array converts through its Python value.
+    if v.hasattr("tolist")? {
+        return to_toml(&v.call_method0("tolist")?);
+    }
+    Err(PyTypeError::new_err(format!(
+        "{} is not a config value: give a bool, int, float, str, list or dict",
+        v.get_type().name()?
+    )))
+}
+
+fn table_of(d: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
+    let mut t = toml::Table::new();
+    for (k, v) in d.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| PyTypeError::new_err("config keys are strings"))?;
+        t.insert(key, to_toml(&v)?);
+    }
+    Ok(t)
+}
+
+fn array<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_vec(py, v)
+}
+
+fn panic_message(e: &(dyn std::any::Any + Send)) -> String {
+    e.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| e.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+#[pymethods]
+impl RustEnv {
+    /// The env `name` of the registry with `config`, its `[env]` keys (a dict); unknown keys and
+    /// bad values raise `ValueError` naming the key (and the closest valid one).
+    #[new]
+    #[pyo3(signature = (name, config, seed = 0))]
+    fn new(name: &str, config: &Bound<'_, PyDict>, seed: u64) -> PyResult<Self> {
+        let mut table = table_of(config)?;
+        table.insert("name".into(), name.into());
+        let resolved =
+            train::resolve_env(table).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let env = train::make_env(&resolved, seed).map_err(PyValueError::new_err)?;
+        let (o, a) = (env.observation_space().clone(), env.action_space().clone());
+        Ok(Self {
+            env: Mutex::new(Inner { env, broken: false }),
+            config: toml::to_string(&resolved).expect("a resolved config serialises"),
+            observation_low: o.low,
+            observation_high: o.high,
+            action_low: a.low,
+            action_high: a.high,
+        })
+    }
+
+    /// Starts an episode (with `seed`, or the env's own stream without), returns the observation.
+    #[pyo3(signature = (seed = None))]
+    fn reset<'py>(
+        &self,
+        py: Python<'py>,
+        seed: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let obs = py.detach(|| {
+            let mut inner = self.env.lock().unwrap_or_else(|p| p.into_inner());
+            let obs = catch_unwind(AssertUnwindSafe(|| inner.env.reset(seed)));
+            inner.broken = obs.is_err();
+            obs.map_err(|e| panic_message(&*e))
+        });
+        match obs {
+            Ok(obs) => Ok(array(py, obs)),
+            Err(m) => Err(PyRuntimeError::new_err(format!(
+                "the env panicked in reset: {m}"
+            ))),
+        }
+    }
+
+    /// One step: (observation, reward, terminated, truncated, info), info with the step's
+    /// collision, link collision, distance, success and named reward terms.
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let action = action.as_slice()?.to_vec();
+        let step = py.detach(|| {
+            let mut inner = self.env.lock().unwrap_or_else(|p| p.into_inner());
+            if inner.broken {
+                return Err(PyRuntimeError::new_err(
+                    "the env panicked in an earlier step; call reset before stepping again",
+                ));
+            }
+            match catch_unwind(AssertUnwindSafe(|| inner.env.step(&action))) {
+                Ok(Ok(step)) => Ok(step),
+                Ok(Err(e @ env::ActionError::NeedsReset)) => {
+                    Err(PyRuntimeError::new_err(e.to_string()))
+                }
+                Ok(Err(e)) => Err(PyValueError::new_err(e.to_string())),
+                Err(p) => {
+                    inner.broken = true;
+                    Err(PyRuntimeError::new_err(format!(
+                        "the env panicked in step: {}; call reset",
+                        panic_message(&*p)
+                    )))
+                }
+            }
+        })?;
+        let info = PyDict::new(py);
+        info.set_item("collision", step.info.collision)?;
+        info.set_item("link_collision", step.info.link_collision)?;
+        info.set_item("distance", step.info.distance)?;
+        info.set_item("success", step.info.success)?;
+        let terms = PyDict::new(py);
+        for (name, v) in &step.info.reward_terms {
+            terms.set_item(*name, *v)?;
+        }
+        info.set_item("reward_terms", terms)?;
+        PyTuple::new(
+            py,
+            [
+                array(py, step.obs).into_any(),
+                step.reward.into_pyobject(py)?.into_any(),
+                PyBool::new(py, step.terminated).to_owned().into_any(),
+                PyBool::new(py, step.truncated).to_owned().into_any(),
+                info.into_any(),
+            ],
+        )
+    }
+}
+
+/// The registered env names.
+#[pyfunction]
+fn env_names() -> Vec<String> {
+    train::env_names()
+}
+
+#[pymodule]
+fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<RustEnv>()?;
+    m.add_function(wrap_pyfunction!(env_names, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,105 @@
+"""The cep_rl package's Gymnasium envs: Gymnasium's own checker on every registered env, the
+config and action errors, the episode's end, and determinism by seed."""
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import cep_rl
+
+ENVS = [
+    ("cep_rl/PuckHit-v0", {"robot": "iiwa"}),
+    ("cep_rl/PuckHit-v0", {"robot": "point"}),
+    ("cep_rl/KukaReach-v0", {}),
+    ("cep_rl/KukaReach-v0", {"scene": "cross"}),
+]
+
+
+@pytest.mark.parametrize("env_id,kwargs", ENVS)
+def test_gymnasiums_checker_passes(env_id, kwargs):
+    env = gymnasium.make(env_id, **kwargs)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, info = env.reset(seed=3)
+    assert env.observation_space.contains(obs)
+    assert info == {}
+
+
+def test_the_envs_are_registered_under_gymnasiums_names():
+    assert {"cep_rl/PuckHit-v0", "cep_rl/KukaReach-v0"} <= set(gymnasium.registry)
+    assert {"puck_hit", "kuka_reach"} <= set(cep_rl.env_names())
+
+
+def test_spaces_are_the_rust_envs():
+    env = gymnasium.make("cep_rl/PuckHit-v0", robot="point", ee_max_speed=1.5)
+    assert env.observation_space.shape == (18,) and env.action_space.shape == (3,)
+    assert np.all(env.action_space.high == 1.5) and np.all(env.action_space.low == -1.5)
+    assert env.action_space.dtype == np.float64
+    reach = gymnasium.make("cep_rl/KukaReach-v0", max_acceleration=20.0)
+    assert reach.observation_space.shape == (23,) and reach.action_space.shape == (7,)
+    assert np.all(reach.action_space.high == 20.0)
+    # The resolved [env] table, every key written out, as a run directory records it.
+    assert 'name = "kuka_reach"' in reach.unwrapped.config
+    assert "max_acceleration = 20.0" in reach.unwrapped.config
+
+
+def test_an_unknown_key_names_the_closest_valid_key():
+    with pytest.raises(ValueError, match=r"env\.robott: unknown key; did you mean `env\.robot`"):
+        gymnasium.make("cep_rl/PuckHit-v0", robott="point")
+    with pytest.raises(ValueError, match=r"env\.scen\b.*env\.scene"):
+        gymnasium.make("cep_rl/KukaReach-v0", scen="cross")
+
+
+def test_a_bad_value_names_its_key():
+    with pytest.raises(ValueError, match=r"env\.puck_mass"):
+        gymnasium.make("cep_rl/PuckHit-v0", puck_mass=-1.0)
+    with pytest.raises(ValueError, match=r"env\.robot.*ur5"):
+        gymnasium.make("cep_rl/PuckHit-v0", robot="ur5")
+    with pytest.raises(ValueError, match=r"env\.scene"):
+        gymnasium.make("cep_rl/KukaReach-v0", scene="cage_iii")
+    # The prior's keys are not the env's: the reaching prior moved to [prior].
+    with pytest.raises(ValueError, match=r"env\.cep: moved out of \[env\]"):
+        gymnasium.make("cep_rl/KukaReach-v0", cep={"kp": 1.0})
+    with pytest.raises(TypeError, match="not a config value"):
+        gymnasium.make("cep_rl/PuckHit-v0", robot=object())
+
+
+def test_bad_actions_raise_and_leave_the_env_usable():
+    env = gymnasium.make("cep_rl/PuckHit-v0", robot="point").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action\[1\] is NaN"):
+        env.step(np.array([0.0, np.nan, 0.0]))
+    with pytest.raises(ValueError, match=r"shape \(4,\)"):
+        env.step(np.zeros(4))
+    with pytest.raises(ValueError, match=r"shape \(3, 1\)"):
+        env.step(np.zeros((3, 1)))
+    obs, reward, terminated, truncated, info = env.step(np.zeros(3))
+    assert np.isfinite(reward) and not terminated and not truncated
+    assert set(info) == {"collision", "link_collision", "distance", "success", "reward_terms"}
+    assert info["reward_terms"]["distance"] + info["reward_terms"]["table"] == pytest.approx(reward)
+
+
+def test_stepping_a_finished_episode_raises_until_reset():
+    env = gymnasium.make("cep_rl/PuckHit-v0", robot="point", episode_steps=3).unwrapped
+    env.reset(seed=0)
+    ends = [env.step(np.zeros(3))[3] for _ in range(3)]
+    assert ends == [False, False, True]
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(np.zeros(3))
+    env.reset()
+    assert env.step(np.zeros(3))[3] is False
+
+
+@pytest.mark.parametrize("env_id,kwargs", ENVS[1:3])
+def test_the_same_seed_gives_the_same_episode(env_id, kwargs):
+    def episode(seed):
+        env = gymnasium.make(env_id, **kwargs).unwrapped
+        rng = np.random.default_rng(7)
+        obs = [env.reset(seed=seed)[0]]
+        for _ in range(50):
+            obs.append(env.step(rng.uniform(env.action_space.low, env.action_space.high))[0])
+        return np.array(obs)
+
+    a = episode(5)
+    assert np.array_equal(a, episode(5))
+    assert not np.array_equal(a, episode(6))
