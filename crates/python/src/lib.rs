@@ -9,7 +9,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -189,6 +189,142 @@ impl RustEnv {
     }
 }
 
+/// N envs of the registry stepped on Rust threads (`env::VecEnv`) with the GIL released, reset
+/// the same step their episode ends (Gymnasium's `AutoresetMode.SAME_STEP`, SB3's): the step's
+/// observation of a finished env is its next episode's first, its final one in `final_obs`.
+#[pyclass(module = "cep_rl._cep_rl")]
+struct RustVecEnv {
+    envs: Mutex<env::VecEnv<train::TrainEnv>>,
+    #[pyo3(get)]
+    num_envs: usize,
+    #[pyo3(get)]
+    config: String,
+    #[pyo3(get)]
+    observation_low: Vec<f64>,
+    #[pyo3(get)]
+    observation_high: Vec<f64>,
+    #[pyo3(get)]
+    action_low: Vec<f64>,
+    #[pyo3(get)]
+    action_high: Vec<f64>,
+}
+
+#[pymethods]
+impl RustVecEnv {
+    /// `num_envs` envs `name` with `config` (its `[env]` keys), on `threads` threads (default:
+    /// one per core, at most one per env); the numbers do not depend on the thread count.
+    #[new]
+    #[pyo3(signature = (name, config, num_envs, threads = None))]
+    fn new(
+        name: &str,
+        config: &Bound<'_, PyDict>,
+        num_envs: usize,
+        threads: Option<usize>,
+    ) -> PyResult<Self> {
+        if num_envs == 0 {
+            return Err(PyValueError::new_err("num_envs must be at least 1"));
+        }
+        let mut table = table_of(config)?;
+        table.insert("name".into(), name.into());
+        let resolved =
+            train::resolve_env(table).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let envs = (0..num_envs)
+            .map(|i| train::make_env(&resolved, i as u64))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(PyValueError::new_err)?;
+        let (o, a) = (
+            envs[0].observation_space().clone(),
+            envs[0].action_space().clone(),
+        );
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = threads.unwrap_or(cores).clamp(1, num_envs);
+        let envs = env::VecEnv::new(envs, threads)
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start the env threads: {e}")))?;
+        Ok(Self {
+            envs: Mutex::new(envs),
+            num_envs,
+            config: toml::to_string(&resolved).expect("a resolved config serialises"),
+            observation_low: o.low,
+            observation_high: o.high,
+            action_low: a.low,
+            action_high: a.high,
+        })
+    }
+
+    /// Resets env i with `seed + i` (Gymnasium's vector convention); the observations, one row
+    /// per env.
+    fn reset<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let obs = py.detach(|| {
+            let mut envs = self.envs.lock().unwrap_or_else(|p| p.into_inner());
+            catch_unwind(AssertUnwindSafe(|| envs.reset(seed))).map_err(|e| panic_message(&*e))
+        });
+        let obs =
+            obs.map_err(|m| PyRuntimeError::new_err(format!("an env panicked in reset: {m}")))?;
+        rows(py, obs, self.num_envs)
+    }
+
+    /// One step of every env with `actions` (one row per env): (observations, rewards,
+    /// terminated, truncated, final observations (`None` where the episode goes on), and per env
+    /// collision, link collision, distance (NaN where the env has none) and success (-1 unknown,
+    /// 0, 1)).
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let actions = actions.as_slice()?.to_vec();
+        let step = py.detach(|| {
+            let mut envs = self.envs.lock().unwrap_or_else(|p| p.into_inner());
+            match catch_unwind(AssertUnwindSafe(|| envs.step(&actions))) {
+                Ok(Ok(step)) => Ok(step),
+                Ok(Err(e)) => Err(PyValueError::new_err(e.to_string())),
+                Err(p) => Err(PyRuntimeError::new_err(format!(
+                    "an env panicked in step: {}",
+                    panic_message(&*p)
+                ))),
+            }
+        })?;
+        let final_obs = PyList::empty(py);
+        for f in step.final_obs {
+            match f {
+                Some(o) => final_obs.append(array(py, o))?,
+                None => final_obs.append(py.None())?,
+            }
+        }
+        let info = &step.infos;
+        let flags =
+            |f: &dyn Fn(&train::StepInfo) -> bool| -> Vec<bool> { info.iter().map(f).collect() };
+        let distance: Vec<f64> = info
+            .iter()
+            .map(|i| i.distance.unwrap_or(f64::NAN))
+            .collect();
+        let success: Vec<i8> = info
+            .iter()
+            .map(|i| i.success.map_or(-1, i8::from))
+            .collect();
+        PyTuple::new(
+            py,
+            [
+                rows(py, step.obs, self.num_envs)?.into_any(),
+                PyArray1::from_vec(py, step.rewards).into_any(),
+                PyArray1::from_vec(py, step.terminated).into_any(),
+                PyArray1::from_vec(py, step.truncated).into_any(),
+                final_obs.into_any(),
+                PyArray1::from_vec(py, flags(&|i| i.collision)).into_any(),
+                PyArray1::from_vec(py, flags(&|i| i.link_collision)).into_any(),
+                PyArray1::from_vec(py, distance).into_any(),
+                PyArray1::from_vec(py, success).into_any(),
+            ],
+        )
+    }
+}
+
+/// A flat env-major buffer as one row per env.
+fn rows<'py>(py: Python<'py>, flat: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let d = flat.len() / n;
+    PyArray1::from_vec(py, flat).reshape([n, d])
+}
+
 /// The registered env names.
 #[pyfunction]
 fn env_names() -> Vec<String> {
@@ -198,6 +334,7 @@ fn env_names() -> Vec<String> {
 #[pymodule]
 fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RustEnv>()?;
+    m.add_class::<RustVecEnv>()?;
     m.add_function(wrap_pyfunction!(env_names, m)?)?;
     Ok(())
 }

@@ -8,14 +8,16 @@ Importing the package registers, under Gymnasium's conventions::
 
 The keyword arguments are the env's ``[env]`` keys (README, docs/results.md), checked as a run
 config's are: an unknown key raises ``ValueError`` naming the closest valid key.
+``cep_rl.CepRlVectorEnv("puck_hit", num_envs=8, robot="point")`` steps N of them on Rust threads.
 """
 
 import gymnasium
 
 from ._cep_rl import env_names
 from .envs import CepRlEnv, KukaReachEnv, PuckHitEnv
+from .vector import CepRlVectorEnv
 
-__all__ = ["CepRlEnv", "KukaReachEnv", "PuckHitEnv", "env_names"]
+__all__ = ["CepRlEnv", "CepRlVectorEnv", "KukaReachEnv", "PuckHitEnv", "env_names"]
 
 gymnasium.register(id="cep_rl/PuckHit-v0", entry_point="cep_rl.envs:PuckHitEnv")
 gymnasium.register(id="cep_rl/KukaReach-v0", entry_point="cep_rl.envs:KukaReachEnv")
