@@ -431,7 +431,7 @@ fn scene_file(scene: &Scene, c: &CalibrationSection, x: &CandidateResult) -> Str
     let [rmp, apf] = x.successes.expect("a chosen member has starts");
     let mut text = format!(
         "# Reactive-motion environment \"{}\", calibrated on the baselines (docs/reactive.md,\n\
-         # \"Calibrated scenes\"): the member of the {} family (crates/robot/src/family.rs) whose RMP\n\
+         # \"Calibrated scenes\"): the member of the {} family (crates/arm/src/family.rs) whose RMP\n\
          # and APF success rates on {} calibration starts (seed {}), {}/{} and {}/{}, are closest to the\n\
          # paper's {} % and {} % ({:.1} percentage points). Written by\n\
          #   cargo run --release -p train -- --config reactive_calibration.toml\n\n",
