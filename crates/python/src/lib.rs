@@ -325,6 +325,187 @@ fn rows<'py>(py: Python<'py>, flat: Vec<f64>, n: usize) -> PyResult<Bound<'py, P
     PyArray1::from_vec(py, flat).reshape([n, d])
 }
 
+/// A run's prior over its env (the task's coded prior, a declared one, or the env's own),
+/// configured as `[env]` and `[prior]` are, deciding a batch of observations at a time.
+#[pyclass(module = "cep_rl._cep_rl")]
+struct RustPrior {
+    prior: std::sync::Arc<dyn cep::Prior>,
+    #[pyo3(get)]
+    obs_dim: usize,
+    #[pyo3(get)]
+    action_dim: usize,
+    /// The agent's Gaussian's dimension (the action's unless the prior says otherwise).
+    #[pyo3(get)]
+    high_level_dim: usize,
+}
+
+/// The method of `kind` (rl's `[method] kind`), with `sigma_h` for the fixed-Σ_H composer.
+fn method_of(kind: &str, sigma_h: Option<f64>) -> PyResult<rl::Method> {
+    Ok(match (kind, sigma_h) {
+        ("cep_ppo_fixed", Some(sigma_h)) => rl::Method::CepPpoFixed { sigma_h },
+        ("cep_ppo_fixed", None) => {
+            return Err(PyValueError::new_err("cep_ppo_fixed needs sigma_h"));
+        }
+        ("cep_ppo_learned", _) => rl::Method::CepPpoLearned,
+        ("residual_ppo", _) => rl::Method::ResidualPpo,
+        ("prior", _) => rl::Method::Prior,
+        (other, _) => {
+            return Err(PyValueError::new_err(format!(
+                "method `{other}`: accepted: cep_ppo_fixed, cep_ppo_learned, residual_ppo, prior"
+            )));
+        }
+    })
+}
+
+#[pymethods]
+impl RustPrior {
+    /// The prior of env `name` with `env_config` (its `[env]` keys) and `prior_config` (the
+    /// `[prior]` keys: `kind` = "puck_hit" (PuckHit's default), "experts" or "env"), checked as
+    /// a run config's are.
+    #[new]
+    fn new(
+        name: &str,
+        env_config: &Bound<'_, PyDict>,
+        prior_config: &Bound<'_, PyDict>,
+    ) -> PyResult<Self> {
+        let mut env = table_of(env_config)?;
+        env.insert("name".into(), name.into());
+        let mut doc = toml::Table::new();
+        doc.insert("env".into(), toml::Value::Table(env));
+        doc.insert("prior".into(), toml::Value::Table(table_of(prior_config)?));
+        let mut method = toml::Table::new();
+        method.insert("kind".into(), "prior".into());
+        doc.insert("method".into(), toml::Value::Table(method));
+        let text = toml::to_string(&doc).expect("a table serialises");
+        let cfg = train::RunConfig::from_toml(&text, &[])
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let probe = cfg
+            .make_env(0)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let (obs_dim, action_dim) = (probe.observation_space().dim(), probe.action_space().dim());
+        let prior = cfg
+            .build_prior(obs_dim)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Self {
+            high_level_dim: prior.high_level_dim().unwrap_or(action_dim),
+            prior,
+            obs_dim,
+            action_dim,
+        })
+    }
+
+    /// The env actions of `method` for agent actions `a_h`, one row per observation: the same
+    /// function `rl::Composed` steps with (`rl::compose`), `seed` its optimiser's. Returns
+    /// (actions, fallback flags).
+    #[pyo3(signature = (method, obs, a_h, seed = 0, sigma_h = None))]
+    fn act<'py>(
+        &self,
+        py: Python<'py>,
+        method: &str,
+        obs: PyReadonlyArray2<'py, f64>,
+        a_h: PyReadonlyArray2<'py, f64>,
+        seed: u64,
+        sigma_h: Option<f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let method = method_of(method, sigma_h)?;
+        let (o, a) = (obs.as_array(), a_h.as_array());
+        // The agent's dimension as rl::Composed sets it: the high level's for CEP, the action's
+        // for the residual and the prior alone.
+        let want = match method {
+            rl::Method::CepPpoFixed { .. } | rl::Method::CepPpoLearned => {
+                method.agent_dim(self.high_level_dim)
+            }
+            _ => self.action_dim,
+        };
+        if o.ncols() != self.obs_dim || a.ncols() != want || o.nrows() != a.nrows() {
+            return Err(PyValueError::new_err(format!(
+                "obs of shape {:?} and a_h of shape {:?}; give (n, {}) and (n, {want})",
+                o.shape(),
+                a.shape(),
+                self.obs_dim
+            )));
+        }
+        let rows: Vec<(Vec<f64>, Vec<f64>)> = o
+            .rows()
+            .into_iter()
+            .zip(a.rows())
+            .map(|(o, a)| (o.to_vec(), a.to_vec()))
+            .collect();
+        let prior = &self.prior;
+        let out = py.detach(|| {
+            rows.iter()
+                .map(|(o, a)| rl::compose_with_fallback(method, Some(prior.as_ref()), o, a, seed))
+                .collect::<Result<Vec<_>, _>>()
+        });
+        let out = out.map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let fallback: Vec<bool> = out.iter().map(|(_, f)| *f).collect();
+        let n = out.len();
+        let flat: Vec<f64> = out.into_iter().flat_map(|(a, _)| a).collect();
+        PyTuple::new(
+            py,
+            [
+                rows_of(py, flat, n, self.action_dim)?.into_any(),
+                PyArray1::from_vec(py, fallback).into_any(),
+            ],
+        )
+    }
+
+    /// a* = argmax π_q(a | s) for each row of `obs`: (actions, fallback flags).
+    #[pyo3(signature = (obs, seed = 0))]
+    fn optimum<'py>(
+        &self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'py, f64>,
+        seed: u64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let n = obs.as_array().nrows();
+        let zeros = PyArray2::<f64>::zeros(py, [n, self.action_dim], false);
+        self.act(py, "prior", obs, zeros.readonly(), seed, None)
+    }
+
+    /// argmax π_q(a | s) · N(μ_H, diag(σ_H²)) for each row (μ_H and σ_H one row per
+    /// observation): (actions, fallback flags).
+    #[pyo3(signature = (obs, mu_h, sigma_h, seed = 0))]
+    fn compose<'py>(
+        &self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'py, f64>,
+        mu_h: PyReadonlyArray2<'py, f64>,
+        sigma_h: PyReadonlyArray2<'py, f64>,
+        seed: u64,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let (mu, sigma) = (mu_h.as_array(), sigma_h.as_array());
+        if mu.shape() != sigma.shape() || sigma.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
+            return Err(PyValueError::new_err(
+                "mu_h and sigma_h need the same shape and sigma_h > 0 (finite)",
+            ));
+        }
+        let a_h: Vec<f64> = mu
+            .rows()
+            .into_iter()
+            .zip(sigma.rows())
+            .flat_map(|(m, s)| {
+                m.iter()
+                    .copied()
+                    .chain(s.iter().map(|s| s.ln()))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let n = mu.nrows();
+        let a_h = rows_of(py, a_h, n, 2 * mu.ncols())?;
+        self.act(py, "cep_ppo_learned", obs, a_h.readonly(), seed, None)
+    }
+}
+
+fn rows_of<'py>(
+    py: Python<'py>,
+    flat: Vec<f64>,
+    n: usize,
+    d: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    PyArray1::from_vec(py, flat).reshape([n, d])
+}
+
 /// The registered env names.
 #[pyfunction]
 fn env_names() -> Vec<String> {
@@ -335,6 +516,7 @@ fn env_names() -> Vec<String> {
 fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RustEnv>()?;
     m.add_class::<RustVecEnv>()?;
+    m.add_class::<RustPrior>()?;
     m.add_function(wrap_pyfunction!(env_names, m)?)?;
     Ok(())
 }

@@ -72,11 +72,12 @@ pub fn compose(
     a_h: &[f64],
     seed: u64,
 ) -> Result<Vec<f64>, ComposeError> {
-    Ok(compose_step(method, prior, obs, a_h, seed)?.0)
+    Ok(compose_with_fallback(method, prior, obs, a_h, seed)?.0)
 }
 
-/// [`compose`], with whether the prior's decision fell back (no feasible action found).
-fn compose_step(
+/// [`compose`], with whether the prior's decision fell back (no feasible action found): what
+/// [`Composed`] steps with, and the Python package's composer wrappers.
+pub fn compose_with_fallback(
     method: Method,
     prior: Option<&dyn Prior>,
     obs: &[f64],
@@ -205,7 +206,7 @@ impl<E: Env> Env for Composed<E> {
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
         self.act_space.check(action)?;
         let start = Instant::now();
-        let (env_action, fallback) = compose_step(
+        let (env_action, fallback) = compose_with_fallback(
             self.method,
             self.prior.as_deref(),
             &self.obs,

@@ -17,7 +17,9 @@ mod update;
 
 pub use bc::{BcConfig, behaviour_clone};
 pub use checkpoint::Checkpoint;
-pub use composer::{ComposeError, Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method, compose};
+pub use composer::{
+    ComposeError, Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method, compose, compose_with_fallback,
+};
 pub use config::PpoConfig;
 /// The step statistics are env's (each task implements them); re-exported under their old path.
 pub use env::{CollisionRecord, ComposerTotals, StepStats};

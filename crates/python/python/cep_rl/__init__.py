@@ -14,10 +14,22 @@ config's are: an unknown key raises ``ValueError`` naming the closest valid key.
 import gymnasium
 
 from ._cep_rl import env_names
+from .composers import FixedSigmaCep, LearnedSigmaCep, Prior, PriorOnly, Residual
 from .envs import CepRlEnv, KukaReachEnv, PuckHitEnv
 from .vector import CepRlVectorEnv
 
-__all__ = ["CepRlEnv", "CepRlVectorEnv", "KukaReachEnv", "PuckHitEnv", "env_names"]
+__all__ = [
+    "CepRlEnv",
+    "CepRlVectorEnv",
+    "FixedSigmaCep",
+    "KukaReachEnv",
+    "LearnedSigmaCep",
+    "Prior",
+    "PriorOnly",
+    "PuckHitEnv",
+    "Residual",
+    "env_names",
+]
 
 gymnasium.register(id="cep_rl/PuckHit-v0", entry_point="cep_rl.envs:PuckHitEnv")
 gymnasium.register(id="cep_rl/KukaReach-v0", entry_point="cep_rl.envs:KukaReachEnv")

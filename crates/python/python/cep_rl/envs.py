@@ -26,6 +26,8 @@ class CepRlEnv(gymnasium.Env):
                 f"render_mode={render_mode!r}: cep_rl envs do not render yet; give None"
             )
         self.render_mode = render_mode
+        self.name = name
+        self.env_config = dict(config)
         self._env = RustEnv(name, config)
         self.config = self._env.config
         self.observation_space = spaces.Box(
