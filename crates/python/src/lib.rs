@@ -35,6 +35,24 @@ struct Inner {
     env: train::TrainEnv,
     /// A panic left the env in an unknown state: only `reset` is accepted.
     broken: bool,
+    /// The episode so far, drawn by `render` (PuckHit with `render_mode="rgb_array"` only).
+    trace: Option<(puck_hit::EnvConfig, train::plot::EpisodeTrace)>,
+}
+
+impl Inner {
+    /// Records an observation (and whether its step touched the table) in the trace.
+    fn record(&mut self, obs: &[f64], contact: bool) {
+        use puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
+        if let Some((_, t)) = &mut self.trace {
+            let xy = |i: usize| (obs[i], obs[i + 1]);
+            t.ee.push(xy(EE_POS));
+            t.puck.push(xy(PUCK_POS));
+            t.target = xy(TARGET);
+            if contact {
+                t.contacts.push(xy(EE_POS));
+            }
+        }
+    }
 }
 
 /// A Python value (of a keyword argument) as TOML, or what it is not.
@@ -96,17 +114,38 @@ fn panic_message(e: &(dyn std::any::Any + Send)) -> String {
 impl RustEnv {
     /// The env `name` of the registry with `config`, its `[env]` keys (a dict); unknown keys and
     /// bad values raise `ValueError` naming the key (and the closest valid one).
+    /// With `render`, the env keeps the episode's paths for `render()` (PuckHit only).
     #[new]
-    #[pyo3(signature = (name, config, seed = 0))]
-    fn new(name: &str, config: &Bound<'_, PyDict>, seed: u64) -> PyResult<Self> {
+    #[pyo3(signature = (name, config, seed = 0, render = false))]
+    fn new(name: &str, config: &Bound<'_, PyDict>, seed: u64, render: bool) -> PyResult<Self> {
         let mut table = table_of(config)?;
         table.insert("name".into(), name.into());
         let resolved =
             train::resolve_env(table).map_err(|e| PyValueError::new_err(e.to_string()))?;
         let env = train::make_env(&resolved, seed).map_err(PyValueError::new_err)?;
         let (o, a) = (env.observation_space().clone(), env.action_space().clone());
+        let trace = match (render, name == puck_hit::NAME) {
+            (false, _) => None,
+            (true, true) => {
+                let mut t = resolved.clone();
+                t.remove("name");
+                let cfg: puck_hit::EnvConfig = toml::Value::Table(t)
+                    .try_into()
+                    .map_err(|e: toml::de::Error| PyValueError::new_err(e.to_string()))?;
+                Some((cfg, train::plot::EpisodeTrace::default()))
+            }
+            (true, false) => {
+                return Err(PyValueError::new_err(format!(
+                    "render_mode=\"rgb_array\": `{name}` does not render yet; puck_hit does"
+                )));
+            }
+        };
         Ok(Self {
-            env: Mutex::new(Inner { env, broken: false }),
+            env: Mutex::new(Inner {
+                env,
+                broken: false,
+                trace,
+            }),
             config: toml::to_string(&resolved).expect("a resolved config serialises"),
             observation_low: o.low,
             observation_high: o.high,
@@ -126,6 +165,11 @@ impl RustEnv {
             let mut inner = self.env.lock().unwrap_or_else(|p| p.into_inner());
             let obs = catch_unwind(AssertUnwindSafe(|| inner.env.reset(seed)));
             inner.broken = obs.is_err();
+            if let (Ok(o), Some((_, t))) = (&obs, &mut inner.trace) {
+                *t = train::plot::EpisodeTrace::default();
+                let o = o.clone();
+                inner.record(&o, false);
+            }
             obs.map_err(|e| panic_message(&*e))
         });
         match obs {
@@ -134,6 +178,22 @@ impl RustEnv {
                 "the env panicked in reset: {m}"
             ))),
         }
+    }
+
+    /// The episode so far from above, as `eval --render` draws it: an (height, width, 3) uint8
+    /// array.
+    fn render<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let inner = self.env.lock().unwrap_or_else(|p| p.into_inner());
+        let Some((cfg, trace)) = &inner.trace else {
+            return Err(PyRuntimeError::new_err(
+                "this env was made without render_mode=\"rgb_array\"",
+            ));
+        };
+        let (pixels, w, h) = train::plot::episode_rgb("cep_rl/PuckHit-v0", cfg, trace)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(PyArray1::from_vec(py, pixels)
+            .reshape([h as usize, w as usize, 3])?
+            .into_any())
     }
 
     /// One step: (observation, reward, terminated, truncated, info), info with the step's
@@ -152,7 +212,10 @@ impl RustEnv {
                 ));
             }
             match catch_unwind(AssertUnwindSafe(|| inner.env.step(&action))) {
-                Ok(Ok(step)) => Ok(step),
+                Ok(Ok(step)) => {
+                    inner.record(&step.obs, step.info.collision);
+                    Ok(step)
+                }
                 Ok(Err(e @ env::ActionError::NeedsReset)) => {
                     Err(PyRuntimeError::new_err(e.to_string()))
                 }

@@ -19,10 +19,31 @@ ENVS = [
 @pytest.mark.parametrize("env_id,kwargs", ENVS)
 def test_gymnasiums_checker_passes(env_id, kwargs):
     env = gymnasium.make(env_id, **kwargs)
-    check_env(env.unwrapped, skip_render_check=True)
+    check_env(env.unwrapped)
     obs, info = env.reset(seed=3)
     assert env.observation_space.contains(obs)
     assert info == {}
+
+
+@pytest.mark.parametrize("robot", ["point", "iiwa"])
+def test_rgb_array_renders_the_episode_from_above(robot):
+    env = gymnasium.make("cep_rl/PuckHit-v0", robot=robot, render_mode="rgb_array")
+    check_env(env.unwrapped)
+    env.reset(seed=0)
+    first = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    assert first.shape[1] == 1000 and 300 < first.shape[0] < first.shape[1]
+    for _ in range(60):
+        env.step(np.array([2.0, 0.0, 0.0]))
+    later = env.render()
+    assert later.shape == first.shape
+    # The end effector's path has grown: the picture changed, and most of it is the table.
+    assert np.count_nonzero(np.any(later != first, axis=2)) > 100
+    assert len(np.unique(later.reshape(-1, 3), axis=0)) > 5
+    with pytest.raises(ValueError, match="does not render"):
+        gymnasium.make("cep_rl/KukaReach-v0", render_mode="rgb_array")
+    with pytest.raises(ValueError, match="render_mode"):
+        cep_rl.PuckHitEnv(render_mode="ansi")
 
 
 def test_the_envs_are_registered_under_gymnasiums_names():

@@ -309,109 +309,147 @@ pub fn episode_png(
     env: &EnvConfig,
     trace: &EpisodeTrace,
 ) -> Result<(), TrainError> {
+    let size = episode_size(env);
+    let tmp = path.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        draw_episode(&root, path, title, env, trace)?;
+        root.present().map_err(|e| plot_error(path, e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
+}
+
+/// The picture's size in pixels for `env`'s table: [`EPISODE_WIDTH`] wide, equal scales.
+fn episode_size(env: &EnvConfig) -> (u32, u32) {
+    let (hl, hw, rim) = (0.5 * env.table_length, 0.5 * env.table_width, env.rim_width);
+    let (x0, x1) = (-hl - rim - 0.05, hl + rim + 0.05);
+    let (y0, y1) = (-hw - rim - 0.05, hw + rim + 0.05);
+    let (label_w, label_h, caption, margin) = (60u32, 44u32, 40u32, 12u32);
+    let plot_w = EPISODE_WIDTH - label_w - 2 * margin;
+    let plot_h = (plot_w as f64 * (y1 - y0) / (x1 - x0)).round() as u32;
+    (EPISODE_WIDTH, plot_h + label_h + caption + 2 * margin)
+}
+
+/// The top-down picture of [`episode_png`] as RGB pixels, row by row from the top left: (pixels,
+/// width, height). What the Python package's `render_mode="rgb_array"` returns.
+pub fn episode_rgb(
+    title: &str,
+    env: &EnvConfig,
+    trace: &EpisodeTrace,
+) -> Result<(Vec<u8>, u32, u32), TrainError> {
+    let (w, h) = episode_size(env);
+    let mut pixels = vec![0u8; (w * h * 3) as usize];
+    let name = Path::new("rgb_array");
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        draw_episode(&root, name, title, env, trace)?;
+        root.present().map_err(|e| plot_error(name, e))?;
+    }
+    Ok((pixels, w, h))
+}
+
+/// Draws the picture of [`episode_png`] onto `root`; errors name `path`.
+fn draw_episode(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    path: &Path,
+    title: &str,
+    env: &EnvConfig,
+    trace: &EpisodeTrace,
+) -> Result<(), TrainError> {
     register_font();
     let (hl, hw, rim) = (0.5 * env.table_length, 0.5 * env.table_width, env.rim_width);
     let (x0, x1) = (-hl - rim - 0.05, hl + rim + 0.05);
     let (y0, y1) = (-hw - rim - 0.05, hw + rim + 0.05);
-    // Equal scales on both axes: the plot area's aspect matches the table's.
-    let (label_w, label_h, caption, margin) = (60u32, 44u32, 40u32, 12u32);
-    let plot_w = EPISODE_WIDTH - label_w - 2 * margin;
-    let plot_h = (plot_w as f64 * (y1 - y0) / (x1 - x0)).round() as u32;
-    let size = (EPISODE_WIDTH, plot_h + label_h + caption + 2 * margin);
-    let tmp = path.with_extension("tmp.png");
-    {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, (FAMILY, 20))
-            .margin(margin)
-            .x_label_area_size(label_h)
-            .y_label_area_size(label_w)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| plot_error(path, e))?;
+    let (label_h, label_w, margin) = (44u32, 60u32, 12u32);
+    root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FAMILY, 20))
+        .margin(margin)
+        .x_label_area_size(label_h)
+        .y_label_area_size(label_w)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| plot_error(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .x_label_formatter(&|v| tick(*v, 1))
+        .y_label_formatter(&|v| tick(*v, 1))
+        .label_style((FAMILY, 13))
+        .axis_desc_style((FAMILY, 15))
+        .disable_mesh()
+        .draw()
+        .map_err(|e| plot_error(path, e))?;
+    let rims = RGBColor(90, 90, 90);
+    let rect = |a: (f64, f64), b: (f64, f64), s: ShapeStyle| Rectangle::new([a, b], s);
+    chart
+        .draw_series([
+            rect((-hl - rim, -hw - rim), (hl + rim, hw + rim), rims.filled()),
+            rect((-hl, -hw), (hl, hw), RGBColor(222, 236, 247).filled()),
+        ])
+        .map_err(|e| plot_error(path, e))?;
+    let t = &env.target;
+    chart
+        .draw_series(std::iter::once(rect(
+            (t.x[0], t.y[0]),
+            (t.x[1], t.y[1]),
+            RGBColor(44, 160, 44).mix(0.15).filled(),
+        )))
+        .map_err(|e| plot_error(path, e))?
+        .label("target region")
+        .legend(|(x, y)| {
+            Rectangle::new(
+                [(x, y - 5), (x + 20, y + 5)],
+                RGBColor(44, 160, 44).mix(0.3).filled(),
+            )
+        });
+    let green = RGBColor(44, 160, 44);
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            circle(trace.target, env.puck_radius),
+            green.filled(),
+        )))
+        .map_err(|e| plot_error(path, e))?
+        .label("target")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 5, green.filled()));
+    let paths = [
+        (&trace.puck, RGBColor(31, 119, 180), "puck", env.puck_radius),
+        (
+            &trace.ee,
+            RGBColor(255, 127, 14),
+            "end effector",
+            env.ee_radius,
+        ),
+    ];
+    for (pts, colour, label, radius) in paths {
         chart
-            .configure_mesh()
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .x_label_formatter(&|v| tick(*v, 1))
-            .y_label_formatter(&|v| tick(*v, 1))
-            .label_style((FAMILY, 13))
-            .axis_desc_style((FAMILY, 15))
-            .disable_mesh()
-            .draw()
-            .map_err(|e| plot_error(path, e))?;
-        let rims = RGBColor(90, 90, 90);
-        let rect = |a: (f64, f64), b: (f64, f64), s: ShapeStyle| Rectangle::new([a, b], s);
-        chart
-            .draw_series([
-                rect((-hl - rim, -hw - rim), (hl + rim, hw + rim), rims.filled()),
-                rect((-hl, -hw), (hl, hw), RGBColor(222, 236, 247).filled()),
-            ])
-            .map_err(|e| plot_error(path, e))?;
-        let t = &env.target;
-        chart
-            .draw_series(std::iter::once(rect(
-                (t.x[0], t.y[0]),
-                (t.x[1], t.y[1]),
-                RGBColor(44, 160, 44).mix(0.15).filled(),
-            )))
+            .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
             .map_err(|e| plot_error(path, e))?
-            .label("target region")
-            .legend(|(x, y)| {
-                Rectangle::new(
-                    [(x, y - 5), (x + 20, y + 5)],
-                    RGBColor(44, 160, 44).mix(0.3).filled(),
-                )
+            .label(label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
             });
-        let green = RGBColor(44, 160, 44);
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                circle(trace.target, env.puck_radius),
-                green.filled(),
-            )))
-            .map_err(|e| plot_error(path, e))?
-            .label("target")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 5, green.filled()));
-        let paths = [
-            (&trace.puck, RGBColor(31, 119, 180), "puck", env.puck_radius),
-            (
-                &trace.ee,
-                RGBColor(255, 127, 14),
-                "end effector",
-                env.ee_radius,
-            ),
-        ];
-        for (pts, colour, label, radius) in paths {
+        if let (Some(&first), Some(&last)) = (pts.first(), pts.last()) {
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
-                .map_err(|e| plot_error(path, e))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
-            if let (Some(&first), Some(&last)) = (pts.first(), pts.last()) {
-                chart
-                    .draw_series([
-                        Polygon::new(circle(first, radius), colour.mix(0.35).filled()),
-                        Polygon::new(circle(last, radius), colour.filled()),
-                    ])
-                    .map_err(|e| plot_error(path, e))?;
-            }
+                .draw_series([
+                    Polygon::new(circle(first, radius), colour.mix(0.35).filled()),
+                    Polygon::new(circle(last, radius), colour.filled()),
+                ])
+                .map_err(|e| plot_error(path, e))?;
         }
-        if !trace.contacts.is_empty() {
-            chart
-                .draw_series(
-                    trace
-                        .contacts
-                        .iter()
-                        .map(|&p| Circle::new(p, 3, RGBColor(214, 39, 40).filled())),
-                )
-                .map_err(|e| plot_error(path, e))?
-                .label("table contact")
-                .legend(|(x, y)| Circle::new((x + 10, y), 4, RGBColor(214, 39, 40).filled()));
-        }
-        draw_legend(&mut chart, 13, SeriesLabelPosition::UpperLeft, path)?;
-        root.present().map_err(|e| plot_error(path, e))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
+    if !trace.contacts.is_empty() {
+        chart
+            .draw_series(
+                trace
+                    .contacts
+                    .iter()
+                    .map(|&p| Circle::new(p, 3, RGBColor(214, 39, 40).filled())),
+            )
+            .map_err(|e| plot_error(path, e))?
+            .label("table contact")
+            .legend(|(x, y)| Circle::new((x + 10, y), 4, RGBColor(214, 39, 40).filled()));
+    }
+    draw_legend(&mut chart, 13, SeriesLabelPosition::UpperLeft, path)?;
+    Ok(())
 }

@@ -15,20 +15,19 @@ class CepRlEnv(gymnasium.Env):
     Observations and actions are float64 ``Box`` spaces with the Rust env's bounds. ``info``
     holds the step's ``collision``, ``link_collision``, ``distance``, ``success`` and
     ``reward_terms``. An action of the wrong shape or with a NaN raises ``ValueError``; stepping
-    a finished episode raises ``RuntimeError`` until ``reset``.
+    a finished episode raises ``RuntimeError`` until ``reset``. ``render_mode="rgb_array"``
+    (PuckHit) renders the episode so far from above.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, name: str, render_mode: str | None = None, **config: Any):
-        if render_mode is not None:
-            raise ValueError(
-                f"render_mode={render_mode!r}: cep_rl envs do not render yet; give None"
-            )
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}: accepted: None or 'rgb_array'")
         self.render_mode = render_mode
         self.name = name
         self.env_config = dict(config)
-        self._env = RustEnv(name, config)
+        self._env = RustEnv(name, config, 0, render_mode == "rgb_array")
         self.config = self._env.config
         self.observation_space = spaces.Box(
             np.array(self._env.observation_low),
@@ -48,6 +47,14 @@ class CepRlEnv(gymnasium.Env):
             raise ValueError(f"seed={seed}: give an integer in [0, 2**64)")
         return self._env.reset(seed), {}
 
+    def render(self):
+        """``render_mode="rgb_array"``: the episode so far from above, as ``train eval --render``
+        draws it (table, rims, target, end-effector and puck paths, table contacts), an
+        (height, width, 3) uint8 array. PuckHit only."""
+        if self.render_mode is None:
+            return None
+        return self._env.render()
+
     def step(self, action):
         a = np.ascontiguousarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
@@ -66,6 +73,8 @@ class PuckHitEnv(CepRlEnv):
 
 class KukaReachEnv(CepRlEnv):
     """``cep_rl/KukaReach-v0``: the KUKA LWR reaching through a scene (``scene="cross"``, …)."""
+
+    metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, render_mode: str | None = None, **config: Any):
         super().__init__("kuka_reach", render_mode=render_mode, **config)
