@@ -257,7 +257,9 @@ impl RustEnv {
 /// observation of a finished env is its next episode's first, its final one in `final_obs`.
 #[pyclass(module = "cep_rl._cep_rl")]
 struct RustVecEnv {
-    envs: Mutex<env::VecEnv<train::TrainEnv>>,
+    /// The envs, and whether one panicked (its worker thread may be gone: the vector env is then
+    /// refused from there on).
+    envs: Mutex<(env::VecEnv<train::TrainEnv>, bool)>,
     #[pyo3(get)]
     num_envs: usize,
     #[pyo3(get)]
@@ -304,7 +306,7 @@ impl RustVecEnv {
         let envs = env::VecEnv::new(envs, threads)
             .map_err(|e| PyRuntimeError::new_err(format!("cannot start the env threads: {e}")))?;
         Ok(Self {
-            envs: Mutex::new(envs),
+            envs: Mutex::new((envs, false)),
             num_envs,
             config: toml::to_string(&resolved).expect("a resolved config serialises"),
             observation_low: o.low,
@@ -318,8 +320,14 @@ impl RustVecEnv {
     /// per env.
     fn reset<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let obs = py.detach(|| {
-            let mut envs = self.envs.lock().unwrap_or_else(|p| p.into_inner());
-            catch_unwind(AssertUnwindSafe(|| envs.reset(seed))).map_err(|e| panic_message(&*e))
+            let mut guard = self.envs.lock().unwrap_or_else(|p| p.into_inner());
+            let (envs, broken) = &mut *guard;
+            if *broken {
+                return Err(BROKEN.to_string());
+            }
+            let obs = catch_unwind(AssertUnwindSafe(|| envs.reset(seed)));
+            *broken = obs.is_err();
+            obs.map_err(|e| panic_message(&*e))
         });
         let obs =
             obs.map_err(|m| PyRuntimeError::new_err(format!("an env panicked in reset: {m}")))?;
@@ -337,14 +345,21 @@ impl RustVecEnv {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let actions = actions.as_slice()?.to_vec();
         let step = py.detach(|| {
-            let mut envs = self.envs.lock().unwrap_or_else(|p| p.into_inner());
+            let mut guard = self.envs.lock().unwrap_or_else(|p| p.into_inner());
+            let (envs, broken) = &mut *guard;
+            if *broken {
+                return Err(PyRuntimeError::new_err(BROKEN));
+            }
             match catch_unwind(AssertUnwindSafe(|| envs.step(&actions))) {
                 Ok(Ok(step)) => Ok(step),
                 Ok(Err(e)) => Err(PyValueError::new_err(e.to_string())),
-                Err(p) => Err(PyRuntimeError::new_err(format!(
-                    "an env panicked in step: {}",
-                    panic_message(&*p)
-                ))),
+                Err(p) => {
+                    *broken = true;
+                    Err(PyRuntimeError::new_err(format!(
+                        "an env panicked in step: {}; make a new vector env",
+                        panic_message(&*p)
+                    )))
+                }
             }
         })?;
         let final_obs = PyList::empty(py);
@@ -381,6 +396,8 @@ impl RustVecEnv {
         )
     }
 }
+
+const BROKEN: &str = "an env of this vector env panicked earlier; make a new vector env";
 
 /// A flat env-major buffer as one row per env.
 fn rows<'py>(py: Python<'py>, flat: Vec<f64>, n: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -575,8 +592,66 @@ fn env_names() -> Vec<String> {
     train::env_names()
 }
 
+/// The boundary's test probe, registered as `panic_probe` only when `CEP_RL_TEST_PROBES` is
+/// set at import (crates/python/tests/conftest.py): one observation entry, one action entry in
+/// [-2, 2], an episode of 10 steps; a step with an action above 1 panics.
+mod probe {
+    use env::{ActionError, BoxSpace, Env, Step};
+
+    #[derive(Debug, Default, serde::Serialize, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    pub struct ProbeConfig {}
+
+    pub struct Probe {
+        t: usize,
+        spaces: [BoxSpace; 2],
+    }
+
+    impl Probe {
+        pub fn new(_: &ProbeConfig, _: u64) -> Result<Self, String> {
+            Ok(Self {
+                t: 0,
+                spaces: [BoxSpace::symmetric(1, 10.0), BoxSpace::symmetric(1, 2.0)],
+            })
+        }
+    }
+
+    impl Env for Probe {
+        type Info = ();
+
+        fn observation_space(&self) -> &BoxSpace {
+            &self.spaces[0]
+        }
+
+        fn action_space(&self) -> &BoxSpace {
+            &self.spaces[1]
+        }
+
+        fn reset(&mut self, _: Option<u64>) -> Vec<f64> {
+            self.t = 0;
+            vec![0.0]
+        }
+
+        fn step(&mut self, action: &[f64]) -> Result<Step<()>, ActionError> {
+            self.spaces[1].check(action)?;
+            assert!(action[0] <= 1.0, "the probe panics on an action above 1");
+            self.t += 1;
+            Ok(Step {
+                obs: vec![self.t as f64],
+                reward: action[0],
+                terminated: false,
+                truncated: self.t == 10,
+                info: (),
+            })
+        }
+    }
+}
+
 #[pymodule]
 fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    if std::env::var_os("CEP_RL_TEST_PROBES").is_some() {
+        train::register_env("panic_probe", probe::Probe::new);
+    }
     m.add_class::<RustEnv>()?;
     m.add_class::<RustVecEnv>()?;
     m.add_class::<RustPrior>()?;

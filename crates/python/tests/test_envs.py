@@ -124,3 +124,21 @@ def test_the_same_seed_gives_the_same_episode(env_id, kwargs):
     a = episode(5)
     assert np.array_equal(a, episode(5))
     assert not np.array_equal(a, episode(6))
+
+
+def test_a_panic_in_a_rust_step_is_a_python_exception_and_reset_recovers():
+    env = cep_rl.CepRlEnv("panic_probe")
+    env.reset(seed=0)
+    assert env.step(np.array([0.5]))[1] == 0.5
+    with pytest.raises(RuntimeError, match="panicked in step: the probe panics"):
+        env.step(np.array([1.5]))
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(np.array([0.5]))
+    env.reset()
+    assert env.step(np.array([0.25]))[1] == 0.25
+    vec = cep_rl.CepRlVectorEnv("panic_probe", 2)
+    vec.reset(seed=0)
+    with pytest.raises(RuntimeError, match="panicked in step"):
+        vec.step(np.array([[0.0], [1.5]]))
+    with pytest.raises(RuntimeError, match="make a new vector env"):
+        vec.reset(seed=1)
