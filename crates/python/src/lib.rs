@@ -14,21 +14,45 @@ use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
+/// What an env (or each env of a vector env) is: its resolved `[env]` table as TOML, every key
+/// written out, and its spaces' bounds.
+#[pyclass(module = "cep_rl._cep_rl", frozen, get_all)]
+#[derive(Clone)]
+struct EnvSpec {
+    config: String,
+    observation_low: Vec<f64>,
+    observation_high: Vec<f64>,
+    action_low: Vec<f64>,
+    action_high: Vec<f64>,
+}
+
+/// The `[env]` table of env `name` with the keyword arguments `config`, checked and completed as
+/// a run config's (`ValueError` naming the key), and the spec of an env made from it.
+fn resolve(name: &str, config: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
+    let mut table = table_of(config)?;
+    table.insert("name".into(), name.into());
+    train::resolve_env(table).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+impl EnvSpec {
+    fn of(resolved: &toml::Table, env: &train::TrainEnv) -> Self {
+        let (o, a) = (env.observation_space().clone(), env.action_space().clone());
+        Self {
+            config: toml::to_string(resolved).expect("a resolved config serialises"),
+            observation_low: o.low,
+            observation_high: o.high,
+            action_low: a.low,
+            action_high: a.high,
+        }
+    }
+}
+
 /// One env of the registry, its state behind a lock (the class is shared with Python threads).
 #[pyclass(module = "cep_rl._cep_rl")]
 struct RustEnv {
     env: Mutex<Inner>,
-    /// The resolved `[env]` table, every key written out, as TOML.
     #[pyo3(get)]
-    config: String,
-    #[pyo3(get)]
-    observation_low: Vec<f64>,
-    #[pyo3(get)]
-    observation_high: Vec<f64>,
-    #[pyo3(get)]
-    action_low: Vec<f64>,
-    #[pyo3(get)]
-    action_high: Vec<f64>,
+    spec: EnvSpec,
 }
 
 struct Inner {
@@ -118,12 +142,9 @@ impl RustEnv {
     #[new]
     #[pyo3(signature = (name, config, seed = 0, render = false))]
     fn new(name: &str, config: &Bound<'_, PyDict>, seed: u64, render: bool) -> PyResult<Self> {
-        let mut table = table_of(config)?;
-        table.insert("name".into(), name.into());
-        let resolved =
-            train::resolve_env(table).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let resolved = resolve(name, config)?;
         let env = train::make_env(&resolved, seed).map_err(PyValueError::new_err)?;
-        let (o, a) = (env.observation_space().clone(), env.action_space().clone());
+        let spec = EnvSpec::of(&resolved, &env);
         let trace = match (render, name == puck_hit::NAME) {
             (false, _) => None,
             (true, true) => {
@@ -146,11 +167,7 @@ impl RustEnv {
                 broken: false,
                 trace,
             }),
-            config: toml::to_string(&resolved).expect("a resolved config serialises"),
-            observation_low: o.low,
-            observation_high: o.high,
-            action_low: a.low,
-            action_high: a.high,
+            spec,
         })
     }
 
@@ -262,16 +279,9 @@ struct RustVecEnv {
     envs: Mutex<(env::VecEnv<train::TrainEnv>, bool)>,
     #[pyo3(get)]
     num_envs: usize,
+    /// Each env's spec.
     #[pyo3(get)]
-    config: String,
-    #[pyo3(get)]
-    observation_low: Vec<f64>,
-    #[pyo3(get)]
-    observation_high: Vec<f64>,
-    #[pyo3(get)]
-    action_low: Vec<f64>,
-    #[pyo3(get)]
-    action_high: Vec<f64>,
+    spec: EnvSpec,
 }
 
 #[pymethods]
@@ -289,18 +299,12 @@ impl RustVecEnv {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be at least 1"));
         }
-        let mut table = table_of(config)?;
-        table.insert("name".into(), name.into());
-        let resolved =
-            train::resolve_env(table).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let resolved = resolve(name, config)?;
         let envs = (0..num_envs)
             .map(|i| train::make_env(&resolved, i as u64))
             .collect::<Result<Vec<_>, _>>()
             .map_err(PyValueError::new_err)?;
-        let (o, a) = (
-            envs[0].observation_space().clone(),
-            envs[0].action_space().clone(),
-        );
+        let spec = EnvSpec::of(&resolved, &envs[0]);
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let threads = threads.unwrap_or(cores).clamp(1, num_envs);
         let envs = env::VecEnv::new(envs, threads)
@@ -308,11 +312,7 @@ impl RustVecEnv {
         Ok(Self {
             envs: Mutex::new((envs, false)),
             num_envs,
-            config: toml::to_string(&resolved).expect("a resolved config serialises"),
-            observation_low: o.low,
-            observation_high: o.high,
-            action_low: a.low,
-            action_high: a.high,
+            spec,
         })
     }
 
@@ -652,6 +652,7 @@ fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     if std::env::var_os("CEP_RL_TEST_PROBES").is_some() {
         train::register_env("panic_probe", probe::Probe::new);
     }
+    m.add_class::<EnvSpec>()?;
     m.add_class::<RustEnv>()?;
     m.add_class::<RustVecEnv>()?;
     m.add_class::<RustPrior>()?;

@@ -270,3 +270,16 @@ fn deserialize<T: serde::de::DeserializeOwned>(
 pub fn has_table(text: &str, name: &str) -> bool {
     toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key(name))
 }
+
+/// `over`'s keys into `base`: tables key by key, every other value replaced (a benchmark's
+/// `base` config under its own, a task prior's given keys over its defaults).
+pub fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}

@@ -9,6 +9,12 @@ from gymnasium import spaces
 from ._cep_rl import RustEnv
 
 
+def spaces_of(spec):
+    """The float64 ``Box`` observation and action spaces of an ``EnvSpec`` (the Rust bounds)."""
+    box = lambda low, high: spaces.Box(np.array(low), np.array(high), dtype=np.float64)
+    return box(spec.observation_low, spec.observation_high), box(spec.action_low, spec.action_high)
+
+
 class CepRlEnv(gymnasium.Env):
     """The registered env ``name`` with its ``[env]`` keys as keyword arguments (Gymnasium 1.x).
 
@@ -28,15 +34,8 @@ class CepRlEnv(gymnasium.Env):
         self.name = name
         self.env_config = dict(config)
         self._env = RustEnv(name, config, 0, render_mode == "rgb_array")
-        self.config = self._env.config
-        self.observation_space = spaces.Box(
-            np.array(self._env.observation_low),
-            np.array(self._env.observation_high),
-            dtype=np.float64,
-        )
-        self.action_space = spaces.Box(
-            np.array(self._env.action_low), np.array(self._env.action_high), dtype=np.float64
-        )
+        self.config = self._env.spec.config
+        self.observation_space, self.action_space = spaces_of(self._env.spec)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)

@@ -4,11 +4,11 @@ released."""
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ._cep_rl import RustVecEnv
+from .envs import spaces_of
 
 
 class CepRlVectorEnv(VectorEnv):
@@ -27,16 +27,9 @@ class CepRlVectorEnv(VectorEnv):
     def __init__(self, name: str, num_envs: int, threads: int | None = None, **config: Any):
         self._envs = RustVecEnv(name, config, num_envs, threads)
         self.num_envs = num_envs
-        self.config = self._envs.config
+        self.config = self._envs.spec.config
         self.render_mode = None
-        self.single_observation_space = spaces.Box(
-            np.array(self._envs.observation_low),
-            np.array(self._envs.observation_high),
-            dtype=np.float64,
-        )
-        self.single_action_space = spaces.Box(
-            np.array(self._envs.action_low), np.array(self._envs.action_high), dtype=np.float64
-        )
+        self.single_observation_space, self.single_action_space = spaces_of(self._envs.spec)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._seeded = False

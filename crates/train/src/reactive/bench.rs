@@ -13,7 +13,9 @@ use std::path::{Path, PathBuf};
 
 use crate::atomic::{self, FileError};
 use crate::figure::PlotError;
-use crate::strict_config::{ConfigError, check_run_name, into_config, parse_config, read_config};
+use crate::strict_config::{
+    ConfigError, check_run_name, into_config, merge, parse_config, read_config,
+};
 use rayon::prelude::*;
 
 use crate::reactive::episode::{BenchConfig, run_episode, start_configuration};
@@ -155,18 +157,6 @@ fn with_base(text: &str, dir: &Path, depth: usize) -> Result<String, ConfigError
         toml::from_str(&inner).map_err(|e| ConfigError::new("base", format!("{file}: {e}")))?;
     merge(&mut merged, doc);
     Ok(toml::to_string(&merged).expect("a merged table serialises"))
-}
-
-/// `over`'s keys into `base`: tables key by key, every other value replaced.
-fn merge(base: &mut toml::Table, over: toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(&k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
-            (_, v) => {
-                base.insert(k, v);
-            }
-        }
-    }
 }
 
 /// Checks every value of a benchmark config, naming the key and the accepted range.

@@ -13,7 +13,7 @@ use env::{ActionError, BoxSpace, Env, EnvConfigError, Step, StepStats};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::strict_config::{ConfigError, check_keys};
+use crate::strict_config::{ConfigError, check_keys, merge};
 
 /// The name of the built-in task, the default of `env.name`.
 pub const PUCK_HIT: &str = "puck_hit";
@@ -240,6 +240,8 @@ where
                     "prior",
                 )?;
                 let keys: Vec<&str> = given.keys().map(String::as_str).collect();
+                // Tables merge key by key: a `[prior]` that gives one key of `[prior.optimizer]`
+                // keeps the task's other defaults there.
                 let mut full = template.clone();
                 merge(&mut full, given.clone());
                 let prior: P =
@@ -281,19 +283,6 @@ where
 
     fn into_parts(self) -> (String, Entry) {
         (self.name, self.entry)
-    }
-}
-
-/// `over`'s keys written into `base`, tables merged key by key (so that a `[prior]` that gives
-/// one key of `[prior.optimizer]` keeps the task's other defaults there).
-fn merge(base: &mut toml::Table, over: toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(&k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
-            (_, v) => {
-                base.insert(k, v);
-            }
-        }
     }
 }
 
