@@ -108,40 +108,24 @@ impl Default for RunConfig {
     }
 }
 
-/// The env a config names (`[env] name`, or an `env.name=` override), for its keys' template;
-/// the default when it names none or cannot be parsed (the parse reports that).
-fn env_name_of(text: &str, overrides: &[String]) -> String {
+/// The string a config gives at `section.key` (the last `section.key=` override, else the
+/// file's), for its keys' template: `env.name` (the env) and `prior.kind`; `default` when it
+/// gives none or cannot be parsed (the parse reports that).
+fn named_in(text: &str, overrides: &[String], section: &str, key: &str, default: &str) -> String {
+    let dotted = format!("{section}.{key}");
     let over = overrides.iter().rev().find_map(|o| {
         let (k, v) = o.split_once('=')?;
-        (k.trim() == "env.name").then(|| v.trim().trim_matches('"').to_string())
+        (k.trim() == dotted).then(|| v.trim().trim_matches('"').to_string())
     });
     over.or_else(|| {
         toml::from_str::<toml::Table>(text)
             .ok()?
-            .get("env")?
-            .get("name")?
+            .get(section)?
+            .get(key)?
             .as_str()
             .map(str::to_string)
     })
-    .unwrap_or_else(|| crate::registry::PUCK_HIT.to_string())
-}
-
-/// The `[prior]` kind a config names (`prior.kind`, or a `prior.kind=` override); `puck_hit`
-/// when it names none.
-fn prior_kind_of(text: &str, overrides: &[String]) -> String {
-    let over = overrides.iter().rev().find_map(|o| {
-        let (k, v) = o.split_once('=')?;
-        (k.trim() == "prior.kind").then(|| v.trim().trim_matches('"').to_string())
-    });
-    over.or_else(|| {
-        toml::from_str::<toml::Table>(text)
-            .ok()?
-            .get("prior")?
-            .get("kind")?
-            .as_str()
-            .map(str::to_string)
-    })
-    .unwrap_or_else(|| "puck_hit".to_string())
+    .unwrap_or_else(|| default.to_string())
 }
 
 /// `[prior]` before it is typed, after `[env]` is resolved: `kind` defaults to `puck_hit`
@@ -274,7 +258,7 @@ impl RunConfig {
     pub fn from_toml(text: &str, overrides: &[String]) -> Result<Self, ConfigError> {
         // A key the env moved out of [env] (kuka_reach's [env.cep]) names its new place, in the
         // file or in an override.
-        let name = env_name_of(text, overrides);
+        let name = named_in(text, overrides, "env", "name", crate::registry::PUCK_HIT);
         let file_env: Vec<String> = toml::from_str::<toml::Table>(text)
             .ok()
             .and_then(|t| {
@@ -292,14 +276,15 @@ impl RunConfig {
         // [env]'s keys are those of the env it names.
         if let Ok(defaults) = crate::registry::env_defaults(&name) {
             // [prior]'s are those of the prior it names: the env's own, or a declared one.
-            let mut prior = match prior_kind_of(text, overrides).as_str() {
+            let kind = named_in(text, overrides, "prior", "kind", "puck_hit");
+            let mut prior = match kind.as_str() {
                 "experts" => toml::Value::try_from(ExpertsPriorConfig::default())
                     .ok()
                     .and_then(|v| v.as_table().cloned()),
                 _ => crate::registry::prior_defaults(&defaults),
             }
             .unwrap_or_default();
-            prior.insert("kind".into(), prior_kind_of(text, overrides).into());
+            prior.insert("kind".into(), kind.into());
             template["prior"] = toml::Value::Table(prior);
             template["env"] = toml::Value::Table(defaults);
         }
