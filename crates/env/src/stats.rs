@@ -38,6 +38,13 @@ pub trait StepStats {
     fn success(&self) -> Option<bool> {
         None
     }
+    /// The step's reward had the agent left the task as its episode started (PuckHit: the puck
+    /// at rest where it started, no table contact), if the env has such a reference. Summed over
+    /// an episode it is the untouched return of that episode's own start, which the learner
+    /// reports beside the return (none by default).
+    fn untouched_reward(&self) -> Option<f64> {
+        None
+    }
     /// The totals of the composer that produced this step, if one did: it keeps its own timings
     /// and σ_H, and the learner reports their change over each fit (none by default).
     fn composer_totals(&self) -> Option<ComposerTotals> {

@@ -251,6 +251,7 @@ impl RustEnv {
         info.set_item("link_collision", step.info.link_collision)?;
         info.set_item("distance", step.info.distance)?;
         info.set_item("success", step.info.success)?;
+        info.set_item("untouched_reward", step.info.untouched_reward)?;
         let terms = PyDict::new(py);
         for (name, v) in &step.info.reward_terms {
             terms.set_item(*name, *v)?;

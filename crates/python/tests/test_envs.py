@@ -96,8 +96,12 @@ def test_bad_actions_raise_and_leave_the_env_usable():
         env.step(np.zeros((3, 1)))
     obs, reward, terminated, truncated, info = env.step(np.zeros(3))
     assert np.isfinite(reward) and not terminated and not truncated
-    assert set(info) == {"collision", "link_collision", "distance", "success", "reward_terms"}
+    assert set(info) == {
+        "collision", "link_collision", "distance", "success", "untouched_reward", "reward_terms"
+    }
     assert info["reward_terms"]["distance"] + info["reward_terms"]["table"] == pytest.approx(reward)
+    # The striker at rest leaves the puck where it started: the step earns the reference.
+    assert info["untouched_reward"] == pytest.approx(reward, rel=1e-6)
 
 
 def test_stepping_a_finished_episode_raises_until_reset():

@@ -271,6 +271,10 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
         self.inner.success()
     }
 
+    fn untouched_reward(&self) -> Option<f64> {
+        self.inner.untouched_reward()
+    }
+
     fn composer_totals(&self) -> Option<ComposerTotals> {
         Some(self.totals)
     }

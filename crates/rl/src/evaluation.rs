@@ -13,6 +13,9 @@ pub struct EvalMetrics {
     pub episodes: usize,
     /// Mean undiscounted return.
     pub episodic_return: f64,
+    /// Mean untouched return of the episodes' own starts
+    /// ([`StepStats::untouched_reward`] summed over each); NaN when the env has none.
+    pub untouched_return: f64,
     /// Mean collisions per episode.
     pub collisions_per_episode: f64,
     /// Mean final task distance; NaN when the env has none.
@@ -47,6 +50,7 @@ where
     let (mut obs_buf, mut act_buf) = (Vec::new(), Vec::new());
     let (mut ret, mut collisions, mut dist, mut dist_n) = (0.0, 0usize, 0.0, 0usize);
     let (mut successes, mut judged) = (0usize, 0usize);
+    let mut untouched = Some(0.0);
     for k in 0..episodes {
         let mut obs = env.reset(Some(seed.wrapping_add(k as u64)));
         loop {
@@ -57,6 +61,9 @@ where
             obs_buf.extend_from_slice(&obs);
             act_buf.extend_from_slice(&action);
             ret += step.reward;
+            untouched = untouched
+                .zip(step.info.untouched_reward())
+                .map(|(sum, r)| sum + r);
             collisions += usize::from(step.info.collision());
             if step.done() {
                 if let Some(d) = step.info.distance() {
@@ -79,6 +86,7 @@ where
         metrics: EvalMetrics {
             episodes,
             episodic_return: ret / n,
+            untouched_return: untouched.map_or(f64::NAN, |u| u / n),
             collisions_per_episode: collisions as f64 / n,
             final_distance: if dist_n > 0 {
                 dist / dist_n as f64

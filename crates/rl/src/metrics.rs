@@ -15,6 +15,10 @@ pub struct FitMetrics {
     pub episodic_return: f64,
     /// Mean discounted return (γ of the config).
     pub discounted_return: f64,
+    /// Mean untouched return of those episodes' own starts
+    /// ([`StepStats::untouched_reward`](crate::StepStats::untouched_reward) summed over each);
+    /// NaN when the env has no such reference.
+    pub untouched_return: f64,
     /// Mean collisions per episode.
     pub collisions_per_episode: f64,
     /// Mean steps per episode on which a robot link touched the table
@@ -70,6 +74,8 @@ pub(crate) struct EpisodeTotals {
     discount: f64,
     collisions: usize,
     link_collisions: usize,
+    /// The untouched return so far, while every step has had one.
+    untouched: Option<f64>,
 }
 
 impl Default for EpisodeTotals {
@@ -80,13 +86,21 @@ impl Default for EpisodeTotals {
             discount: 1.0,
             collisions: 0,
             link_collisions: 0,
+            untouched: Some(0.0),
         }
     }
 }
 
 impl EpisodeTotals {
-    /// Adds one step's reward (raw) and collisions (table, links).
-    pub(crate) fn add(&mut self, reward: f64, [collision, link]: [bool; 2], gamma: f64) {
+    /// Adds one step's reward (raw), collisions (table, links) and untouched reward.
+    pub(crate) fn add(
+        &mut self,
+        reward: f64,
+        [collision, link]: [bool; 2],
+        untouched: Option<f64>,
+        gamma: f64,
+    ) {
+        self.untouched = self.untouched.zip(untouched).map(|(sum, r)| sum + r);
         self.ret += reward;
         self.discounted += self.discount * reward;
         self.discount *= gamma;
@@ -101,6 +115,8 @@ pub(crate) struct FitTotals {
     episodes: usize,
     ret: f64,
     discounted: f64,
+    untouched: f64,
+    untouched_episodes: usize,
     collisions: usize,
     link_collisions: usize,
     distance: f64,
@@ -126,6 +142,10 @@ impl FitTotals {
         self.episodes += 1;
         self.ret += episode.ret;
         self.discounted += episode.discounted;
+        if let Some(u) = episode.untouched {
+            self.untouched += u;
+            self.untouched_episodes += 1;
+        }
         self.collisions += episode.collisions;
         self.link_collisions += episode.link_collisions;
         if let Some(d) = distance {
@@ -150,6 +170,11 @@ impl FitTotals {
         m.episodes = self.episodes;
         m.episodic_return = mean(self.ret, self.episodes);
         m.discounted_return = mean(self.discounted, self.episodes);
+        m.untouched_return = if self.untouched_episodes == self.episodes {
+            mean(self.untouched, self.episodes)
+        } else {
+            f64::NAN
+        };
         m.collisions_per_episode = mean(self.collisions as f64, self.episodes);
         m.link_collisions_per_episode = mean(self.link_collisions as f64, self.episodes);
         m.final_distance = mean(self.distance, self.distances);
@@ -159,5 +184,48 @@ impl FitTotals {
             .iter()
             .map(|&(name, sum)| (name, mean(sum, self.episodes)))
             .collect();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn episode(steps: &[(f64, Option<f64>)]) -> EpisodeTotals {
+        let mut e = EpisodeTotals::default();
+        for &(reward, untouched) in steps {
+            e.add(reward, [false, false], untouched, 0.9);
+        }
+        e
+    }
+
+    #[test]
+    fn the_untouched_return_is_the_mean_over_ended_episodes_of_their_sums() {
+        let mut totals = FitTotals::default();
+        totals.end(
+            &episode(&[(-1.0, Some(-2.0)), (-1.5, Some(-2.0))]),
+            None,
+            None,
+        );
+        totals.end(
+            &episode(&[(-3.0, Some(-1.0)), (-3.0, Some(-1.0))]),
+            None,
+            None,
+        );
+        let mut m = FitMetrics::default();
+        totals.write(&mut m);
+        assert_eq!(m.episodic_return, -4.25);
+        assert_eq!(m.untouched_return, -3.0);
+    }
+
+    #[test]
+    fn an_episode_with_a_step_without_the_reference_makes_it_nan() {
+        let mut totals = FitTotals::default();
+        totals.end(&episode(&[(-1.0, Some(-2.0))]), None, None);
+        totals.end(&episode(&[(-1.0, Some(-2.0)), (-1.0, None)]), None, None);
+        let mut m = FitMetrics::default();
+        totals.write(&mut m);
+        assert!(m.untouched_return.is_nan());
+        assert_eq!(m.episodic_return, -1.5);
     }
 }

@@ -334,6 +334,7 @@ where
                 ep.add(
                     step.rewards[i],
                     [info.collision(), info.link_collision()],
+                    info.untouched_reward(),
                     self.cfg.gamma,
                 );
                 if ended {

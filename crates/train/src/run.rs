@@ -21,7 +21,7 @@ use crate::error::{TrainError, io};
 
 /// The columns of metrics.csv, in order (CleanRL's names for the shared quantities live in the
 /// TensorBoard tags; the CSV keeps the field names).
-pub const CSV_COLUMNS: [&str; 26] = [
+pub const CSV_COLUMNS: [&str; 27] = [
     "fit",
     "env_steps",
     "episodes",
@@ -48,13 +48,15 @@ pub const CSV_COLUMNS: [&str; 26] = [
     "link_collisions_per_episode",
     "success_rate",
     "prior_fallbacks",
+    "untouched_return",
 ];
 
 /// TensorBoard tags, under CleanRL's names (charts/…, losses/…) plus ours, and the metrics.csv
 /// column each one logs: the event file holds, per fit, every finite value of these columns at
 /// step = env_steps.
-pub const TENSORBOARD_TAGS: [(&str, &str); 16] = [
+pub const TENSORBOARD_TAGS: [(&str, &str); 17] = [
     ("charts/episodic_return", "episodic_return"),
+    ("charts/untouched_return", "untouched_return"),
     ("charts/discounted_return", "discounted_return"),
     ("charts/collisions_per_episode", "collisions_per_episode"),
     (
@@ -126,6 +128,7 @@ fn csv_values(m: &FitMetrics, bc_loss: f64, wall: f64) -> [f64; CSV_COLUMNS.len(
         m.link_collisions_per_episode,
         m.success_rate,
         m.prior_fallbacks,
+        m.untouched_return,
     ]
 }
 
@@ -484,6 +487,7 @@ fn prior_fits(
             env_steps,
             episodes: r.metrics.episodes,
             episodic_return: r.metrics.episodic_return,
+            untouched_return: r.metrics.untouched_return,
             collisions_per_episode: r.metrics.collisions_per_episode,
             final_distance: r.metrics.final_distance,
             success_rate: r.metrics.success_rate,
@@ -784,8 +788,7 @@ pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainEr
     Ok(r.metrics)
 }
 
-/// The prior's optimum as a policy (PuckHit's observations are always finite).
-/// The prior's optimum as a policy; `fallbacks` counts the decisions that fell back.
+/// The prior's optimum as a policy (PuckHit's observations are always finite); `fallbacks` counts the decisions that fell back.
 fn prior_policy<'a>(
     prior: &'a dyn Prior,
     seed: u64,

@@ -84,27 +84,36 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
         .find(|l| l.starts_with("| CEP-PPO"))
         .unwrap();
     let cells: Vec<&str> = cep_row.split('|').map(str::trim).collect();
-    assert_eq!((cells[3], cells[4], cells[9]), ("2", "2", "0"), "{cep_row}");
+    let members = header(&summary, "| member | method");
+    let at = |name: &str| cells[col(&members, name)];
+    assert_eq!(
+        (at("seeds"), at("fits"), at("training collisions")),
+        ("2", "2", "0"),
+        "{cep_row}"
+    );
     // The per-run table: one row per member × seed, its numbers read off that run's CSV.
-    let per_run: Vec<Vec<String>> = summary
+    let per_run_text = summary
         .split("## Per run")
         .nth(1)
         .expect("a per-run table")
         .split("## Statistics")
         .next()
-        .expect("text before the statistics")
+        .expect("text before the statistics");
+    let h = header(per_run_text, "| member | seed");
+    let per_run: Vec<Vec<String>> = per_run_text
         .lines()
-        .filter(|l| l.starts_with("| ") && !l.starts_with("| member"))
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| member") && !l.starts_with("|---"))
         .map(|l| l.split('|').map(|c| c.trim().to_string()).collect())
         .collect();
     assert_eq!(per_run.len(), 6);
     for row in &per_run {
+        let cell = |name: &str| row[col(&h, name)].as_str();
         let name = match row[1].as_str() {
             l if l.starts_with("CEP-PPO") => "cep",
             "PPO" => "ppo",
             _ => "prior",
         };
-        let run = dir.join(format!("{name}__seed{}__20260101T000000Z", row[2]));
+        let run = dir.join(format!("{name}__seed{}__20260101T000000Z", cell("seed")));
         let rows: Vec<Vec<f64>> = std::fs::read_to_string(run.join("metrics.csv"))
             .unwrap()
             .lines()
@@ -116,17 +125,24 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
             train::column("collisions_per_episode"),
             train::column("episodes"),
         );
-        assert_eq!(row[3], rows.len().to_string());
-        assert_eq!(row[4], format!("{:.1}", rows[0][ret]), "{row:?}");
+        let last = &rows[rows.len() - 1];
+        assert_eq!(cell("fits"), rows.len().to_string());
+        assert_eq!(cell("first-fit return"), format!("{:.1}", rows[0][ret]));
+        assert_eq!(cell("final return"), format!("{:.1}", last[ret]), "{row:?}");
+        // PuckHit logs the untouched return of each fit's own episodes.
+        let untouched = last[train::column("untouched_return")];
+        assert!(untouched.is_finite() && untouched < 0.0, "{row:?}");
         assert_eq!(
-            row[6],
-            format!("{:.1}", rows[rows.len() - 1][ret]),
+            cell("final-fit untouched return"),
+            format!("{untouched:.1}"),
             "{row:?}"
         );
         let contacts: f64 = rows.iter().map(|r| r[coll] * r[eps]).sum();
-        assert_eq!(row[7], format!("{:.0}", contacts.round()), "{row:?}");
+        let contacts = format!("{:.0}", contacts.round());
+        assert_eq!(cell("training collisions"), contacts, "{row:?}");
         if name == "cep" {
-            assert_eq!((row[7].as_str(), row[8].as_str()), ("0", "0"), "{row:?}");
+            let c = (cell("training collisions"), cell("fits with a collision"));
+            assert_eq!(c, ("0", "0"), "{row:?}");
         }
     }
 
@@ -261,4 +277,22 @@ fn an_interrupted_sweep_resumes_to_the_same_runs() {
         }
     }
     std::fs::remove_dir_all(&root).unwrap();
+}
+
+/// The cells of the first table header line of `md` that starts with `start`.
+fn header(md: &str, start: &str) -> Vec<String> {
+    md.lines()
+        .find(|l| l.starts_with(start))
+        .unwrap_or_else(|| panic!("no header `{start}` in\n{md}"))
+        .split('|')
+        .map(|c| c.trim().to_string())
+        .collect()
+}
+
+/// The index of the column `name` in `header`'s cells.
+fn col(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no column `{name}` in {header:?}"))
 }

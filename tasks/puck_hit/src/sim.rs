@@ -51,6 +51,11 @@ pub struct PuckHitInfo {
     pub link_contacts: u8,
     /// ||x_puck - x_target|| after the step (m).
     pub puck_target_distance: f64,
+    /// The step's reward had the puck stayed at rest where the episode started (or where
+    /// [`PuckHit::set_puck`] last put it) and the table been left alone:
+    /// -distance_weight ||x_puck(0) - x_target||^2. Its sum over an episode is the
+    /// untouched-puck return of that episode's own start.
+    pub untouched_reward: f64,
 }
 
 impl PuckHitInfo {
@@ -176,6 +181,8 @@ pub struct PuckHit {
     driver: Driver,
     ee_velocity: Vector,
     target: [f64; 3],
+    /// [`PuckHitInfo::untouched_reward`] of the current episode.
+    untouched_reward: f64,
     rng: StdRng,
     t: usize,
     obs_space: BoxSpace,
@@ -211,6 +218,7 @@ impl PuckHit {
             },
             ee_velocity: Vector::ZERO,
             target: [0.0; 3],
+            untouched_reward: 0.0,
             rng: StdRng::seed_from_u64(seed),
             t: 0,
             obs_space,
@@ -357,6 +365,13 @@ impl PuckHit {
             true,
         );
         body.set_angvel(Vector::ZERO, true);
+        self.untouched_reward = -self.cfg.distance_weight * self.puck_target_d2();
+    }
+
+    /// ||x_puck - x_target||^2 of the puck where it is now.
+    fn puck_target_d2(&self) -> f64 {
+        let (puck, target) = (self.puck_position(), self.target);
+        (0..3).map(|i| (puck[i] - target[i]).powi(2)).sum()
     }
 
     /// Places the end effector at `position`, at rest: the point robot clamped to its
@@ -619,6 +634,7 @@ impl Env for PuckHit {
             puck_z,
         ];
         self.build_world(ee, puck);
+        self.untouched_reward = -self.cfg.distance_weight * self.puck_target_d2();
         self.t = 0;
         self.observation()
     }
@@ -679,8 +695,7 @@ impl Env for PuckHit {
             }
         };
         let collision = touch || (self.cfg.penalise_links && links != 0);
-        let puck = self.puck_position();
-        let d2: f64 = (0..3).map(|i| (puck[i] - self.target[i]).powi(2)).sum();
+        let d2 = self.puck_target_d2();
         let info = PuckHitInfo {
             reward_distance: -self.cfg.distance_weight * d2,
             reward_table: if collision {
@@ -692,6 +707,7 @@ impl Env for PuckHit {
             striker_contact: striker,
             link_contacts: links,
             puck_target_distance: d2.sqrt(),
+            untouched_reward: self.untouched_reward,
         };
         Ok(Step {
             obs: self.observation(),

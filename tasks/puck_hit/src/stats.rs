@@ -18,6 +18,10 @@ impl StepStats for PuckHitInfo {
         Some(self.puck_target_distance)
     }
 
+    fn untouched_reward(&self) -> Option<f64> {
+        Some(self.untouched_reward)
+    }
+
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
         PuckHitInfo::reward_terms(self).to_vec()
     }

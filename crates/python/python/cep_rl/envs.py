@@ -19,8 +19,9 @@ class CepRlEnv(gymnasium.Env):
     """The registered env ``name`` with its ``[env]`` keys as keyword arguments (Gymnasium 1.x).
 
     Observations and actions are float64 ``Box`` spaces with the Rust env's bounds. ``info``
-    holds the step's ``collision``, ``link_collision``, ``distance``, ``success`` and
-    ``reward_terms``. An action of the wrong shape or with a NaN raises ``ValueError``; stepping
+    holds the step's ``collision``, ``link_collision``, ``distance``, ``success``,
+    ``untouched_reward`` (the reward had the task been left as the episode started; None where
+    the env has no such reference) and ``reward_terms``. An action of the wrong shape or with a NaN raises ``ValueError``; stepping
     a finished episode raises ``RuntimeError`` until ``reset``. ``render_mode="rgb_array"``
     (PuckHit) renders the episode so far from above.
     """

@@ -31,6 +31,8 @@ pub struct StepInfo {
     pub distance: Option<f64>,
     /// The ended episode's success, if the env says.
     pub success: Option<bool>,
+    /// The step's reward had the task been left as its episode started, if the env has it.
+    pub untouched_reward: Option<f64>,
     /// The reward's named terms.
     pub reward_terms: Vec<(&'static str, f64)>,
     /// A collision step's details, if the env reports them.
@@ -52,6 +54,10 @@ impl StepStats for StepInfo {
 
     fn success(&self) -> Option<bool> {
         self.success
+    }
+
+    fn untouched_reward(&self) -> Option<f64> {
+        self.untouched_reward
     }
 
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
@@ -94,6 +100,7 @@ where
             link_collision: s.info.link_collision(),
             distance: s.info.distance(),
             success: s.info.success(),
+            untouched_reward: s.info.untouched_reward(),
             reward_terms: s.info.reward_terms(),
             collision_record: s.info.collision_record(),
         };

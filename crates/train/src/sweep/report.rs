@@ -332,21 +332,35 @@ fn figures(dir: &Path, name: &str, groups: &[Group]) -> Result<(), TrainError> {
     Ok(())
 }
 
-/// The member table's header: the success and fallback columns appear where every run logs
-/// them (the reaching arm's success rate; the prior's fallbacks since the discrete barrier).
-fn member_header(md: &mut String, groups: &[Group]) -> (bool, bool) {
-    let every_run = |name: &str| {
-        groups.iter().flat_map(|g| &g.runs).all(|r| {
-            r.rows
-                .last()
-                .and_then(|row| row.get(column(name)))
-                .is_some_and(|v| v.is_finite())
-        })
-    };
-    let (with_success, with_fallbacks) = (every_run("success_rate"), every_run("prior_fallbacks"));
+/// Whether every run of the sweep logs `name` (its last fit has a finite value): the columns
+/// added after some published runs (the untouched return, the prior's fallbacks) and the ones
+/// only some envs have (the success rate) appear only then.
+fn every_run(groups: &[Group], name: &str) -> bool {
+    groups.iter().flat_map(|g| &g.runs).all(|r| {
+        r.rows
+            .last()
+            .and_then(|row| row.get(column(name)))
+            .is_some_and(|v| v.is_finite())
+    })
+}
+
+/// The member table's header: the untouched-return, success and fallback columns appear where
+/// every run logs them (PuckHit's untouched puck; the reaching arm's success rate; the prior's
+/// fallbacks since the discrete barrier).
+fn member_header(md: &mut String, groups: &[Group]) -> (bool, bool, bool) {
+    let with_untouched = every_run(groups, "untouched_return");
+    let (with_success, with_fallbacks) = (
+        every_run(groups, "success_rate"),
+        every_run(groups, "prior_fallbacks"),
+    );
     let _ = writeln!(
         md,
-        "| member | method | seeds | fits | env steps | final return | final collisions / episode | final distance [m] |{} training collisions |{} wall time [s] | steps/s |",
+        "| member | method | seeds | fits | env steps | final return |{} final collisions / episode | final distance [m] |{} training collisions |{} wall time [s] | steps/s |",
+        if with_untouched {
+            " untouched return |"
+        } else {
+            ""
+        },
         if with_success {
             " final success rate |"
         } else {
@@ -360,18 +374,20 @@ fn member_header(md: &mut String, groups: &[Group]) -> (bool, bool) {
     );
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|{}{}---|---|",
+        "|---|---|---|---|---|---|{}---|---|---|{}{}---|---|",
+        if with_untouched { "---|" } else { "" },
         if with_success { "---|" } else { "" },
         if with_fallbacks { "---|" } else { "" },
     );
-    (with_success, with_fallbacks)
+    (with_untouched, with_success, with_fallbacks)
 }
 
 /// summary.md's member table: per member the seeds, fits, env steps, the final fit's mean ±
 /// std over seeds (the prior's: of each seed's mean over its evaluation fits), the training
-/// collisions, and where every run logs them the success rate and the prior's fallbacks.
+/// collisions, and where every run logs them the untouched return of the same episodes, the
+/// success rate and the prior's fallbacks.
 fn member_table(md: &mut String, groups: &[Group]) {
-    let (with_success, with_fallbacks) = member_header(md, groups);
+    let (with_untouched, with_success, with_fallbacks) = member_header(md, groups);
     let pm = |v: &[f64], digits: usize| {
         let (m, s) = mean_std(v);
         format!("{m:.digits$} ± {s:.digits$}")
@@ -428,6 +444,11 @@ fn member_table(md: &mut String, groups: &[Group]) {
             })
             .collect();
         let sps: Vec<f64> = steps.iter().zip(&walls).map(|(s, w)| s / w).collect();
+        let untouched = if with_untouched {
+            format!(" {} |", pm(&pick("untouched_return"), 1))
+        } else {
+            String::new()
+        };
         let success = if with_success {
             format!(" {} |", pm(&pick("success_rate"), 2))
         } else {
@@ -450,7 +471,7 @@ fn member_table(md: &mut String, groups: &[Group]) {
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {:.0} | {} | {} | {} |{success} {:.0} |{fallbacks} {:.0} | {:.0} |",
+            "| {} | {} | {} | {} | {:.0} | {} |{untouched} {} | {} |{success} {:.0} |{fallbacks} {:.0} | {:.0} |",
             g.label,
             method_name(&g.method),
             g.runs.len(),
@@ -466,19 +487,36 @@ fn member_table(md: &mut String, groups: &[Group]) {
     }
 }
 
-/// summary.md's per-run table: first, best and final return, collisions and fits with one.
+/// summary.md's per-run table: first, best and final return, where every run logs it the
+/// untouched return of the final fit's episodes, collisions and fits with one.
 fn per_run_table(md: &mut String, groups: &[Group]) {
+    let with_untouched = every_run(groups, "untouched_return");
     let _ = writeln!(
         md,
         "\n## Per run\n\nReturns are the mean over each fit's training episodes (the prior's: \
-         its evaluation episodes); \"best\" is the best fit, with its index; collisions count \
-         table contacts over every training episode of the run.\n"
+         its evaluation episodes); \"best\" is the best fit, with its index;{} collisions count \
+         table contacts over every training episode of the run.\n",
+        if with_untouched {
+            " the untouched return is the return of the final fit's own episodes had the task \
+             been left as it started (PuckHit: the puck at rest, the table untouched);"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(
         md,
-        "| member | seed | fits | first-fit return | best-fit return (fit) | final return | training collisions | fits with a collision |"
+        "| member | seed | fits | first-fit return | best-fit return (fit) | final return |{} training collisions | fits with a collision |",
+        if with_untouched {
+            " final-fit untouched return |"
+        } else {
+            ""
+        }
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|---|{}---|---|",
+        if with_untouched { "---|" } else { "" }
+    );
     for g in groups {
         for r in &g.runs {
             let ret: Vec<f64> = r
@@ -493,9 +531,13 @@ fn per_run_table(md: &mut String, groups: &[Group]) {
                 .max_by(|a, b| a.1.total_cmp(&b.1))
                 .unwrap_or((0, f64::NAN));
             let per_fit: Vec<f64> = r.rows.iter().map(|row| contacts(row)).collect();
+            let untouched = match (with_untouched, r.rows.last()) {
+                (true, Some(row)) => format!(" {:.1} |", row[column("untouched_return")]),
+                _ => String::new(),
+            };
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {:.1} | {:.1} ({}) | {:.1} | {:.0} | {} |",
+                "| {} | {} | {} | {:.1} | {:.1} ({}) | {:.1} |{untouched} {:.0} | {} |",
                 g.label,
                 r.seed,
                 r.rows.len(),
