@@ -23,9 +23,9 @@ pub use registry::{
     register_env_with_prior, resolve_env,
 };
 pub use run::{
-    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS,
-    column, cumulative_wall, evaluate, latest_checkpoint, metrics_rows, newest_intact_checkpoint,
-    render_episode, resume, run, timestamp, write_atomic,
+    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, Policy, Summary, TENSORBOARD_TAGS,
+    TIMING_COLUMNS, column, cumulative_wall, eval_policy, evaluate, latest_checkpoint,
+    metrics_rows, newest_intact_checkpoint, render_episode, resume, run, timestamp, write_atomic,
 };
 pub use sweep::{
     Job, JobOutcome, Member, REPORT_FILES, STATISTICS_COLUMNS, SlurmSection, Sweep, SweepFile,

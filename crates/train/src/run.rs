@@ -701,14 +701,15 @@ pub fn cumulative_wall(walls: &[f64]) -> f64 {
 }
 
 /// Seed of the first evaluation episode (episode k uses this + k), apart from training's.
-const EVAL_SEED: u64 = 1_000_000;
+pub const EVAL_SEED: u64 = 1_000_000;
 
 /// A deterministic policy from agent observations to agent actions.
-type Policy = Box<dyn Fn(&[f64]) -> Vec<f64>>;
+pub type Policy = Box<dyn Fn(&[f64]) -> Vec<f64>>;
 
-/// The run's env behind its composer, and its deterministic policy: a_H = μ_θ(s) from the last
-/// checkpoint (ignored by the `prior` method, whose env action is the prior's optimum).
-fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy), TrainError> {
+/// The run in `dir`'s config, its env behind its composer, and its deterministic policy:
+/// a_H = μ_θ(s) from the newest intact checkpoint (ignored by the `prior` method, whose env
+/// action is the prior's optimum). What [`evaluate`] and [`render_episode`] run.
+pub fn eval_policy(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy), TrainError> {
     let cfg =
         RunConfig::load(&dir.join("config.toml"), &[]).map_err(|source| TrainError::Config {
             path: dir.join("config.toml"),
@@ -746,7 +747,7 @@ fn eval_setup(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy), Tra
 /// 1 000 000 + k, apart from training's) of the deterministic policy a_H = μ_θ(s) through the
 /// run's composer (the prior's optimum for `prior` runs).
 pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainError> {
-    let (_, mut env, policy) = eval_setup(dir)?;
+    let (_, mut env, policy) = eval_policy(dir)?;
     Ok(roll_out(&mut env, policy, episodes, EVAL_SEED).metrics)
 }
 
@@ -755,7 +756,7 @@ pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainErr
 /// contacts. Returns that episode's metrics.
 pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainError> {
     use puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
-    let (cfg, mut env, policy) = eval_setup(dir)?;
+    let (cfg, mut env, policy) = eval_policy(dir)?;
     let puck_hit = cfg.puck_hit_env().ok_or_else(|| {
         TrainError::Build(format!(
             "--render draws PuckHit episodes; this run's env is `{}`",
