@@ -337,8 +337,8 @@ impl RustVecEnv {
 
     /// One step of every env with `actions` (one row per env): (observations, rewards,
     /// terminated, truncated, final observations (`None` where the episode goes on), and per env
-    /// collision, link collision, distance (NaN where the env has none) and success (-1 unknown,
-    /// 0, 1)).
+    /// collision, link collision, distance (NaN where the env has none), success (-1 unknown,
+    /// 0, 1) and untouched reward (NaN where the env has none)).
     fn step<'py>(
         &self,
         py: Python<'py>,
@@ -381,6 +381,10 @@ impl RustVecEnv {
             .iter()
             .map(|i| i.success.map_or(-1, i8::from))
             .collect();
+        let untouched: Vec<f64> = info
+            .iter()
+            .map(|i| i.untouched_reward.unwrap_or(f64::NAN))
+            .collect();
         PyTuple::new(
             py,
             [
@@ -393,6 +397,7 @@ impl RustVecEnv {
                 PyArray1::from_vec(py, flags(&|i| i.link_collision)).into_any(),
                 PyArray1::from_vec(py, distance).into_any(),
                 PyArray1::from_vec(py, success).into_any(),
+                PyArray1::from_vec(py, untouched).into_any(),
             ],
         )
     }

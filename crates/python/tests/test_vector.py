@@ -34,6 +34,11 @@ def test_the_vector_env_equals_n_single_envs(name, env_id, kwargs, threads):
             assert (rewards[i], terminated[i], truncated[i]) == (r, term, trunc)
             assert infos["collision"][i] == info["collision"]
             assert infos["distance"][i] == info["distance"]
+            # NaN in the vector env where the single env has None (the reach task has none).
+            u = info["untouched_reward"]
+            assert np.isnan(infos["untouched_reward"][i]) if u is None else (
+                infos["untouched_reward"][i] == u
+            )
             if term or trunc:
                 assert infos["_final_obs"][i]
                 assert np.array_equal(infos["final_obs"][i], o)

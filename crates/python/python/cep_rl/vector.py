@@ -19,7 +19,8 @@ class CepRlVectorEnv(VectorEnv):
     ``infos["_final_obs"]``) is the last observation of the one that ended. ``reset(seed=s)``
     seeds env i with ``s + i``, as ``SyncVectorEnv`` does, so the numbers equal N single envs'.
     ``infos`` holds per-env arrays ``collision``, ``link_collision``, ``distance`` (NaN where the
-    env has none) and ``success`` (-1 where the env does not say).
+    env has none), ``success`` (-1 where the env does not say) and ``untouched_reward`` (NaN
+    where the env has none).
     """
 
     metadata: dict[str, Any] = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}
@@ -54,14 +55,14 @@ class CepRlVectorEnv(VectorEnv):
                 f"actions of shape {a.shape}; the batched action space has shape "
                 f"{self.action_space.shape}"
             )
-        obs, rewards, terminated, truncated, final, collision, link, distance, success = (
-            self._envs.step(a)
-        )
+        (obs, rewards, terminated, truncated, final, collision, link, distance, success,
+         untouched) = self._envs.step(a)
         infos: dict[str, Any] = {
             "collision": collision,
             "link_collision": link,
             "distance": distance,
             "success": success,
+            "untouched_reward": untouched,
         }
         done = terminated | truncated
         if done.any():
