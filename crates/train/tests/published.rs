@@ -18,12 +18,14 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
 /// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/ and,
 /// before the discrete barrier, docs/results/reach_first/ (superseded); reach/horizon is the CEP
-/// alone at six episode lengths.
-const SWEEPS: [&str; 12] = [
+/// alone at six episode lengths; iiwa/five_seeds is compare_baselines' unseparated pair over 5
+/// seeds.
+const SWEEPS: [&str; 13] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
     "iiwa/ablation_sigma",
+    "iiwa/five_seeds",
     "iiwa_first/compare_baselines",
     "iiwa_first/ablation_sigma",
     "reach/compare",
@@ -139,13 +141,17 @@ fn cep_ppo_runs_never_collide(sweep: &str, fits: usize, episodes: f64) -> usize 
 #[test]
 fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
     // The point model's sweeps and the second arm's: compare_baselines has 2 CEP-PPO members ×
-    // 3 seeds, ablation_sigma 4 × 3, on each robot.
+    // 3 seeds, ablation_sigma 4 × 3, on each robot; the arm's five_seeds 1 × 5.
     let runs: usize = POINT
         .into_iter()
-        .chain(["iiwa/compare_baselines", "iiwa/ablation_sigma"])
+        .chain([
+            "iiwa/compare_baselines",
+            "iiwa/ablation_sigma",
+            "iiwa/five_seeds",
+        ])
         .map(|sweep| cep_ppo_runs_never_collide(sweep, 48, 30.0))
         .sum();
-    assert_eq!(runs, 2 * 18);
+    assert_eq!(runs, 2 * 18 + 5);
 }
 
 #[test]
@@ -380,9 +386,12 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
             ));
             checked += 1;
         }
-        // Every sweep has 4 members or more but the long reach runs' one.
+        // Every sweep has 4 members or more but the long reach runs' one and the arm's
+        // five-seed pair.
         let least = if sweep.starts_with("reach/long") {
             1
+        } else if sweep == "iiwa/five_seeds" {
+            2
         } else {
             4
         };
