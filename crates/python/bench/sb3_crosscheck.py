@@ -21,7 +21,8 @@ The mapping of train's PPO (crates/rl/src/config.rs, ``PpoConfig``) onto SB3's:
   bonus, the critic's mean((V - R)²) with no value clipping;
 - optimiser: SB3 has one Adam and one learning rate; here it has two parameter groups, the
   actor's at 1e-4 and the critic's at 3e-4 (Adam's steps are per parameter, so that is train's
-  two Adams, ε = 1e-5 both), and SB3's learning-rate update leaves them as set;
+  two Adams, with train's ε = 1e-8 (SB3's default is 1e-5)), and SB3's learning-rate update
+  leaves them as set;
 - epochs: SB3 has one count for both losses. Here its update runs the actor's 2 epochs (both
   losses together, minibatches of 256) and then the critic's 8 more alone (same minibatches),
   which is train's 2 actor and 10 critic epochs;
@@ -58,7 +59,7 @@ NUM_ENVS = 30
 LR_ACTOR, LR_CRITIC = 1e-4, 3e-4
 BATCH = 256
 EPOCHS_ACTOR, EPOCHS_CRITIC = 2, 10
-ADAM_EPS = 1e-5  # burn's AdamConfig default, SB3's for its policies
+ADAM_EPS = 1e-8  # train's (crates/rl/src/ppo.rs; SB3's policies default to 1e-5)
 
 
 class TwoRatePolicy(ActorCriticPolicy):
