@@ -214,7 +214,7 @@ impl RustEnv {
     }
 
     /// One step: (observation, reward, terminated, truncated, info), info with the step's
-    /// collision, link collision, distance, success and named reward terms.
+    /// collision, link collision, distance, success, untouched reward and named reward terms.
     fn step<'py>(
         &self,
         py: Python<'py>,
