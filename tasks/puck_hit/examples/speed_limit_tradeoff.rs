@@ -1,10 +1,11 @@
 //! The iiwa's torque guard against KUKA's speed limits and the arm's responsiveness: for
-//! settings of `iiwa.torque_fraction` and `iiwa.torque_guard` around the defaults, the fastest
-//! joint (as a fraction of its speed limit) under ±2 m/s random steps held for 20 control steps
-//! (1/12 s; 10 000 steps from each of the seeds 3–6, the harshest protocol the tests use) and
-//! under white noise, and the white-noise slope of realised on commanded x-velocity at
-//! σ = 0.1 and 0.3 m/s (1400 steps from the fidelity bench's start, seeds 0–4, our RNG's
-//! noise). The targets: every joint ≤ 1×, and slopes ≥ 0.8 and ≥ 0.5.
+//! settings of `iiwa.torque_fraction`, `iiwa.torque_guard` and `iiwa.solver_pgs_iterations` around
+//! the defaults, the fastest joint (as a fraction of its speed limit) under ±2 m/s random steps
+//! held for 20 control steps (1/12 s; 10 000 steps from each of the seeds 3–14, the harshest
+//! protocol the tests use, on three times their seeds) and under white noise, and the
+//! white-noise slope of realised on commanded x-velocity at σ = 0.1 and 0.3 m/s (1400 steps
+//! from the fidelity bench's start, seeds 0–4, our RNG's noise). The targets: every
+//! joint ≤ 1×, and slopes ≥ 0.8 and ≥ 0.5.
 //!
 //! `cargo run --release -p puck_hit --example speed_limit_tradeoff`
 //! (docs/results/arm2/speed_limit_tradeoff.txt)
@@ -74,18 +75,24 @@ fn noise(cfg: &EnvConfig, sigma: f64, seed: u64) -> (f64, f64) {
 }
 
 fn main() {
-    let defaults = EnvConfig::default().iiwa;
-    let fractions = [0.4, 0.5, 0.6, 0.7, 0.9].map(|f| (f, defaults.torque_guard));
-    let guards = [0.3, 0.6, 0.7, 0.9].map(|g| (defaults.torque_fraction, g));
+    let defaults = EnvConfig::default();
+    let (fraction, guard) = (defaults.iiwa.torque_fraction, defaults.iiwa.torque_guard);
+    let pgs = defaults.iiwa.solver_pgs_iterations;
+    let mut settings: Vec<(f64, f64, usize)> = vec![(fraction, guard, pgs)];
+    settings.extend([0.5, 0.7, 0.8, 1.0].map(|f| (f, guard, pgs)));
+    settings.extend([0.0, 0.3, 0.4, 0.6, 0.7].map(|g| (fraction, g, pgs)));
+    settings.extend([4, 6].map(|n| (fraction, guard, n)));
+    settings.push((0.0, guard, pgs));
     println!(
-        "| torque_fraction | torque_guard | fastest joint, random steps | fastest joint, noise | slope σ = 0.1 | slope σ = 0.3 |"
+        "| torque_fraction | torque_guard | iiwa.solver_pgs_iterations | fastest joint, random steps | fastest joint, noise | slope σ = 0.1 | slope σ = 0.3 |"
     );
-    println!("|---|---|---|---|---|---|");
-    for (fraction, guard) in fractions.into_iter().chain(guards) {
-        let mut cfg = EnvConfig::default();
+    println!("|---|---|---|---|---|---|---|");
+    for (i, &(fraction, guard, pgs)) in settings.iter().enumerate() {
+        let mut cfg = defaults.clone();
         cfg.iiwa.torque_fraction = fraction;
         cfg.iiwa.torque_guard = guard;
-        let steps = (3..7).map(|s| random_steps(&cfg, s)).fold(0.0, f64::max);
+        cfg.iiwa.solver_pgs_iterations = pgs;
+        let steps = (3..15).map(|s| random_steps(&cfg, s)).fold(0.0, f64::max);
         let mut worst = 0.0f64;
         let mut slope = |sigma: f64| {
             let runs: Vec<(f64, f64)> = (0..5).map(|s| noise(&cfg, sigma, s)).collect();
@@ -93,11 +100,13 @@ fn main() {
             runs.iter().map(|r| r.0).sum::<f64>() / runs.len() as f64
         };
         let (s1, s3) = (slope(0.1), slope(0.3));
-        let mark = if (fraction, guard) == (defaults.torque_fraction, defaults.torque_guard) {
-            " (default)"
-        } else {
-            ""
+        let mark = match (i, fraction) {
+            (0, _) => " (default)",
+            (_, 0.0) => " (off)",
+            _ => "",
         };
-        println!("| {fraction}{mark} | {guard} | {steps:.3}× | {worst:.3}× | {s1:.2} | {s3:.2} |");
+        println!(
+            "| {fraction}{mark} | {guard} | {pgs} | {steps:.3}× | {worst:.3}× | {s1:.2} | {s3:.2} |"
+        );
     }
 }

@@ -104,14 +104,25 @@ pub struct IiwaConfig {
     /// accelerations, hence `torque_fraction`.
     pub max_joint_acceleration: f64,
     /// While some joint moves at `torque_guard` of its speed limit or faster, the commanded
-    /// joint accelerations are also scaled down so that, through the arm's simulated mass
-    /// matrix, each joint needs at most this fraction of its torque limit beyond its gravity
-    /// torque; 0 turns it off (default: 0.5; ours, measured: with `torque_guard` 0.5 the fastest
-    /// joint stays at 0.99× its limit under ±2 m/s random steps every 1/12 s, at 0.7 it reaches
-    /// 1.10×, at 0.9 1.36×, while the white-noise slope at σ = 0.3 m/s is 0.37, 0.47, 0.51).
+    /// joint velocity change is also scaled down so that the motors can realise it within the
+    /// control period: through the arm's inverse dynamics (recursive Newton–Euler on the
+    /// simulated links' masses and inertias: gravity, Coriolis and centrifugal torques
+    /// included), each joint needs at most this fraction of its torque limit; 0 turns it off
+    /// (default: 0.9; ours, measured with `cargo run --release -p puck_hit --example
+    /// speed_limit_tradeoff`: with `torque_guard` 0.5 and `solver_pgs_iterations` 8 the fastest
+    /// joint stays under its limit under ±2 m/s random steps every 1/12 s and the white-noise
+    /// slope at σ = 0.3 m/s is 0.51; at 0.5 A1 ran 1.18× past; the margin of 0.1 is for the
+    /// solver, which realises the motors' torques only approximately).
     pub torque_fraction: f64,
-    /// See `torque_fraction` (default: 0.5; ours).
+    /// See `torque_fraction` (default: 0.5; ours: always on, 0, the guard costs the slope 0.07
+    /// at σ = 0.3 m/s; below half the speed limits no joint is dragged past them).
     pub torque_guard: f64,
+    /// Gauss–Seidel passes over the constraints inside each solver iteration of the world
+    /// holding the arm, in place of the env's `solver_pgs_iterations` (default: 8; ours,
+    /// measured with `speed_limit_tradeoff`: 4 and 6 passes realise the motors' torques loosely
+    /// enough that under the torque guard A1 ran 3 % and 1 % past its speed limit under random
+    /// steps; 8 kept every joint inside at no cost in steps/s we could measure).
+    pub solver_pgs_iterations: usize,
     /// Deceleration (m/s²) at which the tracking law lets the striker approach the table and
     /// the workspace walls (`ee_reach`, `ee_max_height`): a command towards one is cut to
     /// √(2 a h) at a gap h (default: 2; ours, measured like `max_joint_acceleration`: a 0.5 m/s
@@ -144,8 +155,9 @@ impl Default for IiwaConfig {
             posture_gain: 0.5,
             motor_damping: 1.0e5,
             max_joint_acceleration: 250.0,
-            torque_fraction: 0.5,
+            torque_fraction: 0.9,
             torque_guard: 0.5,
+            solver_pgs_iterations: 8,
             floor_deceleration: 2.0,
             velocity_limit_fraction: 0.95,
             max_reach: 0.72,
@@ -256,9 +268,10 @@ pub struct EnvConfig {
     /// steps/s, 2 at 41 700, 1 with `solver_pgs_iterations = 4` at 61 500, and every physics
     /// test in tasks/puck_hit/tests passes there; docs/benchmarks.md).
     pub solver_iterations: usize,
-    /// Gauss–Seidel passes over the constraints inside each solver iteration (default: 4; ours:
-    /// rapier's default of 1 with one solver iteration let a torque-limited joint run 4 % past
-    /// its velocity limit, 2 still 0.4 %).
+    /// Gauss–Seidel passes over the constraints inside each solver iteration with the point
+    /// robot (default: 4; ours: rapier's default of 1 with one solver iteration let a
+    /// torque-limited joint run 4 % past its velocity limit, 2 still 0.4 %). The iiwa uses
+    /// `iiwa.solver_pgs_iterations` instead.
     pub solver_pgs_iterations: usize,
     /// Gap below which rapier creates a (speculative) contact (default: 0.05; ours: above the
     /// 4.2 cm a 10 m/s puck travels in one 1/240 s step, so a rim hit is resolved before the puck
@@ -441,11 +454,16 @@ impl EnvConfig {
                 "must be at least 1, got 0",
             ));
         }
-        if self.solver_pgs_iterations == 0 {
-            return Err(EnvConfigError::new(
-                "solver_pgs_iterations",
-                "must be at least 1, got 0",
-            ));
+        for (field, n) in [
+            ("solver_pgs_iterations", self.solver_pgs_iterations),
+            (
+                "iiwa.solver_pgs_iterations",
+                self.iiwa.solver_pgs_iterations,
+            ),
+        ] {
+            if n == 0 {
+                return Err(EnvConfigError::new(field, "must be at least 1, got 0"));
+            }
         }
         let [ee_x, ee_y] = self.ee_reach();
         if ee_x <= 0.0 || ee_y <= 0.0 {

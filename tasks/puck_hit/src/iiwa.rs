@@ -411,7 +411,10 @@ impl Iiwa {
                 .map(|i| qd[i].abs() / speed_limits[i])
                 .fold(0.0, f64::max);
             if fastest >= self.cfg.torque_guard {
-                scale = scale.min(self.torque_scale(world, &t.frames, &(change / dt)));
+                let last = Vec7::from(self.last_command);
+                let qd = Vec7::from(qd);
+                let s = self.torque_scale(world, &t.frames, [&qd, &last, &change], dt);
+                scale = scale.min(s);
             }
         }
         for (last, want) in self.last_command.iter_mut().zip(want) {
@@ -421,50 +424,115 @@ impl Iiwa {
         self.set_motors(world, &qd);
     }
 
-    /// The largest s in [0, 1] with which the joint accelerations s · `qdd` need no more than
-    /// `torque_fraction` of each joint's torque limit beyond what holds the arm against gravity:
-    /// |(M(q) s qdd)_i| <= torque_fraction · effort_i − |g_i(q)|, with M the joint-space mass
-    /// matrix and g the gravity torques of the links' simulated masses and inertias, on the
-    /// kinematic model's Jacobians. A torque-limited joint saturates otherwise, and the
-    /// saturated joints are dragged past their speed limits by the others' accelerations.
-    fn torque_scale(
+    /// The joint torques that realise the accelerations `qdd` at the joint velocities `qd`
+    /// (gravity included when `gravity`): recursive Newton–Euler on the kinematic model's
+    /// joint axes with the simulated links' masses, centres of mass and inertias, in the world
+    /// frame. Outward, each link's angular velocity and acceleration and the accelerations of
+    /// its joint origin and centre of mass; inward, the forces and moments each joint passes on,
+    /// projected on its axis.
+    fn inverse_dynamics(
         &self,
         world: &PhysicsWorld,
         frames: &[nalgebra::Isometry3<f64>],
+        qd: &Vec7,
         qdd: &Vec7,
-    ) -> f64 {
-        let mut m = SMatrix::<f64, DOF, DOF>::zeros();
-        let mut g = Vec7::zeros();
-        let gravity = Vector3::new(0.0, 0.0, -(world.gravity.z.abs() as f64));
-        for k in 1..=DOF {
-            let body = &world.bodies[self.links[k]];
-            let props = &body.mass_properties().local_mprops;
-            let mass = props.mass() as f64;
-            let com = body.mass_properties().world_com;
-            let com = Vector3::new(com.x as f64, com.y as f64, com.z as f64) - self.base;
-            let j = self.kin.point_jacobian(frames, k, &com);
-            let jv = j.fixed_view::<3, DOF>(0, 0).into_owned();
-            let jw = j.fixed_view::<3, DOF>(3, 0).into_owned();
-            let local = props.reconstruct_inertia_matrix();
+        gravity: bool,
+    ) -> Vec7 {
+        let g = if gravity {
+            Vector3::new(0.0, 0.0, -(world.gravity.z.abs() as f64))
+        } else {
+            Vector3::zeros()
+        };
+        // Joint k (0-based) turns about the z axis of frame k, through its origin.
+        let axis: [Vector3<f64>; DOF] = std::array::from_fn(|k| frames[k].rotation * Vector3::z());
+        let origin: [Vector3<f64>; DOF + 1] = std::array::from_fn(|k| frames[k].translation.vector);
+        let mut omega = [Vector3::zeros(); DOF];
+        let mut alpha = [Vector3::zeros(); DOF];
+        let mut a_origin = [Vector3::zeros(); DOF + 1];
+        let mut force = [Vector3::zeros(); DOF];
+        let mut moment = [Vector3::zeros(); DOF];
+        let mut com = [Vector3::zeros(); DOF];
+        let (mut w, mut dw, mut a) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        for k in 0..DOF {
+            let turn = axis[k] * qd[k];
+            dw += axis[k] * qdd[k] + w.cross(&turn);
+            w += turn;
+            omega[k] = w;
+            alpha[k] = dw;
+            a_origin[k] = a;
+            let body = &world.bodies[self.links[k + 1]];
+            let mprops = body.mass_properties();
+            let c = mprops.world_com;
+            com[k] = Vector3::new(c.x as f64, c.y as f64, c.z as f64) - self.base;
+            let r = com[k] - origin[k];
+            let a_com = a + dw.cross(&r) + w.cross(&w.cross(&r));
+            let local = mprops.local_mprops.reconstruct_inertia_matrix();
             let axes = [Vector::X, Vector::Y, Vector::Z].map(|e| *body.rotation() * e);
             let rot = nalgebra::Matrix3::from_fn(|i, c| axes[c][i] as f64);
             let inertia = nalgebra::Matrix3::from_fn(|i, c| local.col(c)[i] as f64);
             let inertia = rot * inertia * rot.transpose();
-            m += jv.transpose() * jv * mass + jw.transpose() * inertia * jw;
-            g -= jv.transpose() * gravity * mass;
+            force[k] = (a_com - g) * mprops.local_mprops.mass() as f64;
+            moment[k] = inertia * dw + w.cross(&(inertia * w));
+            // The next joint's origin, on this link.
+            if k + 1 < DOF {
+                let d = origin[k + 1] - origin[k];
+                a += dw.cross(&d) + w.cross(&w.cross(&d));
+            }
         }
-        let tau = m * qdd;
+        let mut tau = Vec7::zeros();
+        let (mut f, mut n) = (Vector3::zeros(), Vector3::zeros());
+        for k in (0..DOF).rev() {
+            // f, n: what link k + 1 takes from link k, about joint k + 1's origin.
+            let lever = if k + 1 < DOF {
+                origin[k + 1] - origin[k]
+            } else {
+                Vector3::zeros()
+            };
+            n = moment[k] + (com[k] - origin[k]).cross(&force[k]) + n + lever.cross(&f);
+            f += force[k];
+            tau[k] = axis[k].dot(&n);
+        }
+        tau
+    }
+
+    /// The largest s in [0, 1] with which the motors can realise the joint velocity command
+    /// `last + s · change` within the control period `dt` from the joint velocities `qd`:
+    /// through [`Iiwa::inverse_dynamics`] (gravity, Coriolis and centrifugal torques included),
+    /// every joint needs at most `torque_fraction` of its torque limit. A torque-limited joint
+    /// saturates otherwise, and the saturated joints are dragged past their speed limits by the
+    /// others' accelerations. A joint already beyond it (s = 0) may not be pushed further.
+    fn torque_scale(
+        &self,
+        world: &PhysicsWorld,
+        frames: &[nalgebra::Isometry3<f64>],
+        [qd, last, change]: [&Vec7; 3],
+        dt: f64,
+    ) -> f64 {
+        let owed = (last - qd) / dt;
+        let h = self.inverse_dynamics(world, frames, qd, &owed, true);
+        let b = self.inverse_dynamics(world, frames, &Vec7::zeros(), &(change / dt), false);
         let effort = model().effort;
         (0..DOF)
             .map(|i| {
-                let room = (self.cfg.torque_fraction * effort[i] - g[i].abs()).max(0.0);
-                if tau[i].abs() > room {
-                    room / tau[i].abs()
-                } else {
+                let room = self.cfg.torque_fraction * effort[i];
+                let (h, b) = (h[i], b[i]);
+                if b.abs() < 1e-12 {
                     1.0
+                } else if h.abs() > room {
+                    // Only a change that turns the torque back may go on, up to its mirror image.
+                    if h * b < 0.0 {
+                        (-2.0 * h / b).min(1.0)
+                    } else {
+                        0.0
+                    }
+                } else {
+                    // |h + s b| <= room.
+                    let bound = if b > 0.0 { room - h } else { -room - h };
+                    (bound / b).min(1.0)
                 }
             })
             .fold(1.0f64, f64::min)
+            .max(0.0)
     }
 
     /// Joint angles that put the striker centre at `target` (world) pointing down, from the
@@ -560,5 +628,65 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The torque guard's inverse dynamics against rapier's own multibody: with the motors
+    /// off, the arm swinging at up to 1.2 rad/s per joint falls freely under gravity for one
+    /// 1 ms step (after a first one), and the torques that the inverse dynamics finds for the simulated
+    /// accelerations are those the motors gave: none. Leaving out the velocity terms (Coriolis
+    /// and centrifugal) misses by far more, so the check sees them.
+    #[test]
+    fn the_inverse_dynamics_matches_the_simulated_arm() {
+        let cfg = EnvConfig::default();
+        let q0 = [0.4, 0.7, -0.5, -1.4, 0.6, 0.9, 0.3];
+        let qd0 = [1.2, -1.0, 1.1, 1.2, -1.1, 1.0, 1.2];
+        let dt = 1e-3;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.integration_parameters.dt = dt as f32;
+        world.integration_parameters.num_internal_pgs_iterations = 8;
+        let mut arm = Iiwa::insert(
+            &mut world,
+            &cfg,
+            &q0,
+            InteractionGroups::none(),
+            ColliderBuilder::ball(0.03),
+        );
+        arm.set_posture(&mut world, &q0);
+        for (i, &v) in qd0.iter().enumerate() {
+            let (multibody, _) = world.multibody_joints.get_mut(arm.joints[0]).unwrap();
+            let id = multibody.link(i + 1).unwrap().assembly_id();
+            multibody.generalized_velocity_mut()[id] = v as f32;
+            let joint = &mut multibody.link_mut(i + 1).unwrap().joint.data;
+            joint.set_motor_max_force(JointAxis::AngX, 0.0);
+        }
+        // The first step lets rapier fill in the links' mass properties.
+        world.step();
+        let q = arm.q(&world);
+        let qd = Vec7::from(arm.qd(&world));
+        let frames = arm.kin.forward(&q);
+        // Inverse dynamics is affine in the accelerations: the bias torques h(q, q̇) (gravity,
+        // Coriolis, centrifugal) plus M(q) q̈, its columns M e_i, all read before the step.
+        let zero = Vec7::zeros();
+        let bias = arm.inverse_dynamics(&world, &frames, &qd, &zero, true);
+        let gravity = arm.inverse_dynamics(&world, &frames, &zero, &zero, true);
+        let mass = SMatrix::<f64, DOF, DOF>::from_fn(|r, c| {
+            let e = Vec7::from_fn(|i, _| if i == c { 1.0 } else { 0.0 });
+            arm.inverse_dynamics(&world, &frames, &zero, &e, false)[r]
+        });
+        world.step();
+        let qdd = (Vec7::from(arm.qd(&world)) - qd) / dt;
+        let tau = bias + mass * qdd;
+        let no_velocity_terms = gravity + mass * qdd;
+        let scale = gravity.amax();
+        assert!(scale > 10.0, "gravity torques {gravity:?}");
+        assert!(
+            tau.amax() < 0.03 * scale,
+            "free fall needs torques {tau:?} (gravity {gravity:?})"
+        );
+        assert!(
+            no_velocity_terms.amax() > 0.1 * scale,
+            "the velocity terms are too small to be checked: {no_velocity_terms:?}"
+        );
     }
 }

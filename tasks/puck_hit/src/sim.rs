@@ -411,7 +411,10 @@ impl PuckHit {
         world.gravity = Vector::new(0.0, 0.0, -cfg.gravity as f32);
         world.integration_parameters.dt = cfg.sim_dt as f32;
         world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
-        world.integration_parameters.num_internal_pgs_iterations = cfg.solver_pgs_iterations;
+        world.integration_parameters.num_internal_pgs_iterations = match cfg.robot {
+            Robot::Iiwa => cfg.iiwa.solver_pgs_iterations,
+            Robot::Point => cfg.solver_pgs_iterations,
+        };
         world.integration_parameters.normalized_prediction_distance =
             cfg.contact_prediction_distance as f32; // length_unit is 1 m
         // Recycled manifolds kept a far-away empty manifold while the puck closed 3 cm per step
