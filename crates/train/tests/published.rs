@@ -15,17 +15,17 @@ mod tables;
 
 /// The point model's sweeps.
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
-/// Every published sweep: the second arm's under docs/results/iiwa/, the first arm's under
-/// docs/results/iiwa_first/ (superseded), the reaching task's under docs/results/reach/ and,
-/// before the discrete barrier, docs/results/reach_first/ (superseded); reach/horizon is the CEP
-/// alone at six episode lengths; iiwa/five_seeds is compare_baselines' unseparated pair over 5
-/// seeds.
+/// Every published sweep: the second arm's under docs/results/iiwa_guard1/ (its first torque
+/// guard, superseded), the first arm's under docs/results/iiwa_first/ (superseded), the reaching
+/// task's under docs/results/reach/ and, before the discrete barrier, docs/results/reach_first/
+/// (superseded); reach/horizon is the CEP alone at six episode lengths; iiwa_guard1/five_seeds
+/// is compare_baselines' unseparated pair over 5 seeds.
 const SWEEPS: [&str; 13] = [
     "compare_baselines",
     "ablation_sigma",
-    "iiwa/compare_baselines",
-    "iiwa/ablation_sigma",
-    "iiwa/five_seeds",
+    "iiwa_guard1/compare_baselines",
+    "iiwa_guard1/ablation_sigma",
+    "iiwa_guard1/five_seeds",
     "iiwa_first/compare_baselines",
     "iiwa_first/ablation_sigma",
     "reach/compare",
@@ -145,9 +145,9 @@ fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
     let runs: usize = POINT
         .into_iter()
         .chain([
-            "iiwa/compare_baselines",
-            "iiwa/ablation_sigma",
-            "iiwa/five_seeds",
+            "iiwa_guard1/compare_baselines",
+            "iiwa_guard1/ablation_sigma",
+            "iiwa_guard1/five_seeds",
         ])
         .map(|sweep| cep_ppo_runs_never_collide(sweep, 48, 30.0))
         .sum();
@@ -390,7 +390,7 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
         // five-seed pair.
         let least = if sweep.starts_with("reach/long") {
             1
-        } else if sweep == "iiwa/five_seeds" {
+        } else if sweep.ends_with("/five_seeds") {
             2
         } else {
             4
@@ -617,8 +617,8 @@ fn on_the_arm_only_the_striker_touched_the_table() {
     let link = train::column("link_collisions_per_episode");
     let mut rows = 0;
     for sweep in [
-        "iiwa/compare_baselines",
-        "iiwa/ablation_sigma",
+        "iiwa_guard1/compare_baselines",
+        "iiwa_guard1/ablation_sigma",
         "iiwa_first/compare_baselines",
         "iiwa_first/ablation_sigma",
     ] {

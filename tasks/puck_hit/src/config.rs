@@ -111,7 +111,7 @@ pub struct IiwaConfig {
     /// (default: 0.9; ours, measured with `cargo run --release -p puck_hit --example
     /// speed_limit_tradeoff`: with `torque_guard` 0.5 and `solver_pgs_iterations` 8 the fastest
     /// joint stays under its limit under ±2 m/s random steps every 1/12 s and the white-noise
-    /// slope at σ = 0.3 m/s is 0.51; at 0.5 A1 ran 1.18× past; the margin of 0.1 is for the
+    /// slope at σ = 0.3 m/s is 0.51; at 0.5 a joint ran 1.18× past; the margin of 0.1 is for the
     /// solver, which realises the motors' torques only approximately).
     pub torque_fraction: f64,
     /// See `torque_fraction` (default: 0.5; ours: always on, 0, the guard costs the slope 0.07
@@ -120,7 +120,7 @@ pub struct IiwaConfig {
     /// Gauss–Seidel passes over the constraints inside each solver iteration of the world
     /// holding the arm, in place of the env's `solver_pgs_iterations` (default: 8; ours,
     /// measured with `speed_limit_tradeoff`: 4 and 6 passes realise the motors' torques loosely
-    /// enough that under the torque guard A1 ran 3 % and 1 % past its speed limit under random
+    /// enough that under the torque guard a joint ran 3 % and 1 % past its speed limit under random
     /// steps; 8 kept every joint inside at no cost in steps/s we could measure).
     pub solver_pgs_iterations: usize,
     /// Deceleration (m/s²) at which the tracking law lets the striker approach the table and
