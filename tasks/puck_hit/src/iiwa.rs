@@ -445,21 +445,17 @@ impl Iiwa {
         };
         // Joint k (0-based) turns about the z axis of frame k, through its origin.
         let axis: [Vector3<f64>; DOF] = std::array::from_fn(|k| frames[k].rotation * Vector3::z());
-        let origin: [Vector3<f64>; DOF + 1] = std::array::from_fn(|k| frames[k].translation.vector);
-        let mut omega = [Vector3::zeros(); DOF];
-        let mut alpha = [Vector3::zeros(); DOF];
-        let mut a_origin = [Vector3::zeros(); DOF + 1];
+        let origin: [Vector3<f64>; DOF] = std::array::from_fn(|k| frames[k].translation.vector);
         let mut force = [Vector3::zeros(); DOF];
         let mut moment = [Vector3::zeros(); DOF];
         let mut com = [Vector3::zeros(); DOF];
+        // w, dw: the angular velocity and acceleration of link k + 1; a: the acceleration of
+        // joint k's origin.
         let (mut w, mut dw, mut a) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
         for k in 0..DOF {
             let turn = axis[k] * qd[k];
             dw += axis[k] * qdd[k] + w.cross(&turn);
             w += turn;
-            omega[k] = w;
-            alpha[k] = dw;
-            a_origin[k] = a;
             let body = &world.bodies[self.links[k + 1]];
             let mprops = body.mass_properties();
             let c = mprops.world_com;
