@@ -3,7 +3,8 @@
 //! (rapier's contacts, as r_T counts them) and link contacts, the mallet's tilt from vertical
 //! over every step (99th percentile and largest), the lowest mallet centre, the puck's final
 //! distance from the target against the untouched-puck distance of the same episodes (the
-//! puck's start), the return, and how often the optimiser fell back.
+//! puck's start), the return, how often the optimiser fell back, and the fastest joint speed
+//! and the joint angle nearest its limit over every step, as fractions of KUKA's limits.
 //!
 //! Rows: the prior's optimum a* (coded, and declared as in `configs/cep_ppo_experts.toml`), and
 //! CEP-PPO with a learned Σ_H and with σ_H = 0.3 fixed through the coded prior, each driven by
@@ -18,7 +19,7 @@ use std::sync::Arc;
 use cep::{ExpertsPrior, Prior};
 use env::Env;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use puck_hit::{EnvConfig, PuckHit};
+use puck_hit::{EnvConfig, PuckHit, iiwa};
 use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -41,6 +42,9 @@ struct Row {
     last: f64,
     ret: f64,
     fallbacks: usize,
+    /// The largest |q̇_i| / its limit and |q_i| / its limit over every step.
+    speed: f64,
+    angle: f64,
 }
 
 fn run(episodes: u64, prior: &dyn Prior, method: Method) -> Row {
@@ -69,6 +73,13 @@ fn run(episodes: u64, prior: &dyn Prior, method: Method) -> Row {
             let step = env.step(&action).expect("a valid action");
             row.lowest = row.lowest.min(env.ee_position()[2]);
             row.tilts.push(tilt(&env));
+            let (q, qd) = (env.joint_positions(), env.joint_velocities());
+            let (q, qd) = (q.expect("the iiwa"), qd.expect("the iiwa"));
+            let (angles, speeds) = (iiwa::position_limits(), iiwa::velocity_limits());
+            for i in 0..iiwa::DOF {
+                row.speed = row.speed.max(qd[i].abs() / speeds[i]);
+                row.angle = row.angle.max(q[i].abs() / angles[i]);
+            }
             row.contacts += usize::from(step.info.striker_contact);
             row.link_contacts += usize::from(step.info.link_collision());
             row.ret += step.reward;
@@ -96,9 +107,9 @@ fn main() {
         "{episodes} episodes per row (seeds 0..{episodes}), default env (iiwa) and prior configs"
     );
     println!(
-        "| policy | striker contacts (episodes) | link contacts | tilt p99 / max [rad] | lowest centre [m] | untouched → final distance [m] | return | fallbacks |"
+        "| policy | striker contacts (episodes) | link contacts | tilt p99 / max [rad] | lowest centre [m] | untouched → final distance [m] | return | fallbacks | fastest joint / its speed limit | joint angle / its limit |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let rows: [(&str, &Arc<dyn Prior>, Method); 4] = [
         ("prior a* (coded)", &coded, Method::Prior),
         ("prior a* (declared)", &declared, Method::Prior),
@@ -119,7 +130,7 @@ fn main() {
         let n = episodes as f64;
         let p99 = r.tilts[((r.tilts.len() - 1) as f64 * 0.99) as usize];
         println!(
-            "| {name} | {} ({}) | {} | {p99:.4} / {:.4} | {:.4} | {:.3} → {:.3} | {:.1} | {} |",
+            "| {name} | {} ({}) | {} | {p99:.4} / {:.4} | {:.4} | {:.3} → {:.3} | {:.1} | {} | {:.3}× | {:.3}× |",
             r.contacts,
             r.episodes_with,
             r.link_contacts,
@@ -128,7 +139,9 @@ fn main() {
             r.untouched / n,
             r.last / n,
             r.ret / n,
-            r.fallbacks
+            r.fallbacks,
+            r.speed,
+            r.angle
         );
     }
 }
