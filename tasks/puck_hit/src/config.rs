@@ -109,10 +109,11 @@ pub struct IiwaConfig {
     /// simulated links' masses and inertias: gravity, Coriolis and centrifugal torques
     /// included), each joint needs at most this fraction of its torque limit; 0 turns it off
     /// (default: 0.9; ours, measured with `cargo run --release -p puck_hit --example
-    /// speed_limit_tradeoff`: with `torque_guard` 0.5 and `solver_pgs_iterations` 8 the fastest
+    /// speed_limit_tradeoff`: with `torque_guard` 0.5 and 8 `solver_pgs_iterations` the fastest
     /// joint stays under its limit under ±2 m/s random steps every 1/12 s and the white-noise
-    /// slope at σ = 0.3 m/s is 0.51; at 0.5 a joint ran 1.18× past; the margin of 0.1 is for the
-    /// solver, which realises the motors' torques only approximately).
+    /// slope at σ = 0.3 m/s is 0.51; at 0.5 a joint ran to 1.18×, at 0.7 / 0.8 / 1.0 to 1.002× /
+    /// 1.005× / 0.997×: above 0.7 the solver's inexactness moves the fastest joint more than the
+    /// fraction does, and 0.9 keeps a tenth of each torque for the model's errors).
     pub torque_fraction: f64,
     /// See `torque_fraction` (default: 0.5; ours: always on, 0, the guard costs the slope 0.07
     /// at σ = 0.3 m/s; below half the speed limits no joint is dragged past them).
