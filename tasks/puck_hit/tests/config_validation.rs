@@ -149,6 +149,16 @@ fn invalid_configs_name_their_field() {
             ..d()
         },
     );
+    rejects(
+        "solver_pgs_iterations",
+        EnvConfig {
+            solver_pgs_iterations: 0,
+            ..d()
+        },
+    );
+    let mut no_passes = d();
+    no_passes.iiwa.solver_pgs_iterations = 0;
+    rejects("iiwa.solver_pgs_iterations", no_passes);
 }
 
 #[test]
