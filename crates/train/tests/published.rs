@@ -15,14 +15,15 @@ mod tables;
 
 /// The point model's sweeps.
 const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
-/// Every published sweep: the second arm's under docs/results/iiwa_guard1/ (its first torque
-/// guard, superseded), the first arm's under docs/results/iiwa_first/ (superseded), the reaching
+/// Every published sweep: the arm's on its inverse-dynamics torque guard under docs/results/iiwa/,
+/// the second arm's under docs/results/iiwa_guard1/ (its first torque guard, superseded), the first arm's under docs/results/iiwa_first/ (superseded), the reaching
 /// task's under docs/results/reach/ and, before the discrete barrier, docs/results/reach_first/
 /// (superseded); reach/horizon is the CEP alone at six episode lengths; iiwa_guard1/five_seeds
 /// is compare_baselines' unseparated pair over 5 seeds.
-const SWEEPS: [&str; 13] = [
+const SWEEPS: [&str; 14] = [
     "compare_baselines",
     "ablation_sigma",
+    "iiwa/compare_baselines",
     "iiwa_guard1/compare_baselines",
     "iiwa_guard1/ablation_sigma",
     "iiwa_guard1/five_seeds",
@@ -140,18 +141,19 @@ fn cep_ppo_runs_never_collide(sweep: &str, fits: usize, episodes: f64) -> usize 
 
 #[test]
 fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
-    // The point model's sweeps and the second arm's: compare_baselines has 2 CEP-PPO members ×
-    // 3 seeds, ablation_sigma 4 × 3, on each robot; the arm's five_seeds 1 × 5.
+    // The point model's sweeps and the arm's on both torque guards: compare_baselines has 2
+    // CEP-PPO members × 3 seeds, ablation_sigma 4 × 3, on each; the first guard's five_seeds 1 × 5.
     let runs: usize = POINT
         .into_iter()
         .chain([
+            "iiwa/compare_baselines",
             "iiwa_guard1/compare_baselines",
             "iiwa_guard1/ablation_sigma",
             "iiwa_guard1/five_seeds",
         ])
         .map(|sweep| cep_ppo_runs_never_collide(sweep, 48, 30.0))
         .sum();
-    assert_eq!(runs, 2 * 18 + 5);
+    assert_eq!(runs, 2 * 18 + 5 + 6);
 }
 
 #[test]
@@ -617,6 +619,7 @@ fn on_the_arm_only_the_striker_touched_the_table() {
     let link = train::column("link_collisions_per_episode");
     let mut rows = 0;
     for sweep in [
+        "iiwa/compare_baselines",
         "iiwa_guard1/compare_baselines",
         "iiwa_guard1/ablation_sigma",
         "iiwa_first/compare_baselines",
@@ -633,8 +636,12 @@ fn on_the_arm_only_the_striker_touched_the_table() {
             }
         }
     }
-    // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3, on each arm.
-    assert_eq!(rows, 2 * (7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10));
+    // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3, on the two superseded arms and on
+    // the inverse-dynamics guard.
+    assert_eq!(
+        rows,
+        2 * (7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10) + (7 * 3 * 48 + 3 * 10)
+    );
 }
 
 /// The calibration's calibration.md shows its candidates.csv: per candidate the baselines'
