@@ -59,6 +59,13 @@ pub trait StepStats {
     fn collision_record(&self) -> Option<CollisionRecord> {
         None
     }
+    /// How close the robot's joints came to their limits during the step, where the env has
+    /// joints with limits (PuckHit's iiwa): the largest |q̇_i| / its speed limit and the largest
+    /// |q_i| / its position limit over the joints and the step's physics steps; 1 is at the
+    /// limit (none by default).
+    fn joint_limit_ratios(&self) -> Option<[f64; 2]> {
+        None
+    }
 }
 
 /// What a composer has measured since it was built: the learner reads the difference between

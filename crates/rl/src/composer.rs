@@ -289,4 +289,8 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
             ..r
         })
     }
+
+    fn joint_limit_ratios(&self) -> Option<[f64; 2]> {
+        self.inner.joint_limit_ratios()
+    }
 }

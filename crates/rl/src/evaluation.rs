@@ -22,6 +22,11 @@ pub struct EvalMetrics {
     pub final_distance: f64,
     /// Fraction of episodes that succeeded; NaN when the env does not say.
     pub success_rate: f64,
+    /// The largest joint speed over its speed limit on any step
+    /// ([`StepStats::joint_limit_ratios`]); NaN when the env has no joint limits.
+    pub max_joint_speed_ratio: f64,
+    /// The largest joint angle over its position limit on any step; NaN when the env has none.
+    pub max_joint_angle_ratio: f64,
 }
 
 /// Every (observation, action) a policy visits, and the metrics of its episodes.
@@ -51,6 +56,7 @@ where
     let (mut ret, mut collisions, mut dist, mut dist_n) = (0.0, 0usize, 0.0, 0usize);
     let (mut successes, mut judged) = (0usize, 0usize);
     let mut untouched = Some(0.0);
+    let mut joint_limits: Option<[f64; 2]> = None;
     for k in 0..episodes {
         let mut obs = env.reset(Some(seed.wrapping_add(k as u64)));
         loop {
@@ -65,6 +71,11 @@ where
                 .zip(step.info.untouched_reward())
                 .map(|(sum, r)| sum + r);
             collisions += usize::from(step.info.collision());
+            if let Some(r) = step.info.joint_limit_ratios() {
+                let kept = joint_limits.get_or_insert([0.0; 2]);
+                kept[0] = kept[0].max(r[0]);
+                kept[1] = kept[1].max(r[1]);
+            }
             if step.done() {
                 if let Some(d) = step.info.distance() {
                     dist += d;
@@ -98,6 +109,8 @@ where
             } else {
                 f64::NAN
             },
+            max_joint_speed_ratio: joint_limits.map_or(f64::NAN, |r| r[0]),
+            max_joint_angle_ratio: joint_limits.map_or(f64::NAN, |r| r[1]),
         },
     }
 }

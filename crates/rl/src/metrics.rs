@@ -60,6 +60,13 @@ pub struct FitMetrics {
     /// Steps of the fit on which the prior found no feasible action and took its fallback
     /// (0 without a prior).
     pub prior_fallbacks: f64,
+    /// The largest joint speed over its speed limit on any step of the fit
+    /// ([`StepStats::joint_limit_ratios`](crate::StepStats::joint_limit_ratios)); NaN when the
+    /// env has no joint limits.
+    pub max_joint_speed_ratio: f64,
+    /// The largest joint angle over its position limit on any step of the fit; NaN when the
+    /// env has no joint limits.
+    pub max_joint_angle_ratio: f64,
     /// Each named reward term ([`StepStats::reward_terms`](crate::StepStats::reward_terms))
     /// summed over the fit's steps, per ended episode: they add up to `episodic_return` when
     /// every episode ends inside the fit.
@@ -124,6 +131,7 @@ pub(crate) struct FitTotals {
     successes: usize,
     judged: usize,
     terms: Vec<(&'static str, f64)>,
+    joint_limit_ratios: Option<[f64; 2]>,
 }
 
 impl FitTotals {
@@ -154,6 +162,15 @@ impl FitTotals {
         }
     }
 
+    /// Keeps the largest joint speed and angle ratios of the fit's steps.
+    pub(crate) fn add_joint_limits(&mut self, ratios: Option<[f64; 2]>) {
+        if let Some(r) = ratios {
+            let kept = self.joint_limit_ratios.get_or_insert([0.0; 2]);
+            kept[0] = kept[0].max(r[0]);
+            kept[1] = kept[1].max(r[1]);
+        }
+    }
+
     /// Adds one step's reward terms.
     pub(crate) fn add_terms(&mut self, terms: &[(&'static str, f64)]) {
         for &(name, v) in terms {
@@ -179,6 +196,8 @@ impl FitTotals {
         m.link_collisions_per_episode = mean(self.link_collisions as f64, self.episodes);
         m.final_distance = mean(self.distance, self.distances);
         m.success_rate = mean(self.successes as f64, self.judged);
+        [m.max_joint_speed_ratio, m.max_joint_angle_ratio] =
+            self.joint_limit_ratios.unwrap_or([f64::NAN; 2]);
         m.reward_terms = self
             .terms
             .iter()

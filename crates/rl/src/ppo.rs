@@ -330,6 +330,7 @@ where
                     r.finals.push((t * n + i, to_f32(f)));
                 }
                 totals.add_terms(&info.reward_terms());
+                totals.add_joint_limits(info.joint_limit_ratios());
                 let ep = &mut self.episodes[i];
                 ep.add(
                     step.rewards[i],

@@ -21,7 +21,7 @@ use crate::error::{TrainError, io};
 
 /// The columns of metrics.csv, in order (CleanRL's names for the shared quantities live in the
 /// TensorBoard tags; the CSV keeps the field names).
-pub const CSV_COLUMNS: [&str; 27] = [
+pub const CSV_COLUMNS: [&str; 29] = [
     "fit",
     "env_steps",
     "episodes",
@@ -49,12 +49,14 @@ pub const CSV_COLUMNS: [&str; 27] = [
     "success_rate",
     "prior_fallbacks",
     "untouched_return",
+    "max_joint_speed_ratio",
+    "max_joint_angle_ratio",
 ];
 
 /// TensorBoard tags, under CleanRL's names (charts/…, losses/…) plus ours, and the metrics.csv
 /// column each one logs: the event file holds, per fit, every finite value of these columns at
 /// step = env_steps.
-pub const TENSORBOARD_TAGS: [(&str, &str); 17] = [
+pub const TENSORBOARD_TAGS: [(&str, &str); 19] = [
     ("charts/episodic_return", "episodic_return"),
     ("charts/untouched_return", "untouched_return"),
     ("charts/discounted_return", "discounted_return"),
@@ -65,6 +67,8 @@ pub const TENSORBOARD_TAGS: [(&str, &str); 17] = [
     ),
     ("charts/final_distance", "final_distance"),
     ("charts/success_rate", "success_rate"),
+    ("charts/max_joint_speed_ratio", "max_joint_speed_ratio"),
+    ("charts/max_joint_angle_ratio", "max_joint_angle_ratio"),
     ("charts/SPS", "steps_per_second"),
     ("charts/mean_std", "mean_std"),
     ("charts/mean_sigma_h", "mean_sigma_h"),
@@ -129,6 +133,8 @@ fn csv_values(m: &FitMetrics, bc_loss: f64, wall: f64) -> [f64; CSV_COLUMNS.len(
         m.success_rate,
         m.prior_fallbacks,
         m.untouched_return,
+        m.max_joint_speed_ratio,
+        m.max_joint_angle_ratio,
     ]
 }
 
@@ -491,6 +497,8 @@ fn prior_fits(
             collisions_per_episode: r.metrics.collisions_per_episode,
             final_distance: r.metrics.final_distance,
             success_rate: r.metrics.success_rate,
+            max_joint_speed_ratio: r.metrics.max_joint_speed_ratio,
+            max_joint_angle_ratio: r.metrics.max_joint_angle_ratio,
             steps_per_second: steps as f64 / t.elapsed().as_secs_f64(),
             prior_fallbacks: fallbacks.get() as f64,
             ..nan_metrics()

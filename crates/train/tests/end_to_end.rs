@@ -166,6 +166,12 @@ fn tiny_run_leaves_every_artefact() {
     assert_eq!(rows[1][1], 400.0, "env_steps after two fits");
     // CEP-PPO's hard constraint: no table collision in any training episode.
     assert!(rows.iter().all(|r| r[5] == 0.0), "collisions {rows:?}");
+    // The arm's joints (the default robot) were read on every step: the fit's largest speed and
+    // angle against KUKA's limits are logged, the arm moved, and stayed inside them.
+    for name in ["max_joint_speed_ratio", "max_joint_angle_ratio"] {
+        let v: Vec<f64> = rows.iter().map(|r| r[train::column(name)]).collect();
+        assert!(v.iter().all(|&x| x > 0.0 && x <= 1.0), "{name} {v:?}");
+    }
     let ckpts: Vec<_> = std::fs::read_dir(dir.join("checkpoints"))
         .unwrap()
         .map(|e| e.unwrap().file_name())

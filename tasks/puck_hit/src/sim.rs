@@ -56,6 +56,10 @@ pub struct PuckHitInfo {
     /// -distance_weight ||x_puck(0) - x_target||^2. Its sum over an episode is the
     /// untouched-puck return of that episode's own start.
     pub untouched_reward: f64,
+    /// The iiwa's largest |q̇_i| / its speed limit and |q_i| / its position limit over its
+    /// joints, read after each physics step of this control step (KUKA's limits,
+    /// [`iiwa::velocity_limits`], [`iiwa::position_limits`]); `None` for the point robot.
+    pub joint_limit_ratios: Option<[f64; 2]>,
 }
 
 impl PuckHitInfo {
@@ -656,6 +660,7 @@ impl Env for PuckHit {
             self.cfg.ee_radius as f32,
         );
         let (mut striker, mut links) = (false, 0u8);
+        let mut joint_limit_ratios = None;
         if let Driver::Iiwa(arm) = &mut self.driver {
             let [rx, ry] = self.cfg.ee_reach();
             let workspace = [
@@ -684,6 +689,15 @@ impl Env for PuckHit {
             let (s, l) = self.table_contacts();
             striker |= s;
             links |= l;
+            if let Driver::Iiwa(arm) = &self.driver {
+                let ratios = joint_limit_ratios.get_or_insert([0.0_f64; 2]);
+                let (q, qd) = (arm.q(&self.world), arm.qd(&self.world));
+                let (angles, speeds) = (iiwa::position_limits(), iiwa::velocity_limits());
+                for i in 0..iiwa::DOF {
+                    ratios[0] = ratios[0].max(qd[i].abs() / speeds[i]);
+                    ratios[1] = ratios[1].max(q[i].abs() / angles[i]);
+                }
+            }
         }
         self.ee_velocity = match &self.driver {
             Driver::Point { ee, .. } => (ee.position - start) / self.cfg.ctrl_dt as f32,
@@ -711,6 +725,7 @@ impl Env for PuckHit {
             link_contacts: links,
             puck_target_distance: d2.sqrt(),
             untouched_reward: self.untouched_reward,
+            joint_limit_ratios,
         };
         Ok(Step {
             obs: self.observation(),

@@ -25,4 +25,8 @@ impl StepStats for PuckHitInfo {
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
         PuckHitInfo::reward_terms(self).to_vec()
     }
+
+    fn joint_limit_ratios(&self) -> Option<[f64; 2]> {
+        self.joint_limit_ratios
+    }
 }

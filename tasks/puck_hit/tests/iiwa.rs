@@ -209,21 +209,44 @@ fn a_command_into_the_table_makes_contact_without_sinking_in() {
 fn joints_stay_inside_their_limits_under_random_commands() {
     let cfg = EnvConfig::default();
     let bound = cfg.ee_max_speed;
+    let one_physics_step = cfg.substeps() == 1;
     let mut env = PuckHit::new(cfg, 3).unwrap();
     let pos = iiwa::position_limits();
     let vel = iiwa::velocity_limits();
     let mut rng = StdRng::seed_from_u64(11);
     let mut action = [0.0; 3];
+    let mut largest = [0.0_f64; 2];
     for k in 0..10_000 {
         // A new random command every 20 steps (1/12 s), so the arm travels far.
         if k % 20 == 0 {
             action = [0; 3].map(|_| rng.random_range(-bound..bound));
         }
-        if env.step(&action).unwrap().done() {
-            env.reset(None);
-        }
+        let step = env.step(&action).unwrap();
         let q = env.joint_positions().unwrap();
         let qd = env.joint_velocities().unwrap();
+        // The step's info reports the same ratios the joints show (what training logs as
+        // max_joint_speed_ratio and max_joint_angle_ratio).
+        let ratios = step
+            .info
+            .joint_limit_ratios
+            .expect("the iiwa's joint ratios");
+        let seen = [
+            (0..7).map(|i| qd[i].abs() / vel[i]).fold(0.0, f64::max),
+            (0..7).map(|i| q[i].abs() / pos[i]).fold(0.0, f64::max),
+        ];
+        for j in 0..2 {
+            assert!(
+                ratios[j] >= seen[j] - 1e-12,
+                "step {k}: {ratios:?} {seen:?}"
+            );
+            if one_physics_step {
+                assert_eq!(ratios[j], seen[j], "step {k}");
+            }
+            largest[j] = largest[j].max(ratios[j]);
+        }
+        if step.done() {
+            env.reset(None);
+        }
         for i in 0..7 {
             assert!(
                 q[i].abs() <= pos[i] + 1e-3,
@@ -239,6 +262,8 @@ fn joints_stay_inside_their_limits_under_random_commands() {
             );
         }
     }
+    // The commands drove some joint near its speed limit, and no reading passed it.
+    assert!(largest[0] > 0.5 && largest[0] <= 1.0 + 1e-3, "{largest:?}");
 }
 
 /// The mallet stays level under white-noise commands of σ ≤ 0.3 m/s per axis per step (the

@@ -31,6 +31,12 @@ fn observation_blocks_match_the_simulator_state() {
             let step = env.step(&command).unwrap();
             let obs = step.obs;
             assert_eq!(obs.len(), OBS_DIM);
+            // Only the arm has joints whose limits the step reports.
+            assert_eq!(
+                step.info.joint_limit_ratios.is_some(),
+                robot == Robot::Iiwa,
+                "{robot:?}"
+            );
             let (ee, puck) = (env.ee_position(), env.puck_position());
             assert_eq!(block(&obs, obs_index::EE_POS), ee);
             assert_eq!(block(&obs, obs_index::PUCK_POS), puck);

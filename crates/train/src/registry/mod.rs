@@ -37,6 +37,8 @@ pub struct StepInfo {
     pub reward_terms: Vec<(&'static str, f64)>,
     /// A collision step's details, if the env reports them.
     pub collision_record: Option<rl::CollisionRecord>,
+    /// The joints' speed and position against their limits, if the env has them.
+    pub joint_limit_ratios: Option<[f64; 2]>,
 }
 
 impl StepStats for StepInfo {
@@ -66,6 +68,10 @@ impl StepStats for StepInfo {
 
     fn collision_record(&self) -> Option<rl::CollisionRecord> {
         self.collision_record
+    }
+
+    fn joint_limit_ratios(&self) -> Option<[f64; 2]> {
+        self.joint_limit_ratios
     }
 }
 
@@ -103,6 +109,7 @@ where
             untouched_reward: s.info.untouched_reward(),
             reward_terms: s.info.reward_terms(),
             collision_record: s.info.collision_record(),
+            joint_limit_ratios: s.info.joint_limit_ratios(),
         };
         Ok(Step {
             obs: s.obs,
