@@ -20,10 +20,11 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// task's under docs/results/reach/ and, before the discrete barrier, docs/results/reach_first/
 /// (superseded); reach/horizon is the CEP alone at six episode lengths; iiwa_guard1/five_seeds
 /// is compare_baselines' unseparated pair over 5 seeds.
-const SWEEPS: [&str; 14] = [
+const SWEEPS: [&str; 15] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
+    "iiwa/ablation_sigma",
     "iiwa_guard1/compare_baselines",
     "iiwa_guard1/ablation_sigma",
     "iiwa_guard1/five_seeds",
@@ -147,13 +148,14 @@ fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
         .into_iter()
         .chain([
             "iiwa/compare_baselines",
+            "iiwa/ablation_sigma",
             "iiwa_guard1/compare_baselines",
             "iiwa_guard1/ablation_sigma",
             "iiwa_guard1/five_seeds",
         ])
         .map(|sweep| cep_ppo_runs_never_collide(sweep, 48, 30.0))
         .sum();
-    assert_eq!(runs, 2 * 18 + 5 + 6);
+    assert_eq!(runs, 3 * 18 + 5);
 }
 
 #[test]
@@ -620,6 +622,7 @@ fn on_the_arm_only_the_striker_touched_the_table() {
     let mut rows = 0;
     for sweep in [
         "iiwa/compare_baselines",
+        "iiwa/ablation_sigma",
         "iiwa_guard1/compare_baselines",
         "iiwa_guard1/ablation_sigma",
         "iiwa_first/compare_baselines",
@@ -638,10 +641,7 @@ fn on_the_arm_only_the_striker_touched_the_table() {
     }
     // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3, on the two superseded arms and on
     // the inverse-dynamics guard.
-    assert_eq!(
-        rows,
-        2 * (7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10) + (7 * 3 * 48 + 3 * 10)
-    );
+    assert_eq!(rows, 3 * (7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10));
 }
 
 /// The calibration's calibration.md shows its candidates.csv: per candidate the baselines'
