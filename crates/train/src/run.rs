@@ -386,6 +386,9 @@ struct RunLog {
     /// Wall seconds of the run before this process (cumulative across resumes).
     wall_before: f64,
     start: Instant,
+    /// How many of [`CSV_COLUMNS`] the file holds: all of them, or, for a run resumed from an
+    /// earlier version's metrics.csv, the prefix its header names (its rows keep that width).
+    columns: usize,
 }
 
 impl RunLog {
@@ -395,21 +398,30 @@ impl RunLog {
             .append(true)
             .open(&csv_path)
             .map_err(io(&csv_path))?;
-        // A resumed run continues from the last kept row's wall time.
-        let wall_before = if resumed {
+        // A resumed run continues from the last kept row's wall time, in its file's columns.
+        let (mut wall_before, mut columns) = (0.0, CSV_COLUMNS.len());
+        if resumed {
             let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+            let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
+            if header.len() > CSV_COLUMNS.len()
+                || header != CSV_COLUMNS[..header.len()]
+                || header.len() <= column("wall_seconds")
+            {
+                return Err(TrainError::Build(format!(
+                    "{}: the header is not this version's metrics.csv columns (or a prefix of \
+                     them through `wall_seconds`), so the run cannot be resumed here",
+                    csv_path.display()
+                )));
+            }
+            columns = header.len();
             let walls: Vec<f64> = metrics_rows(&text)
                 .iter()
                 .map(|r| r[column("wall_seconds")])
                 .collect();
-            if walls.is_empty() {
-                0.0
-            } else {
-                cumulative_wall(&walls)
+            if !walls.is_empty() {
+                wall_before = cumulative_wall(&walls);
             }
-        } else {
-            0.0
-        };
+        }
         Ok(Self {
             dir: dir.to_path_buf(),
             csv_path,
@@ -419,6 +431,7 @@ impl RunLog {
             tb: tensorboard_rs::summary_writer::SummaryWriter::new(dir),
             wall_before,
             start: Instant::now(),
+            columns,
         })
     }
 
@@ -427,7 +440,7 @@ impl RunLog {
     fn row(&mut self, m: &FitMetrics, bc_loss: f64) -> Result<(), TrainError> {
         let wall = self.wall_before + self.start.elapsed().as_secs_f64();
         let values = csv_values(m, bc_loss, wall);
-        let row: Vec<String> = values.iter().map(f64::to_string).collect();
+        let row: Vec<String> = values[..self.columns].iter().map(f64::to_string).collect();
         writeln!(self.csv, "{}", row.join(",")).map_err(io(&self.csv_path))?;
         self.csv.flush().map_err(io(&self.csv_path))?;
         for (tag, name) in TENSORBOARD_TAGS {

@@ -89,3 +89,57 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     assert_eq!(json, last);
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// A run interrupted under an earlier version, whose metrics.csv holds a prefix of today's
+/// columns (before `max_joint_speed_ratio` and `max_joint_angle_ratio`), resumes in its own
+/// columns: the file stays one table that the report reads. A header that is not such a prefix
+/// is refused, naming the file, and the file is left as it was.
+#[test]
+fn a_run_resumed_from_an_older_metrics_csv_keeps_its_columns() {
+    let out = std::env::temp_dir().join(format!("cep-rl-resume-old-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let cfg = RunConfig::from_toml(
+        &tiny(),
+        &[format!("run.out_dir={:?}", out.display().to_string())],
+    )
+    .unwrap();
+    let stop = AtomicBool::new(false);
+    let err = run(
+        &cfg,
+        "C",
+        |m| {
+            if m.fit == 0 {
+                stop.store(true, Ordering::SeqCst)
+            }
+        },
+        &stop,
+    )
+    .unwrap_err();
+    let TrainError::Interrupted { dir, .. } = err else {
+        panic!("{err}")
+    };
+    let csv = dir.join("metrics.csv");
+    let older = train::column("max_joint_speed_ratio");
+    let cut = |text: &str| -> String {
+        text.lines()
+            .map(|l| l.split(',').take(older).collect::<Vec<_>>().join(",") + "\n")
+            .collect()
+    };
+    let full = std::fs::read_to_string(&csv).unwrap();
+    let bad = full.replacen("fit,", "fits,", 1);
+    std::fs::write(&csv, &bad).unwrap();
+    let refused = resume(&dir, |_| {}, &AtomicBool::new(false)).unwrap_err();
+    assert!(refused.to_string().contains("metrics.csv"), "{refused}");
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), bad);
+    std::fs::write(&csv, cut(&full)).unwrap();
+    resume(&dir, |_| {}, &AtomicBool::new(false)).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), train::CSV_COLUMNS[..older].join(","));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 3);
+    for row in rows {
+        assert_eq!(row.split(',').count(), older, "{row}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
