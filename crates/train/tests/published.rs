@@ -18,13 +18,14 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// Every published sweep: the arm's on its inverse-dynamics torque guard under docs/results/iiwa/,
 /// the second arm's under docs/results/iiwa_guard1/ (its first torque guard, superseded), the first arm's under docs/results/iiwa_first/ (superseded), the reaching
 /// task's under docs/results/reach/ and, before the discrete barrier, docs/results/reach_first/
-/// (superseded); reach/horizon is the CEP alone at six episode lengths; iiwa_guard1/five_seeds
-/// is compare_baselines' unseparated pair over 5 seeds.
-const SWEEPS: [&str; 15] = [
+/// (superseded); reach/horizon is the CEP alone at six episode lengths; each guard's five_seeds
+/// is compare_baselines' CEP-PPO against residual PPO at std0 = 0.1 over 5 seeds.
+const SWEEPS: [&str; 16] = [
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
     "iiwa/ablation_sigma",
+    "iiwa/five_seeds",
     "iiwa_guard1/compare_baselines",
     "iiwa_guard1/ablation_sigma",
     "iiwa_guard1/five_seeds",
@@ -143,19 +144,20 @@ fn cep_ppo_runs_never_collide(sweep: &str, fits: usize, episodes: f64) -> usize 
 #[test]
 fn every_cep_ppo_training_episode_is_free_of_table_contacts() {
     // The point model's sweeps and the arm's on both torque guards: compare_baselines has 2
-    // CEP-PPO members × 3 seeds, ablation_sigma 4 × 3, on each; the first guard's five_seeds 1 × 5.
+    // CEP-PPO members × 3 seeds, ablation_sigma 4 × 3, on each; each guard's five_seeds 1 × 5.
     let runs: usize = POINT
         .into_iter()
         .chain([
             "iiwa/compare_baselines",
             "iiwa/ablation_sigma",
+            "iiwa/five_seeds",
             "iiwa_guard1/compare_baselines",
             "iiwa_guard1/ablation_sigma",
             "iiwa_guard1/five_seeds",
         ])
         .map(|sweep| cep_ppo_runs_never_collide(sweep, 48, 30.0))
         .sum();
-    assert_eq!(runs, 3 * 18 + 5);
+    assert_eq!(runs, 3 * 18 + 2 * 5);
 }
 
 #[test]
@@ -642,6 +644,113 @@ fn on_the_arm_only_the_striker_touched_the_table() {
     // 8 members × 3 seeds (the prior: 10 fits) and 5 × 3, on the two superseded arms and on
     // the inverse-dynamics guard.
     assert_eq!(rows, 3 * (7 * 3 * 48 + 3 * 10 + 4 * 3 * 48 + 3 * 10));
+}
+
+/// The runs of a published folder that logged the arm's joints (metrics.csv's
+/// `max_joint_speed_ratio` and `max_joint_angle_ratio`, read after every physics step; runs from
+/// before the columns have none): each with its rows of (speed ratio, angle ratio, table
+/// collisions per episode).
+fn runs_with_joint_columns(folder: &str) -> Vec<(PathBuf, Vec<[f64; 3]>)> {
+    let (speed, angle, contacts) = (
+        train::column("max_joint_speed_ratio"),
+        train::column("max_joint_angle_ratio"),
+        train::column("collisions_per_episode"),
+    );
+    let mut runs = Vec::new();
+    for entry in std::fs::read_dir(docs().join("results").join(folder)).unwrap() {
+        let dir = entry.unwrap().path();
+        let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) else {
+            continue;
+        };
+        let rows = train::metrics_rows(&csv);
+        let logged: Vec<[f64; 3]> = rows
+            .iter()
+            .filter_map(|r| Some([*r.get(speed)?, *r.get(angle)?, r[contacts]]))
+            .collect();
+        if !logged.is_empty() {
+            assert_eq!(logged.len(), rows.len(), "{}: every fit", dir.display());
+            runs.push((dir, logged));
+        }
+    }
+    runs
+}
+
+/// The joints in training on the arm (docs/results.md, "The joints in training"): no fit of any
+/// published run that logged them passed a joint's position limit; every fit without a table
+/// contact, and every fit of CEP-PPO and of the prior, stayed within the speed limits too. (The
+/// fits that passed a speed limit are fits with table contacts, of residual PPO at std0 = 0.1.)
+#[test]
+fn in_training_on_the_arm_the_joints_kept_their_limits_off_the_table() {
+    let (mut runs, mut fits_over) = (0, 0);
+    for folder in ["iiwa/five_seeds", "iiwa/joint_check"] {
+        for (dir, rows) in runs_with_joint_columns(folder) {
+            let name = dir.file_name().unwrap().to_str().unwrap();
+            let through_the_prior = ["cep_ppo", "sigma_", "prior"]
+                .iter()
+                .any(|p| name.starts_with(p));
+            for [s, a, contacts] in rows {
+                assert!(a > 0.0 && a <= 1.0, "{name}: angle {a}");
+                assert!(s > 0.0, "{name}: speed {s}");
+                if contacts == 0.0 || through_the_prior {
+                    assert!(
+                        s <= 1.0,
+                        "{name}: speed {s} ({contacts} contacts per episode)"
+                    );
+                }
+                fits_over += usize::from(s > 1.0);
+            }
+            runs += 1;
+        }
+    }
+    // Seeds 3 and 4 of CEP-PPO and of residual PPO at std0 = 0.1; seed 0 of every other member
+    // of both arm sweeps, the prior's included.
+    assert_eq!(runs, 4 + 8);
+    assert!(
+        fits_over > 0,
+        "docs/results.md reports fits over a speed limit"
+    );
+}
+
+/// The joint-check runs re-ran seed 0 of the arm sweeps' members with the joint columns: every
+/// other column that does not time the run is the published run's, value for value, so the
+/// columns changed nothing and measure the published training.
+#[test]
+fn the_joint_check_runs_are_the_published_runs() {
+    let learning: Vec<usize> = (0..train::column("max_joint_speed_ratio"))
+        .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
+        .collect();
+    let runs = runs_with_joint_columns("iiwa/joint_check");
+    for (dir, _) in &runs {
+        let name = dir.file_name().unwrap().to_str().unwrap();
+        let (member, rest) = name.split_once("__").unwrap();
+        let seed = rest.split("__").next().unwrap();
+        let published: Vec<PathBuf> = ["iiwa/compare_baselines", "iiwa/ablation_sigma"]
+            .iter()
+            .flat_map(|s| std::fs::read_dir(docs().join("results").join(s)).unwrap())
+            .map(|e| e.unwrap().path())
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with(&format!("{member}__{seed}__")))
+            })
+            .collect();
+        assert!(!published.is_empty(), "{name}: no published run");
+        let rows = |d: &Path| {
+            train::metrics_rows(&std::fs::read_to_string(d.join("metrics.csv")).unwrap())
+        };
+        let ours = rows(dir);
+        for p in published {
+            let theirs = rows(&p);
+            assert_eq!(ours.len(), theirs.len(), "{name}");
+            for (a, b) in ours.iter().zip(&theirs) {
+                for &i in &learning {
+                    let same = a[i] == b[i] || (a[i].is_nan() && b[i].is_nan());
+                    assert!(same, "{name} vs {}: {}", p.display(), train::CSV_COLUMNS[i]);
+                }
+            }
+        }
+    }
+    assert_eq!(runs.len(), 8);
 }
 
 /// The calibration's calibration.md shows its candidates.csv: per candidate the baselines'
