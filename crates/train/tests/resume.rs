@@ -27,21 +27,25 @@ sigma_h = 0.3
     .concat()
 }
 
-#[test]
-fn interrupted_then_resumed_equals_uninterrupted() {
-    let out = std::env::temp_dir().join(format!("cep-rl-resume-{}", std::process::id()));
+/// The tiny run's config writing under a fresh temporary folder named `tag`.
+fn tiny_in(tag: &str) -> (std::path::PathBuf, RunConfig) {
+    let out = std::env::temp_dir().join(format!("cep-rl-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let cfg = RunConfig::from_toml(
         &tiny(),
         &[format!("run.out_dir={:?}", out.display().to_string())],
     )
     .unwrap();
-    let whole = run(&cfg, "A", |_| {}, &AtomicBool::new(false)).unwrap();
+    (out, cfg)
+}
 
+/// Runs `cfg` under `stamp`, interrupted after its first fit: the run's directory and the fits
+/// it had done.
+fn interrupted_after_one_fit(cfg: &RunConfig, stamp: &str) -> (std::path::PathBuf, usize) {
     let stop = AtomicBool::new(false);
     let err = run(
-        &cfg,
-        "B",
+        cfg,
+        stamp,
         |m| {
             if m.fit == 0 {
                 stop.store(true, Ordering::SeqCst)
@@ -53,6 +57,14 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     let TrainError::Interrupted { dir, fit } = err else {
         panic!("{err}")
     };
+    (dir, fit)
+}
+
+#[test]
+fn interrupted_then_resumed_equals_uninterrupted() {
+    let (out, cfg) = tiny_in("resume");
+    let whole = run(&cfg, "A", |_| {}, &AtomicBool::new(false)).unwrap();
+    let (dir, fit) = interrupted_after_one_fit(&cfg, "B");
     assert_eq!(fit, 1);
     assert!(dir.join("checkpoints/fit_000001.ckpt").exists());
     assert_eq!(common::learning_rows(&dir).len(), 1);
@@ -96,28 +108,8 @@ fn interrupted_then_resumed_equals_uninterrupted() {
 /// is refused, naming the file, and the file is left as it was.
 #[test]
 fn a_run_resumed_from_an_older_metrics_csv_keeps_its_columns() {
-    let out = std::env::temp_dir().join(format!("cep-rl-resume-old-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let cfg = RunConfig::from_toml(
-        &tiny(),
-        &[format!("run.out_dir={:?}", out.display().to_string())],
-    )
-    .unwrap();
-    let stop = AtomicBool::new(false);
-    let err = run(
-        &cfg,
-        "C",
-        |m| {
-            if m.fit == 0 {
-                stop.store(true, Ordering::SeqCst)
-            }
-        },
-        &stop,
-    )
-    .unwrap_err();
-    let TrainError::Interrupted { dir, .. } = err else {
-        panic!("{err}")
-    };
+    let (out, cfg) = tiny_in("resume-old");
+    let (dir, _) = interrupted_after_one_fit(&cfg, "C");
     let csv = dir.join("metrics.csv");
     let older = train::column("max_joint_speed_ratio");
     let cut = |text: &str| -> String {
