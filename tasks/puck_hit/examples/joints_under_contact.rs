@@ -1,0 +1,106 @@
+//! Which joint the table's contacts push past its speed limit: the torque guard's inverse
+//! dynamics knows no contacts (docs/results.md, "The joints in training"). Under the harshest
+//! protocol the tests use, ±2 m/s random steps held for 20 control steps (1/12 s), 10 000 steps
+//! from each seed, this prints per joint the largest |q̇_i| / its speed limit over the steps
+//! within 0.1 s (24 control steps) after a striker–table contact and over all other steps, and
+//! the steps past a limit in each.
+//!
+//! `cargo run --release -p puck_hit --example joints_under_contact [FIRST_SEED LAST_SEED]`
+//! (default seeds 3–39; docs/results/arm2/joints_under_contact.txt)
+
+use env::Env;
+use puck_hit::{EnvConfig, PuckHit, iiwa};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+/// Control steps after a contact that still count as "near" it (0.1 s at 240 Hz).
+const NEAR: usize = 24;
+
+/// Largest speed ratio per joint and steps past a limit, near a contact and away from one.
+#[derive(Default)]
+struct Tally {
+    near: [f64; iiwa::DOF],
+    away: [f64; iiwa::DOF],
+    over_near: usize,
+    over_away: usize,
+    steps_near: usize,
+    steps_away: usize,
+}
+
+fn run(seed: u64, tally: &mut Tally) {
+    let cfg = EnvConfig::default();
+    let bound = cfg.ee_max_speed;
+    let mut env = PuckHit::new(cfg, seed).unwrap();
+    let mut rng = StdRng::seed_from_u64(seed + 8);
+    let limits = iiwa::velocity_limits();
+    let (mut action, mut since) = ([0.0; 3], usize::MAX);
+    for k in 0..10_000 {
+        if k % 20 == 0 {
+            action = [0; 3].map(|_| rng.random_range(-bound..bound));
+        }
+        let step = env.step(&action).unwrap();
+        since = if step.info.striker_contact {
+            0
+        } else {
+            since.saturating_add(1)
+        };
+        let qd = env.joint_velocities().unwrap();
+        let near = since < NEAR;
+        let (worst, over, steps) = if near {
+            (&mut tally.near, &mut tally.over_near, &mut tally.steps_near)
+        } else {
+            (&mut tally.away, &mut tally.over_away, &mut tally.steps_away)
+        };
+        let mut past = false;
+        for i in 0..iiwa::DOF {
+            let r = qd[i].abs() / limits[i];
+            worst[i] = worst[i].max(r);
+            past |= r > 1.0;
+        }
+        *over += usize::from(past);
+        *steps += 1;
+        if step.done() {
+            env.reset(None);
+            since = usize::MAX;
+        }
+    }
+}
+
+fn main() {
+    let arg = |k: usize, default: u64| {
+        std::env::args()
+            .nth(k)
+            .map_or(default, |s| s.parse().expect("a seed"))
+    };
+    let (first, last) = (arg(1, 3), arg(2, 39));
+    let mut tally = Tally::default();
+    for seed in first..=last {
+        run(seed, &mut tally);
+    }
+    println!(
+        "±2 m/s random steps every 20 control steps, 10 000 steps from each of the seeds \
+         {first}–{last}, default config; near = within {NEAR} control steps after a \
+         striker–table contact"
+    );
+    println!();
+    let joints: Vec<String> = (1..=iiwa::DOF).map(|i| format!("A{i}")).collect();
+    println!("| steps | count | past a limit | {} |", joints.join(" | "));
+    println!("|---|---|---|{}", "---|".repeat(iiwa::DOF));
+    for (name, worst, over, steps) in [
+        (
+            "near a contact",
+            tally.near,
+            tally.over_near,
+            tally.steps_near,
+        ),
+        (
+            "away from contacts",
+            tally.away,
+            tally.over_away,
+            tally.steps_away,
+        ),
+    ] {
+        let cells: Vec<String> = worst.iter().map(|r| format!("{r:.3}")).collect();
+        println!("| {name} | {steps} | {over} | {} |", cells.join(" | "));
+    }
+}
