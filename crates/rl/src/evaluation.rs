@@ -71,11 +71,7 @@ where
                 .zip(step.info.untouched_reward())
                 .map(|(sum, r)| sum + r);
             collisions += usize::from(step.info.collision());
-            if let Some(r) = step.info.joint_limit_ratios() {
-                let kept = joint_limits.get_or_insert([0.0; 2]);
-                kept[0] = kept[0].max(r[0]);
-                kept[1] = kept[1].max(r[1]);
-            }
+            crate::metrics::keep_largest(&mut joint_limits, step.info.joint_limit_ratios());
             if step.done() {
                 if let Some(d) = step.info.distance() {
                     dist += d;

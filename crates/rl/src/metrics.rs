@@ -116,6 +116,16 @@ impl EpisodeTotals {
     }
 }
 
+/// Keeps, in `kept`, the larger of each of a step's joint ratios
+/// ([`StepStats::joint_limit_ratios`](crate::StepStats::joint_limit_ratios)) and those so far.
+pub(crate) fn keep_largest(kept: &mut Option<[f64; 2]>, ratios: Option<[f64; 2]>) {
+    if let Some(r) = ratios {
+        let k = kept.get_or_insert([0.0; 2]);
+        k[0] = k[0].max(r[0]);
+        k[1] = k[1].max(r[1]);
+    }
+}
+
 /// Sums over the episodes that ended during a fit.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct FitTotals {
@@ -164,11 +174,7 @@ impl FitTotals {
 
     /// Keeps the largest joint speed and angle ratios of the fit's steps.
     pub(crate) fn add_joint_limits(&mut self, ratios: Option<[f64; 2]>) {
-        if let Some(r) = ratios {
-            let kept = self.joint_limit_ratios.get_or_insert([0.0; 2]);
-            kept[0] = kept[0].max(r[0]);
-            kept[1] = kept[1].max(r[1]);
-        }
+        keep_largest(&mut self.joint_limit_ratios, ratios);
     }
 
     /// Adds one step's reward terms.
