@@ -233,6 +233,19 @@ pub struct EnvConfig {
     pub ee_restitution: f64,
     /// Friction between end effector and puck (default: 0.2; ours).
     pub ee_friction: f64,
+    /// With the iiwa: Coulomb friction of the mallet sliding on the table top, in place of the
+    /// combination of `ee_friction` and `puck_table_friction` (default: 0.02; ours, a felt-padded
+    /// mallet gliding on a smooth table, measured with `cargo run --release -p puck_hit --example
+    /// joints_under_contact`: the table's friction turns the wrist, and with the previous 0.1,
+    /// and 0.05, the mallet pressed along the table dragged A7 to 1.69× and 1.23× its speed
+    /// limit (A5 to 1.22×); at 0.02 every joint stays inside. The point robot's mallet never
+    /// touches the table.)
+    pub ee_table_friction: f64,
+    /// With the iiwa: restitution of the mallet landing on the table top, in place of
+    /// `ee_restitution` (default: 0; ours, a felt pad does not bounce, measured like
+    /// `ee_table_friction`: at `ee_restitution`'s 0.5, without friction, the rebound dragged A4,
+    /// the elbow, to 1.025× its speed limit).
+    pub ee_table_restitution: f64,
     /// Bound on each component of the commanded end-effector velocity; actions are clipped to
     /// `[-ee_max_speed, ee_max_speed]` (default: 2.0 m/s; ours, a fast striker).
     pub ee_max_speed: f64,
@@ -305,6 +318,8 @@ impl Default for EnvConfig {
             ee_radius: 0.03,
             ee_restitution: 0.5,
             ee_friction: 0.2,
+            ee_table_friction: 0.02,
+            ee_table_restitution: 0.0,
             ee_max_speed: 2.0,
             ee_max_height: 0.3,
             table_contact_tolerance: 1e-4,
@@ -395,6 +410,7 @@ impl EnvConfig {
             ("puck_linear_damping", self.puck_linear_damping),
             ("puck_angular_damping", self.puck_angular_damping),
             ("ee_friction", self.ee_friction),
+            ("ee_table_friction", self.ee_table_friction),
             ("table_contact_tolerance", self.table_contact_tolerance),
             ("distance_weight", self.distance_weight),
             ("table_penalty", self.table_penalty),
@@ -410,6 +426,7 @@ impl EnvConfig {
         for (field, value) in [
             ("rim_restitution", self.rim_restitution),
             ("ee_restitution", self.ee_restitution),
+            ("ee_table_restitution", self.ee_table_restitution),
         ] {
             if !(0.0..=1.0).contains(&value) {
                 return Err(EnvConfigError::new(

@@ -168,6 +168,34 @@ fn groups(member: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(member, filter, InteractionTestMode::And)
 }
 
+/// The mallet's contact material against the table top, set on rapier's contact manifolds of
+/// that pair each step (`ee_table_friction`, `ee_table_restitution`): rapier combines one
+/// coefficient per collider, and the mallet's (`ee_friction`, `ee_restitution`) are the
+/// puck's.
+#[derive(Debug, Clone, Copy, Default)]
+struct MalletOnTable {
+    /// (mallet, table top), with the iiwa.
+    pair: Option<(ColliderHandle, ColliderHandle)>,
+    friction: f32,
+    restitution: f32,
+}
+
+impl PhysicsHooks for MalletOnTable {
+    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
+        let Some((mallet, table)) = self.pair else {
+            return;
+        };
+        let (a, b) = (context.collider1, context.collider2);
+        if (a, b) != (mallet, table) && (a, b) != (table, mallet) {
+            return;
+        }
+        if let Some(manifold) = context.rigid_mut() {
+            *manifold.friction = self.friction;
+            *manifold.restitution = self.restitution;
+        }
+    }
+}
+
 /// The puck-hitting environment (paper: "Prior Based Policies for RL").
 ///
 /// The table surface is z = 0, its top a collider; rims bound it. The puck is a dynamic cylinder
@@ -182,6 +210,8 @@ pub struct PuckHit {
     world: PhysicsWorld,
     puck: RigidBodyHandle,
     table_top: ColliderHandle,
+    /// The mallet's material against the table top (the iiwa's mallet only).
+    mallet_on_table: MalletOnTable,
     driver: Driver,
     ee_velocity: Vector,
     target: [f64; 3],
@@ -216,6 +246,7 @@ impl PuckHit {
             world: PhysicsWorld::new(),
             puck: RigidBodyHandle::invalid(),
             table_top: ColliderHandle::invalid(),
+            mallet_on_table: MalletOnTable::default(),
             driver: Driver::Point {
                 ee: PointEndEffector::new(&cfg, Vector::ZERO),
                 body: RigidBodyHandle::invalid(),
@@ -532,6 +563,7 @@ impl PuckHit {
             }
             Robot::Iiwa => {
                 let striker = striker
+                    .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
                     .density(0.0)
                     .collision_groups(groups(EE_GROUP, TABLE_GROUP | RIM_GROUP | PUCK_GROUP));
                 let links = groups(LINK_GROUP, TABLE_GROUP | RIM_GROUP | PUCK_GROUP);
@@ -543,6 +575,14 @@ impl PuckHit {
             }
         };
 
+        self.mallet_on_table = MalletOnTable {
+            pair: match &driver {
+                Driver::Iiwa(arm) => Some((arm.striker, table_top)),
+                Driver::Point { .. } => None,
+            },
+            friction: cfg.ee_table_friction as f32,
+            restitution: cfg.ee_table_restitution as f32,
+        };
         self.world = world;
         self.puck = puck;
         self.table_top = table_top;
@@ -685,7 +725,7 @@ impl Env for PuckHit {
                 striker |= ee.advance(command_f32, dt, puck, top, puck_radius, radius);
                 self.world.bodies[*body].set_next_kinematic_translation(ee.position);
             }
-            self.world.step();
+            self.world.step_with_events(&self.mallet_on_table, &());
             let (s, l) = self.table_contacts();
             striker |= s;
             links |= l;
