@@ -236,15 +236,15 @@ pub struct EnvConfig {
     /// With the iiwa: Coulomb friction of the mallet sliding on the table top, in place of the
     /// combination of `ee_friction` and `puck_table_friction` (default: 0.02; ours, a felt-padded
     /// mallet gliding on a smooth table, measured with `cargo run --release -p puck_hit --example
-    /// joints_under_contact`: the table's friction turns the wrist, and with the previous 0.1,
-    /// and 0.05, the mallet pressed along the table dragged A7 to 1.69× and 1.23× its speed
-    /// limit (A5 to 1.22×); at 0.02 every joint stays inside. The point robot's mallet never
-    /// touches the table.)
+    /// joints_under_contact`: the table's friction turns the wrist; with the mallet pressed
+    /// down as it slides, the puck's 0.1 (with restitution 0.5) dragged A7 to 1.80× and A5 to
+    /// 1.27× their speed limits, 0.05 A7 to 1.23×; at 0.02 every joint stays inside, the
+    /// fastest A4 at 0.98×. The point robot's mallet never touches the table.)
     pub ee_table_friction: f64,
     /// With the iiwa: restitution of the mallet landing on the table top, in place of
     /// `ee_restitution` (default: 0; ours, a felt pad does not bounce, measured like
-    /// `ee_table_friction`: at `ee_restitution`'s 0.5, without friction, the rebound dragged A4,
-    /// the elbow, to 1.025× its speed limit).
+    /// `ee_table_friction`: at `ee_restitution`'s 0.5, even without friction, the rebounds
+    /// dragged A4, the elbow, to 1.03× its speed limit).
     pub ee_table_restitution: f64,
     /// Bound on each component of the commanded end-effector velocity; actions are clipped to
     /// `[-ee_max_speed, ee_max_speed]` (default: 2.0 m/s; ours, a fast striker).

@@ -266,6 +266,65 @@ fn joints_stay_inside_their_limits_under_random_commands() {
     assert!(largest[0] > 0.5 && largest[0] <= 1.0 + 1e-3, "{largest:?}");
 }
 
+/// The fastest joint, as a fraction of its speed limit, and the steps with a striker–table
+/// contact, under ±2 m/s random steps held for 1/12 s with every vertical command −2 m/s: the
+/// mallet pressed down as it slides along the table (residual PPO's strikes), from `seeds`.
+fn fastest_joint_pressed_along_the_table(
+    cfg: &EnvConfig,
+    seeds: std::ops::Range<u64>,
+) -> (f64, usize) {
+    let bound = cfg.ee_max_speed;
+    let vel = iiwa::velocity_limits();
+    let (mut fastest, mut contacts) = (0.0_f64, 0);
+    for seed in seeds {
+        let mut env = PuckHit::new(cfg.clone(), seed).unwrap();
+        let mut rng = StdRng::seed_from_u64(seed + 8);
+        let mut action = [0.0; 3];
+        for k in 0..10_000 {
+            if k % 20 == 0 {
+                action = [0; 3].map(|_| rng.random_range(-bound..bound));
+                action[2] = -bound;
+            }
+            let step = env.step(&action).unwrap();
+            contacts += usize::from(step.info.striker_contact);
+            let qd = env.joint_velocities().unwrap();
+            fastest = (0..7).map(|i| qd[i].abs() / vel[i]).fold(fastest, f64::max);
+            if step.done() {
+                env.reset(None);
+            }
+        }
+    }
+    (fastest, contacts)
+}
+
+/// The table's contacts keep the joints inside their speed limits too: the mallet's felt pad
+/// neither bounces (`ee_table_restitution` 0) nor grips the table (`ee_table_friction` 0.02).
+/// With the puck's material on the table (friction 0.1, restitution 0.5, before it had its
+/// own), the same commands drag a joint past its limit, so this protocol can tell.
+#[test]
+fn joints_stay_inside_their_speed_limits_with_the_mallet_pressed_along_the_table() {
+    let cfg = EnvConfig::default();
+    let (fastest, contacts) = fastest_joint_pressed_along_the_table(&cfg, 3..9);
+    assert!(
+        contacts > 10_000,
+        "the mallet touched the table in {contacts} steps"
+    );
+    assert!(
+        fastest > 0.5 && fastest <= 1.0,
+        "fastest joint at {fastest}× its speed limit"
+    );
+    let gripping = EnvConfig {
+        ee_table_friction: 0.1,
+        ee_table_restitution: 0.5,
+        ..cfg
+    };
+    let (fastest, _) = fastest_joint_pressed_along_the_table(&gripping, 3..9);
+    assert!(
+        fastest > 1.0,
+        "with the puck's material the fastest joint reached only {fastest}×"
+    );
+}
+
 /// The mallet stays level under white-noise commands of σ ≤ 0.3 m/s per axis per step (the
 /// fidelity bench's measurement, one seed each): the tool axis within 0.05 rad of vertical at
 /// every step and within 0.02 rad at the 99th percentile, whatever the speed limits cut.
