@@ -110,10 +110,12 @@ pub struct IiwaConfig {
     /// included), each joint needs at most this fraction of its torque limit; 0 turns it off
     /// (default: 0.9; ours, measured with `cargo run --release -p puck_hit --example
     /// speed_limit_tradeoff`: with `torque_guard` 0.5 and 8 `solver_pgs_iterations` the fastest
-    /// joint stays under its limit under ±2 m/s random steps every 1/12 s and the white-noise
-    /// slope at σ = 0.3 m/s is 0.51; at 0.5 a joint ran to 1.18×, at 0.7 / 0.8 / 1.0 to 1.002× /
-    /// 1.005× / 0.997×: above 0.7 the solver's inexactness moves the fastest joint more than the
-    /// fraction does, and 0.9 keeps a tenth of each torque for the model's errors).
+    /// joint stays under its limit under ±2 m/s random steps every 1/12 s (0.981×) and the
+    /// white-noise slope at σ = 0.3 m/s is 0.51; 0.5 / 0.7 / 0.8 / 1.0 hold the limits too
+    /// (0.973× to 0.983×) at slopes of 0.42 / 0.47 / 0.50 / 0.52, so 0.9 is the smallest
+    /// fraction that reaches 0.5 and keeps a tenth of each torque for the model's errors; off,
+    /// a joint runs to 1.62×. Before the mallet's own table material, `ee_table_friction`, the
+    /// table's contacts had let a joint run to 1.18× at 0.5).
     pub torque_fraction: f64,
     /// See `torque_fraction` (default: 0.5; ours: always on, 0, the guard costs the slope 0.07
     /// at σ = 0.3 m/s; below half the speed limits no joint is dragged past them).
@@ -129,7 +131,8 @@ pub struct IiwaConfig {
     /// √(2 a h) at a gap h (default: 2; ours, measured like `max_joint_acceleration`: a 0.5 m/s
     /// descent from 10 cm is followed in full for 5 steps, 0.49 m/s is allowed 6 cm above the
     /// table, and white noise of σ = 0.3 m/s never lands the striker on it; at 3 it lands 9
-    /// times in 7 000 steps, at 5 the contacts drag A7 past its speed limit).
+    /// times in 7 000 steps, at 5 the contacts dragged A7 past its speed limit, measured before
+    /// the mallet had its own table material, `ee_table_friction`).
     pub floor_deceleration: f64,
     /// The tracking law commands joint speeds up to this fraction of KUKA's velocity limits
     /// (default: 0.95; ours: contacts and the other joints' accelerations carry a torque-limited
