@@ -676,39 +676,82 @@ fn runs_with_joint_columns(folder: &str) -> Vec<(PathBuf, Vec<[f64; 3]>)> {
 }
 
 /// The joints in training on the arm (docs/results.md, "The joints in training"): no fit of any
-/// published run that logged them passed a joint's position limit; every fit without a table
-/// contact, and every fit of CEP-PPO and of the prior, stayed within the speed limits too. (The
-/// fits that passed a speed limit are fits with table contacts, of residual PPO at std0 = 0.1.)
+/// published run that logged them passed a joint's position or speed limit, the fits with table
+/// contacts included (before the mallet had its own material against the table, `b103cda`,
+/// three fits of residual PPO at std0 = 0.1 passed a speed limit by up to 2.2 %; those runs were
+/// re-run).
 #[test]
-fn in_training_on_the_arm_the_joints_kept_their_limits_off_the_table() {
-    let (mut runs, mut fits_over) = (0, 0);
-    for folder in ["iiwa/five_seeds", "iiwa/joint_check"] {
+fn in_training_on_the_arm_no_joint_passed_its_limits() {
+    let (mut runs, mut contact_fits, mut fastest) = (0, 0, 0.0_f64);
+    for folder in [
+        "iiwa/compare_baselines",
+        "iiwa/five_seeds",
+        "iiwa/joint_check",
+    ] {
         for (dir, rows) in runs_with_joint_columns(folder) {
             let name = dir.file_name().unwrap().to_str().unwrap();
-            let through_the_prior = ["cep_ppo", "sigma_", "prior"]
-                .iter()
-                .any(|p| name.starts_with(p));
             for [s, a, contacts] in rows {
                 assert!(a > 0.0 && a <= 1.0, "{name}: angle {a}");
-                assert!(s > 0.0, "{name}: speed {s}");
-                if contacts == 0.0 || through_the_prior {
-                    assert!(
-                        s <= 1.0,
-                        "{name}: speed {s} ({contacts} contacts per episode)"
-                    );
-                }
-                fits_over += usize::from(s > 1.0);
+                assert!(
+                    s > 0.0 && s <= 1.0,
+                    "{name}: speed {s} ({contacts} contacts per episode)"
+                );
+                contact_fits += usize::from(contacts > 0.0);
+                fastest = fastest.max(s);
             }
             runs += 1;
         }
     }
-    // Seeds 3 and 4 of CEP-PPO and of residual PPO at std0 = 0.1; seed 0 of every other member
-    // of both arm sweeps, the prior's included.
-    assert_eq!(runs, 4 + 8);
+    // compare_baselines' 10 re-runs (its runs with table contacts); the five-seed folder's 7
+    // (CEP-PPO's seeds 3 and 4, residual PPO's five, seeds 0-2 of them compare_baselines'
+    // re-runs again): 20 distinct runs; seed 0 of the six other members of both arm sweeps.
+    assert_eq!(runs, 10 + 7 + 6);
+    assert!(contact_fits > 50, "{contact_fits} fits with table contacts");
     assert!(
-        fits_over > 0,
-        "docs/results.md reports fits over a speed limit"
+        fastest > 0.9,
+        "the fastest joint reached only {fastest}× its speed limit"
     );
+}
+
+/// When the runs before `b103cda` (the mallet's own material against the table, a contact hook
+/// that changes nothing unless the mallet presses on the table) were trained: their directory
+/// names' time.
+const BEFORE_THE_MALLETS_MATERIAL: &str = "20261218T0149";
+
+/// The published arm runs trained before `b103cda` and kept (every CEP-PPO run, the prior, and
+/// the baselines' runs without a contact) never touched the table with the mallet, in any fit:
+/// the material it changed acts only on the mallet's contacts with the table, so they are the
+/// runs the code since then trains. Every run with a contact was re-run after it.
+#[test]
+fn the_arm_runs_kept_from_before_the_mallets_material_never_touched_the_table() {
+    let contacts = train::column("collisions_per_episode");
+    let (mut kept, mut rerun) = (0, 0);
+    for folder in [
+        "iiwa/compare_baselines",
+        "iiwa/ablation_sigma",
+        "iiwa/five_seeds",
+        "iiwa/joint_check",
+    ] {
+        for entry in std::fs::read_dir(docs().join("results").join(folder)).unwrap() {
+            let dir = entry.unwrap().path();
+            let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) else {
+                continue;
+            };
+            let name = dir.file_name().unwrap().to_str().unwrap().to_string();
+            let time = name.rsplit("__").next().unwrap();
+            if time > BEFORE_THE_MALLETS_MATERIAL {
+                rerun += 1;
+                continue;
+            }
+            for row in train::metrics_rows(&csv) {
+                assert_eq!(row[contacts], 0.0, "{folder}/{name}");
+            }
+            kept += 1;
+        }
+    }
+    // compare_baselines 14 + 10, ablation_sigma 15, five_seeds 5 + 5 (CEP-PPO's kept, residual
+    // PPO's re-run), joint_check 6.
+    assert_eq!((kept, rerun), (14 + 15 + 5 + 6, 10 + 5));
 }
 
 /// The joint-check runs re-ran seed 0 of the arm sweeps' members with the joint columns: every
@@ -750,7 +793,7 @@ fn the_joint_check_runs_are_the_published_runs() {
             }
         }
     }
-    assert_eq!(runs.len(), 8);
+    assert_eq!(runs.len(), 6);
 }
 
 /// The calibration's calibration.md shows its candidates.csv: per candidate the baselines'
