@@ -616,6 +616,20 @@ fn reactive_results_aggregate_their_episodes() {
     }
 }
 
+/// The run directories of a published folder with their metrics.csv rows (entries without a
+/// metrics.csv, the sweep's own files, left out).
+fn published_runs(folder: &str) -> Vec<(PathBuf, Vec<Vec<f64>>)> {
+    let mut runs = Vec::new();
+    for entry in std::fs::read_dir(docs().join("results").join(folder)).unwrap() {
+        let dir = entry.unwrap().path();
+        if let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) {
+            let rows = train::metrics_rows(&csv);
+            runs.push((dir, rows));
+        }
+    }
+    runs
+}
+
 /// On both arms, every contact the runs counted is the striker's: the link-contact column of
 /// every fit of every run is 0 (docs/results.md, "On the first arm", claim 2).
 #[test]
@@ -630,12 +644,8 @@ fn on_the_arm_only_the_striker_touched_the_table() {
         "iiwa_first/compare_baselines",
         "iiwa_first/ablation_sigma",
     ] {
-        for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
-            let dir = entry.unwrap().path();
-            let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) else {
-                continue;
-            };
-            for row in train::metrics_rows(&csv) {
+        for (dir, fits) in published_runs(sweep) {
+            for row in fits {
                 assert_eq!(row[link], 0.0, "{}", dir.display());
                 rows += 1;
             }
@@ -657,12 +667,7 @@ fn runs_with_joint_columns(folder: &str) -> Vec<(PathBuf, Vec<[f64; 3]>)> {
         train::column("collisions_per_episode"),
     );
     let mut runs = Vec::new();
-    for entry in std::fs::read_dir(docs().join("results").join(folder)).unwrap() {
-        let dir = entry.unwrap().path();
-        let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) else {
-            continue;
-        };
-        let rows = train::metrics_rows(&csv);
+    for (dir, rows) in published_runs(folder) {
         let logged: Vec<[f64; 3]> = rows
             .iter()
             .filter_map(|r| Some([*r.get(speed)?, *r.get(angle)?, r[contacts]]))
@@ -732,18 +737,14 @@ fn the_arm_runs_kept_from_before_the_mallets_material_never_touched_the_table() 
         "iiwa/five_seeds",
         "iiwa/joint_check",
     ] {
-        for entry in std::fs::read_dir(docs().join("results").join(folder)).unwrap() {
-            let dir = entry.unwrap().path();
-            let Ok(csv) = std::fs::read_to_string(dir.join("metrics.csv")) else {
-                continue;
-            };
+        for (dir, rows) in published_runs(folder) {
             let name = dir.file_name().unwrap().to_str().unwrap().to_string();
             let time = name.rsplit("__").next().unwrap();
             if time > BEFORE_THE_MALLETS_MATERIAL {
                 rerun += 1;
                 continue;
             }
-            for row in train::metrics_rows(&csv) {
+            for row in rows {
                 assert_eq!(row[contacts], 0.0, "{folder}/{name}");
             }
             kept += 1;
