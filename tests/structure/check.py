@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
-"""The workspace's structure, read from its sources (issue 26, item 7).
+"""The workspace's structure, read from its sources: what clippy cannot see.
 
 Prints, and exits 1 if any is found unless --report:
 - import circles between the files of one crate (`use crate::a::b`, `super::`, `mod` paths);
 - crates (crates/*, tasks/*) that import a crate on their own floor or above it (FLOORS below,
   from the Cargo.toml dependency graph; each crate's workspace dependencies are listed);
-- functions over LIMIT lines outside tests (`fn` bodies by brace matching, strings and comments
-  skipped);
+- functions over LIMIT lines outside tests, comments included (`fn` bodies by bracket matching,
+  strings and comments skipped; clippy's `too_many_lines` holds the same limit over code lines),
+  after checking itself on a probe file (probe_long_function.rs.txt) whose function it must find;
 - type names (struct, enum, trait, type) defined in more than one crate.
 
     python3 tests/structure/check.py [--report] [--limit 120]
@@ -24,7 +25,7 @@ CRATE_DIRS = {
     for d in sorted(os.listdir(os.path.join(ROOT, parent)))
     if os.path.isdir(os.path.join(ROOT, parent, d, "src"))
 }
-# The floors of the layout (issue 26): a crate may import only crates on floors below its own.
+# The floors of the layout: a crate may import only crates on floors below its own.
 FLOORS = {
     "arm": 0,
     "cep": 0,
@@ -164,25 +165,62 @@ def cycles(graph):
     return out
 
 
-def long_functions(path, src, limit):
-    lines = src.count("\n")
+def function_bodies(src):
+    """(name, first line, last line) of every `fn` with a body in `src` (stripped source).
+
+    The body is the first `{` after the name at bracket depth 0: a signature's `;` inside
+    `[f64; 2]` or `(a, b)` does not end it, and a `;` at depth 0 (a trait method without a
+    default) means no body."""
     out = []
-    for m in re.finditer(r"\bfn\s+(\w+)[^;{]*\{", src):
-        depth, j = 1, m.end()
+    for m in re.finditer(r"\bfn\s+(\w+)", src):
+        j, depth = m.end(), 0
+        while j < len(src):
+            c = src[j]
+            if c in "([":
+                depth += 1
+            elif c in ")]":
+                depth -= 1
+            elif depth == 0 and c in ";{":
+                break
+            j += 1
+        if j >= len(src) or src[j] == ";":
+            continue
+        depth, j = 1, j + 1
         while j < len(src) and depth:
             depth += {"{": 1, "}": -1}.get(src[j], 0)
             j += 1
         first = src.count("\n", 0, m.start()) + 1
-        last = src.count("\n", 0, j) + 1
-        if last - first + 1 > limit:
-            out.append((last - first + 1, f"{path}:{first} fn {m.group(1)}"))
+        out.append((m.group(1), first, src.count("\n", 0, j) + 1))
     return out
+
+
+def long_functions(path, src, limit):
+    out = []
+    for name, first, last in function_bodies(src):
+        if last - first + 1 > limit:
+            out.append((last - first + 1, f"{path}:{first} fn {name}"))
+    return out
+
+
+PROBE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "probe_long_function.rs.txt")
+
+
+def probe_is_caught(limit):
+    """The checker's own test: the probe holds one function over `limit` lines whose signature
+    has a `;` in an array type, as `fn f(x: [f64; 2])` (the shape a `[^;{]*` regex missed), and a
+    body-less trait method before it. It must be found, and only it."""
+    src = without_tests(strip(open(PROBE).read()))
+    found = long_functions("probe", src, limit)
+    return [w.split(" fn ")[1] for _, w in found] == ["over_the_limit"]
 
 
 def main():
     report = "--report" in sys.argv
     limit = int(sys.argv[sys.argv.index("--limit") + 1]) if "--limit" in sys.argv else 120
     problems = 0
+    if not probe_is_caught(limit):
+        print(f"the function checker misses {os.path.relpath(PROBE, ROOT)}'s long function")
+        problems += 1
     types = defaultdict(set)
     longs = []
     crates = sorted(CRATE_DIRS)

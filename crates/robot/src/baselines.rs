@@ -13,11 +13,12 @@
 //! "tuned" were chosen on 4 starts per environment with the same effort as CEP's (three variants
 //! each; docs/reactive.md).
 
-use crate::kinematics::Arm;
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::{Controller, GoalPose, Kinematics, RobotError, Sphere, orientation_error, proximities};
+use crate::{
+    Controller, GoalPose, Kinematics, ReachState, RobotError, orientation_error, proximities,
+};
 
 /// The Go-To's task: Jacobian rows and desired acceleration (position, then orientation).
 fn go_to_task(
@@ -96,16 +97,15 @@ impl Default for Apf {
 }
 
 impl Controller for Apf {
-    fn action(
-        &self,
-        arm: &Arm,
-        q: &[f64],
-        qd: &[f64],
-        goal: &GoalPose,
-        obstacles: &[Sphere],
-        link_radius: f64,
-        _seed: u64,
-    ) -> Result<Vec<f64>, RobotError> {
+    fn action(&self, s: &ReachState<'_>, _seed: u64) -> Result<Vec<f64>, RobotError> {
+        let ReachState {
+            arm,
+            q,
+            qd,
+            goal,
+            obstacles,
+            link_radius,
+        } = *s;
         let n = arm.dof();
         let kin = Kinematics::new(arm, q);
         let qd_v = DVector::from_column_slice(qd);
@@ -233,16 +233,15 @@ impl Rmp {
 }
 
 impl Controller for Rmp {
-    fn action(
-        &self,
-        arm: &Arm,
-        q: &[f64],
-        qd: &[f64],
-        goal: &GoalPose,
-        obstacles: &[Sphere],
-        link_radius: f64,
-        _seed: u64,
-    ) -> Result<Vec<f64>, RobotError> {
+    fn action(&self, s: &ReachState<'_>, _seed: u64) -> Result<Vec<f64>, RobotError> {
+        let ReachState {
+            arm,
+            q,
+            qd,
+            goal,
+            obstacles,
+            link_radius,
+        } = *s;
         let n = arm.dof();
         let kin = Kinematics::new(arm, q);
         let qd_v = DVector::from_column_slice(qd);

@@ -43,22 +43,30 @@ pub enum RobotError {
     NoStart(String),
 }
 
-/// A reactive controller: the joint acceleration q̈ at state (q, q̇) of `arm` for `goal`, the
-/// links (capsules of `link_radius`) avoiding `obstacles`. CEP, APF and RMP implement it; `seed`
-/// fixes a stochastic controller's noise (CEP's optimiser).
+/// The arm at one control step in its scene: what every controller, rule and barrier reads.
+/// The links are capsules of `link_radius` around [`arm::LINKS`]' segments, avoiding
+/// `obstacles` while the flange goes to `goal`.
+#[derive(Debug, Clone, Copy)]
+pub struct ReachState<'a> {
+    /// The arm.
+    pub arm: &'a Arm,
+    /// Joint positions q, rad.
+    pub q: &'a [f64],
+    /// Joint velocities q̇, rad/s.
+    pub qd: &'a [f64],
+    /// Where the flange goes.
+    pub goal: &'a GoalPose,
+    /// The scene's obstacles.
+    pub obstacles: &'a [Sphere],
+    /// The links' capsule radius, m.
+    pub link_radius: f64,
+}
+
+/// A reactive controller: the joint acceleration q̈ at a [`ReachState`]. CEP, APF and RMP
+/// implement it; `seed` fixes a stochastic controller's noise (CEP's optimiser).
 pub trait Controller: Sync {
     /// q̈.
-    #[allow(clippy::too_many_arguments)]
-    fn action(
-        &self,
-        arm: &Arm,
-        q: &[f64],
-        qd: &[f64],
-        goal: &GoalPose,
-        obstacles: &[Sphere],
-        link_radius: f64,
-        seed: u64,
-    ) -> Result<Vec<f64>, RobotError>;
+    fn action(&self, s: &ReachState<'_>, seed: u64) -> Result<Vec<f64>, RobotError>;
 }
 
 /// The CEP reactive policy's constants (paper's appendix table "Component parameters").
@@ -262,25 +270,20 @@ impl DiscreteBarrier {
 
     /// Pushes the barrier's constraints at state (q, q̇) into `tree` (over q̈): its
     /// [`rows`](Self::rows) as half-spaces and the box |q̈| <= `max_acceleration`.
-    #[allow(clippy::too_many_arguments)]
     pub fn push_rows(
         &self,
         tree: &mut EnergyTree,
-        arm: &Arm,
+        s: &ReachState<'_>,
         kin: &Kinematics,
-        q: &[f64],
-        qd: &[f64],
-        obstacles: &[Sphere],
-        link_radius: f64,
     ) -> Result<(), CepError> {
-        for (normal, c) in self.rows(arm, kin, q, qd, obstacles, link_radius)? {
+        for (normal, c) in self.rows(s, kin)? {
             tree.push(1.0, TaskMap::Identity, HalfSpace::new(&normal, c)?)?;
         }
         let b = self.max_acceleration;
         tree.push(
             1.0,
             TaskMap::Identity,
-            BoxBounds::new(&vec![-b; arm.dof()], &vec![b; arm.dof()])?,
+            BoxBounds::new(&vec![-b; s.arm.dof()], &vec![b; s.arm.dof()])?,
         )?;
         Ok(())
     }
@@ -293,14 +296,11 @@ impl DiscreteBarrier {
     /// q̈ = −q̇ a_max / v_max (`Err` is never returned for that).
     pub fn least_approaching(
         &self,
-        arm: &Arm,
+        s: &ReachState<'_>,
         kin: &Kinematics,
-        q: &[f64],
-        qd: &[f64],
-        obstacles: &[Sphere],
-        link_radius: f64,
     ) -> Result<Vec<f64>, CepError> {
-        let rows = self.rows(arm, kin, q, qd, obstacles, link_radius)?;
+        let ReachState { arm, qd, .. } = *s;
+        let rows = self.rows(s, kin)?;
         let dt = 1.0 / self.rate_hz;
         let (normals, bounds): (Vec<Vec<f64>>, Vec<f64>) = rows.into_iter().unzip();
         // n·q̈ <= c is (c − n·q̈) dt² >= 0 of gap: t is that slack, in m or rad.
@@ -319,13 +319,17 @@ impl DiscreteBarrier {
     /// joint limit's and every joint speed's that some q̈ in the box could violate.
     pub fn rows(
         &self,
-        arm: &Arm,
+        s: &ReachState<'_>,
         kin: &Kinematics,
-        q: &[f64],
-        qd: &[f64],
-        obstacles: &[Sphere],
-        link_radius: f64,
     ) -> Result<Vec<(Vec<f64>, f64)>, CepError> {
+        let ReachState {
+            arm,
+            q,
+            qd,
+            obstacles,
+            link_radius,
+            ..
+        } = *s;
         self.validate()?;
         let mut rows = Vec::new();
         let n = arm.dof();
@@ -458,19 +462,9 @@ impl Default for ReactiveCep {
 
 impl ReactiveCep {
     /// The energy tree over q̈ at state (q, q̇) (paper eq. reactive_cep); `kin` is at `q`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn tree(
-        &self,
-        arm: &Arm,
-        kin: &Kinematics,
-        q: &[f64],
-        qd: &[f64],
-        goal: &GoalPose,
-        obstacles: &[Sphere],
-        link_radius: f64,
-    ) -> Result<EnergyTree, CepError> {
-        let mut tree = self.experts(arm, kin, qd, goal)?;
-        self.push_rules(&mut tree, arm, kin, q, qd, obstacles, link_radius)?;
+    pub fn tree(&self, s: &ReachState<'_>, kin: &Kinematics) -> Result<EnergyTree, CepError> {
+        let mut tree = self.experts(s.arm, kin, s.qd, s.goal)?;
+        self.push_rules(&mut tree, s, kin)?;
         Ok(tree)
     }
 
@@ -527,21 +521,24 @@ impl ReactiveCep {
 
     /// The tree's constraints: the paper's obstacle and joint-limit rules, or the discrete
     /// barrier's rows.
-    #[allow(clippy::too_many_arguments)]
     fn push_rules(
         &self,
         tree: &mut EnergyTree,
-        arm: &Arm,
+        s: &ReachState<'_>,
         kin: &Kinematics,
-        q: &[f64],
-        qd: &[f64],
-        obstacles: &[Sphere],
-        link_radius: f64,
     ) -> Result<(), CepError> {
+        let ReachState {
+            arm,
+            q,
+            qd,
+            obstacles,
+            link_radius,
+            ..
+        } = *s;
         let qd_v = DVector::from_column_slice(qd);
         let n = arm.dof();
         if let Some(barrier) = &self.discrete_barrier {
-            return barrier.push_rows(tree, arm, kin, q, qd, obstacles, link_radius);
+            return barrier.push_rows(tree, s, kin);
         }
         for p in proximities(arm, kin, obstacles, link_radius) {
             let v = &p.jacobian * &qd_v;
@@ -582,20 +579,15 @@ impl ReactiveCep {
     /// nothing is feasible it falls back: under the discrete barrier to
     /// [`DiscreteBarrier::least_approaching`], under the paper's rules to the brake
     /// q̈ = −K_v q̇.
-    #[allow(clippy::too_many_arguments)]
     pub fn decide(
         &self,
-        arm: &Arm,
+        s: &ReachState<'_>,
         kin: &Kinematics,
-        q: &[f64],
-        qd: &[f64],
-        goal: &GoalPose,
-        obstacles: &[Sphere],
-        link_radius: f64,
         extra: &dyn Fn(&mut EnergyTree) -> Result<(), CepError>,
         seed: u64,
     ) -> Result<(Vec<f64>, bool), CepError> {
-        let mut tree = self.tree(arm, kin, q, qd, goal, obstacles, link_radius)?;
+        let qd = s.qd;
+        let mut tree = self.tree(s, kin)?;
         extra(&mut tree)?;
         // Every prior's procedure: from the product of the tree's Gaussians (covariance ×
         // `proposal_scale`²), then from the broad N(0, (σ · scale)² I).
@@ -609,7 +601,7 @@ impl ReactiveCep {
         };
         let opt = Optimizer::new(self.optimizer.clone())?;
         let a = cep::decide(&opt, &tree, start, seed, |_| match &self.discrete_barrier {
-            Some(barrier) => barrier.least_approaching(arm, kin, q, qd, obstacles, link_radius),
+            Some(barrier) => barrier.least_approaching(s, kin),
             None => Ok(qd.iter().map(|v| -self.kv * v).collect()),
         })?;
         Ok((a.action, a.fallback))
@@ -618,19 +610,10 @@ impl ReactiveCep {
 
 /// q̈ = argmax of the tree; when nothing is feasible, brake: q̈ = -K_v q̇.
 impl Controller for ReactiveCep {
-    fn action(
-        &self,
-        arm: &Arm,
-        q: &[f64],
-        qd: &[f64],
-        goal: &GoalPose,
-        obstacles: &[Sphere],
-        link_radius: f64,
-        seed: u64,
-    ) -> Result<Vec<f64>, RobotError> {
-        let kin = Kinematics::new(arm, q);
+    fn action(&self, s: &ReachState<'_>, seed: u64) -> Result<Vec<f64>, RobotError> {
+        let kin = Kinematics::new(s.arm, s.q);
         let none = |_: &mut EnergyTree| Ok(());
-        let (a, _) = self.decide(arm, &kin, q, qd, goal, obstacles, link_radius, &none, seed)?;
+        let (a, _) = self.decide(s, &kin, &none, seed)?;
         Ok(a)
     }
 }

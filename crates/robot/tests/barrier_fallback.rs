@@ -5,7 +5,7 @@
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use robot::kinematics::Arm;
-use robot::{DiscreteBarrier, GoalPose, Kinematics, ReactiveCep, Sphere, clearance};
+use robot::{DiscreteBarrier, GoalPose, Kinematics, ReachState, ReactiveCep, Sphere, clearance};
 
 /// The least room over the rows n · q̈ <= c, as predicted gap after the step ((c − n·q̈) dt²).
 fn room(rows: &[(Vec<f64>, f64)], a: &[f64], dt: f64) -> f64 {
@@ -58,10 +58,21 @@ fn the_fallback_meets_every_row_where_the_box_allows_and_is_the_least_violating_
     for speed in [0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 1.9] {
         let (arm, q, qd, obstacles) = scene(speed);
         let kin = Kinematics::new(&arm, &q);
-        let rows = barrier.rows(&arm, &kin, &q, &qd, &obstacles, 0.06).unwrap();
-        let a = barrier
-            .least_approaching(&arm, &kin, &q, &qd, &obstacles, 0.06)
-            .unwrap();
+        // The decision's goal; the barrier's rows do not read it.
+        let goal = GoalPose {
+            position: obstacles[0].center,
+            orientation: None,
+        };
+        let s = &ReachState {
+            arm: &arm,
+            q: &q,
+            qd: &qd,
+            goal: &goal,
+            obstacles: &obstacles,
+            link_radius: 0.06,
+        };
+        let rows = barrier.rows(s, &kin).unwrap();
+        let a = barrier.least_approaching(s, &kin).unwrap();
         assert!(
             a.iter().all(|x| x.abs() <= b + 1e-9),
             "{a:?} outside the box"
@@ -93,14 +104,8 @@ fn the_fallback_meets_every_row_where_the_box_allows_and_is_the_least_violating_
             least += 1;
         }
         // The decision falls back to exactly this action.
-        let goal = GoalPose {
-            position: obstacles[0].center,
-            orientation: None,
-        };
         let none = |_: &mut cep::EnergyTree| Ok(());
-        let (chosen, fell_back) = cep
-            .decide(&arm, &kin, &q, &qd, &goal, &obstacles, 0.06, &none, 3)
-            .unwrap();
+        let (chosen, fell_back) = cep.decide(s, &kin, &none, 3).unwrap();
         if fell_back {
             assert_eq!(chosen, a, "speed {speed}: the decision's fallback");
             decided += 1;

@@ -5,8 +5,8 @@
 use nalgebra::{Rotation3, Vector3};
 use robot::kinematics::Arm;
 use robot::{
-    Apf, Controller, GoalPose, Kinematics, ReactiveCep, Rmp, Sphere, clearance, in_collision,
-    orientation_error, proximities,
+    Apf, Controller, GoalPose, Kinematics, ReachState, ReactiveCep, Rmp, Sphere, clearance,
+    in_collision, orientation_error, proximities,
 };
 
 const LINK: f64 = 0.06;
@@ -154,7 +154,20 @@ fn every_controller_reaches_a_free_target() {
     ];
     for (name, c) in controllers {
         let q = drive(
-            |q, qd| c.action(&arm, q, qd, &goal, &[], LINK, 0).unwrap(),
+            |q, qd| {
+                c.action(
+                    &ReachState {
+                        arm: &arm,
+                        q,
+                        qd,
+                        goal: &goal,
+                        obstacles: &[],
+                        link_radius: LINK,
+                    },
+                    0,
+                )
+                .unwrap()
+            },
             &q0,
             4000,
         );

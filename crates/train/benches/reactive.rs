@@ -20,7 +20,7 @@ use std::time::Instant;
 
 use cep::Energy;
 use robot::kinematics::Arm;
-use robot::{Controller, Kinematics};
+use robot::{Controller, Kinematics, ReachState};
 use train::reactive::bench::Bench;
 use train::reactive::episode::{run_episode, start_configuration};
 use train::reactive::scene::ControllerKind;
@@ -87,7 +87,17 @@ fn main() {
                     let start = Instant::now();
                     for (q, qd) in &states {
                         let a = controller
-                            .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
+                            .action(
+                                &ReachState {
+                                    arm: &arm,
+                                    q,
+                                    qd,
+                                    goal: &goal,
+                                    obstacles: &env.obstacles,
+                                    link_radius: r.link_radius,
+                                },
+                                r.seed,
+                            )
                             .expect("a decision");
                         std::hint::black_box(a);
                     }
@@ -140,14 +150,44 @@ fn suboptimality(
         let kin = Kinematics::new(&arm, q);
         let tree = cfg
             .cep
-            .tree(&arm, &kin, q, qd, &goal, &env.obstacles, r.link_radius)
+            .tree(
+                &ReachState {
+                    arm: &arm,
+                    q,
+                    qd,
+                    goal: &goal,
+                    obstacles: &env.obstacles,
+                    link_radius: r.link_radius,
+                },
+                &kin,
+            )
             .expect("a tree");
         let a_s = cfg
             .cep
-            .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
+            .action(
+                &ReachState {
+                    arm: &arm,
+                    q,
+                    qd,
+                    goal: &goal,
+                    obstacles: &env.obstacles,
+                    link_radius: r.link_radius,
+                },
+                r.seed,
+            )
             .expect("a decision");
         let a_e = exact
-            .action(&arm, q, qd, &goal, &env.obstacles, r.link_radius, r.seed)
+            .action(
+                &ReachState {
+                    arm: &arm,
+                    q,
+                    qd,
+                    goal: &goal,
+                    obstacles: &env.obstacles,
+                    link_radius: r.link_radius,
+                },
+                r.seed,
+            )
             .expect("a decision");
         let (es, ee) = (tree.energy(&a_s), tree.energy(&a_e));
         if !(es.is_finite() && ee.is_finite()) {

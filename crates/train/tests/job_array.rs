@@ -3,6 +3,9 @@
 //! (same run directory, bit for bit outside the timings), in any order, leaving finished runs
 //! alone, and `train report` lists what is missing.
 
+// Tests are exempt from the workspace's 120-line rule (clippy.toml).
+#![allow(clippy::too_many_lines)]
+
 mod common;
 
 use std::path::{Path, PathBuf};

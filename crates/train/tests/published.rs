@@ -5,6 +5,9 @@
 //! on the second arm is free of table contacts, on both arms no link but the striker ever
 //! touched the table, and CEP-PPO on the reaching arm (the discrete barrier) never collided.
 
+// Tests are exempt from the workspace's 120-line rule (clippy.toml).
+#![allow(clippy::too_many_lines)]
+
 use std::path::{Path, PathBuf};
 
 use train::REPORT_FILES;

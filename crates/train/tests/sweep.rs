@@ -3,6 +3,9 @@
 //! same bytes from the CSVs alone; an interrupted sweep resumes to the runs of an uninterrupted
 //! one.
 
+// Tests are exempt from the workspace's 120-line rule (clippy.toml).
+#![allow(clippy::too_many_lines)]
+
 mod common;
 
 use std::path::Path;

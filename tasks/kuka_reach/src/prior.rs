@@ -12,7 +12,7 @@ use arm::{GoalPose, Kinematics, Sphere};
 use cep::{CepError, Energy, EnergyTree, Gaussian, Prior, PriorAction, TaskMap};
 use env::EnvConfigError;
 use nalgebra::Vector3;
-use robot::{DiscreteBarrier, ReactiveCep};
+use robot::{DiscreteBarrier, ReachState, ReactiveCep};
 use serde::{Deserialize, Serialize};
 
 use crate::ReachConfig;
@@ -180,17 +180,15 @@ impl ReachPrior {
             }
             Ok(())
         };
-        let (action, fallback) = self.cep.decide(
-            &self.arm,
-            &kin,
+        let state = ReachState {
+            arm: &self.arm,
             q,
             qd,
-            &goal,
-            &self.obstacles,
-            self.link_radius,
-            &extra,
-            seed,
-        )?;
+            goal: &goal,
+            obstacles: &self.obstacles,
+            link_radius: self.link_radius,
+        };
+        let (action, fallback) = self.cep.decide(&state, &kin, &extra, seed)?;
         Ok(PriorAction { action, fallback })
     }
 

@@ -439,142 +439,15 @@ impl PuckHit {
         true
     }
 
-    /// Builds the scene from scratch, so that a reset never depends on what happened before.
+    /// Builds the scene from scratch, so that a reset never depends on what happened before:
+    /// the world, then the table, the puck and the robot, in that order (the order rapier
+    /// hands out handles in, which the bits depend on).
     fn build_world(&mut self, ee_start: Vector, puck_start: [f64; 2]) {
         let cfg = &self.cfg;
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -cfg.gravity as f32);
-        world.integration_parameters.dt = cfg.sim_dt as f32;
-        world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
-        world.integration_parameters.num_internal_pgs_iterations = match cfg.robot {
-            Robot::Iiwa => cfg.iiwa.solver_pgs_iterations,
-            Robot::Point => cfg.solver_pgs_iterations,
-        };
-        world.integration_parameters.normalized_prediction_distance =
-            cfg.contact_prediction_distance as f32; // length_unit is 1 m
-        // Recycled manifolds kept a far-away empty manifold while the puck closed 3 cm per step
-        // onto a rim: it sank 6 mm at 8 m/s. Fresh manifolds every step cost little here.
-        world.integration_parameters.contact_recycling = false;
-
-        let (hl, hw) = (0.5 * cfg.table_length as f32, 0.5 * cfg.table_width as f32);
-        let thickness = cfg.table_thickness as f32;
-        let table = world.insert_body(RigidBodyBuilder::fixed());
-        let top = ColliderBuilder::cuboid(
-            hl + cfg.rim_width as f32,
-            hw + cfg.rim_width as f32,
-            0.5 * thickness,
-        )
-        .translation(Vector::new(0.0, 0.0, -0.5 * thickness))
-        .friction(cfg.puck_table_friction as f32)
-        .friction_combine_rule(CoefficientCombineRule::Min)
-        .restitution(0.0)
-        .collision_groups(groups(TABLE_GROUP, PUCK_GROUP | EE_GROUP | LINK_GROUP));
-        let table_top = world.insert_collider(top, Some(table));
-
-        let (rim_w, rim_h) = (cfg.rim_width as f32, cfg.rim_height as f32);
-        let rim_groups = groups(RIM_GROUP, PUCK_RIM_GROUP | EE_GROUP | LINK_GROUP);
-        // Long rims along x (at y = ±hw) cover the corners; short rims sit between them.
-        let rims = [
-            (
-                hl + rim_w,
-                0.5 * rim_w,
-                Vector::new(0.0, hw + 0.5 * rim_w, 0.5 * rim_h),
-            ),
-            (
-                hl + rim_w,
-                0.5 * rim_w,
-                Vector::new(0.0, -hw - 0.5 * rim_w, 0.5 * rim_h),
-            ),
-            (
-                0.5 * rim_w,
-                hw,
-                Vector::new(hl + 0.5 * rim_w, 0.0, 0.5 * rim_h),
-            ),
-            (
-                0.5 * rim_w,
-                hw,
-                Vector::new(-hl - 0.5 * rim_w, 0.0, 0.5 * rim_h),
-            ),
-        ];
-        for (hx, hy, centre) in rims {
-            let rim = ColliderBuilder::cuboid(hx, hy, 0.5 * rim_h)
-                .translation(centre)
-                .restitution(cfg.rim_restitution as f32)
-                .restitution_combine_rule(CoefficientCombineRule::Max)
-                .friction(cfg.rim_friction as f32)
-                .friction_combine_rule(CoefficientCombineRule::Min)
-                .collision_groups(rim_groups);
-            world.insert_collider(rim, Some(table));
-        }
-
-        let puck_body = RigidBodyBuilder::dynamic()
-            .translation(Vector::new(
-                puck_start[0] as f32,
-                puck_start[1] as f32,
-                0.5 * cfg.puck_height as f32,
-            ))
-            .linear_damping(cfg.puck_linear_damping as f32)
-            .angular_damping(cfg.puck_angular_damping as f32)
-            .can_sleep(false)
-            .ccd_enabled(true);
-        // Two colliders share the puck body. Against the table, the striker and the arm, a
-        // cylinder (rapier's runs along y: a quarter turn about x lays it flat) carries the
-        // mass. Against the rims, a massless ball of the same radius at the same centre: the
-        // rims are vertical walls taller than the puck, so while it lies flat its contacts
-        // with them are exactly the cylinder's, and parry's cylinder–cuboid contact misses
-        // fast approaches (the puck passed through a rim at 3.7 m/s). Rapier's CCD skips a
-        // ball that moves less than half its diameter per step, so the speculative contact
-        // distance (`contact_prediction_distance`) catches those hits.
-        let puck_collider =
-            ColliderBuilder::cylinder(0.5 * cfg.puck_height as f32, cfg.puck_radius as f32)
-                .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-                .mass(cfg.puck_mass as f32)
-                .restitution(0.0)
-                .friction(1.0)
-                .collision_groups(groups(PUCK_GROUP, TABLE_GROUP | EE_GROUP | LINK_GROUP));
-        let puck_rim_collider = ColliderBuilder::ball(cfg.puck_radius as f32)
-            .density(0.0)
-            .restitution(0.0)
-            .friction(1.0)
-            .collision_groups(groups(PUCK_RIM_GROUP, RIM_GROUP));
-        let (puck, _) = world.insert(puck_body, puck_collider);
-        world.insert_collider(puck_rim_collider, Some(puck));
-
-        // The mallet: a vertical cylinder of the configured radius and as tall as it is wide,
-        // centred on the end effector, so its lowest point is where the configured sphere's
-        // would be. A sphere cannot push a 4.9 mm puck: its contact sits on the sphere's
-        // underside, the normal 64° below horizontal, and it pins the puck to the table (a
-        // sphere driven at 1 m/s moved the puck at 0.06 m/s); the cylinder's side pushes level.
-        let striker = ColliderBuilder::cylinder(cfg.ee_radius as f32, cfg.ee_radius as f32)
-            .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-            .restitution(cfg.ee_restitution as f32)
-            .restitution_combine_rule(CoefficientCombineRule::Max)
-            .friction(cfg.ee_friction as f32)
-            .friction_combine_rule(CoefficientCombineRule::Min);
-        let driver = match cfg.robot {
-            Robot::Point => {
-                let body = RigidBodyBuilder::kinematic_position_based().translation(ee_start);
-                let striker = striker.collision_groups(groups(EE_GROUP, PUCK_GROUP));
-                let (body, _) = world.insert(body, striker);
-                Driver::Point {
-                    ee: PointEndEffector::new(cfg, ee_start),
-                    body,
-                }
-            }
-            Robot::Iiwa => {
-                let striker = striker
-                    .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
-                    .density(0.0)
-                    .collision_groups(groups(EE_GROUP, TABLE_GROUP | RIM_GROUP | PUCK_GROUP));
-                let links = groups(LINK_GROUP, TABLE_GROUP | RIM_GROUP | PUCK_GROUP);
-                let mut arm =
-                    Iiwa::insert(&mut world, cfg, &cfg.iiwa.nominal_posture, links, striker);
-                let q = arm.inverse_kinematics_or_closest(to_vector3(ee_start));
-                arm.set_posture(&mut world, &q);
-                Driver::Iiwa(Box::new(arm))
-            }
-        };
-
+        let mut world = new_world(cfg);
+        let table_top = insert_table(&mut world, cfg);
+        let puck = insert_puck(&mut world, cfg, puck_start);
+        let driver = insert_robot(&mut world, cfg, ee_start);
         self.mallet_on_table = MalletOnTable {
             pair: match &driver {
                 Driver::Iiwa(arm) => Some((arm.striker, table_top)),
@@ -630,6 +503,155 @@ impl PuckHit {
         obs.extend_from_slice(&self.ee_velocity());
         obs.extend_from_slice(&self.target);
         obs
+    }
+}
+
+/// An empty world with the scene's gravity, time step and solver settings.
+fn new_world(cfg: &EnvConfig) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -cfg.gravity as f32);
+    world.integration_parameters.dt = cfg.sim_dt as f32;
+    world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
+    world.integration_parameters.num_internal_pgs_iterations = match cfg.robot {
+        Robot::Iiwa => cfg.iiwa.solver_pgs_iterations,
+        Robot::Point => cfg.solver_pgs_iterations,
+    };
+    world.integration_parameters.normalized_prediction_distance =
+        cfg.contact_prediction_distance as f32; // length_unit is 1 m
+    // Recycled manifolds kept a far-away empty manifold while the puck closed 3 cm per step
+    // onto a rim: it sank 6 mm at 8 m/s. Fresh manifolds every step cost little here.
+    world.integration_parameters.contact_recycling = false;
+    world
+}
+
+/// The table: its top (returned, the collider table contacts are read from) and four rims, on
+/// one fixed body.
+fn insert_table(world: &mut PhysicsWorld, cfg: &EnvConfig) -> ColliderHandle {
+    let (hl, hw) = (0.5 * cfg.table_length as f32, 0.5 * cfg.table_width as f32);
+    let thickness = cfg.table_thickness as f32;
+    let table = world.insert_body(RigidBodyBuilder::fixed());
+    let top = ColliderBuilder::cuboid(
+        hl + cfg.rim_width as f32,
+        hw + cfg.rim_width as f32,
+        0.5 * thickness,
+    )
+    .translation(Vector::new(0.0, 0.0, -0.5 * thickness))
+    .friction(cfg.puck_table_friction as f32)
+    .friction_combine_rule(CoefficientCombineRule::Min)
+    .restitution(0.0)
+    .collision_groups(groups(TABLE_GROUP, PUCK_GROUP | EE_GROUP | LINK_GROUP));
+    let table_top = world.insert_collider(top, Some(table));
+
+    let (rim_w, rim_h) = (cfg.rim_width as f32, cfg.rim_height as f32);
+    let rim_groups = groups(RIM_GROUP, PUCK_RIM_GROUP | EE_GROUP | LINK_GROUP);
+    // Long rims along x (at y = ±hw) cover the corners; short rims sit between them.
+    let rims = [
+        (
+            hl + rim_w,
+            0.5 * rim_w,
+            Vector::new(0.0, hw + 0.5 * rim_w, 0.5 * rim_h),
+        ),
+        (
+            hl + rim_w,
+            0.5 * rim_w,
+            Vector::new(0.0, -hw - 0.5 * rim_w, 0.5 * rim_h),
+        ),
+        (
+            0.5 * rim_w,
+            hw,
+            Vector::new(hl + 0.5 * rim_w, 0.0, 0.5 * rim_h),
+        ),
+        (
+            0.5 * rim_w,
+            hw,
+            Vector::new(-hl - 0.5 * rim_w, 0.0, 0.5 * rim_h),
+        ),
+    ];
+    for (hx, hy, centre) in rims {
+        let rim = ColliderBuilder::cuboid(hx, hy, 0.5 * rim_h)
+            .translation(centre)
+            .restitution(cfg.rim_restitution as f32)
+            .restitution_combine_rule(CoefficientCombineRule::Max)
+            .friction(cfg.rim_friction as f32)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .collision_groups(rim_groups);
+        world.insert_collider(rim, Some(table));
+    }
+    table_top
+}
+
+/// The puck at rest on the table at `start` (x, y).
+fn insert_puck(world: &mut PhysicsWorld, cfg: &EnvConfig, puck_start: [f64; 2]) -> RigidBodyHandle {
+    let puck_body = RigidBodyBuilder::dynamic()
+        .translation(Vector::new(
+            puck_start[0] as f32,
+            puck_start[1] as f32,
+            0.5 * cfg.puck_height as f32,
+        ))
+        .linear_damping(cfg.puck_linear_damping as f32)
+        .angular_damping(cfg.puck_angular_damping as f32)
+        .can_sleep(false)
+        .ccd_enabled(true);
+    // Two colliders share the puck body. Against the table, the striker and the arm, a
+    // cylinder (rapier's runs along y: a quarter turn about x lays it flat) carries the
+    // mass. Against the rims, a massless ball of the same radius at the same centre: the
+    // rims are vertical walls taller than the puck, so while it lies flat its contacts
+    // with them are exactly the cylinder's, and parry's cylinder–cuboid contact misses
+    // fast approaches (the puck passed through a rim at 3.7 m/s). Rapier's CCD skips a
+    // ball that moves less than half its diameter per step, so the speculative contact
+    // distance (`contact_prediction_distance`) catches those hits.
+    let puck_collider =
+        ColliderBuilder::cylinder(0.5 * cfg.puck_height as f32, cfg.puck_radius as f32)
+            .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+            .mass(cfg.puck_mass as f32)
+            .restitution(0.0)
+            .friction(1.0)
+            .collision_groups(groups(PUCK_GROUP, TABLE_GROUP | EE_GROUP | LINK_GROUP));
+    let puck_rim_collider = ColliderBuilder::ball(cfg.puck_radius as f32)
+        .density(0.0)
+        .restitution(0.0)
+        .friction(1.0)
+        .collision_groups(groups(PUCK_RIM_GROUP, RIM_GROUP));
+    let (puck, _) = world.insert(puck_body, puck_collider);
+    world.insert_collider(puck_rim_collider, Some(puck));
+    puck
+}
+
+/// The robot carrying the mallet, its end effector at `ee_start`: the kinematic point or the
+/// iiwa.
+fn insert_robot(world: &mut PhysicsWorld, cfg: &EnvConfig, ee_start: Vector) -> Driver {
+    // The mallet: a vertical cylinder of the configured radius and as tall as it is wide,
+    // centred on the end effector, so its lowest point is where the configured sphere's
+    // would be. A sphere cannot push a 4.9 mm puck: its contact sits on the sphere's
+    // underside, the normal 64° below horizontal, and it pins the puck to the table (a
+    // sphere driven at 1 m/s moved the puck at 0.06 m/s); the cylinder's side pushes level.
+    let striker = ColliderBuilder::cylinder(cfg.ee_radius as f32, cfg.ee_radius as f32)
+        .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+        .restitution(cfg.ee_restitution as f32)
+        .restitution_combine_rule(CoefficientCombineRule::Max)
+        .friction(cfg.ee_friction as f32)
+        .friction_combine_rule(CoefficientCombineRule::Min);
+    match cfg.robot {
+        Robot::Point => {
+            let body = RigidBodyBuilder::kinematic_position_based().translation(ee_start);
+            let striker = striker.collision_groups(groups(EE_GROUP, PUCK_GROUP));
+            let (body, _) = world.insert(body, striker);
+            Driver::Point {
+                ee: PointEndEffector::new(cfg, ee_start),
+                body,
+            }
+        }
+        Robot::Iiwa => {
+            let striker = striker
+                .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+                .density(0.0)
+                .collision_groups(groups(EE_GROUP, TABLE_GROUP | RIM_GROUP | PUCK_GROUP));
+            let links = groups(LINK_GROUP, TABLE_GROUP | RIM_GROUP | PUCK_GROUP);
+            let mut arm = Iiwa::insert(world, cfg, &cfg.iiwa.nominal_posture, links, striker);
+            let q = arm.inverse_kinematics_or_closest(to_vector3(ee_start));
+            arm.set_posture(world, &q);
+            Driver::Iiwa(Box::new(arm))
+        }
     }
 }
 

@@ -1,5 +1,8 @@
 //! Impossible configs are rejected with an error that names the offending field.
 
+// Tests are exempt from the workspace's 120-line rule (clippy.toml).
+#![allow(clippy::too_many_lines)]
+
 use puck_hit::{EnvConfig, PuckHit, Region, Volume};
 
 fn rejects(field: &str, cfg: EnvConfig) {

@@ -26,7 +26,10 @@ pub use arm::start::{StartRegion, sample_start};
 
 use crate::reactive::scene::{ControllerKind, EpisodeOutcome, FinalMotion, Scene, Task, WINDOW_S};
 use arm::kinematics::Arm;
-use robot::{Apf, Controller, Kinematics, ReactiveCep, Rmp, RobotError, clearance_of, goal_errors};
+use robot::{
+    Apf, Controller, Kinematics, ReachState, ReactiveCep, Rmp, RobotError, clearance_of,
+    goal_errors,
+};
 
 /// `[reactive]`: the protocol.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -159,7 +162,6 @@ pub fn start_configuration(
 }
 
 /// Runs one episode; `trace` receives q every `trace_every` steps (and the last).
-#[allow(clippy::too_many_arguments)]
 pub fn run_episode(
     cfg: &BenchConfig,
     method: ControllerKind,
@@ -197,7 +199,17 @@ pub fn run_episode(
             t.push(q.clone());
         }
         let t0 = Instant::now();
-        let qdd = controller.action(&arm, &q, &qd, &goal, &env.obstacles, r.link_radius, r.seed)?;
+        let qdd = controller.action(
+            &ReachState {
+                arm: &arm,
+                q: &q,
+                qd: &qd,
+                goal: &goal,
+                obstacles: &env.obstacles,
+                link_radius: r.link_radius,
+            },
+            r.seed,
+        )?;
         decide += t0.elapsed().as_secs_f64();
         for i in 0..arm.dof() {
             let a = if qdd[i].is_finite() { qdd[i] } else { 0.0 };
