@@ -467,7 +467,41 @@ impl ExpertsPrior {
     pub fn config(&self) -> &ExpertsPriorConfig {
         &self.cfg
     }
+}
 
+/// The product of the Gaussian experts in the action space: [`gaussian_product`] when all are
+/// over the whole action, else their precisions scattered into the action's entries (the
+/// validated coverage makes the sum invertible).
+fn product(gaussians: &[(f64, Gaussian, &[usize])], d: usize) -> (Vec<f64>, DMatrix<f64>) {
+    if gaussians.iter().all(|(_, _, a)| a.is_empty()) {
+        let refs: Vec<(f64, &Gaussian)> = gaussians.iter().map(|(b, g, _)| (*b, g)).collect();
+        return gaussian_product(&refs);
+    }
+    let mut precision = DMatrix::<f64>::zeros(d, d);
+    let mut eta = DVector::<f64>::zeros(d);
+    for (beta, g, action) in gaussians {
+        let p = g
+            .covariance()
+            .try_inverse()
+            .expect("a Gaussian's covariance is invertible")
+            * *beta;
+        let pm = &p * DVector::from_column_slice(g.mean());
+        let at = |k: usize| if action.is_empty() { k } else { action[k] };
+        for r in 0..g.dim() {
+            eta[at(r)] += pm[r];
+            for c in 0..g.dim() {
+                precision[(at(r), at(c))] += p[(r, c)];
+            }
+        }
+    }
+    let cov = precision
+        .try_inverse()
+        .expect("Gaussians covering every action entry have an invertible precision");
+    let mean = (&cov * eta).as_slice().to_vec();
+    (mean, cov)
+}
+
+impl Prior for ExpertsPrior {
     fn decide(
         &self,
         obs: &[f64],
@@ -539,53 +573,7 @@ impl ExpertsPrior {
             Ok(a)
         })
     }
-}
 
-/// The product of the Gaussian experts in the action space: [`gaussian_product`] when all are
-/// over the whole action, else their precisions scattered into the action's entries (the
-/// validated coverage makes the sum invertible).
-fn product(gaussians: &[(f64, Gaussian, &[usize])], d: usize) -> (Vec<f64>, DMatrix<f64>) {
-    if gaussians.iter().all(|(_, _, a)| a.is_empty()) {
-        let refs: Vec<(f64, &Gaussian)> = gaussians.iter().map(|(b, g, _)| (*b, g)).collect();
-        return gaussian_product(&refs);
-    }
-    let mut precision = DMatrix::<f64>::zeros(d, d);
-    let mut eta = DVector::<f64>::zeros(d);
-    for (beta, g, action) in gaussians {
-        let p = g
-            .covariance()
-            .try_inverse()
-            .expect("a Gaussian's covariance is invertible")
-            * *beta;
-        let pm = &p * DVector::from_column_slice(g.mean());
-        let at = |k: usize| if action.is_empty() { k } else { action[k] };
-        for r in 0..g.dim() {
-            eta[at(r)] += pm[r];
-            for c in 0..g.dim() {
-                precision[(at(r), at(c))] += p[(r, c)];
-            }
-        }
-    }
-    let cov = precision
-        .try_inverse()
-        .expect("Gaussians covering every action entry have an invertible precision");
-    let mean = (&cov * eta).as_slice().to_vec();
-    (mean, cov)
-}
-
-impl Prior for ExpertsPrior {
-    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
-        self.decide(obs, None, seed)
-    }
-
-    fn compose(
-        &self,
-        obs: &[f64],
-        high_level: &Gaussian,
-        seed: u64,
-    ) -> Result<PriorAction, CepError> {
-        self.decide(obs, Some(high_level), seed)
-    }
     fn obs_dim(&self) -> Option<usize> {
         Some(self.obs_dim)
     }

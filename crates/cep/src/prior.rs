@@ -166,19 +166,66 @@ pub struct PriorAction {
 /// What a composer needs from a prior π_q(a | s) over actions (paper, "CEP for Hierarchical
 /// Reinforcement Learning"): its optimum a* (the prior policy, and residual RL's base), and the
 /// optimum of its product with the agent's Gaussian N(a | μ_H, Σ_H) (CEP-PPO). A user's prior
-/// implements this and plugs into every composer; [`PuckHitPrior`] is the paper's.
+/// implements this and plugs into every composer; `puck_hit::PuckHitPrior` is the paper's.
+///
+/// A prior implements [`Prior::decide`]; [`Prior::optimum`] and [`Prior::compose`] follow:
+///
+/// ```
+/// use cep::{CepError, Gaussian, Prior, PriorAction, gaussian_product};
+///
+/// /// A prior of one's own: a Gaussian around a fixed action, decided in closed form.
+/// #[derive(Debug)]
+/// struct Around(Vec<f64>);
+///
+/// impl Prior for Around {
+///     fn decide(
+///         &self,
+///         _obs: &[f64],
+///         high_level: Option<&Gaussian>,
+///         _seed: u64,
+///     ) -> Result<PriorAction, CepError> {
+///         let own = Gaussian::isotropic(&self.0, 1.0)?;
+///         let action = match high_level {
+///             None => self.0.clone(),
+///             Some(h) => gaussian_product(&[(1.0, &own), (1.0, h)]).0,
+///         };
+///         Ok(PriorAction { action, fallback: false })
+///     }
+/// }
+///
+/// let prior = Around(vec![0.0, 1.0]);
+/// assert_eq!(prior.optimum(&[], 0)?.action, [0.0, 1.0]);
+/// // The product of N([0, 1], I) and the agent's N([2, 1], I) peaks halfway.
+/// let agent = Gaussian::isotropic(&[2.0, 1.0], 1.0)?;
+/// assert_eq!(prior.compose(&[], &agent, 0)?.action, [1.0, 1.0]);
+/// # Ok::<(), CepError>(())
+/// ```
 pub trait Prior: std::fmt::Debug + Send + Sync {
-    /// a* = argmax π_q(a | s) for the observation `obs`; `seed` fixes the optimiser's noise.
-    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError>;
+    /// The prior's one decision at the observation `obs`: argmax π_q(a | s), times
+    /// N(f(a) | μ_H, Σ_H) when `high_level` is given (f the identity unless the prior says
+    /// otherwise, [`Prior::high_level_dim`]); `seed` fixes the optimiser's noise. A prior builds
+    /// its tree, its search start and its fallback and hands them to [`decide`].
+    fn decide(
+        &self,
+        obs: &[f64],
+        high_level: Option<&Gaussian>,
+        seed: u64,
+    ) -> Result<PriorAction, CepError>;
 
-    /// argmax π_q(a | s) · N(f(a) | μ_H, Σ_H), with f the identity unless the prior says
-    /// otherwise ([`Prior::high_level_dim`]).
+    /// a* = argmax π_q(a | s): [`Prior::decide`] without the agent's Gaussian.
+    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
+        self.decide(obs, None, seed)
+    }
+
+    /// argmax π_q(a | s) · N(f(a) | μ_H, Σ_H): [`Prior::decide`] with the agent's Gaussian.
     fn compose(
         &self,
         obs: &[f64],
         high_level: &Gaussian,
         seed: u64,
-    ) -> Result<PriorAction, CepError>;
+    ) -> Result<PriorAction, CepError> {
+        self.decide(obs, Some(high_level), seed)
+    }
 
     /// The dimension of the agent's Gaussian when it lives in a task space of its own (the
     /// reaching prior's: the flange's 3-D acceleration, pulled back through the Jacobian to

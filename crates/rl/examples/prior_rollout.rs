@@ -4,6 +4,7 @@
 //! A hit towards the target: the puck was set moving (faster than 0.1 m/s) and ends the episode
 //! closer to the target than it started.
 
+use cep::Prior;
 use env::Env;
 use puck_hit::{EnvConfig, PuckHit};
 use puck_hit::{PuckHitPrior, PuckHitPriorConfig};

@@ -2,6 +2,7 @@
 //! the cloned mean is far closer to the prior's action than the initial actor's.
 
 use burn::prelude::*;
+use cep::Prior;
 use puck_hit::{EnvConfig, PuckHit};
 use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::SeedableRng;

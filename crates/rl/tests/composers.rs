@@ -2,6 +2,7 @@
 //! optimum; residual PPO adds a_H to the prior's optimum, and at initialisation returns exactly
 //! the prior action.
 
+use cep::Prior;
 use env::Env;
 use puck_hit::{EnvConfig, PuckHit};
 use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
@@ -203,23 +204,21 @@ struct Around {
 }
 
 impl cep::Prior for Around {
-    fn optimum(&self, _obs: &[f64], _seed: u64) -> Result<cep::PriorAction, cep::CepError> {
-        Ok(cep::PriorAction {
-            action: self.goal.clone(),
-            fallback: false,
-        })
-    }
-
-    fn compose(
+    fn decide(
         &self,
         _obs: &[f64],
-        high_level: &cep::Gaussian,
+        high_level: Option<&cep::Gaussian>,
         _seed: u64,
     ) -> Result<cep::PriorAction, cep::CepError> {
-        let own = cep::Gaussian::isotropic(&self.goal, self.variance)?;
-        let (mean, _) = cep::gaussian_product(&[(1.0, &own), (1.0, high_level)]);
+        let action = match high_level {
+            None => self.goal.clone(),
+            Some(h) => {
+                let own = cep::Gaussian::isotropic(&self.goal, self.variance)?;
+                cep::gaussian_product(&[(1.0, &own), (1.0, h)]).0
+            }
+        };
         Ok(cep::PriorAction {
-            action: mean,
+            action,
             fallback: false,
         })
     }

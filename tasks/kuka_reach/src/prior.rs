@@ -1,4 +1,4 @@
-//! The reactive benchmark's CEP as a prior for RL (issue: "the paper's two experiments joined"):
+//! The reactive benchmark's CEP as a prior for RL, joining the paper's two experiments:
 //! the KUKA LWR reaching a target through an obstacle scene in joint accelerations, with the
 //! agent's high-level Gaussian N(μ_H, Σ_H) over the flange's task-space acceleration pulled back
 //! through the position Jacobian (paper eq. hrl_policy: π(q̈ | s) ∝ π_q(q̈ | s) · N(J q̈ | μ_H,
@@ -20,7 +20,7 @@ use crate::ReachConfig;
 /// `[prior]` of a reaching run (`kind = "env"`): the benchmark's CEP ([`ReactiveCep`]'s keys,
 /// `[prior.optimizer]`, `[prior.discrete_barrier]`, …) and `bounds_acceleration`.
 /// The default is the benchmark's CEP with N = 1000, I = 2 for speed (a decision per env step),
-/// and its obstacle and joint-limit rules as the discrete barrier (ours, issue 25: the paper's
+/// and its obstacle and joint-limit rules as the discrete barrier (ours: the paper's
 /// rules let exploration collide; `discrete_barrier = false` for them, as the reactive
 /// benchmark keeps them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -137,6 +137,13 @@ impl ReachPrior {
         self
     }
 
+    /// The flange position at `q`.
+    pub fn flange(&self, q: &[f64]) -> Vector3<f64> {
+        Kinematics::new(&self.arm, q).flange()
+    }
+}
+
+impl Prior for ReachPrior {
     fn decide(
         &self,
         o: &[f64],
@@ -190,26 +197,6 @@ impl ReachPrior {
         };
         let (action, fallback) = self.cep.decide(&state, &kin, &extra, seed)?;
         Ok(PriorAction { action, fallback })
-    }
-
-    /// The flange position at `q`.
-    pub fn flange(&self, q: &[f64]) -> Vector3<f64> {
-        Kinematics::new(&self.arm, q).flange()
-    }
-}
-
-impl Prior for ReachPrior {
-    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
-        self.decide(obs, None, seed)
-    }
-
-    fn compose(
-        &self,
-        obs: &[f64],
-        high_level: &Gaussian,
-        seed: u64,
-    ) -> Result<PriorAction, CepError> {
-        self.decide(obs, Some(high_level), seed)
     }
 
     fn high_level_dim(&self) -> Option<usize> {

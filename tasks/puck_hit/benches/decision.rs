@@ -15,6 +15,7 @@
 //! "same seed" passes one seed to every decision, so the reused noise is drawn once per thread;
 //! "new seed" draws it for every decision.
 
+use cep::Prior;
 use std::time::Instant;
 
 use cep::{

@@ -12,6 +12,7 @@
 //! correlated with the same marginal σ: n_t = ρ n_{t−1} + √(1 − ρ²) σ ε_t, ρ = exp(−ctrl_dt/τ)
 //! (an Ornstein–Uhlenbeck process sampled at the control rate).
 
+use cep::Prior;
 use env::Env;
 use puck_hit::{EnvConfig, PuckHit, Robot};
 use puck_hit::{PuckHitPrior, PuckHitPriorConfig};

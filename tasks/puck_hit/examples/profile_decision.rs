@@ -1,5 +1,6 @@
 //! Runs decisions in a loop for profiling:
 //! `DECISIONS=200 WHICH=reactive cargo run --release -p puck_hit --example profile_decision`.
+use cep::Prior;
 use cep::{
     EnergyTree, Gaussian, HalfSpace, Optimizer, OptimizerConfig, SearchDistribution, TaskMap,
 };

@@ -125,8 +125,8 @@ impl Default for PuckHitPriorConfig {
             max_speed: 2.0,
             init_std_scale: 1.0,
             // One core per decision: in training the VecEnv already steps the envs on every
-            // core, and rayon inside each decision oversubscribed them (a CEP-PPO fit went from
-            // 7 200–8 900 to 9 700–11 000 env steps/s without it; the bits do not depend on it).
+            // core, and rayon inside each decision would oversubscribe them (docs/benchmarks.md;
+            // the bits do not depend on it).
             optimizer: OptimizerConfig {
                 reuse_noise: true,
                 parallel: false,
@@ -137,17 +137,33 @@ impl Default for PuckHitPriorConfig {
 }
 
 impl Prior for PuckHitPrior {
-    fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
-        PuckHitPrior::optimum(self, obs, seed)
-    }
-
-    fn compose(
+    fn decide(
         &self,
         obs: &[f64],
-        high_level: &Gaussian,
+        high_level: Option<&Gaussian>,
         seed: u64,
     ) -> Result<PriorAction, CepError> {
-        PuckHitPrior::compose(self, obs, high_level, seed)
+        let go_to = self.go_to(obs)?;
+        let tree = self.tree_with(obs, go_to.clone(), high_level)?;
+        // Start from the closed-form product of the Gaussian experts (appendix: APF as CEP).
+        let mut experts = vec![(self.cfg.beta, &go_to)];
+        if let Some(h) = high_level {
+            experts.push((1.0, h));
+        }
+        let start = SearchStart {
+            product: Some(gaussian_product(&experts)),
+            std_scale: self.cfg.init_std_scale,
+            broad: None,
+        };
+        decide(&self.optimizer, &tree, start, seed, |mean| {
+            let mut a = [mean[0], mean[1], mean[2]];
+            if let Some(table) = self.table_constraint(obs)? {
+                project(&mut a, &table);
+            }
+            let v = self.cfg.max_speed;
+            a.iter_mut().for_each(|x| *x = x.clamp(-v, v));
+            Ok(a.to_vec())
+        })
     }
 
     fn obs_dim(&self) -> Option<usize> {
@@ -275,50 +291,6 @@ impl PuckHitPrior {
             tree.push(1.0, TaskMap::Identity, h.clone())?;
         }
         Ok(tree)
-    }
-
-    /// The prior optimum a* = argmax π_q(a | s).
-    pub fn optimum(&self, obs: &[f64], seed: u64) -> Result<PriorAction, CepError> {
-        self.decide(obs, None, seed)
-    }
-
-    /// The composed action argmax π_q(a | s) · N(a | μ_H, Σ_H).
-    pub fn compose(
-        &self,
-        obs: &[f64],
-        high_level: &Gaussian,
-        seed: u64,
-    ) -> Result<PriorAction, CepError> {
-        self.decide(obs, Some(high_level), seed)
-    }
-
-    fn decide(
-        &self,
-        obs: &[f64],
-        high_level: Option<&Gaussian>,
-        seed: u64,
-    ) -> Result<PriorAction, CepError> {
-        let go_to = self.go_to(obs)?;
-        let tree = self.tree_with(obs, go_to.clone(), high_level)?;
-        // Start from the closed-form product of the Gaussian experts (appendix: APF as CEP).
-        let mut experts = vec![(self.cfg.beta, &go_to)];
-        if let Some(h) = high_level {
-            experts.push((1.0, h));
-        }
-        let start = SearchStart {
-            product: Some(gaussian_product(&experts)),
-            std_scale: self.cfg.init_std_scale,
-            broad: None,
-        };
-        decide(&self.optimizer, &tree, start, seed, |mean| {
-            let mut a = [mean[0], mean[1], mean[2]];
-            if let Some(table) = self.table_constraint(obs)? {
-                project(&mut a, &table);
-            }
-            let v = self.cfg.max_speed;
-            a.iter_mut().for_each(|x| *x = x.clamp(-v, v));
-            Ok(a.to_vec())
-        })
     }
 }
 

@@ -1,6 +1,7 @@
 //! The PuckHit prior's decisions: the same bits on one thread or two, and the exact argmax of
 //! its tree never worse than the sampler's (cep's optimiser tests, on the task's own tree).
 
+use cep::Prior;
 use cep::{Energy, Gaussian, Solver};
 use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::rngs::StdRng;

@@ -3,6 +3,7 @@
 //! above the contact tolerance after one 1/240 s control step.
 
 use cep::Gaussian;
+use cep::Prior;
 use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
