@@ -23,6 +23,43 @@ pub enum RlError {
         /// The value.
         value: f64,
     },
+    /// An env returned an observation with a NaN or an infinity, during a fit: env `env` of
+    /// the vector env, on step `step` of fit `fit` (nothing from that step was kept).
+    #[error(
+        "env {env} of the vector env returned a non-finite observation on step {step} of fit \
+         {fit}: entry {index} is {value}"
+    )]
+    NonFiniteObservation {
+        /// The env's index in the vector env.
+        env: usize,
+        /// Fit index.
+        fit: usize,
+        /// The fit's step (0 = its first).
+        step: usize,
+        /// The observation's entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// An env returned an observation with a NaN or an infinity in a roll-out of a fixed
+    /// policy: on step `step` of episode `episode` (step 0 is the reset's observation).
+    #[error(
+        "the env returned a non-finite observation on step {step} of episode {episode}: entry \
+         {index} is {value}"
+    )]
+    NonFiniteRollOut {
+        /// The roll-out's episode (0 = its first).
+        episode: usize,
+        /// The episode's step.
+        step: usize,
+        /// The observation's entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A fixed policy's prior failed on a (finite) observation.
+    #[error("the prior failed: {0}")]
+    Prior(#[from] cep::CepError),
     /// The env refused an action.
     #[error("env step failed: {0}")]
     Env(#[from] VecStepError),

@@ -6,6 +6,8 @@ use serde::Serialize;
 
 use env::StepStats;
 
+use crate::RlError;
+
 /// What a set of evaluation episodes measured.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct EvalMetrics {
@@ -42,13 +44,33 @@ pub struct Rollouts {
 /// Runs `episodes` full episodes of `policy` on `env`, episode k reset with `seed + k`.
 ///
 /// # Panics
-/// If the policy returns an action the env refuses (a programmer error in the policy).
+/// If the env returns a non-finite observation, the policy fails, or the policy returns an
+/// action the env refuses ([`try_roll_out`] returns the first two as errors).
 pub fn roll_out<E: Env>(
     env: &mut E,
     mut policy: impl FnMut(&[f64]) -> Vec<f64>,
     episodes: usize,
     seed: u64,
 ) -> Rollouts
+where
+    E::Info: StepStats,
+{
+    try_roll_out(env, |obs| Ok(policy(obs)), episodes, seed)
+        .unwrap_or_else(|e| panic!("roll-out: {e}"))
+}
+
+/// [`roll_out`] with a policy that may fail: every observation is checked before the policy
+/// sees it, and the first non-finite one ([`RlError::NonFiniteRollOut`], naming the episode,
+/// the step and the entry) or the policy's error ends the roll-out.
+///
+/// # Panics
+/// If the policy returns an action the env refuses (a programmer error in the policy).
+pub fn try_roll_out<E: Env>(
+    env: &mut E,
+    mut policy: impl FnMut(&[f64]) -> Result<Vec<f64>, RlError>,
+    episodes: usize,
+    seed: u64,
+) -> Result<Rollouts, RlError>
 where
     E::Info: StepStats,
 {
@@ -59,8 +81,9 @@ where
     let mut joint_limits: Option<[f64; 2]> = None;
     for k in 0..episodes {
         let mut obs = env.reset(Some(seed.wrapping_add(k as u64)));
-        loop {
-            let action = policy(&obs);
+        for t in 0.. {
+            check_observation(k, t, &obs)?;
+            let action = policy(&obs)?;
             let step = env
                 .step(&action)
                 .expect("the policy's action is finite and of the right length");
@@ -87,7 +110,7 @@ where
         }
     }
     let n = episodes.max(1) as f64;
-    Rollouts {
+    Ok(Rollouts {
         obs: obs_buf,
         actions: act_buf,
         metrics: EvalMetrics {
@@ -108,5 +131,18 @@ where
             max_joint_speed_ratio: joint_limits.map_or(f64::NAN, |r| r[0]),
             max_joint_angle_ratio: joint_limits.map_or(f64::NAN, |r| r[1]),
         },
+    })
+}
+
+/// Observation `obs` of step `step` of episode `episode` is finite.
+fn check_observation(episode: usize, step: usize, obs: &[f64]) -> Result<(), RlError> {
+    match obs.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(RlError::NonFiniteRollOut {
+            episode,
+            step,
+            index,
+            value: obs[index],
+        }),
+        None => Ok(()),
     }
 }

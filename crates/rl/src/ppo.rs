@@ -53,9 +53,17 @@ fn to_f32(xs: &[f64]) -> Vec<f32> {
     xs.iter().map(|&x| x as f32).collect()
 }
 
-fn check_finite(what: &'static str, fit: usize, xs: &[f64]) -> Result<(), RlError> {
-    match xs.iter().find(|v| !v.is_finite()) {
-        Some(&value) => Err(RlError::NonFinite { what, fit, value }),
+/// The vector env's observations `obs` (`obs_dim` per env) at step `step` of fit `fit` are
+/// finite, or the error names the env, the step and the entry.
+fn check_observations(fit: usize, step: usize, obs_dim: usize, obs: &[f64]) -> Result<(), RlError> {
+    match obs.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(RlError::NonFiniteObservation {
+            env: i / obs_dim,
+            fit,
+            step,
+            index: i % obs_dim,
+            value: obs[i],
+        }),
         None => Ok(()),
     }
 }
@@ -294,7 +302,7 @@ where
         let mut totals = FitTotals::default();
         let mut composers: Vec<Option<ComposerTotals>> = vec![None; n];
         for t in 0..steps {
-            check_finite("observation", self.fit, &self.obs)?;
+            check_observations(self.fit, t, obs_dim, &self.obs)?;
             let t0 = Instant::now();
             let x = to_f32(&self.obs);
             let input = Tensor::<2>::from_data(TensorData::new(x.clone(), [n, obs_dim]), &inner);

@@ -247,9 +247,9 @@ fn a_nan_observation_stops_training_and_keeps_nothing() {
     assert!(
         matches!(
             err,
-            rl::RlError::NonFinite {
-                what: "observation",
+            rl::RlError::NonFiniteObservation {
                 fit: 1,
+                index: 0,
                 ..
             }
         ),

@@ -21,6 +21,15 @@ pub enum TrainError {
     /// The learner stopped.
     #[error(transparent)]
     Rl(#[from] rl::RlError),
+    /// The run's env returned what a learner cannot take (a non-finite observation): the env's
+    /// name, and where.
+    #[error("env `{env}`: {source}")]
+    EnvOutput {
+        /// `env.name`.
+        env: String,
+        /// The learner's account: the env's index, the fit or episode, the step, the entry.
+        source: rl::RlError,
+    },
     /// A run's or a sweep's config file was rejected.
     #[error("{path}: {source}")]
     Config {

@@ -13,7 +13,7 @@ use cep::Prior;
 use env::Env;
 
 use crate::registry::TrainEnv;
-use rl::{Composed, FitMetrics, Method, Ppo, roll_out};
+use rl::{Composed, FitMetrics, Method, Ppo, RlError, try_roll_out};
 use serde::Serialize;
 
 use crate::config::RunConfig;
@@ -490,12 +490,13 @@ fn prior_fits(
             .wrapping_mul(1_000_003)
             .wrapping_add((fit * cfg.ppo.num_envs) as u64);
         let fallbacks = std::cell::Cell::new(0);
-        let r = roll_out(
+        let r = try_roll_out(
             &mut env,
             prior_policy(prior.as_ref(), seed, &fallbacks),
             cfg.ppo.num_envs,
             seed0,
-        );
+        )
+        .map_err(in_env(cfg))?;
         let steps = r.obs.len() / env.observation_space().dim();
         env_steps = match horizon {
             Some(h) => (fit + 1) * cfg.ppo.num_envs * h as usize,
@@ -564,7 +565,7 @@ fn learner_fits(
     }
     let ckpt_dir = log.dir.join("checkpoints");
     for fit in first_fit..cfg.run.fits {
-        let m = ppo.fit()?;
+        let m = ppo.fit().map_err(in_env(cfg))?;
         log.row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
         if cfg.run.log_collisions {
             append_collisions(
@@ -609,7 +610,8 @@ fn clone_prior(
     let seed = cfg.run.seed;
     let fallbacks = std::cell::Cell::new(0);
     let policy = prior_policy(prior, seed, &fallbacks);
-    let data = roll_out(env, policy, cfg.bc.episodes, seed.wrapping_add(20_000));
+    let data = try_roll_out(env, policy, cfg.bc.episodes, seed.wrapping_add(20_000))
+        .map_err(in_env(cfg))?;
     let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
     let bc_path = dir.join("bc_loss.csv");
     let text: String = std::iter::once("epoch,loss\n".to_string())
@@ -768,8 +770,9 @@ pub fn eval_policy(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy)
 /// 1 000 000 + k, apart from training's) of the deterministic policy a_H = μ_θ(s) through the
 /// run's composer (the prior's optimum for `prior` runs).
 pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainError> {
-    let (_, mut env, policy) = eval_policy(dir)?;
-    Ok(roll_out(&mut env, policy, episodes, EVAL_SEED).metrics)
+    let (cfg, mut env, policy) = eval_policy(dir)?;
+    let r = try_roll_out(&mut env, |o| Ok(policy(o)), episodes, EVAL_SEED);
+    Ok(r.map_err(in_env(&cfg))?.metrics)
 }
 
 /// Draws the first evaluation episode of the run in `dir` (the one [`evaluate`] starts with)
@@ -784,7 +787,7 @@ pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainEr
             cfg.env_name()
         ))
     })?;
-    let r = roll_out(&mut env, policy, 1, EVAL_SEED);
+    let r = try_roll_out(&mut env, |o| Ok(policy(o)), 1, EVAL_SEED).map_err(in_env(&cfg))?;
     let dim = env.observation_space().dim();
     let mut trace = crate::plot::EpisodeTrace::default();
     // An end-effector centre this close to the table is a contact (the env's own test).
@@ -810,16 +813,30 @@ pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainEr
     Ok(r.metrics)
 }
 
-/// The prior's optimum as a policy (PuckHit's observations are always finite); `fallbacks` counts the decisions that fell back.
+/// The prior's optimum as a policy; `fallbacks` counts the decisions that fell back.
 fn prior_policy<'a>(
     prior: &'a dyn Prior,
     seed: u64,
     fallbacks: &'a std::cell::Cell<u64>,
-) -> impl Fn(&[f64]) -> Vec<f64> + 'a {
+) -> impl Fn(&[f64]) -> Result<Vec<f64>, RlError> + 'a {
     move |obs| {
-        let d = prior.optimum(obs, seed).expect("finite observation");
+        let d = prior.optimum(obs, seed)?;
         fallbacks.set(fallbacks.get() + u64::from(d.fallback));
-        d.action.to_vec()
+        Ok(d.action)
+    }
+}
+
+/// The learner's error, with the run's env named where the env is at fault (a non-finite
+/// observation).
+fn in_env(cfg: &RunConfig) -> impl Fn(RlError) -> TrainError + '_ {
+    move |e| match e {
+        RlError::NonFiniteObservation { .. } | RlError::NonFiniteRollOut { .. } => {
+            TrainError::EnvOutput {
+                env: cfg.env_name().to_string(),
+                source: e,
+            }
+        }
+        e => TrainError::Rl(e),
     }
 }
 
