@@ -1,6 +1,7 @@
 //! A short PPO run on PuckHit with a chosen composer, printing each fit's metrics.
 //! `cargo run --release -p rl --example ppo_puck -- [method] [fits] [steps_per_fit] [num_envs]`
-//! with method one of ppo, cep_fixed, cep_learned, residual, bc_ppo.
+//! with method one of the configs' kinds but the prior (ppo, cep_ppo_fixed with σ_H = 0.3,
+//! cep_ppo_learned, residual_ppo, bc_ppo).
 
 use puck_hit::{EnvConfig, PuckHit};
 use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
@@ -8,13 +9,16 @@ use rl::{Composed, Method, Ppo, PpoConfig};
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let method = match args.next().as_deref().unwrap_or("cep_fixed") {
-        "ppo" => Method::Ppo,
-        "cep_fixed" => Method::CepPpoFixed { sigma_h: 0.3 },
-        "cep_learned" => Method::CepPpoLearned,
-        "residual" => Method::ResidualPpo,
-        "bc_ppo" => Method::BcPpo,
-        other => panic!("unknown method {other}"),
+    let kind = args.next().unwrap_or_else(|| "cep_ppo_fixed".into());
+    let sigma_h = (kind == "cep_ppo_fixed").then_some(0.3);
+    let method = match Method::from_kind(&kind, sigma_h) {
+        Ok(Method::Prior) | Err(_) => {
+            eprintln!(
+                "method `{kind}`: accepted: ppo, cep_ppo_fixed, cep_ppo_learned, residual_ppo, bc_ppo"
+            );
+            std::process::exit(2);
+        }
+        Ok(m) => m,
     };
     let fits: usize = args.next().map_or(3, |a| a.parse().unwrap());
     let steps: usize = args.next().map_or(4200, |a| a.parse().unwrap());

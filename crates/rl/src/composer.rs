@@ -31,7 +31,82 @@ pub enum Method {
     Prior,
 }
 
+/// Every method's `kind`, as configs write it (`[method] kind = "…"`).
+pub const METHOD_KINDS: [&str; 6] = [
+    "ppo",
+    "cep_ppo_fixed",
+    "cep_ppo_learned",
+    "residual_ppo",
+    "bc_ppo",
+    "prior",
+];
+
 impl Method {
+    /// The method's one spelling: its `[method] kind` (one of [`METHOD_KINDS`]), which the
+    /// CLI, the examples and the Python package take too.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Ppo => "ppo",
+            Self::CepPpoFixed { .. } => "cep_ppo_fixed",
+            Self::CepPpoLearned => "cep_ppo_learned",
+            Self::ResidualPpo => "residual_ppo",
+            Self::BcPpo => "bc_ppo",
+            Self::Prior => "prior",
+        }
+    }
+
+    /// The method of `kind`, with `sigma_h` for the fixed-Σ_H composer (and only there).
+    ///
+    /// ```
+    /// use rl::Method;
+    /// assert_eq!(Method::from_kind("cep_ppo_learned", None), Ok(Method::CepPpoLearned));
+    /// assert_eq!(
+    ///     Method::from_kind("cep_ppo_fixed", Some(0.3)),
+    ///     Ok(Method::CepPpoFixed { sigma_h: 0.3 })
+    /// );
+    /// assert!(Method::from_kind("cep", None).unwrap_err().contains("cep_ppo_learned"));
+    /// ```
+    ///
+    /// # Errors
+    /// An unknown kind, a fixed Σ_H without `sigma_h` or `sigma_h` given to another method,
+    /// naming what is accepted.
+    pub fn from_kind(kind: &str, sigma_h: Option<f64>) -> Result<Self, String> {
+        let method = match kind {
+            "ppo" => Self::Ppo,
+            "cep_ppo_fixed" => Self::CepPpoFixed {
+                sigma_h: sigma_h.ok_or("method `cep_ppo_fixed` needs sigma_h (m/s, > 0)")?,
+            },
+            "cep_ppo_learned" => Self::CepPpoLearned,
+            "residual_ppo" => Self::ResidualPpo,
+            "bc_ppo" => Self::BcPpo,
+            "prior" => Self::Prior,
+            other => {
+                return Err(format!(
+                    "method `{other}`: accepted: {}",
+                    METHOD_KINDS.join(", ")
+                ));
+            }
+        };
+        if sigma_h.is_some() && !matches!(method, Self::CepPpoFixed { .. }) {
+            return Err(format!(
+                "method `{kind}` takes no sigma_h (only cep_ppo_fixed does)"
+            ));
+        }
+        Ok(method)
+    }
+
+    /// How the method reads in tables and figures ("CEP-PPO, learned Σ_H").
+    pub fn label(&self) -> String {
+        match self {
+            Self::Ppo => "PPO".into(),
+            Self::CepPpoFixed { sigma_h } => format!("CEP-PPO, fixed σ_H = {sigma_h}"),
+            Self::CepPpoLearned => "CEP-PPO, learned Σ_H".into(),
+            Self::ResidualPpo => "residual PPO".into(),
+            Self::BcPpo => "BC + PPO".into(),
+            Self::Prior => "prior a* (no learning)".into(),
+        }
+    }
+
     /// Dimension of the agent's action a_H for an env action of dimension `env_dim`.
     pub fn agent_dim(&self, env_dim: usize) -> usize {
         match self {

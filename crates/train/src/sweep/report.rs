@@ -26,18 +26,6 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-/// How a method reads in tables.
-fn method_name(m: &Method) -> String {
-    match m {
-        Method::Ppo => "PPO".into(),
-        Method::CepPpoFixed { sigma_h } => format!("CEP-PPO, fixed σ_H = {sigma_h}"),
-        Method::CepPpoLearned => "CEP-PPO, learned Σ_H".into(),
-        Method::ResidualPpo => "residual PPO".into(),
-        Method::BcPpo => "BC + PPO".into(),
-        Method::Prior => "prior a* (no learning)".into(),
-    }
-}
-
 /// What a report needs of a run's config.toml: its name, seed and method. Read alone, so that
 /// runs of earlier versions (whose `[env]` keys changed) still report.
 #[derive(Debug, serde::Deserialize)]
@@ -473,7 +461,7 @@ fn member_table(md: &mut String, groups: &[Group]) {
             md,
             "| {} | {} | {} | {} | {:.0} | {} |{untouched} {} | {} |{success} {:.0} |{fallbacks} {:.0} | {:.0} |",
             g.label,
-            method_name(&g.method),
+            g.method.label(),
             g.runs.len(),
             fits,
             mean_std(&steps).0,
