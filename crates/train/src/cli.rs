@@ -2,6 +2,7 @@
 //! `train` binary is [`cli_main`]; a user's crate that registers its own env
 //! ([`register_env`](crate::register_env)) calls it from its `main` to get the same CLI.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -172,8 +173,13 @@ fn load(cli: &ConfigArgs, arg: &str) -> Result<(PathBuf, RunConfig), String> {
     let text = std::fs::read_to_string(&path)
         .map_err(|e| format!("cannot read config {}: {e}", path.display()))?;
     let mut overrides = Vec::new();
-    // The file's stem names the run unless the file names it.
-    let named = text.lines().any(|l| l.trim_start().starts_with("name"));
+    // The file's stem names the run unless the file sets `run.name` (a file that does not
+    // parse is reported by `from_toml` below).
+    let named = text
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|t| t.get("run")?.get("name").cloned())
+        .is_some();
     if let (false, Some(stem)) = (named, path.file_stem().and_then(|s| s.to_str())) {
         overrides.push(format!("run.name={stem:?}"));
     }
@@ -189,9 +195,17 @@ fn load(cli: &ConfigArgs, arg: &str) -> Result<(PathBuf, RunConfig), String> {
     Ok((path, cfg))
 }
 
-/// A progress bar over `len` `unit`s (hidden with `--quiet`, whose callers print lines instead).
+/// Whether a program prints one line per fit (or episode) rather than a progress bar: with
+/// `--quiet`, and whenever stderr is not a terminal (a Slurm log, `nohup`, CI), where a bar
+/// would print nothing until the end.
+fn lines_only(quiet: bool) -> bool {
+    quiet || !std::io::stderr().is_terminal()
+}
+
+/// A progress bar over `len` `unit`s (hidden where [`lines_only`], whose callers print lines
+/// instead).
 fn progress_bar(quiet: bool, len: usize, unit: &str, prefix: Option<String>) -> ProgressBar {
-    if quiet {
+    if lines_only(quiet) {
         return ProgressBar::hidden();
     }
     let template = format!(
@@ -210,7 +224,8 @@ fn progress_bar(quiet: bool, len: usize, unit: &str, prefix: Option<String>) -> 
     bar
 }
 
-/// The one line `--quiet` prints per fit.
+/// The one line printed per fit where there is no progress bar ([`lines_only`]): the fit, its
+/// env steps, mean return, table contacts per episode, final distance and env steps/s.
 fn fit_line(m: &FitMetrics) -> String {
     format!(
         "fit {:>4} steps {:>9} return {:>9.1} collisions/ep {:>6.2} distance {:>6.3} sps {:>5.0}",
@@ -300,7 +315,7 @@ fn sweep(cli: &ConfigArgs, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
         sweep.file.sweep.seeds.len(),
         sweep.workers()
     );
-    let quiet = cli.quiet;
+    let quiet = lines_only(cli.quiet);
     let bar = progress_bar(quiet, sweep.total_fits(), "fits", None);
     let on_fit = |job: &Job, m: &FitMetrics| {
         let line = format!(
@@ -394,7 +409,7 @@ fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
         r.rate_hz
     );
     let bar = progress_bar(cli.quiet, total, "episodes", None);
-    let quiet = cli.quiet;
+    let quiet = lines_only(cli.quiet);
     let on_episode = |ep: &crate::reactive::scene::EpisodeOutcome| {
         let line = format!(
             "{} {} start {}: success {} collided {} error {:.3} m decision {:.0} µs",
@@ -657,7 +672,7 @@ fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
         (None, Some(arg)) => match load(cli, arg) {
             Ok((_, c)) => (
                 c.run.fits,
-                format!("{}: {:?}, seed {}", c.run.name, c.method, c.run.seed),
+                format!("{}: {}, seed {}", c.run.name, c.method.kind(), c.run.seed),
                 Some(c),
             ),
             Err(e) => {
@@ -667,8 +682,11 @@ fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
         },
         (None, None) => unreachable!("clap requires --config or --resume"),
     };
+    let quiet = lines_only(cli.quiet);
+    if quiet && !cli.quiet {
+        eprintln!("{label}");
+    }
     let bar = progress_bar(cli.quiet, fits, "fit", Some(label));
-    let quiet = cli.quiet;
     let on_fit = |m: &FitMetrics| {
         let line = fit_line(m);
         if quiet {
