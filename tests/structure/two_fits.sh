@@ -1,5 +1,5 @@
 #!/bin/bash
-# The layout pass's equality check (issue 26): 2-fit runs of every configs/*.toml that trains one
+# The layout passes' equality check: 2-fit runs of every configs/*.toml that trains one
 # run, by a given `train` binary, into OUT/<config>/. Run it with the binary before a change and
 # after, then compare the metrics.csv files outside their timing columns:
 #

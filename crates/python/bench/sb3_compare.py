@@ -1,4 +1,4 @@
-"""The SB3 cross-check set beside train's runs (issue 28): from the per-fit CSVs of
+"""The SB3 cross-check set beside train's runs: from the per-fit CSVs of
 ``sb3_crosscheck.py`` and the metrics.csv of ``train run``, copied under docs/python/crosscheck/,
 the table of docs/python.md (final returns with intervals, wall times) and, with ``--figure``,
 the learning curves (needs matplotlib).

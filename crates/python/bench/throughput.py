@@ -1,4 +1,4 @@
-"""Env steps/s from Python, cargo-free (issue 28): cep_rl's single env, its vector env on Rust
+"""Env steps/s from Python, cargo-free: cep_rl's single env, its vector env on Rust
 threads, Gymnasium's SyncVectorEnv over the single env, and the PyBullet puck scenes of the
 anchors (../shared/anchors/bullet_puck.py, bullet_iiwa_puck.py) run by the same interpreter in
 the same session. Each loop draws uniform random actions and resets finished episodes.

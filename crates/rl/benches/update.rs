@@ -7,7 +7,7 @@
 //! PyTorch anchor set up (`benches/anchors/setup.sh`, or just `python3 -m venv /tmp/anchors/venv
 //! && /tmp/anchors/venv/bin/pip install mushroom-rl`), it also runs
 //! `benches/anchors/mushroom_ppo_fit.py 2 2` (Mushroom-RL's PPO, 2 threads, 2 fits) right
-//! after, and prints the ratios against the targets of issue 13. `ANCHORS_VENV` names another
+//! after, and prints the ratios against its targets. `ANCHORS_VENV` names another
 //! virtualenv; `BENCH_SKIP=anchor,fit` skips parts.
 
 use std::process::Command;
@@ -214,7 +214,7 @@ fn main() {
     } else {
         anchor()
     };
-    println!("targets (issue 13):");
+    println!("targets:");
     match torch {
         Some(t) => println!(
             "  update / PyTorch 2-thread update ({t:.2} s): {:.2} (target ≤ 0.80)",

@@ -161,7 +161,7 @@ mod barrier_or_false {
     }
 }
 
-/// The obstacle and joint-limit rules as a discrete-time barrier (ours; issue 25). The paper's
+/// The obstacle and joint-limit rules as a discrete-time barrier (ours). The paper's
 /// rule bounds n·ẍ at the current state, a continuous-time condition that neither looks at the
 /// next control step nor bounds the distance travelled: a link entering γ fast enough keeps
 /// closing while obeying it and crosses the obstacle (measured: `cargo run --release -p rl

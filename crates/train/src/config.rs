@@ -129,7 +129,7 @@ fn named_in(text: &str, overrides: &[String], section: &str, key: &str, default:
 }
 
 /// `[prior]` before it is typed, after `[env]` is resolved: `kind` defaults to `puck_hit`
-/// (configs written before the declared priors have none). A task's prior (`puck_hit`, `env`)
+/// (a config may leave it out). A task's prior (`puck_hit`, `env`)
 /// is checked, completed and written back by the registry; a declared one's keys are checked
 /// and each `[[prior.expert]]` entry typed on its own so that an error names it.
 fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
