@@ -1,5 +1,5 @@
-"""Stable-Baselines3's PPO on cep_rl/PuckHit-v0 (point robot), as a cross-check of train's PPO
-(issue 28): the hyperparameters of configs/ppo.toml, or of configs/residual_ppo.toml through the
+"""Stable-Baselines3's PPO on cep_rl/PuckHit-v0 (point robot), as a cross-check of train's PPO:
+the hyperparameters of configs/ppo.toml, or of configs/residual_ppo.toml through the
 Residual wrapper, one run per seed, one CSV row per fit (a rollout of 42 000 steps and its update).
 
     python crates/python/bench/sb3_crosscheck.py --method ppo --seed 0 --out runs/sb3
@@ -44,7 +44,6 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import torch as th
-from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -175,21 +174,13 @@ class PerFit(BaseCallback):
         self.file.close()
 
 
-def bounded_residual(seed: int):
-    """The Residual wrapper with finite bounds on a_H, which SB3 requires of a Box: ±(hi - lo)
-    of the env's action space. SB3 clips the a_H it sends (it stores the unclipped one for the
-    log-probabilities), and the env action is the same: a* lies in [lo, hi], so any a_H beyond
-    hi - lo puts a* + a_H past hi, where the env clips it, as a_H = hi - lo does (the same below
-    lo). rl::Composed's a_H is unbounded."""
-
-    def wrap(env):
-        inner = env.action_space
-        wrapped = Residual(env, seed=seed)
-        span = inner.high - inner.low
-        wrapped.action_space = spaces.Box(-span, span, dtype=np.float64)
-        return wrapped
-
-    return wrap
+def residual(seed: int):
+    """The Residual wrapper, whose a_H space is ±(hi - lo) of the env's action space
+    (``cep_rl.composers.agent_space``). SB3 clips the a_H it sends (it stores the unclipped one
+    for the log-probabilities), and the env action is the same as unbounded a_H's: a* lies in
+    [lo, hi], so any a_H beyond hi - lo puts a* + a_H past hi, where the env clips it, as
+    a_H = hi - lo does (the same below lo)."""
+    return lambda env: Residual(env, seed=seed)
 
 
 def main():
@@ -204,8 +195,8 @@ def main():
     if args.threads:
         th.set_num_threads(args.threads)
 
-    residual = args.method == "residual_ppo"
-    wrapper = bounded_residual(args.seed) if residual else None
+    is_residual = args.method == "residual_ppo"
+    wrapper = residual(args.seed) if is_residual else None
     env = make_vec_env(
         lambda: gymnasium.make("cep_rl/PuckHit-v0", robot="point"),
         n_envs=NUM_ENVS,
@@ -233,7 +224,7 @@ def main():
             activation_fn=th.nn.Tanh,
             log_std_init=0.0,
             ortho_init=True,
-            zero_mean_head=residual,
+            zero_mean_head=is_residual,
             per_tensor_clip=0.5 if per_tensor else 0.0,
         ),
         seed=args.seed,

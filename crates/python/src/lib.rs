@@ -425,29 +425,24 @@ struct RustPrior {
     high_level_dim: usize,
 }
 
-/// The method of `kind` (rl's `[method] kind`), with `sigma_h` for the fixed-Σ_H composer.
+/// The composing method of `kind` (rl's `[method] kind`), with `sigma_h` for the fixed-Σ_H
+/// composer.
 fn method_of(kind: &str, sigma_h: Option<f64>) -> PyResult<rl::Method> {
-    Ok(match (kind, sigma_h) {
-        ("cep_ppo_fixed", Some(sigma_h)) => rl::Method::CepPpoFixed { sigma_h },
-        ("cep_ppo_fixed", None) => {
-            return Err(PyValueError::new_err("cep_ppo_fixed needs sigma_h"));
-        }
-        ("cep_ppo_learned", _) => rl::Method::CepPpoLearned,
-        ("residual_ppo", _) => rl::Method::ResidualPpo,
-        ("prior", _) => rl::Method::Prior,
-        (other, _) => {
-            return Err(PyValueError::new_err(format!(
-                "method `{other}`: accepted: cep_ppo_fixed, cep_ppo_learned, residual_ppo, prior"
-            )));
-        }
-    })
+    match rl::Method::from_kind(kind, sigma_h) {
+        Ok(rl::Method::Ppo | rl::Method::BcPpo) => Err(PyValueError::new_err(format!(
+            "method `{kind}` composes nothing (a = a_H); accepted: cep_ppo_fixed, \
+             cep_ppo_learned, residual_ppo, prior"
+        ))),
+        Ok(m) => Ok(m),
+        Err(e) => Err(PyValueError::new_err(e)),
+    }
 }
 
 #[pymethods]
 impl RustPrior {
     /// The prior of env `name` with `env_config` (its `[env]` keys) and `prior_config` (the
-    /// `[prior]` keys: `kind` = "puck_hit" (PuckHit's default), "experts" or "env"), checked as
-    /// a run config's are.
+    /// `[prior]` keys: `kind` = "puck_hit", "experts" or "env"; without it, the env's own), checked
+    /// as a run config's are.
     #[new]
     fn new(
         name: &str,
@@ -458,7 +453,13 @@ impl RustPrior {
         env.insert("name".into(), name.into());
         let mut doc = toml::Table::new();
         doc.insert("env".into(), toml::Value::Table(env));
-        doc.insert("prior".into(), toml::Value::Table(table_of(prior_config)?));
+        // Without a `kind`, the prior is the env's own: PuckHit's coded prior for `puck_hit`,
+        // the prior another env registers with itself (`kind = "env"`) for the rest.
+        let mut prior = table_of(prior_config)?;
+        if !prior.contains_key("kind") && name != "puck_hit" {
+            prior.insert("kind".into(), "env".into());
+        }
+        doc.insert("prior".into(), toml::Value::Table(prior));
         let mut method = toml::Table::new();
         method.insert("kind".into(), "prior".into());
         doc.insert("method".into(), toml::Value::Table(method));
@@ -598,6 +599,12 @@ fn env_names() -> Vec<String> {
     train::env_names()
 }
 
+/// Whether env `name` renders (`render_mode="rgb_array"`): PuckHit, from above.
+#[pyfunction]
+fn renders(name: &str) -> bool {
+    name == puck_hit::NAME
+}
+
 /// The boundary's test probe, registered as `panic_probe` only when `CEP_RL_TEST_PROBES` is
 /// set at import (crates/python/tests/conftest.py): one observation entry, one action entry in
 /// [-2, 2], an episode of 10 steps; a step with an action above 1 panics.
@@ -663,5 +670,7 @@ fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RustVecEnv>()?;
     m.add_class::<RustPrior>()?;
     m.add_function(wrap_pyfunction!(env_names, m)?)?;
+    m.add_function(wrap_pyfunction!(renders, m)?)?;
+    m.add("LOG_SIGMA_H_RANGE", rl::LOG_SIGMA_H_RANGE)?;
     Ok(())
 }

@@ -68,3 +68,58 @@ def test_the_prior_from_python_refuses_bad_input():
         prior.compose(np.zeros((1, 18)), np.zeros((1, 3)), np.zeros((1, 3)))
     reach = Prior("kuka_reach", {}, kind="env")
     assert (reach.obs_dim, reach.action_dim, reach.high_level_dim) == (23, 7, 3)
+
+
+COMPOSERS = {
+    "prior": PriorOnly,
+    "residual_ppo": Residual,
+    "cep_ppo_fixed": lambda env: FixedSigmaCep(env, sigma_h=0.3),
+    "cep_ppo_learned": LearnedSigmaCep,
+}
+COMPOSED_ENVS = [
+    ("cep_rl/PuckHit-v0", {"robot": "point"}),
+    ("cep_rl/KukaReach-v0", {}),
+]
+
+
+@pytest.mark.parametrize("env_id,kwargs", COMPOSED_ENVS)
+@pytest.mark.parametrize("method", list(COMPOSERS))
+def test_every_composer_has_a_bounded_space_gymnasiums_checker_takes(method, env_id, kwargs):
+    from gymnasium.utils.env_checker import check_env
+
+    # The wrapper's default prior is the wrapped env's own (KukaReach's registered CEP).
+    env = COMPOSERS[method](gymnasium.make(env_id, **kwargs))
+    space = env.action_space
+    assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high)), method
+    assert np.all(space.low < space.high)
+    inner = env.env.action_space
+    if method == "residual_ppo":
+        assert np.array_equal(space.high, inner.high - inner.low)
+    if method == "cep_ppo_learned":
+        d = space.shape[0] // 2
+        lo, hi = cep_rl_range()
+        assert np.all(space.low[d:] == lo) and np.all(space.high[d:] == hi)
+    check_env(env, skip_render_check=True)
+    env.reset(seed=0)
+    for _ in range(3):
+        _, _, _, _, info = env.step(space.sample())
+        assert np.all(np.isfinite(info["env_action"]))
+
+
+def cep_rl_range():
+    from cep_rl._cep_rl import LOG_SIGMA_H_RANGE
+
+    return LOG_SIGMA_H_RANGE
+
+
+@pytest.mark.parametrize("env_id,kwargs", COMPOSED_ENVS)
+@pytest.mark.parametrize("method", list(COMPOSERS))
+def test_stable_baselines3_takes_every_composer(method, env_id, kwargs):
+    # Needs the `sb3` extra (PyTorch, ~6 GB): skipped where it is not installed.
+    sb3 = pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = COMPOSERS[method](gymnasium.make(env_id, **kwargs))
+    sb3_check_env(env, warn=True, skip_render_check=True)
+    model = sb3.PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=64)

@@ -43,12 +43,17 @@ def test_rgb_array_renders_the_episode_from_above(robot):
     with pytest.raises(ValueError, match="does not render"):
         gymnasium.make("cep_rl/KukaReach-v0", render_mode="rgb_array")
     with pytest.raises(ValueError, match="render_mode"):
-        cep_rl.PuckHitEnv(render_mode="ansi")
+        cep_rl.CepRlEnv("puck_hit", render_mode="ansi")
 
 
 def test_the_envs_are_registered_under_gymnasiums_names():
     assert {"cep_rl/PuckHit-v0", "cep_rl/KukaReach-v0"} <= set(gymnasium.registry)
     assert {"puck_hit", "kuka_reach"} <= set(cep_rl.env_names())
+    # One registration per name of the Rust registry, no subclass per env.
+    for name in cep_rl.env_names():
+        spec = gymnasium.registry[cep_rl.gymnasium_id(name)]
+        assert spec.entry_point == "cep_rl.envs:CepRlEnv" and spec.kwargs == {"name": name}
+    assert gymnasium.make("cep_rl/KukaReach-v0").unwrapped.name == "kuka_reach"
 
 
 def test_spaces_are_the_rust_envs():

@@ -1,6 +1,7 @@
 """cep-rl from Python: its tasks as Gymnasium envs.
 
-Importing the package registers, under Gymnasium's conventions::
+Importing the package registers every env of the Rust registry (``env_names()``), under
+Gymnasium's conventions (``gymnasium_id("puck_hit")`` is ``"cep_rl/PuckHit-v0"``)::
 
     gymnasium.make("cep_rl/PuckHit-v0", robot="iiwa")    # the paper's task on the KUKA iiwa
     gymnasium.make("cep_rl/PuckHit-v0", robot="point")   # the point end effector
@@ -15,21 +16,22 @@ import gymnasium
 
 from ._cep_rl import env_names
 from .composers import FixedSigmaCep, LearnedSigmaCep, Prior, PriorOnly, Residual
-from .envs import CepRlEnv, KukaReachEnv, PuckHitEnv
+from .envs import CepRlEnv, gymnasium_id
 from .vector import CepRlVectorEnv
 
 __all__ = [
     "CepRlEnv",
     "CepRlVectorEnv",
     "FixedSigmaCep",
-    "KukaReachEnv",
     "LearnedSigmaCep",
     "Prior",
     "PriorOnly",
-    "PuckHitEnv",
     "Residual",
     "env_names",
+    "gymnasium_id",
 ]
 
-gymnasium.register(id="cep_rl/PuckHit-v0", entry_point="cep_rl.envs:PuckHitEnv")
-gymnasium.register(id="cep_rl/KukaReach-v0", entry_point="cep_rl.envs:KukaReachEnv")
+# Every env of the Rust registry under its Gymnasium id, as Gymnasium's own
+# `register(id, entry_point, kwargs)`: `puck_hit` is cep_rl/PuckHit-v0.
+for _name in env_names():
+    gymnasium.register(id=gymnasium_id(_name), entry_point="cep_rl.envs:CepRlEnv", kwargs={"name": _name})

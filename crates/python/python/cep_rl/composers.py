@@ -10,12 +10,13 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ._cep_rl import RustPrior
+from ._cep_rl import LOG_SIGMA_H_RANGE, RustPrior
 
 
 class Prior:
     """The prior of env ``name`` (its ``[env]`` keys ``env_config``) configured by ``[prior]``'s
-    keys (``kind="puck_hit"``, PuckHit's default; ``"experts"`` with ``expert=[...]``; ``"env"``),
+    keys (``kind="puck_hit"``; ``"experts"`` with ``expert=[...]``; ``"env"``; without ``kind``
+    the env's own: PuckHit's coded prior, or the prior another env registers with itself),
     checked as a run config's are. Batched over rows of observations."""
 
     def __init__(self, name: str, env_config: dict | None = None, **prior_config: Any):
@@ -48,21 +49,54 @@ def _rows(x):
     return a[None] if a.ndim == 1 else a
 
 
-class Composer(gymnasium.ActionWrapper):
-    """An env seen through a composer: its action is the agent's a_H. ``info`` of each step adds
-    ``env_action`` and ``prior_fallback``. ``seed`` fixes the prior's optimiser noise, as
+def agent_space(method: str, env_space: spaces.Box, high_level_dim: int) -> spaces.Box:
+    """The agent's action space a_H of ``method`` over an env whose action box is ``env_space``,
+    bounded by what the composer accepts, so that any learner (Stable-Baselines3's PPO among
+    them) can draw from it:
+
+    - ``prior``: a_H is not read; the env's box.
+    - ``residual_ppo``: a = a* + a_H with a* in the box, so a_H in [low - high, high - low] reaches
+      every action of the box from every a*.
+    - ``cep_ppo_fixed``: μ_H in the env's box where the agent's Gaussian is over the action;
+      over a task space of its own (KukaReach's flange acceleration), each entry within the
+      box's largest bound.
+    - ``cep_ppo_learned``: (μ_H, log σ_H), log σ_H within rl's clip range ``LOG_SIGMA_H_RANGE``.
+    """
+    low, high = env_space.low.astype(np.float64), env_space.high.astype(np.float64)
+    box = lambda lo, hi: spaces.Box(np.asarray(lo, np.float64), np.asarray(hi, np.float64), dtype=np.float64)
+    if method == "prior":
+        return box(low, high)
+    if method == "residual_ppo":
+        return box(low - high, high - low)
+    if high_level_dim == low.shape[0]:
+        mu_low, mu_high = low, high
+    else:
+        b = float(np.max(np.maximum(np.abs(low), np.abs(high))))
+        mu_low, mu_high = np.full(high_level_dim, -b), np.full(high_level_dim, b)
+    if method == "cep_ppo_fixed":
+        return box(mu_low, mu_high)
+    lo, hi = LOG_SIGMA_H_RANGE
+    return box(
+        np.concatenate([mu_low, np.full(high_level_dim, lo)]),
+        np.concatenate([mu_high, np.full(high_level_dim, hi)]),
+    )
+
+
+class Composer(gymnasium.ActionWrapper, gymnasium.utils.RecordConstructorArgs):
+    """An env seen through a composer: its action is the agent's a_H, in the bounded space
+    ``agent_space`` gives. ``info`` of each step adds ``env_action`` and ``prior_fallback``. ``seed`` fixes the prior's optimiser noise, as
     ``rl::Composed``'s."""
 
     method: str = ""
 
     def __init__(self, env: gymnasium.Env, prior: Prior | None = None, seed: int = 0, **prior_config):
-        super().__init__(env)
+        # Recorded as Gymnasium's own wrappers do, so that `env.spec` can rebuild the stack.
+        gymnasium.utils.RecordConstructorArgs.__init__(self, prior=prior, seed=seed, **prior_config)
+        gymnasium.ActionWrapper.__init__(self, env)
         self.prior = prior or Prior.of(env, **prior_config)
         self.seed = seed
-        self.sigma_h = None
-        high = self.prior.high_level_dim if self.method.startswith("cep_") else self.prior.action_dim
-        dim = 2 * high if self.method == "cep_ppo_learned" else high
-        self.action_space = spaces.Box(-np.inf, np.inf, (dim,), dtype=np.float64)
+        self.sigma_h: float | None = None
+        self.action_space = agent_space(self.method, env.action_space, self.prior.high_level_dim)
         self._obs = None
         self._last = (None, None)
 
@@ -92,6 +126,7 @@ class FixedSigmaCep(Composer):
 
     def __init__(self, env, sigma_h: float, prior: Prior | None = None, seed: int = 0, **prior_config):
         super().__init__(env, prior, seed, **prior_config)
+        self._saved_kwargs = dict(self._saved_kwargs, sigma_h=sigma_h)
         self.sigma_h = float(sigma_h)
 
 

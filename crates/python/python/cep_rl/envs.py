@@ -6,7 +6,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ._cep_rl import RustEnv
+from ._cep_rl import RustEnv, renders
+
+
+def gymnasium_id(name: str) -> str:
+    """The Gymnasium id of registered env ``name``: ``"puck_hit"`` is ``"cep_rl/PuckHit-v0"``."""
+    return "cep_rl/" + "".join(part.capitalize() for part in name.split("_")) + "-v0"
 
 
 def spaces_of(spec):
@@ -23,7 +28,8 @@ class CepRlEnv(gymnasium.Env):
     ``untouched_reward`` (the reward had the task been left as the episode started; None where
     the env has no such reference) and ``reward_terms``. An action of the wrong shape or with a NaN raises ``ValueError``; stepping
     a finished episode raises ``RuntimeError`` until ``reset``. ``render_mode="rgb_array"``
-    (PuckHit) renders the episode so far from above.
+    (PuckHit) renders the episode so far from above; ``metadata["render_modes"]`` says which
+    envs do.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -33,6 +39,8 @@ class CepRlEnv(gymnasium.Env):
             raise ValueError(f"render_mode={render_mode!r}: accepted: None or 'rgb_array'")
         self.render_mode = render_mode
         self.name = name
+        # The render modes of this env (Gymnasium's checker reads them off the instance).
+        self.metadata = dict(self.metadata, render_modes=["rgb_array"] if renders(name) else [])
         self.env_config = dict(config)
         self._env = RustEnv(name, config, 0, render_mode == "rgb_array")
         self.config = self._env.spec.config
@@ -62,19 +70,3 @@ class CepRlEnv(gymnasium.Env):
                 f"action of shape {a.shape}; the action space has shape {self.action_space.shape}"
             )
         return self._env.step(a)
-
-
-class PuckHitEnv(CepRlEnv):
-    """``cep_rl/PuckHit-v0``: the paper's puck-hitting task (``robot="iiwa"`` or ``"point"``)."""
-
-    def __init__(self, render_mode: str | None = None, **config: Any):
-        super().__init__("puck_hit", render_mode=render_mode, **config)
-
-
-class KukaReachEnv(CepRlEnv):
-    """``cep_rl/KukaReach-v0``: the KUKA LWR reaching through a scene (``scene="cross"``, …)."""
-
-    metadata: dict[str, Any] = {"render_modes": []}
-
-    def __init__(self, render_mode: str | None = None, **config: Any):
-        super().__init__("kuka_reach", render_mode=render_mode, **config)
