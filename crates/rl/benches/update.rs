@@ -21,14 +21,14 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rl::{
-    Actor, Composed, Critic, Learner, Method, Ppo, PpoConfig, UpdateBatch, UpdateSeeds, update,
+    Actor, ActorCritic, Composed, Critic, Method, Ppo, PpoConfig, UpdateBatch, UpdateSeeds, update,
 };
 
 const ROWS: usize = 42_000;
 const OBS: usize = 18;
 const ACT: usize = 3;
 
-fn learner(cfg: &PpoConfig, device: &Device) -> Learner {
+fn learner(cfg: &PpoConfig, device: &Device) -> ActorCritic {
     let mut rng = StdRng::seed_from_u64(0);
     let adam = || {
         AdamConfig::new()
@@ -38,7 +38,7 @@ fn learner(cfg: &PpoConfig, device: &Device) -> Learner {
             )))
             .init()
     };
-    Learner {
+    ActorCritic {
         actor: Actor::new(
             OBS,
             &cfg.actor_hidden,

@@ -4,7 +4,7 @@
 use burn::prelude::*;
 
 use crate::error::RlError;
-use crate::update::Learner;
+use crate::update::ActorCritic;
 
 /// Everything a learner needs to continue exactly: both networks, both optimisers' states and
 /// the counters. The learner's random streams are derived from (seed, fit), so no RNG state is
@@ -30,7 +30,7 @@ fn record_error(e: burn::store::RecordError) -> RlError {
 impl Checkpoint {
     /// The learner's state after `fit` fits and `env_steps` steps of the run seeded `seed`.
     pub(crate) fn take(
-        learner: &Learner,
+        learner: &ActorCritic,
         seed: u64,
         fit: usize,
         env_steps: usize,
@@ -50,11 +50,11 @@ impl Checkpoint {
     }
 
     /// `learner` with the networks and optimiser states of this checkpoint.
-    pub(crate) fn load_into(&self, learner: &Learner) -> Result<Learner, RlError> {
+    pub(crate) fn load_into(&self, learner: &ActorCritic) -> Result<ActorCritic, RlError> {
         let bytes = |v: &[u8]| burn::tensor::Bytes::from_bytes_vec(v.to_vec());
         let record =
             |v: &[u8]| burn::store::ModuleRecord::from_bytes(bytes(v)).map_err(record_error);
-        Ok(Learner {
+        Ok(ActorCritic {
             actor: learner
                 .actor
                 .clone()

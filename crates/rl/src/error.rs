@@ -63,6 +63,9 @@ pub enum RlError {
     /// The env refused an action.
     #[error("env step failed: {0}")]
     Env(#[from] VecStepError),
+    /// A single env refused an action (a learner stepping its envs itself).
+    #[error("env step failed: {0}")]
+    Action(#[from] env::ActionError),
     /// The env worker threads could not be started.
     #[error("starting the env threads: {0}")]
     Threads(#[source] std::io::Error),

@@ -1,6 +1,7 @@
-//! PPO on burn and the action composers of the paper's comparison: plain PPO, CEP-PPO with fixed
-//! or learned Σ_H, residual PPO, behavioural cloning + PPO, and the prior alone. Joins `env`
-//! and `cep`; tensors appear only here.
+//! The [`Learner`] trait a run drives, PPO on burn as its first implementation, and the action
+//! composers of the paper's comparison: plain PPO, CEP-PPO with fixed or learned Σ_H, residual
+//! PPO, behavioural cloning + PPO, and the prior alone. Joins `env` and `cep`; tensors appear
+//! only here.
 
 mod bc;
 mod checkpoint;
@@ -9,6 +10,7 @@ mod config;
 mod error;
 mod evaluation;
 mod gae;
+mod learner;
 mod metrics;
 mod policy;
 mod ppo;
@@ -27,10 +29,11 @@ pub use env::{CollisionRecord, ComposerTotals, StepStats};
 pub use error::RlError;
 pub use evaluation::{EvalMetrics, Rollouts, roll_out, try_roll_out};
 pub use gae::{Transition, gae};
+pub use learner::{CollisionLog, Imitation, Learner, Policy};
 pub use metrics::FitMetrics;
 pub use policy::{
     Actor, Critic, Mlp, PlainMlp, UntrainedAgent, clipped_surrogate, entropy, log_prob, tanh,
     tanh_f32,
 };
 pub use ppo::Ppo;
-pub use update::{Learner, UpdateBatch, UpdateSeeds, UpdateStats, update};
+pub use update::{ActorCritic, UpdateBatch, UpdateSeeds, UpdateStats, update};

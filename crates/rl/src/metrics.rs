@@ -73,6 +73,45 @@ pub struct FitMetrics {
     pub reward_terms: Vec<(&'static str, f64)>,
 }
 
+impl FitMetrics {
+    /// Every quantity NaN (the counts zero, no reward terms): where a learner starts its fit's
+    /// metrics, filling what it measures (`..FitMetrics::unmeasured()`), so that metrics.csv
+    /// leaves the rest empty rather than reading 0.
+    pub fn unmeasured() -> Self {
+        let nan = f64::NAN;
+        Self {
+            fit: 0,
+            env_steps: 0,
+            episodes: 0,
+            episodic_return: nan,
+            discounted_return: nan,
+            untouched_return: nan,
+            collisions_per_episode: nan,
+            link_collisions_per_episode: nan,
+            final_distance: nan,
+            success_rate: nan,
+            policy_loss: nan,
+            value_loss: nan,
+            entropy: nan,
+            approx_kl: nan,
+            clip_fraction: nan,
+            explained_variance: nan,
+            mean_std: nan,
+            mean_sigma_h: nan,
+            steps_per_second: nan,
+            env_seconds: nan,
+            composer_cpu_seconds: nan,
+            physics_cpu_seconds: nan,
+            inference_seconds: nan,
+            update_seconds: nan,
+            prior_fallbacks: nan,
+            max_joint_speed_ratio: nan,
+            max_joint_angle_ratio: nan,
+            reward_terms: Vec::new(),
+        }
+    }
+}
+
 /// Running totals of one env's current episode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct EpisodeTotals {

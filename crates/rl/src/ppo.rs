@@ -17,7 +17,7 @@ use crate::error::RlError;
 use crate::metrics::{EpisodeTotals, FitMetrics, FitTotals};
 use crate::policy::{Actor, Critic};
 use crate::rollout::{Rollout, advantages};
-use crate::update::{Learner, UpdateSeeds, update};
+use crate::update::{ActorCritic, UpdateSeeds, update};
 use env::ComposerTotals;
 use env::{CollisionRecord, StepStats};
 
@@ -35,7 +35,7 @@ fn stream_seed(seed: u64, fit: usize, stream: u64) -> u64 {
 pub struct Ppo<E: Env + Send + 'static> {
     cfg: PpoConfig,
     venv: VecEnv<E>,
-    learner: Learner,
+    learner: ActorCritic,
     seed: u64,
     device: Device,
     obs: Vec<f64>,
@@ -110,7 +110,7 @@ where
         let episodes = vec![EpisodeTotals::default(); cfg.num_envs];
         let cfg_envs = cfg.num_envs;
         Ok(Self {
-            learner: Learner {
+            learner: ActorCritic {
                 actor,
                 critic,
                 actor_opt: adam(),
@@ -380,5 +380,67 @@ where
             }
         }
         fit
+    }
+}
+
+impl<E: Env + Send + 'static> crate::Learner for Ppo<E>
+where
+    E::Info: StepStats,
+{
+    fn fit(&mut self) -> Result<FitMetrics, RlError> {
+        Ppo::fit(self)
+    }
+
+    fn state(&self) -> Result<Vec<u8>, RlError> {
+        Ok(self.checkpoint()?.to_bytes())
+    }
+
+    fn restore_state(&mut self, state: &[u8]) -> Result<usize, RlError> {
+        self.restore(&Checkpoint::from_bytes(state)?)?;
+        Ok(self.fit)
+    }
+
+    fn policy(&self) -> crate::Policy {
+        let mean = self.learner.actor.mean.to_plain();
+        Box::new(move |obs: &[f64]| {
+            let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
+            mean.forward(&x, 1).iter().map(|&v| f64::from(v)).collect()
+        })
+    }
+
+    fn imitation(&mut self) -> Option<&mut dyn crate::Imitation> {
+        Some(self)
+    }
+
+    fn collision_log(&mut self) -> Option<&mut dyn crate::CollisionLog> {
+        Some(self)
+    }
+}
+
+impl<E: Env + Send + 'static> crate::Imitation for Ppo<E>
+where
+    E::Info: StepStats,
+{
+    fn imitate(
+        &mut self,
+        obs: &[f64],
+        actions: &[f64],
+        cfg: &crate::BcConfig,
+        seed: u64,
+    ) -> Result<Vec<f64>, RlError> {
+        self.clone_policy(obs, actions, cfg, seed)
+    }
+}
+
+impl<E: Env + Send + 'static> crate::CollisionLog for Ppo<E>
+where
+    E::Info: StepStats,
+{
+    fn start(&mut self) {
+        self.log_collisions();
+    }
+
+    fn take(&mut self) -> Vec<(usize, CollisionRecord)> {
+        self.take_collisions()
     }
 }

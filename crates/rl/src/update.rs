@@ -44,7 +44,7 @@ impl UpdateBatch {
 
 /// The networks and their optimisers: everything the update changes.
 #[derive(Clone)]
-pub struct Learner {
+pub struct ActorCritic {
     /// π_θ.
     pub actor: Actor,
     /// V_φ.
@@ -81,7 +81,7 @@ pub struct UpdateSeeds {
 /// `batch`, concurrently when `concurrent`, and replaces `learner` only if every loss and
 /// parameter stayed finite. `fit` labels errors.
 pub fn update(
-    learner: &mut Learner,
+    learner: &mut ActorCritic,
     batch: &UpdateBatch,
     cfg: &PpoConfig,
     seeds: UpdateSeeds,
@@ -122,7 +122,7 @@ pub fn update(
             value,
         });
     }
-    *learner = Learner {
+    *learner = ActorCritic {
         actor,
         critic,
         actor_opt,

@@ -82,7 +82,11 @@ pub struct RunConfig {
     /// `[prior]`: the CEP prior and its optimiser — `kind = "puck_hit"` (the coded prior, the
     /// default) or `kind = "experts"` (a tree declared in `[[prior.expert]]` entries).
     pub prior: PriorConfig,
-    /// `[ppo]`: the learner.
+    /// `[learner]`: `kind`, a registered learner (default "ppo", whose keys are `[ppo]`'s), and
+    /// that learner's own keys. Left out of a written config when it is PPO's.
+    #[serde(skip_serializing_if = "is_ppo")]
+    pub learner: toml::Table,
+    /// `[ppo]`: the PPO learner.
     pub ppo: PpoConfig,
     /// `[bc]`: behavioural cloning (bc_ppo only).
     pub bc: BcConfig,
@@ -102,10 +106,19 @@ impl Default for RunConfig {
                 )
                 .expect("puck_hit registers its prior"),
             ),
+            learner: toml::Table::new(),
             ppo: PpoConfig::default(),
             bc: BcConfig::default(),
         }
     }
+}
+
+/// `[learner]` says PPO (or nothing): written configs leave it out.
+fn is_ppo(learner: &toml::Table) -> bool {
+    learner.keys().all(|k| k == "kind")
+        && learner
+            .get("kind")
+            .is_none_or(|k| k.as_str() == Some(crate::registry::PPO))
 }
 
 /// The string a config gives at `section.key` (the last `section.key=` override, else the
@@ -288,6 +301,12 @@ impl RunConfig {
             template["prior"] = toml::Value::Table(prior);
             template["env"] = toml::Value::Table(defaults);
         }
+        // [learner]'s keys are those of the learner it names.
+        let learner = named_in(text, overrides, "learner", "kind", crate::registry::PPO);
+        if let Some(t) = template.as_table_mut() {
+            let learner = crate::registry::learner_template(&learner)?;
+            t.insert("learner".into(), toml::Value::Table(learner));
+        }
         let mut doc = parse_config(text, overrides, &template)?;
         let env = match doc.get("env") {
             Some(toml::Value::Table(t)) => t.clone(),
@@ -314,6 +333,14 @@ impl RunConfig {
     /// Reads and validates a config file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
         Self::from_toml(&read_config(path)?, overrides)
+    }
+
+    /// The registered learner `[learner]` names (`ppo` when it names none).
+    pub fn learner_kind(&self) -> &str {
+        self.learner
+            .get("kind")
+            .and_then(|v| v.as_str())
+            .unwrap_or(crate::registry::PPO)
     }
 
     /// The registered env `[env]` names.
@@ -370,6 +397,7 @@ impl RunConfig {
     /// Checks every value, naming the key and the accepted range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         crate::registry::resolve_env(self.env.clone())?;
+        crate::registry::check_learner(&self.learner)?;
         let probe = crate::registry::make_env(&self.env, 0)
             .map_err(|reason| ConfigError::new("env", reason))?;
         let (obs_dim, act_dim) = (probe.observation_space().dim(), probe.action_space().dim());

@@ -19,8 +19,9 @@ pub use cli::cli_main;
 pub use config::{ConfigError, PriorConfig, RunConfig, RunSection, resolve_config_path};
 pub use error::TrainError;
 pub use registry::{
-    KUKA_REACH, PUCK_HIT, Registration, StepInfo, TrainEnv, env_names, make_env, register_env,
-    register_env_with_prior, resolve_env,
+    KUKA_REACH, LearnerInputs, PPO, PUCK_HIT, Registration, StepInfo, TrainEnv, build_learner,
+    env_names, learner_kinds, make_env, register_env, register_env_with_prior, register_learner,
+    resolve_env,
 };
 pub use run::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, Policy, Summary, TENSORBOARD_TAGS,

@@ -12,8 +12,8 @@ use std::time::{Instant, SystemTime, UNIX_EPOCH};
 use cep::Prior;
 use env::Env;
 
-use crate::registry::TrainEnv;
-use rl::{Composed, FitMetrics, Method, Ppo, RlError, try_roll_out};
+use crate::registry::{LearnerInputs, TrainEnv, build_learner};
+use rl::{Composed, FitMetrics, Learner, Method, RlError, try_roll_out};
 use serde::Serialize;
 
 use crate::config::RunConfig;
@@ -314,11 +314,12 @@ pub fn resume(
         })?;
     let csv_path = dir.join("metrics.csv");
     let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
-    let (fits_done, ckpt) = if cfg.method == Method::Prior {
+    let (fits_done, learner) = if cfg.method == Method::Prior {
         (text.lines().count().saturating_sub(1), None)
     } else {
-        match newest_intact_checkpoint(dir)? {
-            Some((_, ckpt)) => (ckpt.fit, Some(ckpt)),
+        let mut learner = learner_of(&cfg, false)?;
+        match restore_newest(dir, learner.as_mut())? {
+            Some(fits) => (fits, Some(learner)),
             None => {
                 eprintln!(
                     "warning: {} has no checkpoint (stopped before its first); starting it \
@@ -353,17 +354,21 @@ pub fn resume(
         );
         write_atomic(&log, format!("{}\n", kept.join("\n")).as_bytes())?;
     }
-    execute(&cfg, dir, Some((fits_done, ckpt)), on_fit, stop)?;
+    execute(&cfg, dir, Some((fits_done, learner)), on_fit, stop)?;
     Ok(cfg)
 }
 
-/// The fits of a run from `from` (fits done, checkpoint) to `run.fits`, appending to the run
+/// A resumed run's fits done and its learner restored from a checkpoint (`None`: no intact
+/// checkpoint, the learner starts afresh).
+type ResumeFrom = (usize, Option<Box<dyn Learner>>);
+
+/// The fits of a run from `from` (fits done, learner) to `run.fits`, appending to the run
 /// directory's metrics.csv: the prior's evaluation fits, or the learner's (after behavioural
 /// cloning for BC + PPO), then summary.json.
 fn execute(
     cfg: &RunConfig,
     dir: &Path,
-    from: Option<(usize, Option<rl::Checkpoint>)>,
+    from: Option<ResumeFrom>,
     on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<(), TrainError> {
@@ -526,68 +531,126 @@ fn prior_fits(
     Ok(())
 }
 
-/// The learner's fits from `from` (a checkpoint restored, or behavioural cloning first for
-/// BC + PPO), with a checkpoint every `run.checkpoint_every` fits, at the end and on a stop.
+/// `cfg`'s learner ([`build_learner`]) over its composed envs (env i seeded `run.seed + i`,
+/// each with its own prior), to train or, with `evaluation`, to evaluate a checkpoint.
+fn learner_of(cfg: &RunConfig, evaluation: bool) -> Result<Box<dyn Learner>, TrainError> {
+    let make_env = |i: u64| composed_env(cfg, i);
+    let inputs = LearnerInputs {
+        make_env: &make_env,
+        seed: cfg.run.seed,
+        evaluation,
+    };
+    build_learner(cfg, &inputs)
+}
+
+/// Env `i` of the run behind its composer.
+fn composed_env(cfg: &RunConfig, i: u64) -> Result<Composed<TrainEnv>, String> {
+    let seed = cfg.run.seed;
+    let env = cfg
+        .make_env(seed.wrapping_add(i))
+        .map_err(|e| e.to_string())?;
+    let prior: Option<Arc<dyn Prior>> = if cfg.method.uses_prior() {
+        let dim = env.observation_space().dim();
+        Some(cfg.build_prior(dim).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    Ok(Composed::new(env, cfg.method, prior, seed))
+}
+
+/// Restores `learner` from the newest checkpoint of `dir` that it reads back intact, and
+/// returns the fits it had done; a newer one that does not (truncated or garbled) is skipped
+/// with a warning naming it. `Ok(None)` when the run has no checkpoint at all; an error naming
+/// every file when none is intact.
+fn restore_newest(dir: &Path, learner: &mut dyn Learner) -> Result<Option<usize>, TrainError> {
+    let ckpt_dir = dir.join("checkpoints");
+    let files = checkpoint_files(&ckpt_dir)?;
+    let mut broken = Vec::new();
+    for path in files.iter().rev() {
+        let bytes = fs::read(path).map_err(io(path))?;
+        match learner.restore_state(&bytes) {
+            Ok(fits) => return Ok(Some(fits)),
+            Err(e) => {
+                eprintln!(
+                    "warning: {}: {e}; falling back to an older checkpoint",
+                    path.display()
+                );
+                broken.push(format!("{}: {e}", path.display()));
+            }
+        }
+    }
+    if broken.is_empty() {
+        Ok(None)
+    } else {
+        Err(TrainError::Build(format!(
+            "no intact checkpoint in {}: {}",
+            ckpt_dir.display(),
+            broken.join("; ")
+        )))
+    }
+}
+
+/// A capability the config asks of the learner that it does not have.
+fn lacks(cfg: &RunConfig, what: &str) -> TrainError {
+    TrainError::Build(format!(
+        "{what}, and learner `{}` has none",
+        cfg.learner_kind()
+    ))
+}
+
+/// The learner's fits from `from` (restored from a checkpoint, or built here with behavioural
+/// cloning first for BC + PPO), with a checkpoint every `run.checkpoint_every` fits, at the end
+/// and on a stop.
 fn learner_fits(
     cfg: &RunConfig,
-    from: Option<(usize, Option<rl::Checkpoint>)>,
+    from: Option<ResumeFrom>,
     log: &mut RunLog,
     mut on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<(), TrainError> {
     let seed = cfg.run.seed;
-    let make_env = |i: u64| cfg.make_env(seed.wrapping_add(i));
-    let obs_dim = make_env(0)?.observation_space().dim();
-    let prior = || cfg.build_prior(obs_dim);
-    let envs = (0..cfg.ppo.num_envs as u64)
-        .map(|i| {
-            let p: Option<Arc<dyn Prior>> = if cfg.method.uses_prior() {
-                Some(prior()?)
-            } else {
-                None
-            };
-            Ok(Composed::new(make_env(i)?, cfg.method, p, seed))
-        })
-        .collect::<Result<Vec<_>, TrainError>>()?;
-    let mut ppo = Ppo::new(envs, cfg.ppo.clone(), seed)?;
-    let first_fit = from.as_ref().map_or(0, |f| f.0);
+    let (first_fit, restored) = from.map_or((0, None), |(fits, l)| (fits, l));
     let mut bc_loss = f64::NAN;
-    match from {
-        Some((_, Some(ckpt))) => ppo.restore(&ckpt)?,
-        _ if cfg.method == Method::BcPpo => {
-            let mut env = make_env(10_000)?;
-            bc_loss = clone_prior(cfg, &log.dir, prior()?.as_ref(), &mut env, &mut ppo)?;
+    let mut learner = match restored {
+        Some(learner) => learner,
+        None => {
+            let mut learner = learner_of(cfg, false)?;
+            if cfg.method == Method::BcPpo {
+                let mut env = cfg.make_env(seed.wrapping_add(10_000))?;
+                let prior = cfg.build_prior(env.observation_space().dim())?;
+                bc_loss = clone_prior(cfg, &log.dir, prior.as_ref(), &mut env, learner.as_mut())?;
+            }
+            learner
         }
-        _ => {}
-    }
+    };
     if cfg.run.log_collisions {
-        ppo.log_collisions();
+        learner
+            .collision_log()
+            .ok_or_else(|| lacks(cfg, "run.log_collisions keeps a collision log"))?
+            .start();
     }
     let ckpt_dir = log.dir.join("checkpoints");
     for fit in first_fit..cfg.run.fits {
-        let m = ppo.fit().map_err(in_env(cfg))?;
+        let m = learner.fit().map_err(in_env(cfg))?;
         log.row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
-        if cfg.run.log_collisions {
-            append_collisions(
-                &log.dir,
-                fit,
-                &ppo.take_collisions(),
-                cfg.method.uses_prior(),
-            )?;
+        if let Some(records) = learner.collision_log().map(|c| c.take())
+            && cfg.run.log_collisions
+        {
+            append_collisions(&log.dir, fit, &records, cfg.method.uses_prior())?;
         }
         on_fit(&m);
         let last = fit + 1 == cfg.run.fits;
         let interrupted = stop.load(Ordering::SeqCst) && !last;
         let due = cfg.run.checkpoint_every > 0 && (fit + 1) % cfg.run.checkpoint_every == 0;
         if last || due || interrupted {
-            match ppo.checkpoint() {
-                Ok(ckpt) => {
+            match learner.state() {
+                Ok(state) => {
                     let path = ckpt_dir.join(format!("fit_{:06}.ckpt", fit + 1));
-                    write_atomic(&path, &ckpt.to_bytes())?;
+                    write_atomic(&path, &state)?;
                     prune(&ckpt_dir, cfg.run.keep_checkpoints)?;
                 }
-                // Envs mid-episode (steps_per_fit not a multiple of num_envs × episode
-                // length): an exact checkpoint cannot be taken; the run goes on.
+                // No exact state now (PPO: envs mid-episode, steps_per_fit not a multiple of
+                // num_envs × episode length): the run goes on.
                 Err(e) => eprintln!("warning: no checkpoint after fit {}: {e}", fit + 1),
             }
         }
@@ -605,14 +668,22 @@ fn clone_prior(
     dir: &Path,
     prior: &dyn Prior,
     env: &mut TrainEnv,
-    ppo: &mut Ppo<Composed<TrainEnv>>,
+    learner: &mut dyn Learner,
 ) -> Result<f64, TrainError> {
     let seed = cfg.run.seed;
     let fallbacks = std::cell::Cell::new(0);
     let policy = prior_policy(prior, seed, &fallbacks);
     let data = try_roll_out(env, policy, cfg.bc.episodes, seed.wrapping_add(20_000))
         .map_err(in_env(cfg))?;
-    let losses = ppo.clone_policy(&data.obs, &data.actions, &cfg.bc, seed)?;
+    let losses = learner
+        .imitation()
+        .ok_or_else(|| {
+            lacks(
+                cfg,
+                "method.kind = \"bc_ppo\" pretrains by behavioural cloning",
+            )
+        })?
+        .imitate(&data.obs, &data.actions, &cfg.bc, seed)?;
     let bc_path = dir.join("bc_loss.csv");
     let text: String = std::iter::once("epoch,loss\n".to_string())
         .chain(losses.iter().enumerate().map(|(e, l)| format!("{e},{l}\n")))
@@ -726,8 +797,8 @@ pub fn cumulative_wall(walls: &[f64]) -> f64 {
 /// Seed of the first evaluation episode (episode k uses this + k), apart from training's.
 pub const EVAL_SEED: u64 = 1_000_000;
 
-/// A deterministic policy from agent observations to agent actions.
-pub type Policy = Box<dyn Fn(&[f64]) -> Vec<f64>>;
+/// A deterministic policy from agent observations to agent actions a_H.
+pub use rl::Policy;
 
 /// The run in `dir`'s config, its env behind its composer, and its deterministic policy:
 /// a_H = μ_θ(s) from the newest intact checkpoint (ignored by the `prior` method, whose env
@@ -748,22 +819,12 @@ pub fn eval_policy(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy)
         let dim = env.action_space().dim();
         return Ok((cfg, env, Box::new(move |_: &[f64]| vec![0.0; dim])));
     }
-    let (_, ckpt) = newest_intact_checkpoint(dir)?
+    let mut learner = learner_of(&cfg, true)?;
+    restore_newest(dir, learner.as_mut())?
         .ok_or_else(|| build(format!("{} has no checkpoint to evaluate", dir.display())))?;
-    // A one-env learner with the run's shapes, to load the networks into.
-    let mut ppo_cfg = cfg.ppo.clone();
-    ppo_cfg.num_envs = 1;
-    ppo_cfg.steps_per_fit = 1;
-    let probe = Composed::new(new_env()?, cfg.method, p.clone(), seed);
-    let mut ppo = Ppo::new(vec![probe], ppo_cfg, seed)?;
-    ppo.restore(&ckpt)?;
-    let mean = ppo.actor().mean.to_plain();
+    let policy = learner.policy();
     let env = Composed::new(new_env()?, cfg.method, p, seed);
-    let policy = move |obs: &[f64]| {
-        let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
-        mean.forward(&x, 1).iter().map(|&v| v as f64).collect()
-    };
-    Ok((cfg, env, Box::new(policy)))
+    Ok((cfg, env, policy))
 }
 
 /// Evaluates the run in `dir` with its last checkpoint: `episodes` episodes (seeds

@@ -4,6 +4,10 @@
 //! run directories, checkpoints, TensorBoard, sweeps and reports like the built-in task.
 
 mod builtin;
+mod learners;
+
+pub use learners::{LearnerInputs, PPO, build_learner, learner_kinds, register_learner};
+pub(crate) use learners::{check_learner, learner_template};
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};

@@ -1,0 +1,157 @@
+//! Learners by name (`[learner] kind = "ppo"`), as envs are: a user's crate registers its
+//! [`rl::Learner`] with the type of its `[learner]` keys and a constructor, and every run,
+//! sweep, resume and evaluation builds it through [`build_learner`]. PPO is built in (its keys
+//! are `[ppo]`'s).
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, LazyLock, RwLock};
+
+use rl::{Composed, Learner, Ppo};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use super::TrainEnv;
+use crate::config::RunConfig;
+use crate::error::TrainError;
+use crate::strict_config::ConfigError;
+
+/// The built-in learner, the default of `learner.kind`.
+pub const PPO: &str = "ppo";
+
+/// What a learner is built with.
+pub struct LearnerInputs<'a> {
+    /// Env `i` of the run (seed `run.seed + i`), behind the run's composer: the learner's
+    /// actions are the agent's a_H.
+    pub make_env: &'a dyn Fn(u64) -> Result<Composed<TrainEnv>, String>,
+    /// `run.seed`: every random draw of the learner comes from it.
+    pub seed: u64,
+    /// Built to evaluate a checkpoint (one env is enough), not to train.
+    pub evaluation: bool,
+}
+
+type Factory = dyn Fn(&RunConfig, &toml::Table, &LearnerInputs) -> Result<Box<dyn Learner>, String>
+    + Send
+    + Sync;
+
+type Check = dyn Fn(&toml::Table) -> Result<(), String> + Send + Sync;
+
+struct Entry {
+    /// The `[learner]` keys beside `kind`, with their defaults.
+    defaults: toml::Table,
+    /// Checks a `[learner]` table (without `kind`): unknown keys and wrong types.
+    check: Box<Check>,
+    build: Box<Factory>,
+}
+
+static LEARNERS: LazyLock<RwLock<BTreeMap<String, Arc<Entry>>>> =
+    LazyLock::new(|| RwLock::new(BTreeMap::new()));
+
+/// Registers learner `kind`: its `[learner]` table (without `kind`) is a `C` (unknown keys are
+/// refused where the config is read, missing keys take `C::default()`), and
+/// `build(&c, &inputs)` builds one. Registering a kind again replaces it; `ppo` is built in.
+pub fn register_learner<C>(
+    kind: &str,
+    build: impl Fn(&C, &LearnerInputs) -> Result<Box<dyn Learner>, String> + Send + Sync + 'static,
+) where
+    C: Serialize + DeserializeOwned + Default + 'static,
+{
+    let defaults = match toml::Value::try_from(C::default()) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => toml::Table::new(),
+    };
+    let parse = |keys: &toml::Table| -> Result<C, String> {
+        toml::Value::Table(keys.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| e.message().to_string())
+    };
+    let entry = Entry {
+        defaults,
+        check: Box::new(move |keys| parse(keys).map(|_| ())),
+        build: Box::new(move |_, keys, inputs| build(&parse(keys)?, inputs)),
+    };
+    LEARNERS
+        .write()
+        .expect("the learner registry is never poisoned")
+        .insert(kind.to_string(), Arc::new(entry));
+}
+
+/// The registered learner kinds, `ppo` first.
+pub fn learner_kinds() -> Vec<String> {
+    let registered = LEARNERS
+        .read()
+        .expect("the learner registry is never poisoned");
+    std::iter::once(PPO.to_string())
+        .chain(registered.keys().filter(|k| *k != PPO).cloned())
+        .collect()
+}
+
+fn entry(kind: &str) -> Option<Arc<Entry>> {
+    LEARNERS
+        .read()
+        .expect("the learner registry is never poisoned")
+        .get(kind)
+        .cloned()
+}
+
+fn unknown(kind: &str) -> ConfigError {
+    ConfigError::new(
+        "learner.kind",
+        format!(
+            "`{kind}` is not a registered learner; accepted: {}",
+            learner_kinds().join(", ")
+        ),
+    )
+}
+
+/// The `[learner]` template of `kind` for the config's key check: `kind` and its keys'
+/// defaults (PPO has none here: its keys are `[ppo]`).
+pub(crate) fn learner_template(kind: &str) -> Result<toml::Table, ConfigError> {
+    let mut table = match kind {
+        PPO => toml::Table::new(),
+        _ => entry(kind).ok_or_else(|| unknown(kind))?.defaults.clone(),
+    };
+    table.insert("kind".into(), kind.into());
+    Ok(table)
+}
+
+/// Checks a resolved `[learner]` table: a registered kind, keys its type takes.
+pub(crate) fn check_learner(table: &toml::Table) -> Result<(), ConfigError> {
+    let kind = table.get("kind").and_then(|v| v.as_str()).unwrap_or(PPO);
+    let mut keys = table.clone();
+    keys.remove("kind");
+    match kind {
+        PPO if keys.is_empty() => Ok(()),
+        PPO => Err(ConfigError::new(
+            "learner",
+            "the PPO learner's keys are [ppo]'s; [learner] takes only `kind` for it",
+        )),
+        _ => (entry(kind).ok_or_else(|| unknown(kind))?.check)(&keys)
+            .map_err(|e| ConfigError::new("learner", e)),
+    }
+}
+
+/// The learner of `cfg` over its composed envs: PPO with `[ppo]` (`ppo.num_envs` envs, or one
+/// to evaluate), or the registered `learner.kind` with its keys.
+pub fn build_learner(
+    cfg: &RunConfig,
+    inputs: &LearnerInputs,
+) -> Result<Box<dyn Learner>, TrainError> {
+    let kind = cfg.learner_kind();
+    if kind == PPO {
+        let mut ppo = cfg.ppo.clone();
+        if inputs.evaluation {
+            ppo.num_envs = 1;
+            ppo.steps_per_fit = 1;
+        }
+        let envs = (0..ppo.num_envs as u64)
+            .map(inputs.make_env)
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(TrainError::Build)?;
+        return Ok(Box::new(Ppo::new(envs, ppo, inputs.seed)?));
+    }
+    let entry = entry(kind).ok_or_else(|| TrainError::Build(unknown(kind).to_string()))?;
+    let mut keys = cfg.learner.clone();
+    keys.remove("kind");
+    (entry.build)(cfg, &keys, inputs)
+        .map_err(|e| TrainError::Build(format!("learner `{kind}`: {e}")))
+}
