@@ -55,6 +55,13 @@ pub trait StepStats {
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }
+    /// The step's named scalars, each one a metric of its own (Stable-Baselines3's
+    /// `logger.record`): the learner reports each one's mean over the fit's steps, and a run logs
+    /// it as the metrics.csv column of that name and the TensorBoard tag `task/<name>`. A new
+    /// task metric is one entry here and nothing else (none by default).
+    fn scalars(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
     /// A collision step's details, where the env reports them (none by default).
     fn collision_record(&self) -> Option<CollisionRecord> {
         None

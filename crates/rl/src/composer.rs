@@ -358,6 +358,10 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
         self.inner.reward_terms()
     }
 
+    fn scalars(&self) -> Vec<(&'static str, f64)> {
+        self.inner.scalars()
+    }
+
     fn collision_record(&self) -> Option<CollisionRecord> {
         self.inner.collision_record().map(|r| CollisionRecord {
             fallback: [self.fallback_before, self.fallback],

@@ -71,6 +71,10 @@ pub struct FitMetrics {
     /// summed over the fit's steps, per ended episode: they add up to `episodic_return` when
     /// every episode ends inside the fit.
     pub reward_terms: Vec<(&'static str, f64)>,
+    /// Named scalars, in the order first reported: each [`StepStats::scalars`](crate::StepStats::scalars)
+    /// entry's mean over the fit's steps, and whatever a learner records of its own. A run
+    /// logs each one as the metrics.csv column and TensorBoard tag of its name.
+    pub scalars: Vec<(&'static str, f64)>,
 }
 
 impl FitMetrics {
@@ -108,6 +112,7 @@ impl FitMetrics {
             max_joint_speed_ratio: nan,
             max_joint_angle_ratio: nan,
             reward_terms: Vec::new(),
+            scalars: Vec::new(),
         }
     }
 }
@@ -180,6 +185,8 @@ pub(crate) struct FitTotals {
     successes: usize,
     judged: usize,
     terms: Vec<(&'static str, f64)>,
+    /// Each named scalar's sum over the fit's steps and its count.
+    scalars: Vec<(&'static str, f64, usize)>,
     joint_limit_ratios: Option<[f64; 2]>,
 }
 
@@ -226,6 +233,16 @@ impl FitTotals {
         }
     }
 
+    /// Adds one step's named scalars.
+    pub(crate) fn add_scalars(&mut self, scalars: &[(&'static str, f64)]) {
+        for &(name, v) in scalars {
+            match self.scalars.iter_mut().find(|t| t.0 == name) {
+                Some(t) => (t.1, t.2) = (t.1 + v, t.2 + 1),
+                None => self.scalars.push((name, v, 1)),
+            }
+        }
+    }
+
     /// Writes the means into `m` (NaN where nothing was counted).
     pub(crate) fn write(&self, m: &mut FitMetrics) {
         let mean = |sum: f64, n: usize| if n > 0 { sum / n as f64 } else { f64::NAN };
@@ -247,6 +264,11 @@ impl FitTotals {
             .terms
             .iter()
             .map(|&(name, sum)| (name, mean(sum, self.episodes)))
+            .collect();
+        m.scalars = self
+            .scalars
+            .iter()
+            .map(|&(name, sum, n)| (name, mean(sum, n)))
             .collect();
     }
 }

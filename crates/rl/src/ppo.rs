@@ -338,6 +338,7 @@ where
                     r.finals.push((t * n + i, to_f32(f)));
                 }
                 totals.add_terms(&info.reward_terms());
+                totals.add_scalars(&info.scalars());
                 totals.add_joint_limits(info.joint_limit_ratios());
                 let ep = &mut self.episodes[i];
                 ep.add(

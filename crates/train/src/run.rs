@@ -394,39 +394,53 @@ struct RunLog {
     /// How many of [`CSV_COLUMNS`] the file holds: all of them, or, for a run resumed from an
     /// earlier version's metrics.csv, the prefix its header names (its rows keep that width).
     columns: usize,
+    /// The named scalars' columns after [`CSV_COLUMNS`] ([`FitMetrics::scalars`]), in the
+    /// header's order: those of the run's first fit.
+    named: Vec<String>,
+    /// No fit has been written yet: the first one's named scalars still extend the header.
+    fresh: bool,
+}
+
+/// The header of a metrics.csv: how many of [`CSV_COLUMNS`] it starts with, and the named
+/// columns after them; an error unless it is today's columns, a prefix of them through
+/// `wall_seconds`, or today's columns and named ones.
+pub(crate) fn split_header(header: &str, path: &Path) -> Result<(usize, Vec<String>), TrainError> {
+    let names: Vec<&str> = header.split(',').collect();
+    let fixed = names
+        .iter()
+        .zip(CSV_COLUMNS)
+        .take_while(|(a, b)| *a == b)
+        .count();
+    let named = &names[fixed..];
+    if (fixed < CSV_COLUMNS.len() && !named.is_empty()) || fixed <= column("wall_seconds") {
+        return Err(TrainError::Build(format!(
+            "{}: the header is not this version's metrics.csv columns (or a prefix of them \
+             through `wall_seconds`, or them and named columns after them)",
+            path.display()
+        )));
+    }
+    Ok((fixed, named.iter().map(|n| n.to_string()).collect()))
 }
 
 impl RunLog {
     fn open(dir: &Path, resumed: bool) -> Result<Self, TrainError> {
         let csv_path = dir.join("metrics.csv");
+        let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+        let (columns, named) = split_header(text.lines().next().unwrap_or(""), &csv_path)?;
+        // A resumed run continues from the last kept row's wall time.
+        let walls: Vec<f64> = metrics_rows(&text)
+            .iter()
+            .map(|r| r[column("wall_seconds")])
+            .collect();
+        let wall_before = if resumed && !walls.is_empty() {
+            cumulative_wall(&walls)
+        } else {
+            0.0
+        };
         let csv = fs::OpenOptions::new()
             .append(true)
             .open(&csv_path)
             .map_err(io(&csv_path))?;
-        // A resumed run continues from the last kept row's wall time, in its file's columns.
-        let (mut wall_before, mut columns) = (0.0, CSV_COLUMNS.len());
-        if resumed {
-            let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
-            let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
-            if header.len() > CSV_COLUMNS.len()
-                || header != CSV_COLUMNS[..header.len()]
-                || header.len() <= column("wall_seconds")
-            {
-                return Err(TrainError::Build(format!(
-                    "{}: the header is not this version's metrics.csv columns (or a prefix of \
-                     them through `wall_seconds`), so the run cannot be resumed here",
-                    csv_path.display()
-                )));
-            }
-            columns = header.len();
-            let walls: Vec<f64> = metrics_rows(&text)
-                .iter()
-                .map(|r| r[column("wall_seconds")])
-                .collect();
-            if !walls.is_empty() {
-                wall_before = cumulative_wall(&walls);
-            }
-        }
         Ok(Self {
             dir: dir.to_path_buf(),
             csv_path,
@@ -437,15 +451,49 @@ impl RunLog {
             wall_before,
             start: Instant::now(),
             columns,
+            fresh: walls.is_empty() && columns == CSV_COLUMNS.len() && named.is_empty(),
+            named,
         })
     }
 
+    /// Before the run's first row: the header gains a column per named scalar of that fit.
+    fn extend_header(&mut self, m: &FitMetrics) -> Result<(), TrainError> {
+        if !std::mem::take(&mut self.fresh) || m.scalars.is_empty() {
+            return Ok(());
+        }
+        self.named = m.scalars.iter().map(|(n, _)| n.to_string()).collect();
+        let header = [
+            &CSV_COLUMNS[..],
+            &self.named.iter().map(String::as_str).collect::<Vec<_>>(),
+        ]
+        .concat()
+        .join(",");
+        write_atomic(&self.csv_path, format!("{header}\n").as_bytes())?;
+        self.csv = fs::OpenOptions::new()
+            .append(true)
+            .open(&self.csv_path)
+            .map_err(io(&self.csv_path))?;
+        Ok(())
+    }
+
     /// One fit's row, in metrics.csv and in TensorBoard (with the named reward terms, which
-    /// metrics.csv leaves out).
+    /// metrics.csv leaves out, and the named scalars under `task/<name>`).
     fn row(&mut self, m: &FitMetrics, bc_loss: f64) -> Result<(), TrainError> {
+        self.extend_header(m)?;
         let wall = self.wall_before + self.start.elapsed().as_secs_f64();
         let values = csv_values(m, bc_loss, wall);
-        let row: Vec<String> = values[..self.columns].iter().map(f64::to_string).collect();
+        let named = self.named.iter().map(|name| {
+            m.scalars
+                .iter()
+                .find(|(n, _)| n == name)
+                .map_or(f64::NAN, |s| s.1)
+        });
+        let row: Vec<String> = values[..self.columns]
+            .iter()
+            .copied()
+            .chain(named)
+            .map(|v| v.to_string())
+            .collect();
         writeln!(self.csv, "{}", row.join(",")).map_err(io(&self.csv_path))?;
         self.csv.flush().map_err(io(&self.csv_path))?;
         for (tag, name) in TENSORBOARD_TAGS {
@@ -454,10 +502,14 @@ impl RunLog {
                 self.tb.add_scalar(tag, v as f32, m.env_steps);
             }
         }
-        for (name, v) in &m.reward_terms {
+        let terms = m
+            .reward_terms
+            .iter()
+            .map(|(n, v)| (format!("rewards/{n}"), *v));
+        let scalars = m.scalars.iter().map(|(n, v)| (format!("task/{n}"), *v));
+        for (tag, v) in terms.chain(scalars) {
             if v.is_finite() {
-                self.tb
-                    .add_scalar(&format!("rewards/{name}"), *v as f32, m.env_steps);
+                self.tb.add_scalar(&tag, v as f32, m.env_steps);
             }
         }
         self.tb.flush();
@@ -520,6 +572,7 @@ fn prior_fits(
             max_joint_angle_ratio: r.metrics.max_joint_angle_ratio,
             steps_per_second: steps as f64 / t.elapsed().as_secs_f64(),
             prior_fallbacks: fallbacks.get() as f64,
+            scalars: r.metrics.scalars,
             ..nan_metrics()
         };
         log.row(&m, f64::NAN)?;

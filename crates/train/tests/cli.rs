@@ -277,7 +277,12 @@ fn sigint_checkpoints_exits_130_and_the_run_resumes() {
     assert!(ckpt.fit < fits, "stopped at fit {} of {fits}", ckpt.fit);
     assert_eq!(rows.len(), ckpt.fit);
     for row in &rows {
-        assert_eq!(row.split(',').count(), train::CSV_COLUMNS.len(), "{row}");
+        // Today's columns and PuckHit's one named scalar.
+        assert_eq!(
+            row.split(',').count(),
+            train::CSV_COLUMNS.len() + 1,
+            "{row}"
+        );
     }
     assert!(!run.join("summary.json").exists());
     // Resuming finishes the run.

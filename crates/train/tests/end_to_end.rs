@@ -2,6 +2,9 @@
 //! metrics.csv with the documented columns and one row per fit, TensorBoard scalars equal to
 //! the CSV's, a checkpoint, summary.json, and an evaluation picture.
 
+// Tests are exempt from the workspace's 120-line rule (clippy.toml).
+#![allow(clippy::too_many_lines)]
+
 mod common;
 
 use std::path::PathBuf;
@@ -157,12 +160,22 @@ fn tiny_run_leaves_every_artefact() {
     assert_eq!(resolved, cfg);
     let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let mut lines = csv.lines();
-    assert_eq!(lines.next().unwrap(), CSV_COLUMNS.join(","));
+    // Today's columns, then the task's named scalars (PuckHit's `StepStats::scalars`).
+    let header = format!("{},mean_puck_target_distance", CSV_COLUMNS.join(","));
+    assert_eq!(lines.next().unwrap(), header);
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
     assert_eq!(rows.len(), 2);
-    assert!(rows.iter().all(|r| r.len() == CSV_COLUMNS.len()));
+    assert!(rows.iter().all(|r| r.len() == CSV_COLUMNS.len() + 1));
+    // The mean over every step of the puck–target distance: a distance on the table, and not
+    // the episodes' final one.
+    let mean_distance = rows[1][CSV_COLUMNS.len()];
+    assert!(
+        mean_distance > 0.0 && mean_distance < 2.5,
+        "{mean_distance}"
+    );
+    assert_ne!(mean_distance, rows[1][train::column("final_distance")]);
     assert_eq!(rows[1][1], 400.0, "env_steps after two fits");
     // CEP-PPO's hard constraint: no table collision in any training episode.
     assert!(rows.iter().all(|r| r[5] == 0.0), "collisions {rows:?}");
@@ -196,6 +209,13 @@ fn tiny_run_leaves_every_artefact() {
                 expected.push((tag.to_string(), row[1] as i64, v as f32));
             }
         }
+        // The named scalar's column under `task/<name>`.
+        let v = row[CSV_COLUMNS.len()];
+        expected.push((
+            "task/mean_puck_target_distance".into(),
+            row[1] as i64,
+            v as f32,
+        ));
     }
     assert!(expected.len() >= 2 * 12, "{expected:?}");
     // The named reward terms are logged too, and per episode they add up to its return (each

@@ -1,5 +1,5 @@
 //! What a PuckHit step reports to the learner: a table contact of the striker is the collision,
-//! the puck–target distance the task distance, the reward's two terms.
+//! the puck–target distance the task distance, the reward's two terms, and its named scalars.
 
 use env::StepStats;
 
@@ -28,5 +28,11 @@ impl StepStats for PuckHitInfo {
 
     fn joint_limit_ratios(&self) -> Option<[f64; 2]> {
         self.joint_limit_ratios
+    }
+
+    /// The puck–target distance after every step, m: its fit mean is metrics.csv's
+    /// `mean_puck_target_distance`, beside `final_distance` at the episodes' ends.
+    fn scalars(&self) -> Vec<(&'static str, f64)> {
+        vec![("mean_puck_target_distance", self.puck_target_distance)]
     }
 }

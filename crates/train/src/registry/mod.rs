@@ -39,6 +39,8 @@ pub struct StepInfo {
     pub untouched_reward: Option<f64>,
     /// The reward's named terms.
     pub reward_terms: Vec<(&'static str, f64)>,
+    /// The step's named scalars ([`StepStats::scalars`]).
+    pub scalars: Vec<(&'static str, f64)>,
     /// A collision step's details, if the env reports them.
     pub collision_record: Option<rl::CollisionRecord>,
     /// The joints' speed and position against their limits, if the env has them.
@@ -64,6 +66,10 @@ impl StepStats for StepInfo {
 
     fn untouched_reward(&self) -> Option<f64> {
         self.untouched_reward
+    }
+
+    fn scalars(&self) -> Vec<(&'static str, f64)> {
+        self.scalars.clone()
     }
 
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
@@ -112,6 +118,7 @@ where
             success: s.info.success(),
             untouched_reward: s.info.untouched_reward(),
             reward_terms: s.info.reward_terms(),
+            scalars: s.info.scalars(),
             collision_record: s.info.collision_record(),
             joint_limit_ratios: s.info.joint_limit_ratios(),
         };

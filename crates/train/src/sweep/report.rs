@@ -57,14 +57,18 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
         path: csv_path.clone(),
         source,
     })?;
-    // Earlier versions wrote a prefix of today's columns; the ones they lack read as NaN.
+    // Earlier versions wrote a prefix of today's columns; the ones they lack read as NaN. The
+    // named scalars' columns after them are not reported.
     let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
-    if header.is_empty()
-        || header.len() > CSV_COLUMNS.len()
-        || header != CSV_COLUMNS[..header.len()]
-    {
+    let fixed = header
+        .iter()
+        .zip(CSV_COLUMNS)
+        .take_while(|(a, b)| *a == b)
+        .count();
+    if fixed == 0 || (fixed < CSV_COLUMNS.len() && fixed < header.len()) {
         return Err(TrainError::Build(format!(
-            "{}: the header is not this version's metrics.csv columns (or a prefix of them)",
+            "{}: the header is not this version's metrics.csv columns (or a prefix of them, or \
+             them and named columns after them)",
             csv_path.display()
         )));
     }
