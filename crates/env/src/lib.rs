@@ -12,5 +12,5 @@ mod vec_env;
 pub use environment::{Env, Step};
 pub use error::{ActionError, EnvConfigError};
 pub use space::BoxSpace;
-pub use stats::{CollisionRecord, ComposerTotals, StepStats};
+pub use stats::{CollisionRecord, StepStats};
 pub use vec_env::{VecEnv, VecStep, VecStepError};

@@ -1,6 +1,6 @@
 //! What an env's step reports beyond its reward, for the learner's episode statistics and a
-//! run's logs: [`StepStats`], implemented by each task's step info (and by the composers'
-//! wrappers, which add their own [`ComposerTotals`]).
+//! run's logs: [`StepStats`], implemented by each task's step info (and by wrappers such as the
+//! composers, which add their own running [`StepStats::counters`]).
 
 /// A collision step in detail, for a run's collision log (envs that know their contact pairs:
 /// the reaching task).
@@ -45,10 +45,11 @@ pub trait StepStats {
     fn untouched_reward(&self) -> Option<f64> {
         None
     }
-    /// The totals of the composer that produced this step, if one did: it keeps its own timings
-    /// and σ_H, and the learner reports their change over each fit (none by default).
-    fn composer_totals(&self) -> Option<ComposerTotals> {
-        None
+    /// Named running totals since the env was built (a wrapper's own counts and timings: the
+    /// composers' σ_H, fallbacks and CPU seconds), which a learner that knows the names reads
+    /// the change of over each fit; none by default.
+    fn counters(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
     }
     /// The step's reward split into named terms that sum to it (PuckHit: distance, table), for
     /// logging; none by default.
@@ -72,50 +73,6 @@ pub trait StepStats {
     /// limit (none by default).
     fn joint_limit_ratios(&self) -> Option<[f64; 2]> {
         None
-    }
-}
-
-/// What a composer has measured since it was built: the learner reads the difference between
-/// two of these (the end of a fit and the end of the one before) instead of adding up steps.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ComposerTotals {
-    /// Steps composed.
-    pub steps: u64,
-    /// CPU seconds spent composing.
-    pub compose_seconds: f64,
-    /// CPU seconds spent stepping the inner env.
-    pub physics_seconds: f64,
-    /// Sum over steps of the mean σ_H over the action dimensions (learned Σ_H only).
-    pub sigma_h_sum: f64,
-    /// Steps that had a σ_H (learned Σ_H only).
-    pub sigma_h_steps: u64,
-    /// Steps on which the prior found no feasible action and took its fallback.
-    pub fallbacks: u64,
-}
-
-impl ComposerTotals {
-    /// What was measured after `earlier` (totals of the same composer).
-    pub fn since(&self, earlier: &Self) -> Self {
-        Self {
-            steps: self.steps - earlier.steps,
-            compose_seconds: self.compose_seconds - earlier.compose_seconds,
-            physics_seconds: self.physics_seconds - earlier.physics_seconds,
-            sigma_h_sum: self.sigma_h_sum - earlier.sigma_h_sum,
-            sigma_h_steps: self.sigma_h_steps - earlier.sigma_h_steps,
-            fallbacks: self.fallbacks - earlier.fallbacks,
-        }
-    }
-
-    /// The sum of two composers' totals.
-    pub fn plus(&self, other: &Self) -> Self {
-        Self {
-            steps: self.steps + other.steps,
-            compose_seconds: self.compose_seconds + other.compose_seconds,
-            physics_seconds: self.physics_seconds + other.physics_seconds,
-            sigma_h_sum: self.sigma_h_sum + other.sigma_h_sum,
-            sigma_h_steps: self.sigma_h_steps + other.sigma_h_steps,
-            fallbacks: self.fallbacks + other.fallbacks,
-        }
     }
 }
 

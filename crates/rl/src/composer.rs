@@ -7,7 +7,7 @@ use std::time::Instant;
 use std::sync::Arc;
 
 use cep::{CepError, Gaussian, Prior};
-use env::{ActionError, BoxSpace, CollisionRecord, ComposerTotals, Env, Step, StepStats};
+use env::{ActionError, BoxSpace, CollisionRecord, Env, Step, StepStats};
 use serde::{Deserialize, Serialize};
 
 /// How the agent's action becomes the env's action.
@@ -190,6 +190,89 @@ pub fn compose_with_fallback(
     })
 }
 
+/// What a composer has measured since it was built: the learner reads the difference between
+/// two of these (the end of a fit and the end of the one before) instead of adding up steps.
+/// A composed step reports them as its [`StepStats::counters`], under [`COMPOSER_COUNTERS`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ComposerTotals {
+    /// Steps composed.
+    pub steps: u64,
+    /// CPU seconds spent composing.
+    pub compose_seconds: f64,
+    /// CPU seconds spent stepping the inner env.
+    pub physics_seconds: f64,
+    /// Sum over steps of the mean σ_H over the action dimensions (learned Σ_H only).
+    pub sigma_h_sum: f64,
+    /// Steps that had a σ_H (learned Σ_H only).
+    pub sigma_h_steps: u64,
+    /// Steps on which the prior found no feasible action and took its fallback.
+    pub fallbacks: u64,
+}
+
+impl ComposerTotals {
+    /// What was measured after `earlier` (totals of the same composer).
+    pub fn since(&self, earlier: &Self) -> Self {
+        Self {
+            steps: self.steps - earlier.steps,
+            compose_seconds: self.compose_seconds - earlier.compose_seconds,
+            physics_seconds: self.physics_seconds - earlier.physics_seconds,
+            sigma_h_sum: self.sigma_h_sum - earlier.sigma_h_sum,
+            sigma_h_steps: self.sigma_h_steps - earlier.sigma_h_steps,
+            fallbacks: self.fallbacks - earlier.fallbacks,
+        }
+    }
+
+    /// The sum of two composers' totals.
+    pub fn plus(&self, other: &Self) -> Self {
+        Self {
+            steps: self.steps + other.steps,
+            compose_seconds: self.compose_seconds + other.compose_seconds,
+            physics_seconds: self.physics_seconds + other.physics_seconds,
+            sigma_h_sum: self.sigma_h_sum + other.sigma_h_sum,
+            sigma_h_steps: self.sigma_h_steps + other.sigma_h_steps,
+            fallbacks: self.fallbacks + other.fallbacks,
+        }
+    }
+}
+
+/// The counters' names of [`ComposerTotals`], in its fields' order.
+pub const COMPOSER_COUNTERS: [&str; 6] = [
+    "composer_steps",
+    "compose_seconds",
+    "physics_seconds",
+    "sigma_h_sum",
+    "sigma_h_steps",
+    "prior_fallbacks",
+];
+
+impl ComposerTotals {
+    /// The totals as named counters ([`COMPOSER_COUNTERS`]); the counts are exact in f64.
+    pub fn counters(&self) -> Vec<(&'static str, f64)> {
+        let values = [
+            self.steps as f64,
+            self.compose_seconds,
+            self.physics_seconds,
+            self.sigma_h_sum,
+            self.sigma_h_steps as f64,
+            self.fallbacks as f64,
+        ];
+        COMPOSER_COUNTERS.into_iter().zip(values).collect()
+    }
+
+    /// The totals a step's counters carry, `None` when they are not a composer's.
+    pub fn from_counters(counters: &[(&'static str, f64)]) -> Option<Self> {
+        let get = |name: &str| counters.iter().find(|c| c.0 == name).map(|c| c.1);
+        Some(Self {
+            steps: get(COMPOSER_COUNTERS[0])? as u64,
+            compose_seconds: get(COMPOSER_COUNTERS[1])?,
+            physics_seconds: get(COMPOSER_COUNTERS[2])?,
+            sigma_h_sum: get(COMPOSER_COUNTERS[3])?,
+            sigma_h_steps: get(COMPOSER_COUNTERS[4])? as u64,
+            fallbacks: get(COMPOSER_COUNTERS[5])? as u64,
+        })
+    }
+}
+
 /// What a composed step adds to the inner env's info.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComposedInfo<I> {
@@ -350,8 +433,8 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
         self.inner.untouched_reward()
     }
 
-    fn composer_totals(&self) -> Option<ComposerTotals> {
-        Some(self.totals)
+    fn counters(&self) -> Vec<(&'static str, f64)> {
+        self.totals.counters()
     }
 
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {

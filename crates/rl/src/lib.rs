@@ -20,12 +20,12 @@ mod update;
 pub use bc::{BcConfig, behaviour_clone};
 pub use checkpoint::Checkpoint;
 pub use composer::{
-    ComposeError, Composed, ComposedInfo, LOG_SIGMA_H_RANGE, METHOD_KINDS, Method, compose,
-    compose_with_fallback,
+    COMPOSER_COUNTERS, ComposeError, Composed, ComposedInfo, ComposerTotals, LOG_SIGMA_H_RANGE,
+    METHOD_KINDS, Method, compose, compose_with_fallback,
 };
 pub use config::PpoConfig;
 /// The step statistics are env's (each task implements them); re-exported for learners' code.
-pub use env::{CollisionRecord, ComposerTotals, StepStats};
+pub use env::{CollisionRecord, StepStats};
 pub use error::RlError;
 pub use evaluation::{EvalMetrics, Rollouts, roll_out, try_roll_out};
 pub use gae::{Transition, gae};

@@ -12,13 +12,13 @@ use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::checkpoint::Checkpoint;
+use crate::composer::ComposerTotals;
 use crate::config::PpoConfig;
 use crate::error::RlError;
 use crate::metrics::{EpisodeTotals, FitMetrics, FitTotals};
 use crate::policy::{Actor, Critic};
 use crate::rollout::{Rollout, advantages};
 use crate::update::{ActorCritic, UpdateSeeds, update};
-use env::ComposerTotals;
 use env::{CollisionRecord, StepStats};
 
 /// The seed of stream `stream` of fit `fit` (SplitMix64 finaliser over the mixed inputs).
@@ -326,7 +326,7 @@ where
             let step = self.venv.step(&actions)?;
             m.env_seconds += t1.elapsed().as_secs_f64();
             for (i, info) in step.infos.iter().enumerate() {
-                composers[i] = info.composer_totals();
+                composers[i] = ComposerTotals::from_counters(&info.counters());
                 if let (Some(log), Some(record)) = (&mut self.collisions, info.collision_record()) {
                     log.push((i, record));
                 }

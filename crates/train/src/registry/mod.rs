@@ -41,6 +41,8 @@ pub struct StepInfo {
     pub reward_terms: Vec<(&'static str, f64)>,
     /// The step's named scalars ([`StepStats::scalars`]).
     pub scalars: Vec<(&'static str, f64)>,
+    /// The env's named running totals ([`StepStats::counters`]).
+    pub counters: Vec<(&'static str, f64)>,
     /// A collision step's details, if the env reports them.
     pub collision_record: Option<rl::CollisionRecord>,
     /// The joints' speed and position against their limits, if the env has them.
@@ -70,6 +72,10 @@ impl StepStats for StepInfo {
 
     fn scalars(&self) -> Vec<(&'static str, f64)> {
         self.scalars.clone()
+    }
+
+    fn counters(&self) -> Vec<(&'static str, f64)> {
+        self.counters.clone()
     }
 
     fn reward_terms(&self) -> Vec<(&'static str, f64)> {
@@ -119,6 +125,7 @@ where
             untouched_reward: s.info.untouched_reward(),
             reward_terms: s.info.reward_terms(),
             scalars: s.info.scalars(),
+            counters: s.info.counters(),
             collision_record: s.info.collision_record(),
             joint_limit_ratios: s.info.joint_limit_ratios(),
         };
