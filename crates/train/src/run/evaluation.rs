@@ -1,0 +1,93 @@
+//! Evaluating a run's last checkpoint: its deterministic policy through the run's composer, and
+//! the picture of one episode.
+
+use std::path::Path;
+
+use env::Env;
+use rl::{Composed, Method, try_roll_out};
+
+use super::checkpoints::restore_newest;
+use super::{in_env, learner_of};
+use crate::config::RunConfig;
+use crate::error::TrainError;
+use crate::registry::TrainEnv;
+
+/// Seed of the first evaluation episode (episode k uses this + k), apart from training's.
+pub const EVAL_SEED: u64 = 1_000_000;
+
+/// A deterministic policy from agent observations to agent actions a_H.
+pub use rl::Policy;
+
+/// The run in `dir`'s config, its env behind its composer, and its deterministic policy:
+/// a_H = μ_θ(s) from the newest intact checkpoint (ignored by the `prior` method, whose env
+/// action is the prior's optimum). What [`evaluate`] and [`render_episode`] run.
+pub fn eval_policy(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy), TrainError> {
+    let cfg =
+        RunConfig::load(&dir.join("config.toml"), &[]).map_err(|source| TrainError::Config {
+            path: dir.join("config.toml"),
+            source,
+        })?;
+    let seed = cfg.run.seed;
+    let build = |e: String| TrainError::Build(e);
+    let new_env = || cfg.make_env(seed);
+    let prior = cfg.build_prior(new_env()?.observation_space().dim())?;
+    let p = cfg.method.uses_prior().then(|| prior.clone());
+    if cfg.method == Method::Prior {
+        let env = Composed::new(new_env()?, cfg.method, p, seed);
+        let dim = env.action_space().dim();
+        return Ok((cfg, env, Box::new(move |_: &[f64]| vec![0.0; dim])));
+    }
+    let mut learner = learner_of(&cfg, true)?;
+    restore_newest(dir, learner.as_mut())?
+        .ok_or_else(|| build(format!("{} has no checkpoint to evaluate", dir.display())))?;
+    let policy = learner.policy();
+    let env = Composed::new(new_env()?, cfg.method, p, seed);
+    Ok((cfg, env, policy))
+}
+
+/// Evaluates the run in `dir` with its last checkpoint: `episodes` episodes (seeds
+/// 1 000 000 + k, apart from training's) of the deterministic policy a_H = μ_θ(s) through the
+/// run's composer (the prior's optimum for `prior` runs).
+pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainError> {
+    let (cfg, mut env, policy) = eval_policy(dir)?;
+    let r = try_roll_out(&mut env, |o| Ok(policy(o)), episodes, EVAL_SEED);
+    Ok(r.map_err(in_env(&cfg))?.metrics)
+}
+
+/// Draws the first evaluation episode of the run in `dir` (the one [`evaluate`] starts with)
+/// from above into the PNG `out`: table, rims, target, end-effector and puck paths, table
+/// contacts. Returns that episode's metrics.
+pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainError> {
+    use puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
+    let (cfg, mut env, policy) = eval_policy(dir)?;
+    let puck_hit = cfg.puck_hit_env().ok_or_else(|| {
+        TrainError::Build(format!(
+            "--render draws PuckHit episodes; this run's env is `{}`",
+            cfg.env_name()
+        ))
+    })?;
+    let r = try_roll_out(&mut env, |o| Ok(policy(o)), 1, EVAL_SEED).map_err(in_env(&cfg))?;
+    let dim = env.observation_space().dim();
+    let mut trace = crate::plot::EpisodeTrace::default();
+    // An end-effector centre this close to the table is a contact (the env's own test).
+    let contact_height = puck_hit.ee_radius + puck_hit.table_contact_tolerance;
+    for obs in r.obs.chunks_exact(dim) {
+        let ee = (obs[EE_POS], obs[EE_POS + 1]);
+        trace.ee.push(ee);
+        trace.puck.push((obs[PUCK_POS], obs[PUCK_POS + 1]));
+        trace.target = (obs[TARGET], obs[TARGET + 1]);
+        if obs[EE_POS + 2] <= contact_height {
+            trace.contacts.push(ee);
+        }
+    }
+    let title = format!(
+        "{} seed {}: return {:.1}, final distance {:.3} m, {} table contacts",
+        cfg.run.name,
+        cfg.run.seed,
+        r.metrics.episodic_return,
+        r.metrics.final_distance,
+        r.metrics.collisions_per_episode
+    );
+    crate::plot::episode_png(out, &title, &puck_hit, &trace)?;
+    Ok(r.metrics)
+}

@@ -1,0 +1,426 @@
+//! What a run writes per fit: metrics.csv (the fixed columns, then the named scalars), its
+//! TensorBoard events, collisions.csv, and summary.json.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rl::{FitMetrics, Method};
+use serde::Serialize;
+
+use super::write_atomic;
+use crate::error::{TrainError, io};
+
+/// The columns of metrics.csv, in order (CleanRL's names for the shared quantities live in the
+/// TensorBoard tags; the CSV keeps the field names).
+pub const CSV_COLUMNS: [&str; 29] = [
+    "fit",
+    "env_steps",
+    "episodes",
+    "episodic_return",
+    "discounted_return",
+    "collisions_per_episode",
+    "final_distance",
+    "policy_loss",
+    "value_loss",
+    "entropy",
+    "approx_kl",
+    "clip_fraction",
+    "explained_variance",
+    "mean_std",
+    "mean_sigma_h",
+    "steps_per_second",
+    "env_seconds",
+    "composer_cpu_seconds",
+    "physics_cpu_seconds",
+    "inference_seconds",
+    "update_seconds",
+    "bc_loss",
+    "wall_seconds",
+    "link_collisions_per_episode",
+    "success_rate",
+    "prior_fallbacks",
+    "untouched_return",
+    "max_joint_speed_ratio",
+    "max_joint_angle_ratio",
+];
+
+/// TensorBoard tags, under CleanRL's names (charts/…, losses/…) plus ours, and the metrics.csv
+/// column each one logs: the event file holds, per fit, every finite value of these columns at
+/// step = env_steps.
+pub const TENSORBOARD_TAGS: [(&str, &str); 19] = [
+    ("charts/episodic_return", "episodic_return"),
+    ("charts/untouched_return", "untouched_return"),
+    ("charts/discounted_return", "discounted_return"),
+    ("charts/collisions_per_episode", "collisions_per_episode"),
+    (
+        "charts/link_collisions_per_episode",
+        "link_collisions_per_episode",
+    ),
+    ("charts/final_distance", "final_distance"),
+    ("charts/success_rate", "success_rate"),
+    ("charts/max_joint_speed_ratio", "max_joint_speed_ratio"),
+    ("charts/max_joint_angle_ratio", "max_joint_angle_ratio"),
+    ("charts/SPS", "steps_per_second"),
+    ("charts/mean_std", "mean_std"),
+    ("charts/mean_sigma_h", "mean_sigma_h"),
+    ("charts/episodes", "episodes"),
+    ("losses/policy_loss", "policy_loss"),
+    ("losses/value_loss", "value_loss"),
+    ("losses/entropy", "entropy"),
+    ("losses/approx_kl", "approx_kl"),
+    ("losses/clipfrac", "clip_fraction"),
+    ("losses/explained_variance", "explained_variance"),
+];
+
+/// Index of a metrics.csv column.
+///
+/// # Panics
+/// If `name` is not one of [`CSV_COLUMNS`] (a programmer error).
+pub fn column(name: &str) -> usize {
+    CSV_COLUMNS
+        .iter()
+        .position(|c| *c == name)
+        .unwrap_or_else(|| panic!("`{name}` is not a metrics.csv column"))
+}
+
+/// The columns of metrics.csv that measure time, which differ between otherwise identical runs.
+pub const TIMING_COLUMNS: [&str; 7] = [
+    "steps_per_second",
+    "env_seconds",
+    "composer_cpu_seconds",
+    "physics_cpu_seconds",
+    "inference_seconds",
+    "update_seconds",
+    "wall_seconds",
+];
+
+/// The values of one metrics.csv row, in [`CSV_COLUMNS`] order.
+pub(crate) fn csv_values(m: &FitMetrics, bc_loss: f64, wall: f64) -> [f64; CSV_COLUMNS.len()] {
+    [
+        m.fit as f64,
+        m.env_steps as f64,
+        m.episodes as f64,
+        m.episodic_return,
+        m.discounted_return,
+        m.collisions_per_episode,
+        m.final_distance,
+        m.policy_loss,
+        m.value_loss,
+        m.entropy,
+        m.approx_kl,
+        m.clip_fraction,
+        m.explained_variance,
+        m.mean_std,
+        m.mean_sigma_h,
+        m.steps_per_second,
+        m.env_seconds,
+        m.composer_cpu_seconds,
+        m.physics_cpu_seconds,
+        m.inference_seconds,
+        m.update_seconds,
+        bc_loss,
+        wall,
+        m.link_collisions_per_episode,
+        m.success_rate,
+        m.prior_fallbacks,
+        m.untouched_return,
+        m.max_joint_speed_ratio,
+        m.max_joint_angle_ratio,
+    ]
+}
+
+/// What summary.json holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// `run.name`.
+    pub name: String,
+    /// The seed.
+    pub seed: u64,
+    /// The method.
+    pub method: Method,
+    /// Fits run.
+    pub fits: usize,
+    /// Env steps run.
+    pub env_steps: usize,
+    /// Mean return of the last fit's episodes.
+    pub final_return: f64,
+    /// Mean collisions per episode over the last fit.
+    pub final_collisions_per_episode: f64,
+    /// Mean final puck–target distance over the last fit.
+    pub final_distance: f64,
+    /// Collisions summed over every training episode.
+    pub total_collisions: f64,
+    /// Wall seconds of the run.
+    pub wall_seconds: f64,
+    /// Mean env steps per second.
+    pub steps_per_second: f64,
+}
+
+/// The collision log of a run with `run.log_collisions`.
+pub const COLLISIONS_CSV: &str = "collisions.csv";
+
+/// collisions.csv's columns: the fit, the env's index in the vector env, the episode's step,
+/// the deepest capsule–obstacle pair (`robot::LINKS` index, 0 = the base column; the scene's
+/// obstacle index), that pair's gap two steps before, one step before and after the step (m),
+/// its approach speed over the step (m/s), and whether the prior fell back on the step before
+/// and on this one (empty for methods without a prior).
+pub const COLLISION_COLUMNS: [&str; 11] = [
+    "fit",
+    "env",
+    "step",
+    "capsule",
+    "obstacle",
+    "gap_two_before",
+    "gap_one_before",
+    "gap_after",
+    "approach",
+    "fallback_before",
+    "fallback_now",
+];
+
+/// Where a run's fits are written: metrics.csv (the source of truth) and TensorBoard.
+pub(crate) struct RunLog {
+    pub(crate) dir: PathBuf,
+    pub(crate) csv_path: PathBuf,
+    pub(crate) csv: fs::File,
+    pub(crate) tb: tensorboard_rs::summary_writer::SummaryWriter,
+    /// Wall seconds of the run before this process (cumulative across resumes).
+    pub(crate) wall_before: f64,
+    pub(crate) start: Instant,
+    /// How many of [`CSV_COLUMNS`] the file holds: all of them, or, for a run resumed from an
+    /// earlier version's metrics.csv, the prefix its header names (its rows keep that width).
+    pub(crate) columns: usize,
+    /// The named scalars' columns after [`CSV_COLUMNS`] ([`FitMetrics::scalars`]), in the
+    /// header's order: those of the run's first fit.
+    pub(crate) named: Vec<String>,
+    /// No fit has been written yet: the first one's named scalars still extend the header.
+    pub(crate) fresh: bool,
+}
+
+/// The header of a metrics.csv: how many of [`CSV_COLUMNS`] it starts with, and the named
+/// columns after them; an error unless it is today's columns, a prefix of them through
+/// `wall_seconds`, or today's columns and named ones.
+pub(crate) fn split_header(header: &str, path: &Path) -> Result<(usize, Vec<String>), TrainError> {
+    let names: Vec<&str> = header.split(',').collect();
+    let fixed = names
+        .iter()
+        .zip(CSV_COLUMNS)
+        .take_while(|(a, b)| *a == b)
+        .count();
+    let named = &names[fixed..];
+    if (fixed < CSV_COLUMNS.len() && !named.is_empty()) || fixed <= column("wall_seconds") {
+        return Err(TrainError::Build(format!(
+            "{}: the header is not this version's metrics.csv columns (or a prefix of them \
+             through `wall_seconds`, or them and named columns after them)",
+            path.display()
+        )));
+    }
+    Ok((fixed, named.iter().map(|n| n.to_string()).collect()))
+}
+
+impl RunLog {
+    pub(crate) fn open(dir: &Path, resumed: bool) -> Result<Self, TrainError> {
+        let csv_path = dir.join("metrics.csv");
+        let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+        let (columns, named) = split_header(text.lines().next().unwrap_or(""), &csv_path)?;
+        // A resumed run continues from the last kept row's wall time.
+        let walls: Vec<f64> = metrics_rows(&text)
+            .iter()
+            .map(|r| r[column("wall_seconds")])
+            .collect();
+        let wall_before = if resumed && !walls.is_empty() {
+            cumulative_wall(&walls)
+        } else {
+            0.0
+        };
+        let csv = fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .map_err(io(&csv_path))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            csv_path,
+            csv,
+            // One TensorBoard writer per run directory (tensorboard-rs: two opened in the same
+            // second overwrite each other).
+            tb: tensorboard_rs::summary_writer::SummaryWriter::new(dir),
+            wall_before,
+            start: Instant::now(),
+            columns,
+            fresh: walls.is_empty() && columns == CSV_COLUMNS.len() && named.is_empty(),
+            named,
+        })
+    }
+
+    /// Before the run's first row: the header gains a column per named scalar of that fit.
+    fn extend_header(&mut self, m: &FitMetrics) -> Result<(), TrainError> {
+        if !std::mem::take(&mut self.fresh) || m.scalars.is_empty() {
+            return Ok(());
+        }
+        self.named = m.scalars.iter().map(|(n, _)| n.to_string()).collect();
+        let header = [
+            &CSV_COLUMNS[..],
+            &self.named.iter().map(String::as_str).collect::<Vec<_>>(),
+        ]
+        .concat()
+        .join(",");
+        write_atomic(&self.csv_path, format!("{header}\n").as_bytes())?;
+        self.csv = fs::OpenOptions::new()
+            .append(true)
+            .open(&self.csv_path)
+            .map_err(io(&self.csv_path))?;
+        Ok(())
+    }
+
+    /// One fit's row, in metrics.csv and in TensorBoard (with the named reward terms, which
+    /// metrics.csv leaves out, and the named scalars under `task/<name>`).
+    pub(crate) fn row(&mut self, m: &FitMetrics, bc_loss: f64) -> Result<(), TrainError> {
+        self.extend_header(m)?;
+        let wall = self.wall_before + self.start.elapsed().as_secs_f64();
+        let values = csv_values(m, bc_loss, wall);
+        let named = self.named.iter().map(|name| {
+            m.scalars
+                .iter()
+                .find(|(n, _)| n == name)
+                .map_or(f64::NAN, |s| s.1)
+        });
+        let row: Vec<String> = values[..self.columns]
+            .iter()
+            .copied()
+            .chain(named)
+            .map(|v| v.to_string())
+            .collect();
+        writeln!(self.csv, "{}", row.join(",")).map_err(io(&self.csv_path))?;
+        self.csv.flush().map_err(io(&self.csv_path))?;
+        for (tag, name) in TENSORBOARD_TAGS {
+            let v = values[column(name)];
+            if v.is_finite() {
+                self.tb.add_scalar(tag, v as f32, m.env_steps);
+            }
+        }
+        let terms = m
+            .reward_terms
+            .iter()
+            .map(|(n, v)| (format!("rewards/{n}"), *v));
+        let scalars = m.scalars.iter().map(|(n, v)| (format!("task/{n}"), *v));
+        for (tag, v) in terms.chain(scalars) {
+            if v.is_finite() {
+                self.tb.add_scalar(&tag, v as f32, m.env_steps);
+            }
+        }
+        self.tb.flush();
+        Ok(())
+    }
+
+    /// An error that stops the run after `fit` fits, to be resumed.
+    pub(crate) fn interrupted(&self, fit: usize) -> TrainError {
+        TrainError::Interrupted {
+            dir: self.dir.clone(),
+            fit,
+        }
+    }
+}
+
+/// Appends one fit's collision steps to the run's collisions.csv.
+pub(crate) fn append_collisions(
+    dir: &Path,
+    fit: usize,
+    records: &[(usize, rl::CollisionRecord)],
+    prior: bool,
+) -> Result<(), TrainError> {
+    let path = dir.join(COLLISIONS_CSV);
+    let mut text = String::new();
+    for (env, r) in records {
+        let [g2, g1, g0] = r.gaps;
+        let fallback = |b: bool| if prior { b.to_string() } else { String::new() };
+        text.push_str(&format!(
+            "{fit},{env},{},{},{},{g2},{g1},{g0},{},{},{}\n",
+            r.step,
+            r.capsule,
+            r.obstacle,
+            r.approach,
+            fallback(r.fallback[0]),
+            fallback(r.fallback[1]),
+        ));
+    }
+    let mut file = fs::OpenOptions::new()
+        .append(true)
+        .open(&path)
+        .map_err(io(&path))?;
+    file.write_all(text.as_bytes()).map_err(io(&path))?;
+    file.flush().map_err(io(&path))
+}
+
+/// The rows of a metrics.csv text (header skipped), in [`CSV_COLUMNS`] order; an empty or
+/// unparsable cell is NaN.
+pub fn metrics_rows(text: &str) -> Vec<Vec<f64>> {
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect()
+}
+
+/// Writes the run's summary.json from its config and its whole metrics.csv (so a resumed run's
+/// summary covers the fits before the resume too), and returns it.
+pub(crate) fn write_summary(
+    (name, seed, method): (&str, u64, Method),
+    dir: &Path,
+) -> Result<Summary, TrainError> {
+    let csv_path = dir.join("metrics.csv");
+    let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+    let rows = metrics_rows(&text);
+    let col = column;
+    let last = rows.last().cloned().unwrap_or_default();
+    let get = |name: &str| last.get(col(name)).copied().unwrap_or(f64::NAN);
+    let wall = cumulative_wall(
+        &rows
+            .iter()
+            .map(|r| r[col("wall_seconds")])
+            .collect::<Vec<_>>(),
+    );
+    let env_steps = get("env_steps");
+    let summary = Summary {
+        name: name.to_string(),
+        seed,
+        method,
+        fits: rows.len(),
+        env_steps: env_steps as usize,
+        final_return: get("episodic_return"),
+        final_collisions_per_episode: get("collisions_per_episode"),
+        final_distance: get("final_distance"),
+        total_collisions: rows
+            .iter()
+            .map(|r| r[col("collisions_per_episode")] * r[col("episodes")])
+            .sum(),
+        wall_seconds: wall,
+        steps_per_second: env_steps / wall,
+    };
+    let json = serde_json::to_string_pretty(&summary).expect("the summary serialises");
+    write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    Ok(summary)
+}
+
+/// The wall seconds of a run from its metrics.csv `wall_seconds` column: the last value, where
+/// each drop (a resume before the column was made cumulative restarted it from zero) adds the
+/// value before it.
+///
+/// ```
+/// assert_eq!(train::cumulative_wall(&[10.0, 20.0, 30.0]), 30.0);
+/// // resumed after the second fit by a version that restarted the clock
+/// assert_eq!(train::cumulative_wall(&[10.0, 20.0, 12.0, 25.0]), 45.0);
+/// ```
+pub fn cumulative_wall(walls: &[f64]) -> f64 {
+    let mut offset = 0.0;
+    for w in walls.windows(2) {
+        if w[1] < w[0] {
+            offset += w[0];
+        }
+    }
+    offset + walls.last().copied().unwrap_or(f64::NAN)
+}

@@ -1,0 +1,387 @@
+//! The run lifecycle: one experiment into its run directory. The resolved config is written,
+//! the learner (or the prior alone) runs its fits from the first or from a checkpoint, and
+//! summary.json closes it. What a fit writes is [`log`]'s (metrics.csv, TensorBoard,
+//! collisions.csv, summary.json), the checkpoints [`checkpoints`]', the evaluation of a finished
+//! run [`evaluation`]'s.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use cep::Prior;
+use env::Env;
+
+use crate::registry::{LearnerInputs, TrainEnv, build_learner};
+use rl::{Composed, FitMetrics, Learner, Method, RlError, try_roll_out};
+
+use crate::config::RunConfig;
+use crate::error::{TrainError, io};
+
+mod checkpoints;
+mod clock;
+mod evaluation;
+mod log;
+
+pub use checkpoints::{latest_checkpoint, newest_intact_checkpoint};
+use checkpoints::{prune, restore_newest};
+pub use clock::timestamp;
+pub use evaluation::{EVAL_SEED, Policy, eval_policy, evaluate, render_episode};
+pub(crate) use log::write_summary;
+pub use log::{
+    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS,
+    column, cumulative_wall, metrics_rows,
+};
+use log::{RunLog, append_collisions};
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
+/// reader never sees a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
+    Ok(crate::atomic::write(path, bytes)?)
+}
+
+/// Runs `cfg` into `out_dir/<name>__seed<k>__<timestamp>/` and returns that directory.
+/// `on_fit` sees each fit's metrics (the CLI prints progress with it); when `stop` becomes true
+/// the run ends after the current fit with a checkpoint ([`TrainError::Interrupted`]).
+pub fn run(
+    cfg: &RunConfig,
+    stamp: &str,
+    on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<PathBuf, TrainError> {
+    let dir = cfg
+        .run
+        .out_dir
+        .join(format!("{}__seed{}__{stamp}", cfg.run.name, cfg.run.seed));
+    fs::create_dir_all(&cfg.run.out_dir).map_err(io(&cfg.run.out_dir))?;
+    if dir.exists() {
+        return Err(TrainError::Clash(dir));
+    }
+    fs::create_dir(&dir).map_err(io(&dir))?;
+    fs::write(dir.join("config.toml"), cfg.to_toml()).map_err(io(&dir))?;
+    let csv_path = dir.join("metrics.csv");
+    fs::write(&csv_path, format!("{}\n", CSV_COLUMNS.join(","))).map_err(io(&csv_path))?;
+    if cfg.run.log_collisions {
+        let path = dir.join(COLLISIONS_CSV);
+        fs::write(&path, format!("{}\n", COLLISION_COLUMNS.join(","))).map_err(io(&path))?;
+    }
+    let ckpt_dir = dir.join("checkpoints");
+    fs::create_dir(&ckpt_dir).map_err(io(&ckpt_dir))?;
+    execute(cfg, &dir, None, on_fit, stop)?;
+    Ok(dir)
+}
+
+/// Continues the run in `dir` from its newest intact checkpoint (or, for the prior, its last
+/// metrics row): metrics.csv keeps the rows up to that fit and grows from there, so the
+/// finished run has the same metrics as an uninterrupted one. A run stopped before its first
+/// checkpoint (killed hard) starts again from fit 0.
+pub fn resume(
+    dir: &Path,
+    on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<RunConfig, TrainError> {
+    let cfg =
+        RunConfig::load(&dir.join("config.toml"), &[]).map_err(|source| TrainError::Config {
+            path: dir.join("config.toml"),
+            source,
+        })?;
+    let csv_path = dir.join("metrics.csv");
+    let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
+    let (fits_done, learner) = if cfg.method == Method::Prior {
+        (text.lines().count().saturating_sub(1), None)
+    } else {
+        let mut learner = learner_of(&cfg, false)?;
+        match restore_newest(dir, learner.as_mut())? {
+            Some(fits) => (fits, Some(learner)),
+            None => {
+                eprintln!(
+                    "warning: {} has no checkpoint (stopped before its first); starting it \
+                     again from fit 0",
+                    dir.display()
+                );
+                (0, None)
+            }
+        }
+    };
+    let kept: Vec<&str> = text.lines().take(1 + fits_done).collect();
+    write_atomic(&csv_path, format!("{}\n", kept.join("\n")).as_bytes())?;
+    // The collision log keeps the fits before the resumed one, as metrics.csv does.
+    let log = dir.join(COLLISIONS_CSV);
+    if cfg.run.log_collisions {
+        let text = match fs::read_to_string(&log) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+            Err(e) => return Err(io(&log)(e)),
+        };
+        let mut kept = vec![COLLISION_COLUMNS.join(",")];
+        kept.extend(
+            text.lines()
+                .skip(1)
+                .filter(|l| {
+                    l.split(',')
+                        .next()
+                        .and_then(|f| f.parse::<usize>().ok())
+                        .is_some_and(|f| f < fits_done)
+                })
+                .map(str::to_string),
+        );
+        write_atomic(&log, format!("{}\n", kept.join("\n")).as_bytes())?;
+    }
+    execute(&cfg, dir, Some((fits_done, learner)), on_fit, stop)?;
+    Ok(cfg)
+}
+
+/// A resumed run's fits done and its learner restored from a checkpoint (`None`: no intact
+/// checkpoint, the learner starts afresh).
+type ResumeFrom = (usize, Option<Box<dyn Learner>>);
+
+/// The fits of a run from `from` (fits done, learner) to `run.fits`, appending to the run
+/// directory's metrics.csv: the prior's evaluation fits, or the learner's (after behavioural
+/// cloning for BC + PPO), then summary.json.
+fn execute(
+    cfg: &RunConfig,
+    dir: &Path,
+    from: Option<ResumeFrom>,
+    on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<(), TrainError> {
+    let mut log = RunLog::open(dir, from.is_some())?;
+    if cfg.method == Method::Prior {
+        prior_fits(cfg, from.map_or(0, |f| f.0), &mut log, on_fit, stop)?;
+    } else {
+        learner_fits(cfg, from, &mut log, on_fit, stop)?;
+    }
+    write_summary((&cfg.run.name, cfg.run.seed, cfg.method), dir)?;
+    Ok(())
+}
+
+/// The prior's evaluation fits: each "fit" is num_envs episodes of the prior, seeded by its
+/// index.
+fn prior_fits(
+    cfg: &RunConfig,
+    first_fit: usize,
+    log: &mut RunLog,
+    mut on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<(), TrainError> {
+    let seed = cfg.run.seed;
+    let mut env = cfg.make_env(seed)?;
+    let prior = cfg.build_prior(env.observation_space().dim())?;
+    // Envs with a fixed horizon (`episode_steps`, PuckHit's) count num_envs full episodes per
+    // fit, as training does; others the steps taken.
+    let horizon = cfg.env.get("episode_steps").and_then(|v| v.as_integer());
+    let mut env_steps = 0;
+    for fit in first_fit..cfg.run.fits {
+        let t = Instant::now();
+        let seed0 = seed
+            .wrapping_mul(1_000_003)
+            .wrapping_add((fit * cfg.ppo.num_envs) as u64);
+        let fallbacks = std::cell::Cell::new(0);
+        let r = try_roll_out(
+            &mut env,
+            prior_policy(prior.as_ref(), seed, &fallbacks),
+            cfg.ppo.num_envs,
+            seed0,
+        )
+        .map_err(in_env(cfg))?;
+        let steps = r.obs.len() / env.observation_space().dim();
+        env_steps = match horizon {
+            Some(h) => (fit + 1) * cfg.ppo.num_envs * h as usize,
+            None => env_steps + steps,
+        };
+        let m = FitMetrics {
+            fit,
+            env_steps,
+            episodes: r.metrics.episodes,
+            episodic_return: r.metrics.episodic_return,
+            untouched_return: r.metrics.untouched_return,
+            collisions_per_episode: r.metrics.collisions_per_episode,
+            final_distance: r.metrics.final_distance,
+            success_rate: r.metrics.success_rate,
+            max_joint_speed_ratio: r.metrics.max_joint_speed_ratio,
+            max_joint_angle_ratio: r.metrics.max_joint_angle_ratio,
+            steps_per_second: steps as f64 / t.elapsed().as_secs_f64(),
+            prior_fallbacks: fallbacks.get() as f64,
+            scalars: r.metrics.scalars,
+            ..nan_metrics()
+        };
+        log.row(&m, f64::NAN)?;
+        on_fit(&m);
+        if stop.load(Ordering::SeqCst) && fit + 1 < cfg.run.fits {
+            return Err(log.interrupted(fit + 1));
+        }
+    }
+    Ok(())
+}
+
+/// `cfg`'s learner ([`build_learner`]) over its composed envs (env i seeded `run.seed + i`,
+/// each with its own prior), to train or, with `evaluation`, to evaluate a checkpoint.
+fn learner_of(cfg: &RunConfig, evaluation: bool) -> Result<Box<dyn Learner>, TrainError> {
+    let make_env = |i: u64| composed_env(cfg, i);
+    let inputs = LearnerInputs {
+        make_env: &make_env,
+        seed: cfg.run.seed,
+        evaluation,
+    };
+    build_learner(cfg, &inputs)
+}
+
+/// Env `i` of the run behind its composer.
+fn composed_env(cfg: &RunConfig, i: u64) -> Result<Composed<TrainEnv>, String> {
+    let seed = cfg.run.seed;
+    let env = cfg
+        .make_env(seed.wrapping_add(i))
+        .map_err(|e| e.to_string())?;
+    let prior: Option<Arc<dyn Prior>> = if cfg.method.uses_prior() {
+        let dim = env.observation_space().dim();
+        Some(cfg.build_prior(dim).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    Ok(Composed::new(env, cfg.method, prior, seed))
+}
+
+/// A capability the config asks of the learner that it does not have.
+fn lacks(cfg: &RunConfig, what: &str) -> TrainError {
+    TrainError::Build(format!(
+        "{what}, and learner `{}` has none",
+        cfg.learner_kind()
+    ))
+}
+
+/// The learner's fits from `from` (restored from a checkpoint, or built here with behavioural
+/// cloning first for BC + PPO), with a checkpoint every `run.checkpoint_every` fits, at the end
+/// and on a stop.
+fn learner_fits(
+    cfg: &RunConfig,
+    from: Option<ResumeFrom>,
+    log: &mut RunLog,
+    mut on_fit: impl FnMut(&FitMetrics),
+    stop: &AtomicBool,
+) -> Result<(), TrainError> {
+    let seed = cfg.run.seed;
+    let (first_fit, restored) = from.map_or((0, None), |(fits, l)| (fits, l));
+    let mut bc_loss = f64::NAN;
+    let mut learner = match restored {
+        Some(learner) => learner,
+        None => {
+            let mut learner = learner_of(cfg, false)?;
+            if cfg.method == Method::BcPpo {
+                let mut env = cfg.make_env(seed.wrapping_add(10_000))?;
+                let prior = cfg.build_prior(env.observation_space().dim())?;
+                bc_loss = clone_prior(cfg, &log.dir, prior.as_ref(), &mut env, learner.as_mut())?;
+            }
+            learner
+        }
+    };
+    if cfg.run.log_collisions {
+        learner
+            .collision_log()
+            .ok_or_else(|| lacks(cfg, "run.log_collisions keeps a collision log"))?
+            .start();
+    }
+    let ckpt_dir = log.dir.join("checkpoints");
+    for fit in first_fit..cfg.run.fits {
+        let m = learner.fit().map_err(in_env(cfg))?;
+        log.row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
+        if let Some(records) = learner.collision_log().map(|c| c.take())
+            && cfg.run.log_collisions
+        {
+            append_collisions(&log.dir, fit, &records, cfg.method.uses_prior())?;
+        }
+        on_fit(&m);
+        let last = fit + 1 == cfg.run.fits;
+        let interrupted = stop.load(Ordering::SeqCst) && !last;
+        let due = cfg.run.checkpoint_every > 0 && (fit + 1) % cfg.run.checkpoint_every == 0;
+        if last || due || interrupted {
+            match learner.state() {
+                Ok(state) => {
+                    let path = ckpt_dir.join(format!("fit_{:06}.ckpt", fit + 1));
+                    write_atomic(&path, &state)?;
+                    prune(&ckpt_dir, cfg.run.keep_checkpoints)?;
+                }
+                // No exact state now (PPO: envs mid-episode, steps_per_fit not a multiple of
+                // num_envs × episode length): the run goes on.
+                Err(e) => eprintln!("warning: no checkpoint after fit {}: {e}", fit + 1),
+            }
+        }
+        if interrupted {
+            return Err(log.interrupted(fit + 1));
+        }
+    }
+    Ok(())
+}
+
+/// Behavioural cloning for BC + PPO: the actor's mean fitted to the prior's actions on
+/// `bc.episodes` of its roll-outs, the losses written to bc_loss.csv; returns the last loss.
+fn clone_prior(
+    cfg: &RunConfig,
+    dir: &Path,
+    prior: &dyn Prior,
+    env: &mut TrainEnv,
+    learner: &mut dyn Learner,
+) -> Result<f64, TrainError> {
+    let seed = cfg.run.seed;
+    let fallbacks = std::cell::Cell::new(0);
+    let policy = prior_policy(prior, seed, &fallbacks);
+    let data = try_roll_out(env, policy, cfg.bc.episodes, seed.wrapping_add(20_000))
+        .map_err(in_env(cfg))?;
+    let losses = learner
+        .imitation()
+        .ok_or_else(|| {
+            lacks(
+                cfg,
+                "method.kind = \"bc_ppo\" pretrains by behavioural cloning",
+            )
+        })?
+        .imitate(&data.obs, &data.actions, &cfg.bc, seed)?;
+    let bc_path = dir.join("bc_loss.csv");
+    let text: String = std::iter::once("epoch,loss\n".to_string())
+        .chain(losses.iter().enumerate().map(|(e, l)| format!("{e},{l}\n")))
+        .collect();
+    write_atomic(&bc_path, text.as_bytes())?;
+    Ok(*losses.last().unwrap_or(&f64::NAN))
+}
+
+/// The prior's optimum as a policy; `fallbacks` counts the decisions that fell back.
+fn prior_policy<'a>(
+    prior: &'a dyn Prior,
+    seed: u64,
+    fallbacks: &'a std::cell::Cell<u64>,
+) -> impl Fn(&[f64]) -> Result<Vec<f64>, RlError> + 'a {
+    move |obs| {
+        let d = prior.optimum(obs, seed)?;
+        fallbacks.set(fallbacks.get() + u64::from(d.fallback));
+        Ok(d.action)
+    }
+}
+
+/// The learner's error, with the run's env named where the env is at fault (a non-finite
+/// observation).
+fn in_env(cfg: &RunConfig) -> impl Fn(RlError) -> TrainError + '_ {
+    move |e| match e {
+        RlError::NonFiniteObservation { .. } | RlError::NonFiniteRollOut { .. } => {
+            TrainError::EnvOutput {
+                env: cfg.env_name().to_string(),
+                source: e,
+            }
+        }
+        e => TrainError::Rl(e),
+    }
+}
+
+fn nan_metrics() -> FitMetrics {
+    FitMetrics {
+        discounted_return: f64::NAN,
+        policy_loss: f64::NAN,
+        value_loss: f64::NAN,
+        entropy: f64::NAN,
+        approx_kl: f64::NAN,
+        clip_fraction: f64::NAN,
+        explained_variance: f64::NAN,
+        mean_std: f64::NAN,
+        mean_sigma_h: f64::NAN,
+        ..FitMetrics::default()
+    }
+}
