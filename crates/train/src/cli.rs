@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use crate::error::{EXIT_BAD_INPUT, EXIT_INTERRUPTED};
 use crate::{
     Job, RunConfig, Sweep, TrainError, resolve_config_path, resume, run, run_sweep, timestamp,
 };
@@ -252,10 +253,7 @@ fn eval(run_dir: &Path, episodes: usize, render: Option<&Path>) -> ExitCode {
     };
     match crate::evaluate(run_dir, episodes) {
         Ok(m) => print("", &m),
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(e) => return failed(&e),
     }
     if let Some(out) = render {
         match crate::render_episode(run_dir, out) {
@@ -263,10 +261,7 @@ fn eval(run_dir: &Path, episodes: usize, render: Option<&Path>) -> ExitCode {
                 print("rendered ", &m);
                 eprintln!("picture: {}", out.display());
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(2);
-            }
+            Err(e) => return failed(&e),
         }
     }
     ExitCode::SUCCESS
@@ -285,26 +280,21 @@ fn sweep(cli: &ConfigArgs, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
     let (sweep, resumed) = match from {
         SweepFrom::Config(path) => {
             if cli.seed.is_some() {
-                eprintln!(
-                    "error: --seed: a sweep runs the seeds in its `sweep.seeds`; edit them in {}",
+                return bad_input(format!(
+                    "--seed: a sweep runs the seeds in its `sweep.seeds`; edit them in {}",
                     path.display()
-                );
-                return ExitCode::from(2);
+                ));
             }
             match Sweep::load(path, &cli.set, cli.out.as_deref()) {
                 Ok(s) => (s, None),
                 Err(e) => {
-                    eprintln!("error: invalid sweep {}: {e}", path.display());
-                    return ExitCode::from(2);
+                    return bad_input(format!("invalid sweep {}: {e}", path.display()));
                 }
             }
         }
         SweepFrom::Dir(dir) => match crate::open_sweep(dir) {
             Ok((s, stamp)) => (s, Some((dir, stamp))),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(2);
-            }
+            Err(e) => return failed(&e),
         },
     };
     eprintln!(
@@ -374,12 +364,9 @@ fn sweep(cli: &ConfigArgs, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
                     run.display()
                 );
             }
-            ExitCode::from(130)
+            ExitCode::from(EXIT_INTERRUPTED)
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
-        }
+        Err(e) => failed(&e),
     }
 }
 
@@ -387,14 +374,12 @@ fn sweep(cli: &ConfigArgs, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
 fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
     use crate::reactive::bench::{Bench, run_bench};
     if cli.seed.is_some() {
-        eprintln!("error: --seed: set the benchmark's seed with --set reactive.seed=K");
-        return ExitCode::from(2);
+        return bad_input("--seed: set the benchmark's seed with --set reactive.seed=K");
     }
     let bench = match Bench::load(path, &cli.set, cli.out.as_deref()) {
         Ok(b) => b,
         Err(e) => {
-            eprintln!("error: invalid benchmark {}: {e}", path.display());
-            return ExitCode::from(2);
+            return bad_input(format!("invalid benchmark {}: {e}", path.display()));
         }
     };
     let r = &bench.cfg.reactive;
@@ -453,10 +438,7 @@ fn report_run_dir(
             eprintln!("run directory: {} ({contents})", dir.display());
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
-        }
+        Err(e) => failed(&TrainError::from(e)),
     }
 }
 
@@ -464,14 +446,12 @@ fn report_run_dir(
 fn calibrate(cli: &ConfigArgs, path: &Path) -> ExitCode {
     use crate::reactive::calibrate::{CALIBRATION_METHODS, Calibration};
     if cli.seed.is_some() {
-        eprintln!("error: --seed: set the calibration's seed with --set calibration.seed=K");
-        return ExitCode::from(2);
+        return bad_input("--seed: set the calibration's seed with --set calibration.seed=K");
     }
     let cal = match Calibration::load(path, &cli.set, cli.out.as_deref()) {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("error: invalid calibration {}: {e}", path.display());
-            return ExitCode::from(2);
+            return bad_input(format!("invalid calibration {}: {e}", path.display()));
         }
     };
     let members: usize = cal.candidates.iter().map(Vec::len).sum();
@@ -502,8 +482,7 @@ fn plan(config: &str, set: &[String], out: Option<&Path>) -> ExitCode {
     let sweep = match Sweep::load(&path, set, out) {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("error: invalid sweep {}: {e}", path.display());
-            return ExitCode::from(2);
+            return bad_input(format!("invalid sweep {}: {e}", path.display()));
         }
     };
     match crate::plan_sweep(&sweep, &timestamp()) {
@@ -520,10 +499,7 @@ fn plan(config: &str, set: &[String], out: Option<&Path>) -> ExitCode {
             );
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
-        }
+        Err(e) => failed(&e),
     }
 }
 
@@ -545,16 +521,9 @@ fn job(dir: &Path, index: usize, stop: &AtomicBool) -> ExitCode {
                 "job {index}: stopped with a checkpoint in {}; run the job again to resume",
                 dir.display()
             );
-            ExitCode::from(130)
+            ExitCode::from(EXIT_INTERRUPTED)
         }
-        Err(e @ (TrainError::Config { .. } | TrainError::Build(_))) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
-        }
+        Err(e) => failed(&e),
     }
 }
 
@@ -584,8 +553,7 @@ pub fn cli_main() -> ExitCode {
             match std::fs::read_to_string(&path) {
                 Ok(text) => Some((Program::of_file(&text), path)),
                 Err(e) => {
-                    eprintln!("error: cannot read config {}: {e}", path.display());
-                    return ExitCode::from(2);
+                    return bad_input(format!("cannot read config {}: {e}", path.display()));
                 }
             }
         }
@@ -598,18 +566,16 @@ pub fn cli_main() -> ExitCode {
     if let (Some(asked), Some((is, path))) = (program, &found)
         && asked != *is
     {
-        eprintln!(
-            "error: `train {}`: {} is {}; run it with `train {}`",
+        return bad_input(format!(
+            "`train {}`: {} is {}; run it with `train {}`",
             asked.name(),
             path.display(),
             is.what(),
             is.name()
-        );
-        return ExitCode::from(2);
+        ));
     }
     if args.resume.is_some() && matches!(program, Some(Program::Reactive | Program::Calibrate)) {
-        eprintln!("error: --resume: the benchmark and the calibration start over; give --config");
-        return ExitCode::from(2);
+        return bad_input("--resume: the benchmark and the calibration start over; give --config");
     }
     let program = program
         .or(found.as_ref().map(|(p, _)| *p))
@@ -651,10 +617,7 @@ fn report(sweep_dir: &Path) -> ExitCode {
             );
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
+        Err(e) => failed(&e),
     }
 }
 
@@ -665,8 +628,7 @@ fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
         (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
             Ok(c) => (c.run.fits, format!("resuming {}", dir.display()), None),
             Err(e) => {
-                eprintln!("error: {}: {e}", dir.display());
-                return ExitCode::from(2);
+                return bad_input(format!("{}: {e}", dir.display()));
             }
         },
         (None, Some(arg)) => match load(cli, arg) {
@@ -676,8 +638,7 @@ fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
                 Some(c),
             ),
             Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(2);
+                return bad_input(e);
             }
         },
         (None, None) => unreachable!("clap requires --config or --resume"),
@@ -716,13 +677,22 @@ fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
                 profile_flag(),
                 dir.display()
             );
-            ExitCode::from(130)
+            ExitCode::from(EXIT_INTERRUPTED)
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
-        }
+        Err(e) => failed(&e),
     }
+}
+
+/// Ends a command on `e`, with the exit status its kind says ([`TrainError::exit_code`]).
+fn failed(e: &TrainError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(e.exit_code())
+}
+
+/// Ends a command on input it cannot take (a flag, a file of another program), exit 2.
+fn bad_input(why: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {why}");
+    ExitCode::from(EXIT_BAD_INPUT)
 }
 
 /// `--release ` when this binary was built with the release profile, so the commands it prints

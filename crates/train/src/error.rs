@@ -85,6 +85,26 @@ pub enum TrainError {
     },
 }
 
+impl TrainError {
+    /// The exit status `train` ends with on this error: 130 for a stop on request (the state
+    /// checkpointed, to be resumed), 2 for input that is not what the command needs (a config,
+    /// a directory or a file; nothing ran), 1 for a run that failed.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Interrupted { .. } | Self::SweepInterrupted { .. } => EXIT_INTERRUPTED,
+            Self::Config { .. } | Self::Build(_) => EXIT_BAD_INPUT,
+            _ => EXIT_FAILED,
+        }
+    }
+}
+
+/// `train`'s exit status for a run that failed.
+pub const EXIT_FAILED: u8 = 1;
+/// `train`'s exit status for input that is not what the command needs.
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// `train`'s exit status for a stop on request (Ctrl-C, SIGTERM), with a checkpoint.
+pub const EXIT_INTERRUPTED: u8 = 130;
+
 pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
     move |source| TrainError::Io {
         path: path.to_path_buf(),
