@@ -148,47 +148,17 @@ fn suboptimality(
     let (mut binding, mut ratios, mut dists) = (0, Vec::new(), Vec::new());
     for (q, qd) in states {
         let kin = Kinematics::new(&arm, q);
-        let tree = cfg
-            .cep
-            .tree(
-                &ReachState {
-                    arm: &arm,
-                    q,
-                    qd,
-                    goal: &goal,
-                    obstacles: &env.obstacles,
-                    link_radius: r.link_radius,
-                },
-                &kin,
-            )
-            .expect("a tree");
-        let a_s = cfg
-            .cep
-            .action(
-                &ReachState {
-                    arm: &arm,
-                    q,
-                    qd,
-                    goal: &goal,
-                    obstacles: &env.obstacles,
-                    link_radius: r.link_radius,
-                },
-                r.seed,
-            )
-            .expect("a decision");
-        let a_e = exact
-            .action(
-                &ReachState {
-                    arm: &arm,
-                    q,
-                    qd,
-                    goal: &goal,
-                    obstacles: &env.obstacles,
-                    link_radius: r.link_radius,
-                },
-                r.seed,
-            )
-            .expect("a decision");
+        let state = ReachState {
+            arm: &arm,
+            q,
+            qd,
+            goal: &goal,
+            obstacles: &env.obstacles,
+            link_radius: r.link_radius,
+        };
+        let tree = cfg.cep.tree(&state, &kin).expect("a tree");
+        let a_s = cfg.cep.action(&state, r.seed).expect("a decision");
+        let a_e = exact.action(&state, r.seed).expect("a decision");
         let (es, ee) = (tree.energy(&a_s), tree.energy(&a_e));
         if !(es.is_finite() && ee.is_finite()) {
             continue; // a braking fallback

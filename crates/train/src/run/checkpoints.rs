@@ -30,48 +30,31 @@ pub fn latest_checkpoint(dir: &Path) -> Result<Option<PathBuf>, TrainError> {
 pub fn newest_intact_checkpoint(
     dir: &Path,
 ) -> Result<Option<(PathBuf, rl::Checkpoint)>, TrainError> {
-    let ckpt_dir = dir.join("checkpoints");
-    let files = checkpoint_files(&ckpt_dir)?;
-    let mut broken = Vec::new();
-    for path in files.iter().rev() {
-        let bytes = fs::read(path).map_err(io(path))?;
-        match rl::Checkpoint::from_bytes(&bytes) {
-            Ok(ckpt) => return Ok(Some((path.clone(), ckpt))),
-            Err(e) => {
-                eprintln!(
-                    "warning: {}: {e}; falling back to an older checkpoint",
-                    path.display()
-                );
-                broken.push(format!("{}: {e}", path.display()));
-            }
-        }
-    }
-    if broken.is_empty() {
-        Ok(None)
-    } else {
-        Err(TrainError::Build(format!(
-            "no intact checkpoint in {}: {}",
-            ckpt_dir.display(),
-            broken.join("; ")
-        )))
-    }
+    newest_read(dir, rl::Checkpoint::from_bytes)
 }
 
 /// Restores `learner` from the newest checkpoint of `dir` that it reads back intact, and
-/// returns the fits it had done; a newer one that does not (truncated or garbled) is skipped
-/// with a warning naming it. `Ok(None)` when the run has no checkpoint at all; an error naming
-/// every file when none is intact.
+/// returns the fits it had done, skipping newer ones as [`newest_intact_checkpoint`] does.
 pub(crate) fn restore_newest(
     dir: &Path,
     learner: &mut dyn Learner,
 ) -> Result<Option<usize>, TrainError> {
+    Ok(newest_read(dir, |bytes| learner.restore_state(bytes))?.map(|(_, fits)| fits))
+}
+
+/// The newest checkpoint of `dir` that `read` accepts, and what it made of it; each newer one it
+/// refuses is skipped with a warning.
+fn newest_read<T>(
+    dir: &Path,
+    mut read: impl FnMut(&[u8]) -> Result<T, rl::RlError>,
+) -> Result<Option<(PathBuf, T)>, TrainError> {
     let ckpt_dir = dir.join("checkpoints");
     let files = checkpoint_files(&ckpt_dir)?;
     let mut broken = Vec::new();
     for path in files.iter().rev() {
         let bytes = fs::read(path).map_err(io(path))?;
-        match learner.restore_state(&bytes) {
-            Ok(fits) => return Ok(Some(fits)),
+        match read(&bytes) {
+            Ok(value) => return Ok(Some((path.clone(), value))),
             Err(e) => {
                 eprintln!(
                     "warning: {}: {e}; falling back to an older checkpoint",
