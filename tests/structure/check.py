@@ -25,7 +25,8 @@ CRATE_DIRS = {
     for d in sorted(os.listdir(os.path.join(ROOT, parent)))
     if os.path.isdir(os.path.join(ROOT, parent, d, "src"))
 }
-# The floors of the layout: a crate may import only crates on floors below its own.
+# The floors of the layout: a crate may import only crates on floors below its own. A crate not
+# named here takes the floor above its highest dependency.
 FLOORS = {
     "arm": 0,
     "cep": 0,
@@ -242,14 +243,26 @@ def main():
         section = re.split(r"^\[dependencies\]\s*$", toml, flags=re.M)
         body = re.split(r"^\[", section[1], flags=re.M)[0] if len(section) > 1 else ""
         deps[crate] = sorted(c for c in crates if re.search(rf"^{c}\s*[.=]", body, re.M))
-    for crate in crates:
-        print(f"{crate} (floor {FLOORS.get(crate, '?')}) depends on: {', '.join(deps[crate]) or '(no workspace crate)'}")
-        if crate not in FLOORS:
-            print(f"crate `{crate}` has no floor in FLOORS")
+    # A crate the table does not name (a new task's, a user's) stands one floor above the highest
+    # crate it depends on, so adding one needs no edit here.
+    floors = dict(FLOORS)
+    pending = [c for c in crates if c not in floors]
+    while pending:
+        ready = [c for c in pending if all(d in floors for d in deps[c])]
+        if not ready:
+            print(f"crates with no floor: {', '.join(pending)}")
             problems += 1
+            break
+        for c in ready:
+            floors[c] = 1 + max((floors[d] for d in deps[c]), default=-1)
+            pending.remove(c)
+    for crate in crates:
+        if crate not in floors:
             continue
+        told = "" if crate in FLOORS else ", from its dependencies"
+        print(f"{crate} (floor {floors[crate]}{told}) depends on: {', '.join(deps[crate]) or '(no workspace crate)'}")
         for dep in deps[crate]:
-            if FLOORS.get(dep, 99) >= FLOORS[crate]:
+            if crate in FLOORS and floors.get(dep, 99) >= FLOORS[crate]:
                 print(f"{crate} imports {dep}, which is not on a floor below it")
                 problems += 1
     for n, where in sorted(longs, reverse=True):
