@@ -285,8 +285,8 @@ fn learner_fits(
     for fit in first_fit..cfg.run.fits {
         let m = learner.fit().map_err(in_env(cfg))?;
         log.row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
-        if let Some(records) = learner.collision_log().map(|c| c.take())
-            && cfg.run.log_collisions
+        if cfg.run.log_collisions
+            && let Some(records) = learner.collision_log().map(|c| c.take())
         {
             append_collisions(&log.dir, fit, &records, cfg.method.uses_prior())?;
         }

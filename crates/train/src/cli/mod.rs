@@ -1,6 +1,8 @@
 //! `train --config cep_ppo.toml`: parses the CLI and the config, then runs the experiment. The
 //! `train` binary is [`cli_main`]; a user's crate that registers its own env
-//! ([`register_env`](crate::register_env)) calls it from its `main` to get the same CLI.
+//! ([`register_env`](crate::register_env)) calls it from its `main` to get the same CLI. This
+//! file holds the parser, the dispatch and what every subcommand shares; the run programs'
+//! subcommands are in `runs.rs`, the reactive benchmark's in `reactive.rs`.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -8,13 +10,18 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::error::{EXIT_BAD_INPUT, EXIT_INTERRUPTED};
-use crate::{
-    Job, RunConfig, Sweep, TrainError, resolve_config_path, resume, run, run_sweep, timestamp,
-};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use rl::FitMetrics;
+
+use crate::error::EXIT_BAD_INPUT;
+use crate::{RunConfig, TrainError, resolve_config_path};
+
+mod reactive;
+mod runs;
+
+use reactive::{calibrate, reactive};
+use runs::{SweepFrom, eval, job, plan, report, run_one, sweep};
 
 /// Train a policy on PuckHit with one of the paper's methods, into runs/<name>__seed<k>__<time>/.
 ///
@@ -239,294 +246,6 @@ fn fit_line(m: &FitMetrics) -> String {
     )
 }
 
-/// `train eval RUN_DIR [--render OUT_PNG]`.
-fn eval(run_dir: &Path, episodes: usize, render: Option<&Path>) -> ExitCode {
-    let print = |what: &str, m: &rl::EvalMetrics| {
-        println!(
-            "{}: {what}{} episode(s), return {:.1}, collisions/episode {:.2}, final distance {:.3} m",
-            run_dir.display(),
-            m.episodes,
-            m.episodic_return,
-            m.collisions_per_episode,
-            m.final_distance
-        );
-    };
-    match crate::evaluate(run_dir, episodes) {
-        Ok(m) => print("", &m),
-        Err(e) => return failed(&e),
-    }
-    if let Some(out) = render {
-        match crate::render_episode(run_dir, out) {
-            Ok(m) => {
-                print("rendered ", &m);
-                eprintln!("picture: {}", out.display());
-            }
-            Err(e) => return failed(&e),
-        }
-    }
-    ExitCode::SUCCESS
-}
-
-/// What a sweep command starts from.
-enum SweepFrom<'a> {
-    /// `--config SWEEP`.
-    Config(&'a Path),
-    /// `--resume SWEEP_DIR`.
-    Dir(&'a Path),
-}
-
-/// `train --config SWEEP` (every member × seed, then the report) or `train --resume SWEEP_DIR`.
-fn sweep(cli: &ConfigArgs, from: SweepFrom<'_>, stop: &AtomicBool) -> ExitCode {
-    let (sweep, resumed) = match from {
-        SweepFrom::Config(path) => {
-            if cli.seed.is_some() {
-                return bad_input(format!(
-                    "--seed: a sweep runs the seeds in its `sweep.seeds`; edit them in {}",
-                    path.display()
-                ));
-            }
-            match Sweep::load(path, &cli.set, cli.out.as_deref()) {
-                Ok(s) => (s, None),
-                Err(e) => {
-                    return bad_input(format!("invalid sweep {}: {e}", path.display()));
-                }
-            }
-        }
-        SweepFrom::Dir(dir) => match crate::open_sweep(dir) {
-            Ok((s, stamp)) => (s, Some((dir, stamp))),
-            Err(e) => return failed(&e),
-        },
-    };
-    eprintln!(
-        "sweep {}: {} runs ({} members × {} seeds), {} at a time",
-        sweep.file.sweep.name,
-        sweep.jobs.len(),
-        sweep.file.members.len(),
-        sweep.file.sweep.seeds.len(),
-        sweep.workers()
-    );
-    let quiet = lines_only(cli.quiet);
-    let bar = progress_bar(quiet, sweep.total_fits(), "fits", None);
-    let on_fit = |job: &Job, m: &FitMetrics| {
-        let line = format!(
-            "{} seed {} {}",
-            job.cfg.run.name,
-            job.cfg.run.seed,
-            fit_line(m)
-        );
-        if quiet {
-            println!("{line}");
-        } else {
-            bar.inc(1);
-            bar.set_message(format!(
-                "| {} seed {}: steps {} return {:.1} collisions {:.2}",
-                job.cfg.run.name,
-                job.cfg.run.seed,
-                m.env_steps,
-                m.episodic_return,
-                m.collisions_per_episode
-            ));
-        }
-    };
-    let result = match &resumed {
-        Some((dir, stamp)) => crate::resume_sweep(&sweep, dir, stamp, &on_fit, stop),
-        None => run_sweep(&sweep, &timestamp(), &on_fit, stop),
-    };
-    bar.finish_and_clear();
-    match result {
-        Ok(dir) => {
-            eprintln!(
-                "sweep directory: {0} ({1})",
-                dir.display(),
-                crate::REPORT_FILES.join(", ")
-            );
-            ExitCode::SUCCESS
-        }
-        Err(TrainError::SweepInterrupted {
-            dir,
-            unfinished,
-            not_started,
-        }) => {
-            eprintln!(
-                "sweep {} interrupted: {} run(s) checkpointed, {not_started} not started",
-                dir.display(),
-                unfinished.len()
-            );
-            eprintln!(
-                "resume the whole sweep with: cargo run {}-p train -- --resume {}",
-                profile_flag(),
-                dir.display()
-            );
-            for run in unfinished {
-                eprintln!(
-                    "  (or one run: cargo run {}-p train -- --resume {})",
-                    profile_flag(),
-                    run.display()
-                );
-            }
-            ExitCode::from(EXIT_INTERRUPTED)
-        }
-        Err(e) => failed(&e),
-    }
-}
-
-/// `train --config reactive_3d.toml`: the reactive-motion benchmark.
-fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
-    use crate::reactive::bench::{Bench, run_bench};
-    if cli.seed.is_some() {
-        return bad_input("--seed: set the benchmark's seed with --set reactive.seed=K");
-    }
-    let bench = match Bench::load(path, &cli.set, cli.out.as_deref()) {
-        Ok(b) => b,
-        Err(e) => {
-            return bad_input(format!("invalid benchmark {}: {e}", path.display()));
-        }
-    };
-    let r = &bench.cfg.reactive;
-    let total = r.methods.len() * bench.environments.len() * r.starts;
-    eprintln!(
-        "reactive benchmark {}: {} methods × {} environments × {} starts, {} s at {} Hz each",
-        r.name,
-        r.methods.len(),
-        bench.environments.len(),
-        r.starts,
-        r.duration_s,
-        r.rate_hz
-    );
-    let bar = progress_bar(cli.quiet, total, "episodes", None);
-    let quiet = lines_only(cli.quiet);
-    let on_episode = |ep: &crate::reactive::scene::EpisodeOutcome| {
-        let line = format!(
-            "{} {} start {}: success {} collided {} error {:.3} m decision {:.0} µs",
-            ep.method.key(),
-            bench.environments[ep.environment].name,
-            ep.start,
-            ep.success,
-            ep.collided,
-            ep.position_error,
-            ep.decision_seconds * 1e6
-        );
-        if quiet {
-            println!("{line}");
-        } else {
-            bar.inc(1);
-            bar.set_message(line);
-        }
-    };
-    let result = run_bench(&bench, &timestamp(), &on_episode);
-    bar.finish_and_clear();
-    report_run_dir(
-        result,
-        "results.md",
-        "results.md, results.csv, failures.csv, episodes.csv, pictures/",
-    )
-}
-
-/// Prints a finished benchmark or calibration directory's `table` and where it is, or the
-/// error (exit 1).
-fn report_run_dir(
-    result: Result<PathBuf, crate::reactive::bench::BenchError>,
-    table: &str,
-    contents: &str,
-) -> ExitCode {
-    match result {
-        Ok(dir) => {
-            match std::fs::read_to_string(dir.join(table)) {
-                Ok(md) => println!("{md}"),
-                Err(e) => eprintln!("warning: {e}"),
-            }
-            eprintln!("run directory: {} ({contents})", dir.display());
-            ExitCode::SUCCESS
-        }
-        Err(e) => failed(&TrainError::from(e)),
-    }
-}
-
-/// `train --config reactive_calibration.toml`: the scenes' calibration on the baselines.
-fn calibrate(cli: &ConfigArgs, path: &Path) -> ExitCode {
-    use crate::reactive::calibrate::{CALIBRATION_METHODS, Calibration};
-    if cli.seed.is_some() {
-        return bad_input("--seed: set the calibration's seed with --set calibration.seed=K");
-    }
-    let cal = match Calibration::load(path, &cli.set, cli.out.as_deref()) {
-        Ok(c) => c,
-        Err(e) => {
-            return bad_input(format!("invalid calibration {}: {e}", path.display()));
-        }
-    };
-    let members: usize = cal.candidates.iter().map(Vec::len).sum();
-    let starts = cal.cfg.calibration.starts;
-    eprintln!(
-        "calibration {}: {members} candidate scenes × {} baselines × {starts} starts",
-        cal.cfg.calibration.name,
-        CALIBRATION_METHODS.len()
-    );
-    let bar = progress_bar(
-        cli.quiet,
-        members * CALIBRATION_METHODS.len() * starts,
-        "episodes",
-        None,
-    );
-    let result = cal.run_into(&timestamp(), &|| bar.inc(1));
-    bar.finish_and_clear();
-    report_run_dir(
-        result,
-        "calibration.md",
-        "calibration.md, candidates.csv, scenes/",
-    )
-}
-
-/// `train plan`: the sweep directory of a job array.
-fn plan(config: &str, set: &[String], out: Option<&Path>) -> ExitCode {
-    let path = resolve_config_path(config, Path::new("configs"));
-    let sweep = match Sweep::load(&path, set, out) {
-        Ok(s) => s,
-        Err(e) => {
-            return bad_input(format!("invalid sweep {}: {e}", path.display()));
-        }
-    };
-    match crate::plan_sweep(&sweep, &timestamp()) {
-        Ok(dir) => {
-            println!("{}", dir.display());
-            eprintln!(
-                "planned {n} jobs ({m} members × {s} seeds) in {d}: jobs.tsv, jobs/, sbatch.sh\n\
-                 submit with: sbatch {d}/sbatch.sh\nthen: cargo run {p}-p train -- report {d}",
-                p = profile_flag(),
-                n = sweep.jobs.len(),
-                m = sweep.file.members.len(),
-                s = sweep.file.sweep.seeds.len(),
-                d = dir.display()
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => failed(&e),
-    }
-}
-
-/// `train job`: one array task.
-fn job(dir: &Path, index: usize, stop: &AtomicBool) -> ExitCode {
-    // One line per fit: a task's output goes to its Slurm log file, not a terminal.
-    let on_fit = |m: &FitMetrics| println!("job {index} {}", fit_line(m));
-    match crate::run_job(dir, index, &on_fit, stop) {
-        Ok(crate::JobOutcome::AlreadyFinished(run)) => {
-            eprintln!("job {index}: {} had finished; nothing to do", run.display());
-            ExitCode::SUCCESS
-        }
-        Ok(crate::JobOutcome::Finished(run)) => {
-            eprintln!("job {index}: finished {}", run.display());
-            ExitCode::SUCCESS
-        }
-        Err(TrainError::Interrupted { dir, .. }) => {
-            eprintln!(
-                "job {index}: stopped with a checkpoint in {}; run the job again to resume",
-                dir.display()
-            );
-            ExitCode::from(EXIT_INTERRUPTED)
-        }
-        Err(e) => failed(&e),
-    }
-}
-
 /// The `train` command line: parses `std::env::args`, runs, and returns the exit status (0 done,
 /// 1 a run failed, 2 bad input, 130 interrupted).
 pub fn cli_main() -> ExitCode {
@@ -603,84 +322,6 @@ fn stop_flag() -> Arc<AtomicBool> {
         eprintln!("warning: Ctrl-C will not checkpoint: {e}");
     }
     stop
-}
-
-/// `train report SWEEP_DIR`.
-fn report(sweep_dir: &Path) -> ExitCode {
-    match crate::report(sweep_dir) {
-        Ok(md) => {
-            println!("{md}");
-            eprintln!(
-                "wrote {0}/{{{1}}}",
-                sweep_dir.display(),
-                crate::REPORT_FILES.join(",")
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => failed(&e),
-    }
-}
-
-/// `train run --config RUN_CONFIG` or `train run --resume RUN_DIR`.
-fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
-    // The config is parsed once: a new run's here, a resumed run's by `resume` itself.
-    let (fits, label, new_run) = match (&cli.resume, &cli.config) {
-        (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
-            Ok(c) => (c.run.fits, format!("resuming {}", dir.display()), None),
-            Err(e) => {
-                return bad_input(format!("{}: {e}", dir.display()));
-            }
-        },
-        (None, Some(arg)) => match load(cli, arg) {
-            Ok((_, c)) => (
-                c.run.fits,
-                format!("{}: {}, seed {}", c.run.name, c.method.kind(), c.run.seed),
-                Some(c),
-            ),
-            Err(e) => {
-                return bad_input(e);
-            }
-        },
-        (None, None) => unreachable!("clap requires --config or --resume"),
-    };
-    let quiet = lines_only(cli.quiet);
-    if quiet && !cli.quiet {
-        eprintln!("{label}");
-    }
-    let bar = progress_bar(cli.quiet, fits, "fit", Some(label));
-    let on_fit = |m: &FitMetrics| {
-        let line = fit_line(m);
-        if quiet {
-            println!("{line}");
-        } else {
-            bar.set_position(m.fit as u64 + 1);
-            bar.set_message(format!(
-                "steps {} | {:.0} steps/s | return {:.1} | collisions {:.2}",
-                m.env_steps, m.steps_per_second, m.episodic_return, m.collisions_per_episode
-            ));
-        }
-    };
-    let result = match (&cli.resume, new_run) {
-        (_, Some(cfg)) => run(&cfg, &timestamp(), on_fit, stop),
-        (Some(dir), None) => resume(dir, on_fit, stop).map(|_| dir.clone()),
-        (None, None) => unreachable!("clap requires --config or --resume"),
-    };
-    bar.finish_and_clear();
-    match result {
-        Ok(dir) => {
-            eprintln!("run directory: {}", dir.display());
-            ExitCode::SUCCESS
-        }
-        Err(TrainError::Interrupted { dir, fit }) => {
-            eprintln!(
-                "interrupted after fit {fit}, checkpoint written; resume with: cargo run {}-p train -- --resume {}",
-                profile_flag(),
-                dir.display()
-            );
-            ExitCode::from(EXIT_INTERRUPTED)
-        }
-        Err(e) => failed(&e),
-    }
 }
 
 /// Ends a command on `e`, with the exit status its kind says ([`TrainError::exit_code`]).
