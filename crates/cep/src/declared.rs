@@ -66,7 +66,7 @@ pub enum ExpertConfig {
     /// Go-To at velocity level (paper, "Go To a target"): N(-K (x - x*), (α ‖x - x*‖² + floor) I)
     /// over the action, with x the observation entries `position`.
     GoTo(GoToExpert),
-    /// A Gaussian N(mean + obs[mean_obs], diag(variance)).
+    /// A Gaussian N(mean + obs\[mean_obs\], diag(variance)).
     Gaussian(GaussianExpert),
     /// A hard half-space normal · a <= offset.
     HalfSpace(HalfSpaceExpert),

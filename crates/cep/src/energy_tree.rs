@@ -21,7 +21,7 @@ pub struct Qp {
     pub h: Vec<f64>,
     /// g.
     pub g: Vec<f64>,
-    /// Constraint rows n_k (each `d` long): n_k · a <= bounds[k].
+    /// Constraint rows n_k (each `d` long): n_k · a <= bounds\[k\].
     pub rows: Vec<Vec<f64>>,
     /// The constraints' right-hand sides.
     pub bounds: Vec<f64>,

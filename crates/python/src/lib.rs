@@ -1,5 +1,5 @@
 //! `cep_rl._cep_rl`, the extension module under the `cep_rl` Python package: any env of `train`'s
-//! registry (the built-in `puck_hit` and `kuka_reach`) behind one class, [`RustEnv`], whose
+//! registry (the built-in `puck_hit` and `kuka_reach`) behind one class, `RustEnv`, whose
 //! config is the env's `[env]` keys, checked as a run config's are. The Gymnasium classes and
 //! their registration are Python (`python/cep_rl/`).
 //!

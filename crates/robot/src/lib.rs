@@ -574,7 +574,7 @@ impl ReactiveCep {
         Ok(())
     }
 
-    /// One decision (q̈, and whether it fell back) at state (q, q̇): the argmax of [`tree`]
+    /// One decision (q̈, and whether it fell back) at state (q, q̇): the argmax of [`tree`](Self::tree)
     /// with `extra`'s experts added (e.g. the agent's N(μ_H, Σ_H) in the flange's space). When
     /// nothing is feasible it falls back: under the discrete barrier to
     /// [`DiscreteBarrier::least_approaching`], under the paper's rules to the brake

@@ -1,4 +1,4 @@
-//! PNG figures with plotters and the bundled DejaVu Sans ([`register_font`]), so they render the same on any
+//! PNG figures with plotters and the bundled DejaVu Sans (`register_font`), so they render the same on any
 //! machine: training curves (mean ± std over seeds vs env steps, a
 //! horizontal reference line) and a top-down picture of one PuckHit episode.
 

@@ -3,7 +3,7 @@
 //! start configurations are driven by RMP, APF and CEP at a fixed control rate for a fixed
 //! time, and each episode is scored for success and collision.
 //!
-//! The protocol and the episodes are in [`episode`](crate::episode); this module reads the
+//! The protocol and the episodes are in [`episode`](crate::reactive::episode); this module reads the
 //! configs, runs every episode in parallel and writes the tables, episodes and pictures (the
 //! train CLI dispatches `[reactive]` configs here).
 

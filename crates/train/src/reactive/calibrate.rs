@@ -8,7 +8,7 @@
 //!
 //! `train --config reactive_calibration.toml` writes `<out_dir>/<name>__<stamp>/`: config.toml
 //! (what ran), candidates.csv (every member's rates and distance), calibration.md, and
-//! scenes/<environment>.toml, the chosen members as scene files (configs/reactive/calibrated/
+//! `scenes/<environment>.toml`, the chosen members as scene files (configs/reactive/calibrated/
 //! holds the committed ones). Everything is computed before the directory is created.
 
 use std::collections::BTreeMap;
