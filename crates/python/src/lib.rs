@@ -428,8 +428,8 @@ struct RustPrior {
 /// The composing method of `kind` (rl's `[method] kind`), with `sigma_h` for the fixed-Σ_H
 /// composer.
 fn method_of(kind: &str, sigma_h: Option<f64>) -> PyResult<rl::Method> {
-    match rl::Method::from_kind(kind, sigma_h) {
-        Ok(rl::Method::Ppo | rl::Method::BcPpo) => Err(PyValueError::new_err(format!(
+    match rl::Method::from_kind(kind, sigma_h).map(|m| m.composer()) {
+        Ok(rl::Method::Ppo) => Err(PyValueError::new_err(format!(
             "method `{kind}` composes nothing (a = a_H); accepted: cep_ppo_fixed, \
              cep_ppo_learned, residual_ppo, prior"
         ))),

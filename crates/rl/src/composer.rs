@@ -31,6 +31,13 @@ pub enum Method {
     Prior,
 }
 
+/// A step a method takes before it learns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pretraining {
+    /// Behavioural cloning: the actor's mean fitted to the prior's actions on its roll-outs.
+    BehaviourCloning,
+}
+
 /// Every method's `kind`, as configs write it (`[method] kind = "…"`).
 pub const METHOD_KINDS: [&str; 6] = [
     "ppo",
@@ -117,7 +124,31 @@ impl Method {
 
     /// Whether the method uses the prior.
     pub fn uses_prior(&self) -> bool {
-        !matches!(self, Self::Ppo | Self::BcPpo)
+        !matches!(self.composer(), Self::Ppo)
+    }
+
+    /// The composer alone, without the pretraining: BC + PPO composes as PPO (a = a_H).
+    pub fn composer(&self) -> Self {
+        match self {
+            Self::BcPpo => Self::Ppo,
+            other => *other,
+        }
+    }
+
+    /// The step before learning, if the method has one: BC + PPO is PPO with behavioural
+    /// cloning of the prior first.
+    ///
+    /// ```
+    /// use rl::{Method, Pretraining};
+    /// assert_eq!(Method::BcPpo.pretraining(), Some(Pretraining::BehaviourCloning));
+    /// assert_eq!(Method::BcPpo.composer(), Method::Ppo);
+    /// assert_eq!(Method::CepPpoLearned.pretraining(), None);
+    /// ```
+    pub fn pretraining(&self) -> Option<Pretraining> {
+        match self {
+            Self::BcPpo => Some(Pretraining::BehaviourCloning),
+            _ => None,
+        }
     }
 }
 
@@ -160,7 +191,7 @@ pub fn compose_with_fallback(
     seed: u64,
 ) -> Result<(Vec<f64>, bool), ComposeError> {
     let prior = || prior.ok_or(ComposeError::MissingPrior(method));
-    Ok(match method {
+    Ok(match method.composer() {
         Method::Ppo | Method::BcPpo => (a_h.to_vec(), false),
         Method::Prior => {
             let p = prior()?.optimum(obs, seed)?;

@@ -21,7 +21,7 @@ pub use bc::{BcConfig, behaviour_clone};
 pub use checkpoint::Checkpoint;
 pub use composer::{
     COMPOSER_COUNTERS, ComposeError, Composed, ComposedInfo, ComposerTotals, LOG_SIGMA_H_RANGE,
-    METHOD_KINDS, Method, compose, compose_with_fallback,
+    METHOD_KINDS, Method, Pretraining, compose, compose_with_fallback,
 };
 pub use config::PpoConfig;
 /// The step statistics are env's (each task implements them); re-exported for learners' code.

@@ -267,7 +267,7 @@ fn learner_fits(
         Some(learner) => learner,
         None => {
             let mut learner = learner_of(cfg, false)?;
-            if cfg.method == Method::BcPpo {
+            if cfg.method.pretraining() == Some(rl::Pretraining::BehaviourCloning) {
                 let mut env = cfg.make_env(seed.wrapping_add(10_000))?;
                 let prior = cfg.build_prior(env.observation_space().dim())?;
                 bc_loss = clone_prior(cfg, &log.dir, prior.as_ref(), &mut env, learner.as_mut())?;
