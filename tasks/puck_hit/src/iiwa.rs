@@ -232,14 +232,14 @@ impl Iiwa {
         })
     }
 
-    /// Striker centre (m) and its velocity (m/s), as simulated.
-    pub fn striker_state(&self, world: &PhysicsWorld) -> (Vector, Vector) {
+    /// Striker centre (m), as simulated.
+    pub fn striker_position(&self, world: &PhysicsWorld) -> Vector {
         // From the body, whose pose a posture change updates at once (colliders follow at the
-        // next step).
+        // next step). The body's velocity is not used: after a step it still reads the
+        // previous control period's.
         let body = &world.bodies[self.links[DOF]];
         let tip = (FLANGE_IN_LINK_7 + STRIKER_LENGTH) as f32;
-        let p = body.position().transform_point(Vector::new(0.0, 0.0, tip));
-        (p, body.velocity_at_point(p))
+        body.position().transform_point(Vector::new(0.0, 0.0, tip))
     }
 
     /// Striker centre, tool axis and Jacobians of the kinematic model at `q`, in the world.

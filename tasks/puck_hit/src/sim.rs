@@ -27,7 +27,8 @@ pub mod obs_index {
     pub const EE_MINUS_PUCK: usize = 6;
     /// Puck velocity v_puck.
     pub const PUCK_VEL: usize = 9;
-    /// End-effector velocity v_ee (realised over the last control period).
+    /// End-effector velocity v_ee: the striker's displacement over the last control period
+    /// divided by the period.
     pub const EE_VEL: usize = 12;
     /// Target position x_target (at the puck centre's height).
     pub const TARGET: usize = 15;
@@ -327,14 +328,19 @@ impl PuckHit {
 
     /// End-effector centre (m).
     pub fn ee_position(&self) -> [f64; 3] {
+        to_f64(self.striker_position())
+    }
+
+    /// The striker's centre in the world: the point robot's, or the iiwa's striker tip.
+    fn striker_position(&self) -> Vector {
         match &self.driver {
-            Driver::Point { ee, .. } => to_f64(ee.position),
-            Driver::Iiwa(arm) => to_f64(arm.striker_state(&self.world).0),
+            Driver::Point { ee, .. } => ee.position,
+            Driver::Iiwa(arm) => arm.striker_position(&self.world),
         }
     }
 
-    /// End-effector velocity (m/s): the simulated striker's (iiwa), or the displacement over
-    /// the last control period (point).
+    /// End-effector velocity (m/s): the striker's displacement over the last control period
+    /// divided by the period, on either robot (zero after a reset or a teleport).
     pub fn ee_velocity(&self) -> [f64; 3] {
         to_f64(self.ee_velocity)
     }
@@ -736,10 +742,7 @@ impl Env for PuckHit {
                 workspace,
             );
         }
-        let start = match &self.driver {
-            Driver::Point { ee, .. } => ee.position,
-            Driver::Iiwa(_) => Vector::ZERO,
-        };
+        let start = self.striker_position();
         for _ in 0..self.cfg.substeps() {
             if let Driver::Point { ee, body } = &mut self.driver {
                 let puck = self.world.bodies[self.puck].translation();
@@ -761,10 +764,7 @@ impl Env for PuckHit {
                 }
             }
         }
-        self.ee_velocity = match &self.driver {
-            Driver::Point { ee, .. } => (ee.position - start) / self.cfg.ctrl_dt as f32,
-            Driver::Iiwa(arm) => arm.striker_state(&self.world).1,
-        };
+        self.ee_velocity = (self.striker_position() - start) / self.cfg.ctrl_dt as f32;
         self.t += 1;
 
         let touch = match self.cfg.table_rule {

@@ -84,3 +84,71 @@ fn start_states_fall_in_their_regions() {
         assert!((puck[2] - 0.5 * cfg.puck_height).abs() < 1e-7);
     }
 }
+
+/// Every velocity in the observation is of the control period just finished: v_ee and v_puck
+/// equal their block's position change over the period divided by ctrl_dt, within 1e-3 m/s,
+/// from the first step on. On the arm from rest, a v_ee one period stale reads 0 after the first
+/// step while the striker has moved about a millimetre.
+#[test]
+fn observed_velocities_are_of_the_period_just_finished() {
+    for robot in [Robot::Point, Robot::Iiwa] {
+        let cfg = EnvConfig {
+            robot,
+            ..EnvConfig::default()
+        };
+        let dt = cfg.ctrl_dt;
+        let mut env = PuckHit::new(cfg, 3).unwrap();
+        env.reset(Some(3));
+        env.set_puck([0.2, -0.3], [0.5, 0.3]);
+        env.set_ee([-0.6, 0.0, 0.1]);
+        // Three periods at rest first. In the first period after set_puck's teleport, rapier
+        // moves the puck at the velocity it was given before braking it (3.5 mm/s ahead of the
+        // velocity it ends with), and in the first two its contact correction lifts the puck
+        // without a velocity (about 1 mm/s).
+        for _ in 0..3 {
+            env.step(&[0.0; 3]).unwrap();
+        }
+        let mut before = env.ee_position();
+        let mut puck_before = env.puck_position();
+        let (mut moved, mut steps) = (0.0_f64, 0);
+        // From rest along y, then a turn, then a stop: the reading must follow each change.
+        let commands = (0..40).map(|k| match k {
+            0..15 => [0.0, 0.5, 0.0],
+            15..30 => [0.3, -0.2, 0.1],
+            _ => [0.0, 0.0, 0.0],
+        });
+        for (k, command) in commands.enumerate() {
+            let obs = env.step(&command).unwrap().obs;
+            let (ee, puck) = (
+                block(&obs, obs_index::EE_POS),
+                block(&obs, obs_index::PUCK_POS),
+            );
+            let v_ee = block(&obs, obs_index::EE_VEL);
+            let v_puck = block(&obs, obs_index::PUCK_VEL);
+            for i in 0..3 {
+                let want = (ee[i] - before[i]) / dt;
+                assert!(
+                    (v_ee[i] - want).abs() < 1e-3,
+                    "{robot:?} step {k}: v_ee[{i}] {} against {want} from positions",
+                    v_ee[i]
+                );
+                let want = (puck[i] - puck_before[i]) / dt;
+                assert!(
+                    (v_puck[i] - want).abs() < 1e-3,
+                    "{robot:?} step {k}: v_puck[{i}] {} against {want} from positions",
+                    v_puck[i]
+                );
+            }
+            moved = moved.max((ee[1] - before[1]).abs());
+            steps += 1;
+            (before, puck_before) = (ee, puck);
+        }
+        // The check had something to see: the striker moved and the puck slid.
+        assert_eq!(steps, 40);
+        assert!(
+            moved > 5e-4,
+            "{robot:?}: the striker moved at most {moved} m a period"
+        );
+        assert!(env.puck_velocity()[0] > 0.2, "{robot:?}: the puck stopped");
+    }
+}
