@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use kuka_reach::ReachConfig;
-use puck_hit::EnvConfig;
+use env::kuka_reach::ReachConfig;
+use env::puck_hit::EnvConfig;
 
 #[derive(serde::Deserialize)]
 struct WithEnv {

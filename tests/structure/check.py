@@ -3,7 +3,7 @@
 
 Prints, and exits 1 if any is found unless --report:
 - import circles between the files of one crate (`use crate::a::b`, `super::`, `mod` paths);
-- crates (crates/*, tasks/*) that import a crate on their own floor or above it (FLOORS below,
+- crates (crates/*) that import a crate on their own floor or above it (FLOORS below,
   from the Cargo.toml dependency graph; each crate's workspace dependencies are listed);
 - functions over LIMIT lines outside tests, comments included (`fn` bodies by bracket matching,
   strings and comments skipped; clippy's `too_many_lines` holds the same limit over code lines),
@@ -18,23 +18,20 @@ import sys
 from collections import defaultdict
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
-# Every workspace crate's folder: the libraries in crates/, one crate per task in tasks/.
+# Every workspace crate's folder, all under crates/.
 CRATE_DIRS = {
-    d: os.path.join(ROOT, parent, d)
-    for parent in ("crates", "tasks")
-    for d in sorted(os.listdir(os.path.join(ROOT, parent)))
-    if os.path.isdir(os.path.join(ROOT, parent, d, "src"))
+    d: os.path.join(ROOT, "crates", d)
+    for d in sorted(os.listdir(os.path.join(ROOT, "crates")))
+    if os.path.isdir(os.path.join(ROOT, "crates", d, "src"))
 }
 # The floors of the layout: a crate may import only crates on floors below its own. A crate not
 # named here takes the floor above its highest dependency.
 FLOORS = {
     "arm": 0,
     "cep": 0,
-    "env": 0,
-    "robot": 1,
-    "rl": 1,
-    "kuka_reach": 2,
-    "puck_hit": 2,
+    "env": 1,  # with its built-in tasks, over arm's kinematics and cep's priors
+    "robot": 2,
+    "rl": 2,
     "train": 3,
     "python": 4,  # crates/python, the cep_rl Python package over train
 }

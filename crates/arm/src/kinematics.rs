@@ -99,7 +99,7 @@ impl Arm {
     /// 0, 0.42, 0, 0.40, 0, 0.126 m (KUKA's spec sheet: base to shoulder, shoulder to elbow, elbow
     /// to wrist, wrist to flange), α = −π/2, π/2, π/2, −π/2, −π/2, π/2, 0, a = 0; joint limits
     /// ±170°, ±120°, ±170°, ±120°, ±170°, ±120°, ±175° (spec sheet). Frame 7 is the flange, its z
-    /// axis the tool axis. The same chain as `tasks/puck_hit/robots/iiwa14.urdf` (tested).
+    /// axis the tool axis. The same chain as `crates/env/robots/iiwa14.urdf` (tested).
     pub fn kuka_iiwa14() -> Self {
         use std::f64::consts::FRAC_PI_2;
         let d = [0.36, 0.0, 0.42, 0.0, 0.40, 0.0, 0.126];

@@ -39,7 +39,7 @@ pub struct ExpertsPriorConfig {
 
 impl Default for ExpertsPriorConfig {
     fn default() -> Self {
-        // As the coded PuckHit prior's (tasks/puck_hit tests that they agree): one core per
+        // As the coded PuckHit prior's (crates/env/tests/puck_hit_declared_prior.rs tests that they agree): one core per
         // decision, the noise drawn once per decision.
         Self {
             action_dim: 3,

@@ -1,7 +1,8 @@
 //! Composable Energy Policies: energies over actions, task maps, the energy tree and the
 //! stochastic-search optimiser of the paper's Algorithm 1, the [`Prior`] trait with the decision
 //! procedure every prior shares ([`decide`]), and priors declared as data ([`ExpertsPrior`]).
-//! Task-free: each task's coded prior lives with its task (`tasks/puck_hit`, `tasks/kuka_reach`).
+//! Task-free: a task's coded prior lives with its task (`env::puck_hit`) or its controllers
+//! (`robot::ReachPrior`).
 //! Depends on nalgebra only for linear algebra; knows nothing of simulators or networks.
 
 mod approach_limit;

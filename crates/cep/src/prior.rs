@@ -2,7 +2,7 @@
 //! closed-form product of Gaussian experts that starts each search (appendix eq. mean), and the
 //! decision procedure ([`decide`]) every prior runs on the tree it builds. Also the strike goal
 //! ([`StrikeGoal`]), a Go-To waypoint for hitting an object towards a target, which the PuckHit
-//! prior (`tasks/puck_hit`) and a declared expert's `goal = { kind = "puck_strike" }` use.
+//! prior (`env::puck_hit`) and a declared expert's `goal = { kind = "puck_strike" }` use.
 
 use serde::{Deserialize, Serialize};
 
@@ -166,7 +166,7 @@ pub struct PriorAction {
 /// What a composer needs from a prior π_q(a | s) over actions (paper, "CEP for Hierarchical
 /// Reinforcement Learning"): its optimum a* (the prior policy, and residual RL's base), and the
 /// optimum of its product with the agent's Gaussian N(a | μ_H, Σ_H) (CEP-PPO). A user's prior
-/// implements this and plugs into every composer; `puck_hit::PuckHitPrior` is the paper's.
+/// implements this and plugs into every composer; `env::puck_hit::PuckHitPrior` is the paper's.
 ///
 /// A prior implements [`Prior::decide`]; [`Prior::optimum`] and [`Prior::compose`] follow:
 ///

@@ -60,13 +60,13 @@ struct Inner {
     /// A panic left the env in an unknown state: only `reset` is accepted.
     broken: bool,
     /// The episode so far, drawn by `render` (PuckHit with `render_mode="rgb_array"` only).
-    trace: Option<(puck_hit::EnvConfig, train::plot::EpisodeTrace)>,
+    trace: Option<(env::puck_hit::EnvConfig, train::plot::EpisodeTrace)>,
 }
 
 impl Inner {
     /// Records an observation (and whether its step touched the table) in the trace.
     fn record(&mut self, obs: &[f64], contact: bool) {
-        use puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
+        use env::puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
         if let Some((_, t)) = &mut self.trace {
             let xy = |i: usize| (obs[i], obs[i + 1]);
             t.ee.push(xy(EE_POS));
@@ -145,12 +145,12 @@ impl RustEnv {
         let resolved = resolve(name, config)?;
         let env = train::make_env(&resolved, seed).map_err(PyValueError::new_err)?;
         let spec = EnvSpec::of(&resolved, &env);
-        let trace = match (render, name == puck_hit::NAME) {
+        let trace = match (render, name == env::puck_hit::NAME) {
             (false, _) => None,
             (true, true) => {
                 let mut t = resolved.clone();
                 t.remove("name");
-                let cfg: puck_hit::EnvConfig = toml::Value::Table(t)
+                let cfg: env::puck_hit::EnvConfig = toml::Value::Table(t)
                     .try_into()
                     .map_err(|e: toml::de::Error| PyValueError::new_err(e.to_string()))?;
                 Some((cfg, train::plot::EpisodeTrace::default()))
@@ -602,7 +602,7 @@ fn env_names() -> Vec<String> {
 /// Whether env `name` renders (`render_mode="rgb_array"`): PuckHit, from above.
 #[pyfunction]
 fn renders(name: &str) -> bool {
-    name == puck_hit::NAME
+    name == env::puck_hit::NAME
 }
 
 /// The boundary's test probe, registered as `panic_probe` only when `CEP_RL_TEST_PROBES` is

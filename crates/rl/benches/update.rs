@@ -4,9 +4,9 @@
 //! observations through both networks; and one CEP-PPO fit (learned Σ_H) on PuckHit.
 //!
 //! `cargo bench -p rl --bench update` prints seconds per update and µs per inference. With the
-//! PyTorch anchor set up (`benches/anchors/setup.sh`, or just `python3 -m venv /tmp/anchors/venv
+//! PyTorch anchor set up (`crates/env/benches/anchors/setup.sh`, or just `python3 -m venv /tmp/anchors/venv
 //! && /tmp/anchors/venv/bin/pip install mushroom-rl`), it also runs
-//! `benches/anchors/mushroom_ppo_fit.py 2 2` (Mushroom-RL's PPO, 2 threads, 2 fits) right
+//! `crates/rl/benches/anchors/mushroom_ppo_fit.py 2 2` (Mushroom-RL's PPO, 2 threads, 2 fits) right
 //! after, and prints the ratios against its targets. `ANCHORS_VENV` names another
 //! virtualenv; `BENCH_SKIP=anchor,fit` skips parts.
 
@@ -15,8 +15,8 @@ use std::time::Instant;
 
 use burn::optim::AdamConfig;
 use burn::prelude::*;
-use puck_hit::{EnvConfig, PuckHit};
-use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
+use env::puck_hit::{EnvConfig, PuckHit};
+use env::puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -170,7 +170,7 @@ fn anchor() -> Option<f64> {
     let venv = std::env::var("ANCHORS_VENV").unwrap_or_else(|_| "/tmp/anchors/venv".into());
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../benches/anchors/mushroom_ppo_fit.py"
+        "/benches/anchors/mushroom_ppo_fit.py"
     );
     let out = Command::new(format!("{venv}/bin/python"))
         .args([script, "2", "2"])

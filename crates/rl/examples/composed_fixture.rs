@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use cep::Prior;
 use env::Env;
-use puck_hit::{EnvConfig, PuckHit, PuckHitPrior, PuckHitPriorConfig, Robot};
+use env::puck_hit::{EnvConfig, PuckHit, PuckHitPrior, PuckHitPriorConfig, Robot};
 use rl::{Composed, Method};
 
 /// (method key, σ_H, the method): every composer that uses the prior.
@@ -45,7 +45,7 @@ pub fn fixture() -> String {
         robot: Robot::Point,
         ..EnvConfig::default()
     };
-    let prior = puck_hit::resolve_prior(&cfg, &[], PuckHitPriorConfig::default())
+    let prior = env::puck_hit::resolve_prior(&cfg, &[], PuckHitPriorConfig::default())
         .expect("the default prior fits the default env");
     let prior: Arc<dyn Prior> = Arc::new(PuckHitPrior::new(prior).expect("a valid prior"));
     let mut out = String::from("method,sigma_h,step,fallback,obs,a_h,env_action\n");

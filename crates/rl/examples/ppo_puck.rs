@@ -3,8 +3,8 @@
 //! with method one of the configs' kinds but the prior (ppo, cep_ppo_fixed with σ_H = 0.3,
 //! cep_ppo_learned, residual_ppo, bc_ppo).
 
-use puck_hit::{EnvConfig, PuckHit};
-use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
+use env::puck_hit::{EnvConfig, PuckHit};
+use env::puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rl::{Composed, Method, Ppo, PpoConfig};
 
 fn main() {

@@ -6,8 +6,8 @@
 
 use cep::Prior;
 use env::Env;
-use puck_hit::{EnvConfig, PuckHit};
-use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
+use env::puck_hit::{EnvConfig, PuckHit};
+use env::puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 
 fn main() {
     let episodes: u64 = std::env::args()

@@ -3,8 +3,8 @@
 
 use burn::prelude::*;
 use cep::Prior;
-use puck_hit::{EnvConfig, PuckHit};
-use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
+use env::puck_hit::{EnvConfig, PuckHit};
+use env::puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rl::{Actor, BcConfig, behaviour_clone, roll_out};
@@ -28,7 +28,7 @@ fn cloning_fits_the_prior() {
         // table (docs/results.md), and this test is about cloning, not contacts.
         EnvConfig {
             episode_steps: 700,
-            robot: puck_hit::Robot::Point,
+            robot: env::puck_hit::Robot::Point,
             ..EnvConfig::default()
         },
         0,

@@ -4,8 +4,8 @@
 
 use cep::Prior;
 use env::Env;
-use puck_hit::{EnvConfig, PuckHit};
-use puck_hit::{PuckHitPrior, PuckHitPriorConfig};
+use env::puck_hit::{EnvConfig, PuckHit};
+use env::puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rl::{Method, Ppo, PpoConfig, compose};

@@ -5,14 +5,15 @@
 //! CEP ([`ReactiveCep`], an energy tree solved by the cep optimiser) and the two baselines the
 //! paper compares against, artificial potential fields ([`Apf`]) and Riemannian motion policies
 //! ([`Rmp`]), each a [`Controller`]. The benchmark that runs them (its protocol, tables and
-//! pictures) is an application, `train::reactive`; the reaching task's prior (`tasks/kuka_reach`)
-//! is [`ReactiveCep`] with the agent's Gaussian added.
+//! pictures) is an application, `train::reactive`; the reaching task's prior ([`ReachPrior`], for
+//! `env::kuka_reach`) is [`ReactiveCep`] with the agent's Gaussian added.
 //!
 //! The arm, its kinematics and its collision model (four capsules around the segments between
 //! DH frame origins, whose closest points to each obstacle carry exact Jacobians) are the `arm`
 //! crate's, re-exported here: what a controller avoids is what is checked.
 
 mod baselines;
+mod reach_prior;
 
 use crate::kinematics::Arm;
 use cep::{
@@ -28,6 +29,7 @@ pub use arm::{
     goal_errors, in_collision, kinematics, orientation_error, proximities,
 };
 pub use baselines::{Apf, Rmp};
+pub use reach_prior::{ReachPrior, ReachPriorConfig, reach_prior};
 
 /// Why an episode of the benchmark could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

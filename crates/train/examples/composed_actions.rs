@@ -22,7 +22,7 @@
 use std::path::{Path, PathBuf};
 
 use env::Env;
-use puck_hit::obs_index::{EE_VEL, PUCK_POS, PUCK_VEL, TARGET};
+use env::puck_hit::obs_index::{EE_VEL, PUCK_POS, PUCK_VEL, TARGET};
 
 /// A puck slower than this is at rest.
 const MOVING: f64 = 0.05;

@@ -57,13 +57,13 @@ impl Default for RunSection {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum PriorConfig {
     /// The coded PuckHit prior (the default; `kind` may be left out): `puck_hit`'s own prior,
-    /// its keys (`puck_hit::PuckHitPriorConfig`) beside `kind`; only with `env.name =
+    /// its keys (`env::puck_hit::PuckHitPriorConfig`) beside `kind`; only with `env.name =
     /// "puck_hit"`.
     PuckHit(toml::Table),
     /// A declared tree.
     Experts(ExpertsPriorConfig),
     /// The prior the env registers with itself (`kuka_reach`: the reactive benchmark's CEP,
-    /// `kuka_reach::ReachPriorConfig`), its keys beside `kind`.
+    /// `robot::ReachPriorConfig`), its keys beside `kind`.
     Env(toml::Table),
 }
 
@@ -77,7 +77,7 @@ pub struct RunConfig {
     /// bc_ppo | prior).
     pub method: Method,
     /// `[env]`: `name`, a registered env (default "puck_hit", the PuckHit task of
-    /// `puck_hit::EnvConfig`), and that env's own keys, every one written out once loaded.
+    /// `env::puck_hit::EnvConfig`), and that env's own keys, every one written out once loaded.
     pub env: toml::Table,
     /// `[prior]`: the CEP prior and its optimiser — `kind = "puck_hit"` (the coded prior, the
     /// default) or `kind = "experts"` (a tree declared in `[[prior.expert]]` entries).
@@ -352,7 +352,7 @@ impl RunConfig {
     }
 
     /// `[env]` as PuckHit's config, when the env is PuckHit.
-    pub fn puck_hit_env(&self) -> Option<puck_hit::EnvConfig> {
+    pub fn puck_hit_env(&self) -> Option<env::puck_hit::EnvConfig> {
         if self.env_name() != crate::registry::PUCK_HIT {
             return None;
         }
@@ -362,7 +362,7 @@ impl RunConfig {
     }
 
     /// `[prior]` as the coded PuckHit prior's config, when it is that prior.
-    pub fn puck_hit_prior(&self) -> Option<puck_hit::PuckHitPriorConfig> {
+    pub fn puck_hit_prior(&self) -> Option<env::puck_hit::PuckHitPriorConfig> {
         match &self.prior {
             PriorConfig::PuckHit(t) => toml::Value::Table(t.clone()).try_into().ok(),
             _ => None,

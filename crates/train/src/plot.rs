@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
+use env::puck_hit::EnvConfig;
 use plotters::prelude::*;
-use puck_hit::EnvConfig;
 
 pub(crate) use crate::figure::{FAMILY, circle, register_font};
 

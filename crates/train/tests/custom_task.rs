@@ -95,7 +95,8 @@ fn a_registered_user_env_trains_through_train() {
         "reach_2d_puck_prior",
         custom_task::Reach2d::new,
         |_, _: &NoKeys| {
-            puck_hit::prior(&puck_hit::PuckHitPriorConfig::default()).map_err(|e| e.to_string())
+            env::puck_hit::prior(&env::puck_hit::PuckHitPriorConfig::default())
+                .map_err(|e| e.to_string())
         },
     );
     let err = config(

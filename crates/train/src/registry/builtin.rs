@@ -1,4 +1,4 @@
-//! The built-in tasks, `tasks/puck_hit` and `tasks/kuka_reach`, registered through the same
+//! The built-in tasks, `env::puck_hit` and `env::kuka_reach`, registered through the same
 //! [`Registration`] a user's crate uses; the rest of the registry knows no task.
 
 use serde::Serialize;
@@ -8,28 +8,28 @@ use super::{Entry, Registration, path_in, to_table};
 /// The built-in tasks' registrations (the registry starts with them).
 pub(crate) fn builtins() -> Vec<(String, Entry)> {
     vec![
-        Registration::new(puck_hit::NAME, puck_hit::make)
-            .validated_by(puck_hit::EnvConfig::validate)
+        Registration::new(env::puck_hit::NAME, env::puck_hit::make)
+            .validated_by(env::puck_hit::EnvConfig::validate)
             .with_prior_resolved(
-                |env: &puck_hit::EnvConfig, given: &[&str], prior| {
-                    let prior = puck_hit::resolve_prior(env, given, prior)?;
+                |env: &env::puck_hit::EnvConfig, given: &[&str], prior| {
+                    let prior = env::puck_hit::resolve_prior(env, given, prior)?;
                     // Its range checks, under their keys.
-                    puck_hit::prior(&prior).map_err(|e| under_prior(e, &prior))?;
+                    env::puck_hit::prior(&prior).map_err(|e| under_prior(e, &prior))?;
                     Ok(prior)
                 },
-                |_, prior| puck_hit::prior(prior).map_err(|e| e.to_string()),
+                |_, prior| env::puck_hit::prior(prior).map_err(|e| e.to_string()),
             )
             .into_parts(),
-        Registration::new(kuka_reach::NAME, kuka_reach::make)
-            .validated_by(kuka_reach::ReachConfig::validate)
+        Registration::new(env::kuka_reach::NAME, env::kuka_reach::make)
+            .validated_by(env::kuka_reach::ReachConfig::validate)
             .with_prior_resolved(
-                |env: &kuka_reach::ReachConfig, _: &[&str], prior: kuka_reach::ReachPriorConfig| {
+                |env: &env::kuka_reach::ReachConfig, _: &[&str], prior: robot::ReachPriorConfig| {
                     prior.prior(env).map_err(|e| (e.key, e.reason))?;
                     Ok(prior)
                 },
-                kuka_reach::prior,
+                robot::reach_prior,
             )
-            .moved_keys(&kuka_reach::MOVED_KEYS)
+            .moved_keys(&env::kuka_reach::MOVED_KEYS)
             .into_parts(),
     ]
 }

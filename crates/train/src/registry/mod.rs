@@ -21,7 +21,7 @@ use crate::strict_config::{ConfigError, check_keys, merge};
 
 /// The name of the built-in task, the default of `env.name`.
 pub const PUCK_HIT: &str = "puck_hit";
-/// The built-in reaching task of the KUKA LWR (`kuka_reach::KukaReach`), with its own prior.
+/// The built-in reaching task of the KUKA LWR (`env::kuka_reach::KukaReach`), with its own prior.
 pub const KUKA_REACH: &str = "kuka_reach";
 
 /// What `train` keeps of a step's diagnostics, whatever the env ([`StepStats`]).

@@ -58,7 +58,7 @@ pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainErr
 /// from above into the PNG `out`: table, rims, target, end-effector and puck paths, table
 /// contacts. Returns that episode's metrics.
 pub fn render_episode(dir: &Path, out: &Path) -> Result<rl::EvalMetrics, TrainError> {
-    use puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
+    use env::puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
     let (cfg, mut env, policy) = eval_policy(dir)?;
     let puck_hit = cfg.puck_hit_env().ok_or_else(|| {
         TrainError::Build(format!(
