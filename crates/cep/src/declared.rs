@@ -501,22 +501,37 @@ fn product(gaussians: &[(f64, Gaussian, &[usize])], d: usize) -> (Vec<f64>, DMat
     (mean, cov)
 }
 
-impl Prior for ExpertsPrior {
-    fn decide(
+/// The energy tree of one observation, with what the search's start and fallback need: the
+/// Gaussians (β, expert, action entries), and the active half-spaces and boxes lifted to the
+/// action by their entries.
+struct Assembled<'a> {
+    tree: EnergyTree,
+    gaussians: Vec<(f64, Gaussian, &'a [usize])>,
+    half_spaces: Vec<HalfSpace>,
+    boxes: Vec<(Vec<f64>, Vec<f64>, &'a [usize])>,
+}
+
+impl ExpertsPrior {
+    /// π_q(a | s) as an energy tree over the action for this observation, times
+    /// N(a | μ_H, Σ_H) when given: what [`Prior::decide`] maximises.
+    pub fn tree(&self, obs: &[f64], high_level: Option<&Gaussian>) -> Result<EnergyTree, CepError> {
+        Ok(self.assemble(obs, high_level)?.tree)
+    }
+
+    fn assemble(
         &self,
         obs: &[f64],
         high_level: Option<&Gaussian>,
-        seed: u64,
-    ) -> Result<PriorAction, CepError> {
+    ) -> Result<Assembled<'_>, CepError> {
         check_len("observation", self.obs_dim, obs.len())?;
         check_finite("observation", obs)?;
         let d = self.cfg.action_dim;
-        let mut tree = EnergyTree::new(d);
-        // The Gaussians (β, expert, action entries), active half-spaces and boxes, lifted to
-        // the action by their entries.
-        let mut gaussians: Vec<(f64, Gaussian, &[usize])> = Vec::new();
-        let mut half_spaces: Vec<HalfSpace> = Vec::new();
-        let mut boxes: Vec<(Vec<f64>, Vec<f64>, &[usize])> = Vec::new();
+        let mut out = Assembled {
+            tree: EnergyTree::new(d),
+            gaussians: Vec::new(),
+            half_spaces: Vec::new(),
+            boxes: Vec::new(),
+        };
         for (index, e) in self.cfg.expert.iter().enumerate() {
             let (beta, action) = e.common();
             let map = if action.is_empty() {
@@ -530,12 +545,12 @@ impl Prior for ExpertsPrior {
             }
             match built {
                 Built::Gaussian(g) => {
-                    tree.push(beta, map, g.clone())?;
-                    gaussians.push((beta, g, action));
+                    out.tree.push(beta, map, g.clone())?;
+                    out.gaussians.push((beta, g, action));
                 }
                 Built::HalfSpace(h) => {
-                    tree.push(beta, map, h.clone())?;
-                    half_spaces.push(if action.is_empty() {
+                    out.tree.push(beta, map, h.clone())?;
+                    out.half_spaces.push(if action.is_empty() {
                         h
                     } else {
                         let mut n = vec![0.0; d];
@@ -544,19 +559,36 @@ impl Prior for ExpertsPrior {
                     });
                 }
                 Built::Box(b, low, high) => {
-                    tree.push(beta, map, b)?;
-                    boxes.push((low, high, action));
+                    out.tree.push(beta, map, b)?;
+                    out.boxes.push((low, high, action));
                 }
                 Built::Inactive => {}
             }
         }
         if let Some(h) = high_level {
             check_len("high-level Gaussian", d, h.dim())?;
-            tree.push(1.0, TaskMap::Identity, h.clone())?;
-            gaussians.push((1.0, h.clone(), &[]));
+            out.tree.push(1.0, TaskMap::Identity, h.clone())?;
+            out.gaussians.push((1.0, h.clone(), &[]));
         }
+        Ok(out)
+    }
+}
+
+impl Prior for ExpertsPrior {
+    fn decide(
+        &self,
+        obs: &[f64],
+        high_level: Option<&Gaussian>,
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        let Assembled {
+            tree,
+            gaussians,
+            half_spaces,
+            boxes,
+        } = self.assemble(obs, high_level)?;
         let start = SearchStart {
-            product: Some(product(&gaussians, d)),
+            product: Some(product(&gaussians, self.cfg.action_dim)),
             std_scale: self.cfg.init_std_scale,
             broad: None,
         };

@@ -1,9 +1,10 @@
-//! A prior declared expert by expert: the PuckHit prior written as experts decides exactly as the
-//! coded one, subsets of the action compose, and bad declarations name the expert.
+//! A prior declared expert by expert: the PuckHit prior (declared experts over the env's layout)
+//! decides as the paper's formulas say, subsets of the action compose, and bad declarations name
+//! the expert.
 
 use cep::{
     CepError, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, Gaussian, GaussianExpert, GoToExpert,
-    Goal, HalfSpaceExpert, Prior,
+    Goal, HalfSpaceExpert, Prior, Solver,
 };
 use env::puck_hit::{PuckHitPrior, PuckHitPriorConfig};
 use rand::rngs::Xoshiro256PlusPlus;
@@ -30,49 +31,66 @@ fn observation(rng: &mut Xoshiro256PlusPlus) -> Vec<f64> {
     o
 }
 
-fn bits(a: &[f64]) -> Vec<u64> {
-    a.iter().map(|v| v.to_bits()).collect()
-}
-
+/// The PuckHit prior against the paper's formulas, with the exact argmax: the Go-To expert
+/// N(-K (x - x*), (α ‖x - x*‖² + floor) I) at weight β times N(μ_H, diag(v_H)) has a diagonal
+/// precision, and the table's approach limit (a_z >= β_T - α_T gap when the sphere's gap to the
+/// table is within γ_T) and the speed box are bounds on single entries, so the argmax is the
+/// product's mean, entry by entry, pushed into those bounds.
 #[test]
-fn puck_hit_prior_as_experts_decides_bit_for_bit_as_the_coded_one() {
-    let cfg = PuckHitPriorConfig {
-        // Off zero, so that the order of the table's sums matters.
+fn puck_hit_prior_decides_by_the_papers_formulas() {
+    let mut cfg = PuckHitPriorConfig {
+        // Off zero, so that the table's height enters the gap.
         table_height: 0.01,
         strike_height: 0.045,
         descend_tolerance: 0.05,
         approach_height: 0.07,
         ..PuckHitPriorConfig::default()
     };
-    let coded = PuckHitPrior::new(cfg.clone()).unwrap();
-    let declared = ExpertsPrior::new(cfg.as_experts(), 18).unwrap();
+    cfg.optimizer.solver = Solver::Exact;
+    let prior = PuckHitPrior::new(cfg.clone()).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-    let (mut fallbacks, mut constrained) = (0, 0);
+    let (mut constrained, mut boxed) = (0, 0);
     for k in 0..300 {
         let obs = observation(&mut rng);
-        let (a, b) = (
-            coded.optimum(&obs, k).unwrap(),
-            declared.optimum(&obs, k).unwrap(),
-        );
-        assert_eq!(bits(&a.action), bits(&b.action), "optimum, obs {obs:?}");
-        assert_eq!(a.fallback, b.fallback);
-        let mean: Vec<f64> = (0..3).map(|_| rng.random_range(-1.5..1.5)).collect();
+        if obs[2] - cfg.ee_radius - cfg.table_height < 0.0 {
+            continue; // below the surface: no sample is feasible and the fallback decides
+        }
+        let x = [obs[0], obs[1], obs[2]];
+        let goal = prior.goal(&obs).unwrap();
+        let d2: f64 = (0..3).map(|i| (x[i] - goal[i]).powi(2)).sum();
+        let go_to_precision = cfg.beta / (cfg.alpha * d2 + cfg.variance_floor);
+        let mean: Vec<f64> = (0..3).map(|_| rng.random_range(-2.5..2.5)).collect();
         let var: Vec<f64> = (0..3).map(|_| rng.random_range(0.01..1.0)).collect();
         let h = Gaussian::diagonal(&mean, &var).unwrap();
-        let (a, b) = (
-            coded.compose(&obs, &h, k).unwrap(),
-            declared.compose(&obs, &h, k).unwrap(),
-        );
-        assert_eq!(bits(&a.action), bits(&b.action), "composed, obs {obs:?}");
-        assert_eq!(a.fallback, b.fallback);
-        fallbacks += usize::from(a.fallback);
-        constrained += usize::from(coded.table_constraint(&obs).unwrap().is_some());
+        let gap = x[2] - cfg.ee_radius - cfg.table_height;
+        let floor_z = (gap <= cfg.table.gamma).then_some(cfg.table.beta - cfg.table.alpha * gap);
+        let v = cfg.max_speed;
+        let want: Vec<f64> = (0..3)
+            .map(|i| {
+                let go_to_mean = -cfg.gain * (x[i] - goal[i]);
+                let p = go_to_precision + 1.0 / var[i];
+                let m = (go_to_precision * go_to_mean + mean[i] / var[i]) / p;
+                let m = match floor_z {
+                    Some(f) if i == 2 => m.max(f),
+                    _ => m,
+                };
+                m.clamp(-v, v)
+            })
+            .collect();
+        let got = prior.compose(&obs, &h, k).unwrap();
+        assert!(!got.fallback, "obs {obs:?}");
+        for i in 0..3 {
+            assert!(
+                (got.action[i] - want[i]).abs() < 1e-5,
+                "obs {k}: a {:?} against the formulas' {want:?}",
+                got.action
+            );
+        }
+        constrained += usize::from(floor_z.is_some_and(|f| want[2] == f.min(v)));
+        boxed += usize::from(want.iter().any(|a| a.abs() == v));
     }
-    // The comparison went through every branch: table rule active and inactive, fallbacks.
-    assert!(
-        fallbacks > 0 && constrained > 50 && constrained < 250,
-        "{fallbacks} {constrained}"
-    );
+    // The comparison went through each bound: the table's limit and the speed box.
+    assert!(constrained > 20 && boxed > 20, "{constrained} {boxed}");
 }
 
 #[test]

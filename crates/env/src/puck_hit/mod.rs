@@ -1,6 +1,6 @@
 //! The puck-hitting task of the paper ("CEP for Hierarchical Reinforcement Learning"), in one
 //! place: the env on rapier3d ([`PuckHit`], with the point end effector or the iiwa arm of
-//! [`iiwa`]) and its config ([`EnvConfig`], `[env]`), its coded prior ([`PuckHitPrior`],
+//! [`iiwa`]) and its config ([`EnvConfig`], `[env]`), its prior ([`PuckHitPrior`], declared experts,
 //! `[prior] kind = "puck_hit"`) with the rule that takes the prior's geometry from the env
 //! ([`resolve_prior`]), and its step statistics. `train` registers it under [`NAME`] with the
 //! same calls a user's crate makes (`train::register_env_with_prior`).
@@ -65,7 +65,7 @@ pub fn make(cfg: &EnvConfig, seed: u64) -> Result<PuckHit, String> {
     PuckHit::new(cfg.clone(), seed).map_err(|e| e.to_string())
 }
 
-/// The coded prior of a resolved config (what `train` registers for `kind = "puck_hit"`).
+/// The prior of a resolved config (what `train` registers for `kind = "puck_hit"`).
 pub fn prior(prior: &PuckHitPriorConfig) -> Result<Arc<dyn cep::Prior>, cep::CepError> {
     Ok(Arc::new(PuckHitPrior::new(prior.clone())?))
 }

@@ -6,12 +6,13 @@
 //! u the unit vector from puck to target, the end effector first flies (above the puck) to a point
 //! `behind_distance` behind the puck along -u, descends there to striking height, then aims at a
 //! point `follow_through` past the puck along u, which pushes the puck towards the target.
-//! The prior reads the observation at the env's own indices ([`obs_index`]): one layout.
+//! The prior reads the observation at the env's own indices ([`obs_index`]): one layout. It is
+//! written as cep's declared experts (a Go-To to that waypoint, the table's approach limit and
+//! the speed box), so it has one implementation, the one `[prior] kind = "experts"` runs.
 
 use cep::{
-    ApproachLimit, BoxBounds, CepError, Energy, EnergyTree, ExpertsPriorConfig, Gaussian,
-    HalfSpace, Optimizer, OptimizerConfig, Prior, PriorAction, SearchStart, StrikeGoal, TaskMap,
-    check_finite, check_range, decide, gaussian_product, go_to_velocity, project, table_avoidance,
+    ApproachLimit, CepError, EnergyTree, ExpertsPrior, ExpertsPriorConfig, Gaussian, Optimizer,
+    OptimizerConfig, Prior, PriorAction, StrikeGoal, check_finite, check_range,
 };
 use cep::{ApproachLimitExpert, BoxExpert, ExpertConfig, GoToExpert, Goal};
 use serde::{Deserialize, Serialize};
@@ -136,54 +137,17 @@ impl Default for PuckHitPriorConfig {
     }
 }
 
-impl Prior for PuckHitPrior {
-    fn decide(
-        &self,
-        obs: &[f64],
-        high_level: Option<&Gaussian>,
-        seed: u64,
-    ) -> Result<PriorAction, CepError> {
-        let go_to = self.go_to(obs)?;
-        let tree = self.tree_with(obs, go_to.clone(), high_level)?;
-        // Start from the closed-form product of the Gaussian experts (appendix: APF as CEP).
-        let mut experts = vec![(self.cfg.beta, &go_to)];
-        if let Some(h) = high_level {
-            experts.push((1.0, h));
-        }
-        let start = SearchStart {
-            product: Some(gaussian_product(&experts)),
-            std_scale: self.cfg.init_std_scale,
-            broad: None,
-        };
-        decide(&self.optimizer, &tree, start, seed, |mean| {
-            let mut a = [mean[0], mean[1], mean[2]];
-            if let Some(table) = self.table_constraint(obs)? {
-                project(&mut a, &table);
-            }
-            let v = self.cfg.max_speed;
-            a.iter_mut().for_each(|x| *x = x.clamp(-v, v));
-            Ok(a.to_vec())
-        })
-    }
-
-    fn obs_dim(&self) -> Option<usize> {
-        Some(OBS_DIM)
-    }
-}
-
-/// The PuckHit prior π_q(a | s) with its optimiser.
+/// The PuckHit prior π_q(a | s): its config written as declared experts
+/// ([`PuckHitPriorConfig::as_experts`]) over the env's observation layout, decided by cep's
+/// [`ExpertsPrior`], so that the coded and the declared prior are one implementation.
 #[derive(Debug, Clone)]
 pub struct PuckHitPrior {
     cfg: PuckHitPriorConfig,
-    optimizer: Optimizer,
-}
-
-fn block(obs: &[f64], start: usize) -> [f64; 3] {
-    [obs[start], obs[start + 1], obs[start + 2]]
+    experts: ExpertsPrior,
 }
 
 impl PuckHitPrior {
-    /// A prior with a validated config.
+    /// A prior with a validated config (errors name the config's own keys).
     pub fn new(cfg: PuckHitPriorConfig) -> Result<Self, CepError> {
         for (name, v) in [("gain", cfg.gain), ("alpha", cfg.alpha), ("beta", cfg.beta)] {
             check_range(name, v, v >= 0.0, "a finite number >= 0")?;
@@ -207,8 +171,9 @@ impl PuckHitPrior {
         )?;
         // Validates γ, α, β.
         cfg.table.velocity(&[0.0, 0.0, -1.0], 1.0)?;
-        let optimizer = Optimizer::new(cfg.optimizer.clone())?;
-        Ok(Self { cfg, optimizer })
+        Optimizer::new(cfg.optimizer.clone())?;
+        let experts = ExpertsPrior::new(cfg.as_experts(), OBS_DIM)?;
+        Ok(Self { cfg, experts })
     }
 
     /// Its config.
@@ -216,7 +181,8 @@ impl PuckHitPrior {
         &self.cfg
     }
 
-    fn check_obs(obs: &[f64]) -> Result<(), CepError> {
+    /// The Go-To goal x* for this observation (see the module docs).
+    pub fn goal(&self, obs: &[f64]) -> Result<[f64; 3], CepError> {
         if obs.len() != OBS_DIM {
             return Err(CepError::DimensionMismatch {
                 what: "observation",
@@ -224,73 +190,32 @@ impl PuckHitPrior {
                 got: obs.len(),
             });
         }
-        check_finite("observation", obs)
-    }
-
-    /// The Go-To goal x* for this observation (see the module docs).
-    pub fn goal(&self, obs: &[f64]) -> Result<[f64; 3], CepError> {
-        Self::check_obs(obs)?;
+        check_finite("observation", obs)?;
+        let ee = obs_index::EE_POS;
         Ok(self
             .cfg
             .strike_goal()
-            .goal(&block(obs, obs_index::EE_POS), obs))
-    }
-
-    /// The Go-To expert for this observation.
-    pub fn go_to(&self, obs: &[f64]) -> Result<Gaussian, CepError> {
-        let goal = self.goal(obs)?;
-        let c = &self.cfg;
-        go_to_velocity(
-            &block(obs, obs_index::EE_POS),
-            &goal,
-            c.gain,
-            c.alpha,
-            c.variance_floor,
-        )
-    }
-
-    /// The table-avoidance constraint for this observation, when active.
-    pub fn table_constraint(&self, obs: &[f64]) -> Result<Option<HalfSpace>, CepError> {
-        Self::check_obs(obs)?;
-        let c = &self.cfg;
-        table_avoidance(
-            &c.table,
-            &block(obs, obs_index::EE_POS),
-            c.ee_radius,
-            c.table_height,
-        )
+            .goal(&[obs[ee], obs[ee + 1], obs[ee + 2]], obs))
     }
 
     /// π_q(a | s) as an energy tree over the 3-D velocity, times N(a | μ_H, Σ_H) when given.
     pub fn tree(&self, obs: &[f64], high_level: Option<&Gaussian>) -> Result<EnergyTree, CepError> {
-        self.tree_with(obs, self.go_to(obs)?, high_level)
+        self.experts.tree(obs, high_level)
     }
+}
 
-    /// [`PuckHitPrior::tree`] with the Go-To expert already built.
-    fn tree_with(
+impl Prior for PuckHitPrior {
+    fn decide(
         &self,
         obs: &[f64],
-        go_to: Gaussian,
         high_level: Option<&Gaussian>,
-    ) -> Result<EnergyTree, CepError> {
-        let mut tree = EnergyTree::new(3);
-        tree.push(self.cfg.beta, TaskMap::Identity, go_to)?;
-        if let Some(table) = self.table_constraint(obs)? {
-            tree.push(1.0, TaskMap::Identity, table)?;
-        }
-        let v = self.cfg.max_speed;
-        tree.push(1.0, TaskMap::Identity, BoxBounds::new(&[-v; 3], &[v; 3])?)?;
-        if let Some(h) = high_level {
-            if h.dim() != 3 {
-                return Err(CepError::DimensionMismatch {
-                    what: "high-level Gaussian",
-                    expected: 3,
-                    got: h.dim(),
-                });
-            }
-            tree.push(1.0, TaskMap::Identity, h.clone())?;
-        }
-        Ok(tree)
+        seed: u64,
+    ) -> Result<PriorAction, CepError> {
+        self.experts.decide(obs, high_level, seed)
+    }
+
+    fn obs_dim(&self) -> Option<usize> {
+        Some(OBS_DIM)
     }
 }
 
