@@ -29,8 +29,9 @@ CRATE_DIRS = {
 FLOORS = {
     "arm": 0,
     "cep": 0,
+    "files": 0,
     "env": 1,  # with its built-in tasks, over arm's kinematics and cep's priors
-    "robot": 2,
+    "reactive": 2,
     "rl": 2,
     "train": 3,
     "python": 4,  # crates/python, the cep_rl Python package over train

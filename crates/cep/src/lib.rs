@@ -2,7 +2,7 @@
 //! stochastic-search optimiser of the paper's Algorithm 1, the [`Prior`] trait with the decision
 //! procedure every prior shares ([`decide`]), and priors declared as data ([`ExpertsPrior`]).
 //! Task-free: a task's coded prior lives with its task (`env::puck_hit`) or its controllers
-//! (`robot::ReachPrior`).
+//! (`reactive::ReachPrior`).
 //! Depends on nalgebra only for linear algebra; knows nothing of simulators or networks.
 
 mod approach_limit;

@@ -19,11 +19,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use cep::Energy;
-use robot::kinematics::Arm;
-use robot::{Controller, Kinematics, ReachState};
-use train::reactive::bench::Bench;
-use train::reactive::episode::{run_episode, start_configuration};
-use train::reactive::scene::ControllerKind;
+use reactive::benchmark::bench::Bench;
+use reactive::benchmark::episode::{run_episode, start_configuration};
+use reactive::benchmark::scene::ControllerKind;
+use reactive::kinematics::Arm;
+use reactive::{Controller, Kinematics, ReachState};
 
 fn main() {
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");

@@ -29,7 +29,7 @@ use arm::kinematics::Arm;
 use cep::{Prior, Solver};
 use env::kuka_reach::{KukaReach, ReachConfig};
 use env::{Env, VecEnv};
-use robot::ReachPriorConfig;
+use reactive::ReachPriorConfig;
 
 /// A reaching run's `[env]` and `[prior]`.
 pub(crate) type Case = (ReachConfig, ReachPriorConfig);
@@ -37,8 +37,8 @@ use env::kuka_reach::obs;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
+use reactive::{Kinematics, proximities};
 use rl::{Composed, LOG_SIGMA_H_RANGE, Method};
-use robot::{Kinematics, proximities};
 
 pub(crate) const SCENES: [&str; 6] = [
     "one_obstacle",
@@ -93,7 +93,7 @@ pub(crate) const AGENTS: [Agent; 5] = [
 pub(crate) struct Actor {
     agent: Agent,
     arm: Arm,
-    obstacles: Vec<robot::Sphere>,
+    obstacles: Vec<reactive::Sphere>,
     link_radius: f64,
     rng: StdRng,
     held: Vec<f64>,

@@ -5,7 +5,7 @@
 //! CEP ([`ReactiveCep`], an energy tree solved by the cep optimiser) and the two baselines the
 //! paper compares against, artificial potential fields ([`Apf`]) and Riemannian motion policies
 //! ([`Rmp`]), each a [`Controller`]. The benchmark that runs them (its protocol, tables and
-//! pictures) is an application, `train::reactive`; the reaching task's prior ([`ReachPrior`], for
+//! pictures) is [`benchmark`]; the reaching task's prior ([`ReachPrior`], for
 //! `env::kuka_reach`) is [`ReactiveCep`] with the agent's Gaussian added.
 //!
 //! The arm, its kinematics and its collision model (four capsules around the segments between
@@ -13,6 +13,7 @@
 //! crate's, re-exported here: what a controller avoids is what is checked.
 
 mod baselines;
+pub mod benchmark;
 mod reach_prior;
 
 use crate::kinematics::Arm;

@@ -4,8 +4,8 @@
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
-use robot::kinematics::Arm;
-use robot::{DiscreteBarrier, GoalPose, Kinematics, ReachState, ReactiveCep, Sphere, clearance};
+use reactive::kinematics::Arm;
+use reactive::{DiscreteBarrier, GoalPose, Kinematics, ReachState, ReactiveCep, Sphere, clearance};
 
 /// The least room over the rows n · q̈ <= c, as predicted gap after the step ((c − n·q̈) dt²).
 fn room(rows: &[(Vec<f64>, f64)], a: &[f64], dt: f64) -> f64 {

@@ -3,10 +3,10 @@
 
 use std::path::Path;
 
-use robot::kinematics::Arm;
-use train::reactive::bench::{Bench, run_bench};
-use train::reactive::episode::{run_episode, start_configuration};
-use train::reactive::scene::{ControllerKind, Task};
+use reactive::benchmark::bench::{Bench, run_bench};
+use reactive::benchmark::episode::{run_episode, start_configuration};
+use reactive::benchmark::scene::{ControllerKind, Task};
+use reactive::kinematics::Arm;
 
 #[test]
 fn cep_passes_one_obstacle_without_touching_it_and_reaches_a_pose() {
@@ -88,9 +88,10 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
     }
     assert!(md.contains("Cage II Success"));
     for env in &bench.environments {
-        let png = dir
-            .join("pictures")
-            .join(format!("{}.png", train::reactive::bench::slug(&env.name)));
+        let png = dir.join("pictures").join(format!(
+            "{}.png",
+            reactive::benchmark::bench::slug(&env.name)
+        ));
         let info = png::Decoder::new(std::fs::File::open(&png).unwrap())
             .read_info()
             .unwrap()
@@ -98,7 +99,7 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
             .clone();
         assert_eq!(
             (info.width, info.height),
-            train::reactive::bench::PICTURE_SIZE
+            reactive::benchmark::bench::PICTURE_SIZE
         );
     }
     // The same config again gives the same episodes (timings aside).
@@ -120,7 +121,7 @@ fn a_tiny_benchmark_writes_tables_episodes_and_pictures() {
 /// write nothing.
 #[test]
 fn a_tiny_calibration_chooses_the_closest_member_and_writes_its_scenes() {
-    use train::reactive::calibrate::Calibration;
+    use reactive::benchmark::calibrate::Calibration;
     let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
     let out = std::env::temp_dir().join(format!("cep-rl-calibration-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
@@ -163,9 +164,9 @@ fn a_tiny_calibration_chooses_the_closest_member_and_writes_its_scenes() {
         let name = &cal.cfg.calibration.environment[e].name;
         let file = dir
             .join("scenes")
-            .join(format!("{}.toml", train::reactive::bench::slug(name)));
+            .join(format!("{}.toml", reactive::benchmark::bench::slug(name)));
         let scene =
-            train::reactive::scene::Scene::parse(&std::fs::read_to_string(file).unwrap(), "s")
+            reactive::benchmark::scene::Scene::parse(&std::fs::read_to_string(file).unwrap(), "s")
                 .unwrap();
         assert_eq!(scene.family, results[i].scene.family);
         assert_eq!(scene.obstacles, results[i].scene.obstacles);

@@ -3,8 +3,8 @@
 //! [`Controller`] trait.
 
 use nalgebra::{Rotation3, Vector3};
-use robot::kinematics::Arm;
-use robot::{
+use reactive::kinematics::Arm;
+use reactive::{
     Apf, Controller, GoalPose, Kinematics, ReachState, ReactiveCep, Rmp, Sphere, clearance,
     in_collision, orientation_error, proximities,
 };
@@ -47,7 +47,7 @@ fn closest_point_jacobians_match_finite_differences_and_clearance_is_exact() {
             - LINK
     };
     let mut k = 0;
-    for &(a, b) in &robot::LINKS[1..] {
+    for &(a, b) in &reactive::LINKS[1..] {
         for s in &obstacles {
             let d = sampled(a, b, s);
             assert!(
@@ -58,7 +58,7 @@ fn closest_point_jacobians_match_finite_differences_and_clearance_is_exact() {
             k += 1;
         }
     }
-    let all = robot::LINKS
+    let all = reactive::LINKS
         .iter()
         .flat_map(|&(a, b)| obstacles.iter().map(move |s| (a, b, s)))
         .map(|(a, b, s)| sampled(a, b, s))

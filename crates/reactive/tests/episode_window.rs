@@ -5,11 +5,11 @@
 use std::path::Path;
 
 use nalgebra::{DVector, Vector3};
-use robot::kinematics::Arm;
-use robot::{Kinematics, clearance};
-use train::reactive::bench::Bench;
-use train::reactive::episode::{run_episode, start_configuration};
-use train::reactive::scene::{ControllerKind, WINDOW_S};
+use reactive::benchmark::bench::Bench;
+use reactive::benchmark::episode::{run_episode, start_configuration};
+use reactive::benchmark::scene::{ControllerKind, WINDOW_S};
+use reactive::kinematics::Arm;
+use reactive::{Kinematics, clearance};
 
 #[test]
 fn final_motion_is_the_last_window_of_the_trace() {

@@ -3,7 +3,7 @@
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
-use robot::kinematics::Arm;
+use reactive::kinematics::Arm;
 
 #[test]
 fn jacobians_match_finite_differences() {

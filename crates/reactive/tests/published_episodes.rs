@@ -6,10 +6,10 @@
 
 use std::path::Path;
 
-use robot::kinematics::Arm;
-use train::reactive::bench::Bench;
-use train::reactive::episode::{run_episode, start_configuration};
-use train::reactive::scene::ControllerKind;
+use reactive::benchmark::bench::Bench;
+use reactive::benchmark::episode::{run_episode, start_configuration};
+use reactive::benchmark::scene::ControllerKind;
+use reactive::kinematics::Arm;
 
 fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))

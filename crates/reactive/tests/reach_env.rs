@@ -5,7 +5,7 @@
 use cep::Prior;
 use env::Env;
 use env::kuka_reach::{KukaReach, ReachConfig, obs};
-use robot::ReachPriorConfig;
+use reactive::ReachPriorConfig;
 
 fn env(cfg: ReachConfig, seed: u64) -> KukaReach {
     KukaReach::new(cfg, seed).unwrap()
@@ -198,8 +198,8 @@ fn a_collision_step_names_its_deepest_pair_and_its_gaps() {
     let mut e = env(cfg, 1);
     e.reset(Some(1));
     let obstacles = e.scene().obstacles.clone();
-    let arm = robot::kinematics::Arm::kuka_lwr();
-    let pair = |q: &[f64]| robot::gaps_of(&arm.forward(q), &obstacles, radius);
+    let arm = reactive::kinematics::Arm::kuka_lwr();
+    let pair = |q: &[f64]| reactive::gaps_of(&arm.forward(q), &obstacles, radius);
     let mut history: Vec<Vec<f64>> = Vec::new();
     let mut seen = 0;
     for t in 1..=400 {

@@ -4,8 +4,8 @@
 use cep::{Gaussian, Prior};
 use env::kuka_reach::obs;
 use nalgebra::DVector;
-use robot::ReachPrior;
-use robot::{Kinematics, ReactiveCep, Sphere, kinematics::Arm};
+use reactive::ReachPrior;
+use reactive::{Kinematics, ReactiveCep, Sphere, kinematics::Arm};
 
 fn observation(q: &[f64], qd: &[f64], target: [f64; 3]) -> Vec<f64> {
     let x = Kinematics::new(&Arm::kuka_lwr(), q).flange();
@@ -78,7 +78,7 @@ fn the_obstacle_rule_holds_against_the_high_level_gaussian() {
     let free = ReachPrior::new(ReactiveCep::default(), Vec::new(), 0.06).unwrap();
     let b = free.compose(&o, &into, 0).unwrap().action;
     assert!((&j * DVector::from_column_slice(&b))[1] > 45.0);
-    assert!(robot::clearance(&arm, &q, &obstacles, 0.06) > 0.0);
+    assert!(reactive::clearance(&arm, &q, &obstacles, 0.06) > 0.0);
 }
 
 #[test]

@@ -3,9 +3,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use robot::Sphere;
-use robot::family::Family;
-use train::reactive::scene::{Failure, FinalMotion, Scene};
+use reactive::Sphere;
+use reactive::benchmark::scene::{Failure, FinalMotion, Scene};
+use reactive::family::Family;
 
 fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
@@ -198,7 +198,7 @@ fn the_committed_calibrated_scenes_are_the_calibrations_choice() {
         );
         let file = configs().join(format!(
             "reactive/calibrated/{}.toml",
-            train::reactive::bench::slug(name)
+            reactive::benchmark::bench::slug(name)
         ));
         let s: Scene = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
         let params = s

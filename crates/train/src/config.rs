@@ -5,11 +5,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-pub use crate::strict_config::ConfigError;
-pub(crate) use crate::strict_config::{
+use cep::{CepError, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, Prior};
+pub use files::strict_config::ConfigError;
+pub(crate) use files::strict_config::{
     check_keys, check_run_name, has_table, into_config, parse_config, read_config,
 };
-use cep::{CepError, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, Prior};
 use rl::{BcConfig, Method, PpoConfig};
 use serde::{Deserialize, Serialize};
 
@@ -63,7 +63,7 @@ pub enum PriorConfig {
     /// A declared tree.
     Experts(ExpertsPriorConfig),
     /// The prior the env registers with itself (`kuka_reach`: the reactive benchmark's CEP,
-    /// `robot::ReachPriorConfig`), its keys beside `kind`.
+    /// `reactive::ReachPriorConfig`), its keys beside `kind`.
     Env(toml::Table),
 }
 
@@ -206,7 +206,7 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
                     ConfigError::new("prior.expert", "must be a list of [[prior.expert]] tables")
                 })?;
                 for (i, e) in list.iter().enumerate() {
-                    crate::strict_config::into_config_at::<ExpertConfig>(
+                    files::strict_config::into_config_at::<ExpertConfig>(
                         e.clone(),
                         &format!("prior.expert[{i}]"),
                     )?;
@@ -214,7 +214,7 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
             }
             // A value of the wrong type or an unknown variant (`optimizer.solver = "exat"`) is
             // an error under `prior`, not the whole config.
-            crate::strict_config::into_config_at::<ExpertsPriorConfig>(body, "prior").map(drop)
+            files::strict_config::into_config_at::<ExpertsPriorConfig>(body, "prior").map(drop)
         }
         _ => Err(ConfigError::new(
             "prior.kind",

@@ -43,7 +43,7 @@ pub enum TrainError {
     Env(#[from] env::EnvConfigError),
     /// A reactive-benchmark episode could not run.
     #[error(transparent)]
-    Robot(#[from] robot::RobotError),
+    Robot(#[from] reactive::RobotError),
     /// The prior could not be built, or it failed on a state.
     #[error(transparent)]
     Prior(#[from] cep::CepError),
@@ -53,7 +53,7 @@ pub enum TrainError {
     Build(String),
     /// A reactive benchmark could not be run or written.
     #[error(transparent)]
-    Bench(#[from] crate::reactive::bench::BenchError),
+    Bench(#[from] reactive::benchmark::bench::BenchError),
     /// A figure could not be drawn or written.
     #[error("plot {path}: {source}")]
     Plot {
@@ -112,8 +112,8 @@ pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ 
     }
 }
 
-impl From<crate::figure::PlotError> for TrainError {
-    fn from(e: crate::figure::PlotError) -> Self {
+impl From<files::figure::PlotError> for TrainError {
+    fn from(e: files::figure::PlotError) -> Self {
         Self::Plot {
             path: e.path,
             source: e.source,
@@ -121,8 +121,8 @@ impl From<crate::figure::PlotError> for TrainError {
     }
 }
 
-impl From<crate::atomic::FileError> for TrainError {
-    fn from(e: crate::atomic::FileError) -> Self {
+impl From<files::atomic::FileError> for TrainError {
+    fn from(e: files::atomic::FileError) -> Self {
         Self::Io {
             path: e.path,
             source: e.source,

@@ -2,17 +2,13 @@
 //! config, metrics.csv, TensorBoard scalars, checkpoints and a summary; sweeps with their
 //! comparison figures and table. The `train` binary is a thin CLI over it.
 
-mod atomic;
 mod cli;
 mod config;
 mod error;
-mod figure;
 pub mod plot;
-pub mod reactive;
 mod registry;
 mod run;
 pub mod stats;
-mod strict_config;
 mod sweep;
 
 pub use cli::cli_main;

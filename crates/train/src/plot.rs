@@ -7,7 +7,7 @@ use std::path::Path;
 use env::puck_hit::EnvConfig;
 use plotters::prelude::*;
 
-pub(crate) use crate::figure::{FAMILY, circle, register_font};
+pub(crate) use files::figure::{FAMILY, circle, register_font};
 
 use crate::error::TrainError;
 
@@ -18,7 +18,7 @@ pub(crate) fn draw_legend<'a, 'b: 'a, CT: CoordTranslate>(
     position: SeriesLabelPosition,
     path: &Path,
 ) -> Result<(), TrainError> {
-    Ok(crate::figure::draw_legend(chart, size, position, path)?)
+    Ok(files::figure::draw_legend(chart, size, position, path)?)
 }
 
 /// Pixel size of the training-curve figures.
@@ -68,7 +68,7 @@ pub(crate) fn plot_error(
     path: &Path,
     source: impl std::error::Error + Send + Sync + 'static,
 ) -> TrainError {
-    crate::figure::plot_error(path, source).into()
+    files::figure::plot_error(path, source).into()
 }
 
 /// The y range covering every band and the reference, with a 5 % margin.

@@ -16,13 +16,13 @@ fn every_config_in_the_folder_validates() {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
-        if train::reactive::calibrate::is_calibration(&text) {
-            let cal = train::reactive::calibrate::Calibration::load(&path, &[], None)
+        if reactive::benchmark::calibrate::is_calibration(&text) {
+            let cal = reactive::benchmark::calibrate::Calibration::load(&path, &[], None)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert_eq!(cal.candidates.len(), 6, "{}", path.display());
             calibrations += 1;
-        } else if train::reactive::bench::is_reactive(&text) {
-            let bench = train::reactive::bench::Bench::load(&path, &[], None)
+        } else if reactive::benchmark::bench::is_reactive(&text) {
+            let bench = reactive::benchmark::bench::Bench::load(&path, &[], None)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             assert_eq!(bench.environments.len(), 6, "{}", path.display());
             reactive += 1;

@@ -2,7 +2,7 @@
 //! through one of its obstacle scenes in joint accelerations ([`KukaReach`], `[env]` of
 //! `name = "kuka_reach"`: [`ReachConfig`]), its observation layout ([`obs`]) and its step
 //! statistics. Its prior, the benchmark's CEP with the agent's Gaussian over the flange's
-//! acceleration, lives with the benchmark's controllers (`robot::ReachPrior`). `train` registers
+//! acceleration, lives with the benchmark's controllers (`reactive::ReachPrior`). `train` registers
 //! both under [`NAME`] with the same call a user's crate makes (`train::register_env_with_prior`).
 
 pub mod obs;

@@ -2,7 +2,7 @@
 //! through one of the benchmark's obstacle scenes, acting in joint accelerations at the
 //! benchmark's 500 Hz — the paper's two experiments joined, for RL.
 //!
-//! Dynamics as the benchmark's episodes (`train::reactive::episode`): q̈ clipped to ±`max_acceleration`,
+//! Dynamics as the benchmark's episodes (`reactive::benchmark::episode`): q̈ clipped to ±`max_acceleration`,
 //! semi-implicit Euler at `rate_hz`, a joint at its hard stop clamped with its velocity zeroed.
 //! Observation ([`obs`](crate::kuka_reach::obs)): q, q̇, the flange position x, the target x*, x − x*.
 //! Reward per step: −‖x − x*‖ (m), and −`collision_penalty` on a step where a link capsule

@@ -3,7 +3,7 @@
 //! start configurations are driven by RMP, APF and CEP at a fixed control rate for a fixed
 //! time, and each episode is scored for success and collision.
 //!
-//! The protocol and the episodes are in [`episode`](crate::reactive::episode); this module reads the
+//! The protocol and the episodes are in [`episode`](crate::benchmark::episode); this module reads the
 //! configs, runs every episode in parallel and writes the tables, episodes and pictures (the
 //! train CLI dispatches `[reactive]` configs here).
 
@@ -11,17 +11,17 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use crate::atomic::{self, FileError};
-use crate::figure::PlotError;
-use crate::strict_config::{
+use files::atomic::{self, FileError};
+use files::figure::PlotError;
+use files::strict_config::{
     ConfigError, check_run_name, into_config, merge, parse_config, read_config,
 };
 use rayon::prelude::*;
 
-use crate::reactive::episode::{BenchConfig, run_episode, start_configuration};
-use crate::reactive::scene::{ControllerKind, EpisodeOutcome, Failure, Scene, Task};
+use crate::RobotError;
+use crate::benchmark::episode::{BenchConfig, run_episode, start_configuration};
+use crate::benchmark::scene::{ControllerKind, EpisodeOutcome, Failure, Scene, Task};
 use arm::kinematics::Arm;
-use robot::RobotError;
 
 /// Why a benchmark run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -41,7 +41,7 @@ pub enum BenchError {
 }
 
 /// Pixel size of the episode pictures.
-pub use crate::reactive::picture::PICTURE_SIZE;
+pub use crate::benchmark::picture::PICTURE_SIZE;
 
 /// A benchmark config with its environments read.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,7 +54,7 @@ pub struct Bench {
 
 /// Whether a config text is a reactive benchmark (has a top-level `[reactive]` table).
 pub fn is_reactive(text: &str) -> bool {
-    crate::strict_config::has_table(text, "reactive")
+    files::strict_config::has_table(text, "reactive")
 }
 
 impl Bench {
@@ -95,7 +95,7 @@ impl Bench {
                             format!(
                                 "`{file}` is not a built-in scene; accepted: {}, or a scene file \
                                  (a path ending in .toml, relative to this config)",
-                                crate::reactive::scene::SCENES.map(|(n, _)| n).join(", ")
+                                crate::benchmark::scene::SCENES.map(|(n, _)| n).join(", ")
                             ),
                         )
                     });
@@ -487,7 +487,7 @@ fn tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
 /// The failures by cause ([`Failure`]) per method and environment: a markdown section for
 /// results.md and failures.csv.
 pub fn failure_tables(bench: &Bench, episodes: &[EpisodeOutcome]) -> (String, String) {
-    use crate::reactive::scene::{
+    use crate::benchmark::scene::{
         CLOSING_ANGLE, CLOSING_DISTANCE, MOVING_PATH, STALL_SPEED, WINDOW_S,
     };
     let r = &bench.cfg.reactive;

@@ -16,17 +16,17 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use crate::atomic;
-use crate::strict_config::{ConfigError, check_run_name, into_config, parse_config};
+use files::atomic;
+use files::strict_config::{ConfigError, check_run_name, into_config, parse_config};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::reactive::bench::{Bench, BenchError, io_error, new_run_dir, slug};
-use crate::reactive::episode::{run_episode, start_configuration};
-use crate::reactive::scene::{ControllerKind, Scene};
+use crate::RobotError;
+use crate::benchmark::bench::{Bench, BenchError, io_error, new_run_dir, slug};
+use crate::benchmark::episode::{run_episode, start_configuration};
+use crate::benchmark::scene::{ControllerKind, Scene};
 use arm::family::Family;
 use arm::kinematics::Arm;
-use robot::RobotError;
 
 /// The baselines the scenes are calibrated on, in table order; CEP is never run here.
 pub const CALIBRATION_METHODS: [ControllerKind; 2] = [ControllerKind::Rmp, ControllerKind::Apf];
@@ -124,7 +124,7 @@ pub struct CandidateResult {
 
 /// Whether a config text is a calibration (has a top-level `[calibration]` table).
 pub fn is_calibration(text: &str) -> bool {
-    crate::strict_config::has_table(text, "calibration")
+    files::strict_config::has_table(text, "calibration")
 }
 
 /// The family member of `kind` with parameters `values`; an unknown or missing parameter is an
@@ -147,7 +147,7 @@ impl Calibration {
         overrides: &[String],
         out: Option<&Path>,
     ) -> Result<Self, ConfigError> {
-        let text = crate::strict_config::read_config(path)?;
+        let text = files::strict_config::read_config(path)?;
         let template = toml::Value::try_from(CalibrationConfig::default())
             .expect("the default config serialises");
         let mut cfg: CalibrationConfig =

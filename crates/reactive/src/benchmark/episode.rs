@@ -12,7 +12,7 @@
 //! - Collision: any link capsule intersects an obstacle at any step. Success: no collision and,
 //!   at the last step, the flange within `reactive.position_tolerance` of the target position
 //!   (and, for the 6-D task, within `reactive.orientation_tolerance` of its orientation).
-//! - Failure cause (every failed episode, [`Failure`](crate::reactive::scene::Failure)): from the last
+//! - Failure cause (every failed episode, [`Failure`](crate::benchmark::scene::Failure)): from the last
 //!   [`WINDOW_S`] of the episode, its final link–obstacle gap and flange speed.
 
 use std::path::PathBuf;
@@ -24,12 +24,12 @@ use serde::{Deserialize, Serialize};
 
 pub use arm::start::{StartRegion, sample_start};
 
-use crate::reactive::scene::{ControllerKind, EpisodeOutcome, FinalMotion, Scene, Task, WINDOW_S};
-use arm::kinematics::Arm;
-use robot::{
+use crate::benchmark::scene::{ControllerKind, EpisodeOutcome, FinalMotion, Scene, Task, WINDOW_S};
+use crate::{
     Apf, Controller, Kinematics, ReachState, ReactiveCep, Rmp, RobotError, clearance_of,
     goal_errors,
 };
+use arm::kinematics::Arm;
 
 /// `[reactive]`: the protocol.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -104,7 +104,7 @@ pub struct BenchConfig {
     /// `[rmp]`.
     pub rmp: Rmp,
     /// `[slow_approach]`: the obstacle rule of `cep_slow_approach` (ours).
-    pub slow_approach: robot::SlowApproach,
+    pub slow_approach: crate::SlowApproach,
 }
 
 impl BenchConfig {
@@ -127,10 +127,10 @@ impl BenchConfig {
             }
             ControllerKind::CepBarrier => {
                 let mut cep = self.cep.clone();
-                cep.discrete_barrier = Some(robot::DiscreteBarrier {
+                cep.discrete_barrier = Some(crate::DiscreteBarrier {
                     rate_hz: self.reactive.rate_hz,
                     max_acceleration: self.reactive.max_acceleration,
-                    ..robot::DiscreteBarrier::default()
+                    ..crate::DiscreteBarrier::default()
                 });
                 Box::new(cep)
             }

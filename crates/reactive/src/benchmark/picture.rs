@@ -8,8 +8,8 @@ use arm::LINKS;
 use arm::kinematics::Arm;
 use plotters::prelude::*;
 
-use crate::figure::{FAMILY, PlotError, circle, draw_legend, plot_error, register_font};
-use crate::reactive::scene::{ControllerKind, EpisodeOutcome, Scene, Task};
+use crate::benchmark::scene::{ControllerKind, EpisodeOutcome, Scene, Task};
+use files::figure::{FAMILY, PlotError, circle, draw_legend, plot_error, register_font};
 
 /// Pixel size of the picture.
 pub const PICTURE_SIZE: (u32, u32) = (1200, 640);

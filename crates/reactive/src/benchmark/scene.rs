@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 pub use arm::scene::{Invalid, SCENES, Scene, Task};
 
-/// A method of the comparison (each a [`Controller`](robot::Controller)); named apart from
+/// A method of the comparison (each a [`Controller`](crate::Controller)); named apart from
 /// `rl::Method`, the RL methods.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -20,10 +20,10 @@ pub enum ControllerKind {
     /// programme) instead of the sampling optimiser; ours, not the paper's.
     CepExact,
     /// Composable energy policies whose obstacle rule lets a link approach slowly inside γ
-    /// ([`SlowApproach`](robot::SlowApproach)); ours, not the paper's.
+    /// ([`SlowApproach`](crate::SlowApproach)); ours, not the paper's.
     CepSlowApproach,
     /// Composable energy policies whose obstacle and joint-limit rules are the discrete
-    /// barrier over the next control step ([`DiscreteBarrier`](robot::DiscreteBarrier), the
+    /// barrier over the next control step ([`DiscreteBarrier`](crate::DiscreteBarrier), the
     /// reaching task's default); ours, not the paper's.
     CepBarrier,
 }

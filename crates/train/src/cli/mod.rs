@@ -106,9 +106,9 @@ impl Program {
     fn of_file(text: &str) -> Program {
         if crate::is_sweep(text) {
             Program::Sweep
-        } else if crate::reactive::bench::is_reactive(text) {
+        } else if ::reactive::benchmark::bench::is_reactive(text) {
             Program::Reactive
-        } else if crate::reactive::calibrate::is_calibration(text) {
+        } else if ::reactive::benchmark::calibrate::is_calibration(text) {
             Program::Calibrate
         } else {
             Program::Run

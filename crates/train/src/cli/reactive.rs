@@ -8,7 +8,7 @@ use crate::{TrainError, timestamp};
 
 /// `train --config reactive_3d.toml`: the reactive-motion benchmark.
 pub(super) fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
-    use crate::reactive::bench::{Bench, run_bench};
+    use ::reactive::benchmark::bench::{Bench, run_bench};
     if cli.seed.is_some() {
         return bad_input("--seed: set the benchmark's seed with --set reactive.seed=K");
     }
@@ -31,7 +31,7 @@ pub(super) fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
     );
     let bar = progress_bar(cli.quiet, total, "episodes", None);
     let quiet = lines_only(cli.quiet);
-    let on_episode = |ep: &crate::reactive::scene::EpisodeOutcome| {
+    let on_episode = |ep: &::reactive::benchmark::scene::EpisodeOutcome| {
         let line = format!(
             "{} {} start {}: success {} collided {} error {:.3} m decision {:.0} µs",
             ep.method.key(),
@@ -61,7 +61,7 @@ pub(super) fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
 /// Prints a finished benchmark or calibration directory's `table` and where it is, or the
 /// error (exit 1).
 fn report_run_dir(
-    result: Result<PathBuf, crate::reactive::bench::BenchError>,
+    result: Result<PathBuf, ::reactive::benchmark::bench::BenchError>,
     table: &str,
     contents: &str,
 ) -> ExitCode {
@@ -80,7 +80,7 @@ fn report_run_dir(
 
 /// `train --config reactive_calibration.toml`: the scenes' calibration on the baselines.
 pub(super) fn calibrate(cli: &ConfigArgs, path: &Path) -> ExitCode {
-    use crate::reactive::calibrate::{CALIBRATION_METHODS, Calibration};
+    use ::reactive::benchmark::calibrate::{CALIBRATION_METHODS, Calibration};
     if cli.seed.is_some() {
         return bad_input("--seed: set the calibration's seed with --set calibration.seed=K");
     }

@@ -23,11 +23,13 @@ pub(crate) fn builtins() -> Vec<(String, Entry)> {
         Registration::new(env::kuka_reach::NAME, env::kuka_reach::make)
             .validated_by(env::kuka_reach::ReachConfig::validate)
             .with_prior_resolved(
-                |env: &env::kuka_reach::ReachConfig, _: &[&str], prior: robot::ReachPriorConfig| {
+                |env: &env::kuka_reach::ReachConfig,
+                 _: &[&str],
+                 prior: reactive::ReachPriorConfig| {
                     prior.prior(env).map_err(|e| (e.key, e.reason))?;
                     Ok(prior)
                 },
-                robot::reach_prior,
+                reactive::reach_prior,
             )
             .moved_keys(&env::kuka_reach::MOVED_KEYS)
             .into_parts(),

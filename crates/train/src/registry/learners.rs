@@ -13,7 +13,7 @@ use serde::de::DeserializeOwned;
 use super::TrainEnv;
 use crate::config::RunConfig;
 use crate::error::TrainError;
-use crate::strict_config::ConfigError;
+use files::strict_config::ConfigError;
 
 /// The built-in learner, the default of `learner.kind`.
 pub const PPO: &str = "ppo";

@@ -17,7 +17,7 @@ use env::{ActionError, BoxSpace, Env, EnvConfigError, Step, StepStats};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::strict_config::{ConfigError, check_keys, merge};
+use files::strict_config::{ConfigError, check_keys, merge};
 
 /// The name of the built-in task, the default of `env.name`.
 pub const PUCK_HIT: &str = "puck_hit";
@@ -226,7 +226,7 @@ where
         validate: impl Fn(&C) -> Result<(), EnvConfigError> + Send + Sync + 'static,
     ) -> Self {
         let typed = |t: toml::Table| -> Result<C, ConfigError> {
-            crate::strict_config::into_config_at(toml::Value::Table(t), "env")
+            files::strict_config::into_config_at(toml::Value::Table(t), "env")
         };
         self.entry.resolve = Arc::new(move |t| {
             let cfg = typed(t)?;
@@ -260,7 +260,7 @@ where
     {
         let defaults = to_table(&P::default());
         let env_of = |t: &toml::Table| -> Result<C, ConfigError> {
-            crate::strict_config::into_config_at(toml::Value::Table(t.clone()), "env")
+            files::strict_config::into_config_at(toml::Value::Table(t.clone()), "env")
         };
         let template = defaults.clone();
         self.entry.prior = Some(PriorEntry {
@@ -277,14 +277,14 @@ where
                 let mut full = template.clone();
                 merge(&mut full, given.clone());
                 let prior: P =
-                    crate::strict_config::into_config_at(toml::Value::Table(full), "prior")?;
+                    files::strict_config::into_config_at(toml::Value::Table(full), "prior")?;
                 let prior = resolve(&env_of(env)?, &keys, prior)
                     .map_err(|(key, reason)| ConfigError::new(key, reason))?;
                 Ok(to_table(&prior))
             }),
             make: Arc::new(move |env, prior| {
                 let env = env_of(env).map_err(|e| e.to_string())?;
-                let prior: P = crate::strict_config::into_config_at(
+                let prior: P = files::strict_config::into_config_at(
                     toml::Value::Table(prior.clone()),
                     "prior",
                 )
@@ -330,7 +330,7 @@ where
     let defaults = to_table(&C::default());
     let make = Arc::new(make);
     let typed = |t: toml::Table| -> Result<C, ConfigError> {
-        crate::strict_config::into_config_at(toml::Value::Table(t), "env")
+        files::strict_config::into_config_at(toml::Value::Table(t), "env")
     };
     let make_typed = make.clone();
     Entry {

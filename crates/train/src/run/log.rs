@@ -162,7 +162,7 @@ pub struct Summary {
 pub const COLLISIONS_CSV: &str = "collisions.csv";
 
 /// collisions.csv's columns: the fit, the env's index in the vector env, the episode's step,
-/// the deepest capsule–obstacle pair (`robot::LINKS` index, 0 = the base column; the scene's
+/// the deepest capsule–obstacle pair (`reactive::LINKS` index, 0 = the base column; the scene's
 /// obstacle index), that pair's gap two steps before, one step before and after the step (m),
 /// its approach speed over the step (m/s), and whether the prior fell back on the step before
 /// and on this one (empty for methods without a prior).

@@ -38,7 +38,7 @@ use log::{RunLog, append_collisions};
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
 /// reader never sees a half-written file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
-    Ok(crate::atomic::write(path, bytes)?)
+    Ok(files::atomic::write(path, bytes)?)
 }
 
 /// Runs `cfg` into `out_dir/<name>__seed<k>__<timestamp>/` and returns that directory.
