@@ -33,8 +33,10 @@ FLOORS = {
     "env": 1,  # with its built-in tasks, over arm's kinematics and cep's priors
     "reactive": 2,
     "rl": 2,
-    "train": 3,
-    "python": 4,  # crates/python, the cep_rl Python package over train
+    "lifecycle": 3,  # the run lifecycle as a library
+    "sweep": 4,  # sweeps, Slurm and reports over it
+    "train": 5,  # the binary: thin subcommands
+    "python": 6,  # crates/python, the cep_rl Python package over train
 }
 
 

@@ -14,7 +14,7 @@ use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use rl::FitMetrics;
 
-use crate::error::EXIT_BAD_INPUT;
+use crate::EXIT_BAD_INPUT;
 use crate::{RunConfig, TrainError, resolve_config_path};
 
 mod reactive;

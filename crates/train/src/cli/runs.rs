@@ -10,7 +10,7 @@ use rl::FitMetrics;
 use super::{
     ConfigArgs, bad_input, failed, fit_line, lines_only, load, profile_flag, progress_bar,
 };
-use crate::error::EXIT_INTERRUPTED;
+use crate::EXIT_INTERRUPTED;
 use crate::{
     Job, RunConfig, Sweep, TrainError, resolve_config_path, resume, run, run_sweep, timestamp,
 };

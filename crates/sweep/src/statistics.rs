@@ -1,4 +1,4 @@
-//! The report's statistics section (rliable's protocol, [`crate::stats`]): per member the mean
+//! The report's statistics section (rliable's protocol, [`lifecycle::stats`]): per member the mean
 //! and IQM of three per-run scores with 95 % stratified-bootstrap intervals, the probability of
 //! improvement between every pair of members with its interval, performance profiles of the
 //! final return (`profiles.png`), all of it also in `statistics.csv`.
@@ -7,10 +7,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::group::{Group, contacts};
-use crate::error::TrainError;
-use crate::plot::profiles_png;
-use crate::run::{column, write_atomic};
-use crate::stats::{self, Interval, RESAMPLES};
+use lifecycle::TrainError;
+use lifecycle::plot::profiles_png;
+use lifecycle::stats::{self, Interval, RESAMPLES};
+use lifecycle::{column, write_atomic};
 
 /// The columns of statistics.csv.
 pub const STATISTICS_COLUMNS: [&str; 8] = [

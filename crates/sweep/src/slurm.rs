@@ -12,9 +12,9 @@ use serde::{Deserialize, Serialize};
 
 use super::Sweep;
 use super::runner::{run_or_resume, sweep_stamp};
-use crate::config::{ConfigError, RunConfig};
-use crate::error::TrainError;
-use crate::run::write_atomic;
+use lifecycle::TrainError;
+use lifecycle::write_atomic;
+use lifecycle::{ConfigError, RunConfig};
 
 /// `[slurm]` of a sweep file: the resources each array task asks for (one run per task).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use cep::{CepError, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, Prior};
 pub use files::strict_config::ConfigError;
 pub(crate) use files::strict_config::{
-    check_keys, check_run_name, has_table, into_config, parse_config, read_config,
+    check_keys, check_run_name, into_config, parse_config, read_config,
 };
 use rl::{BcConfig, Method, PpoConfig};
 use serde::{Deserialize, Serialize};

@@ -1,6 +1,6 @@
 //! Envs by name (`[env] name = "puck_hit"`), as Gymnasium's `register`: a user's crate registers
 //! its env with the type of its `[env]` table and a constructor, then runs configs through
-//! [`run`](crate::run), [`run_sweep`](crate::run_sweep) or [`cli_main`](crate::cli_main) and gets
+//! [`run`](crate::run), `train::run_sweep` or `train::cli_main` and gets
 //! run directories, checkpoints, TensorBoard, sweeps and reports like the built-in task.
 
 mod builtin;

@@ -3,7 +3,7 @@
 
 use rl::Method;
 
-use crate::run::column;
+use lifecycle::column;
 
 /// One run's rows, read back from its directory.
 pub(super) struct RunRows {

@@ -11,9 +11,9 @@ use plotters::chart::SeriesLabelPosition;
 
 use super::SweepFile;
 use super::group::{Group, RunRows, contacts};
-use crate::error::TrainError;
-use crate::plot::{Curve, Reference, curves_png};
-use crate::run::{CSV_COLUMNS, column, cumulative_wall, metrics_rows, write_atomic, write_summary};
+use lifecycle::TrainError;
+use lifecycle::plot::{Curve, Reference, curves_png};
+use lifecycle::{CSV_COLUMNS, column, cumulative_wall, metrics_rows, write_atomic, write_summary};
 
 /// Mean and sample standard deviation (n − 1; 0 for one value).
 fn mean_std(v: &[f64]) -> (f64, f64) {
@@ -227,7 +227,7 @@ pub const REPORT_FILES: [&str; 6] = [
 
 /// Writes returns.png, returns_zoom.png (the y axis fitted to the curves' last quarter),
 /// collisions.png, profiles.png, statistics.csv and summary.md (with its statistics section,
-/// [`crate::stats`]) into the sweep directory `dir`, and each run's summary.json into
+/// [`lifecycle::stats`]) into the sweep directory `dir`, and each run's summary.json into
 /// its run directory, from the metrics.csv of its runs (and the labels in its sweep.toml);
 /// returns summary.md's text.
 pub fn report(dir: &Path) -> Result<String, TrainError> {

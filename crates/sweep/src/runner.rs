@@ -9,8 +9,8 @@ use rl::FitMetrics;
 
 use super::report::report;
 use super::{Job, Sweep};
-use crate::error::TrainError;
-use crate::run::{resume, run, write_atomic};
+use lifecycle::TrainError;
+use lifecycle::{resume, run, write_atomic};
 
 /// Runs every job of `sweep` into `<out_dir>/<name>__<stamp>/`, each into its own run
 /// directory there, then writes the report ([`report`]). `on_fit` sees each fit of each job.
@@ -79,7 +79,7 @@ pub(crate) fn sweep_stamp(dir: &Path) -> Result<String, TrainError> {
 /// run directory for the same config and seed. Returns the run directory and whether the run
 /// had finished before.
 pub(crate) fn run_or_resume(
-    cfg: &crate::config::RunConfig,
+    cfg: &lifecycle::RunConfig,
     dir: &Path,
     stamp: &str,
     on_fit: &dyn Fn(&FitMetrics),

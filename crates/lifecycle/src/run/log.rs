@@ -368,7 +368,7 @@ pub fn metrics_rows(text: &str) -> Vec<Vec<f64>> {
 
 /// Writes the run's summary.json from its config and its whole metrics.csv (so a resumed run's
 /// summary covers the fits before the resume too), and returns it.
-pub(crate) fn write_summary(
+pub fn write_summary(
     (name, seed, method): (&str, u64, Method),
     dir: &Path,
 ) -> Result<Summary, TrainError> {
@@ -411,9 +411,9 @@ pub(crate) fn write_summary(
 /// value before it.
 ///
 /// ```
-/// assert_eq!(train::cumulative_wall(&[10.0, 20.0, 30.0]), 30.0);
+/// assert_eq!(lifecycle::cumulative_wall(&[10.0, 20.0, 30.0]), 30.0);
 /// // resumed after the second fit by a version that restarted the clock
-/// assert_eq!(train::cumulative_wall(&[10.0, 20.0, 12.0, 25.0]), 45.0);
+/// assert_eq!(lifecycle::cumulative_wall(&[10.0, 20.0, 12.0, 25.0]), 45.0);
 /// ```
 pub fn cumulative_wall(walls: &[f64]) -> f64 {
     let mut offset = 0.0;

@@ -10,10 +10,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{
-    ConfigError, RunConfig, check_keys, check_run_name, into_config, parse_config, read_config,
-    resolve_config_path,
-};
+use files::strict_config::{check_keys, check_run_name, into_config, parse_config, read_config};
+use lifecycle::{ConfigError, RunConfig, resolve_config_path};
 
 mod group;
 mod report;
@@ -105,7 +103,7 @@ pub struct Sweep {
 
 /// Whether a config text is a sweep (has a top-level `[sweep]` table).
 pub fn is_sweep(text: &str) -> bool {
-    crate::config::has_table(text, "sweep")
+    files::strict_config::has_table(text, "sweep")
 }
 
 /// Every member × seed run config of a sweep file (member configs at resolved paths), loaded

@@ -28,7 +28,7 @@ pub use checkpoints::{latest_checkpoint, newest_intact_checkpoint};
 use checkpoints::{prune, restore_newest};
 pub use clock::timestamp;
 pub use evaluation::{EVAL_SEED, Policy, eval_policy, evaluate, render_episode};
-pub(crate) use log::write_summary;
+pub use log::write_summary;
 pub use log::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS,
     column, cumulative_wall, metrics_rows,

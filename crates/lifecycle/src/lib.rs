@@ -1,0 +1,26 @@
+//! A run's lifecycle as a library: a run config with validated keys ([`RunConfig`]), resolved
+//! against the env and learner registries ([`register_env`], [`register_learner`]), the run
+//! directory with the resolved config, metrics.csv, TensorBoard scalars, checkpoints and a
+//! summary ([`run`], [`resume`]), and the evaluation of a run's checkpoint ([`evaluate`]). Sweeps
+//! (the `sweep` crate) and the `train` binary sit on top of it; `train` re-exports this API.
+
+mod config;
+mod error;
+pub mod plot;
+mod registry;
+mod run;
+pub mod stats;
+
+pub use config::{ConfigError, PriorConfig, RunConfig, RunSection, resolve_config_path};
+pub use error::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, TrainError};
+pub use registry::{
+    KUKA_REACH, LearnerInputs, PPO, PUCK_HIT, Registration, StepInfo, TrainEnv, build_learner,
+    env_names, learner_kinds, make_env, register_env, register_env_with_prior, register_learner,
+    resolve_env,
+};
+pub use run::{
+    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, Policy, Summary, TENSORBOARD_TAGS,
+    TIMING_COLUMNS, column, cumulative_wall, eval_policy, evaluate, latest_checkpoint,
+    metrics_rows, newest_intact_checkpoint, render_episode, resume, run, timestamp, write_atomic,
+    write_summary,
+};
