@@ -8,6 +8,7 @@
 mod config;
 pub mod iiwa;
 mod prior;
+mod scene;
 mod sim;
 mod stats;
 
