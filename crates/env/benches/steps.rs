@@ -2,6 +2,10 @@
 //! iiwa, the default, and the point): one env on one thread, and the vectorised runner on 1 and
 //! 2 threads, over the same episodes. `cargo bench -p env --bench steps`
 //!
+//! Then the iiwa's figures again with the other core kept busy: a CPU-bound process (this
+//! bench's own binary, spinning) runs beside them, as on a shared machine or a Slurm node that
+//! packs tasks onto cores. `BENCH_SKIP=busy` leaves it out.
+//!
 //! Then, if a Python virtualenv with PyBullet exists at `/tmp/anchors/venv` (or
 //! `$ANCHORS_VENV`; `crates/env/benches/anchors/setup.sh` makes one), the anchor right after: the same
 //! scene in PyBullet (`crates/env/benches/anchors/bullet_iiwa_puck.py`: pybullet_data's kuka_iiwa, a
@@ -72,7 +76,27 @@ fn median(mut xs: Vec<f64>) -> f64 {
     xs[xs.len() / 2]
 }
 
-fn bench(robot: Robot, rounds: usize) -> f64 {
+/// A CPU-bound process beside the bench (its own binary with `BENCH_SPIN` set, which spins),
+/// stopped when dropped.
+struct Spinner(std::process::Child);
+
+impl Spinner {
+    fn start() -> std::io::Result<Self> {
+        Command::new(std::env::current_exe()?)
+            .env("BENCH_SPIN", "1")
+            .spawn()
+            .map(Self)
+    }
+}
+
+impl Drop for Spinner {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn bench(robot: Robot, rounds: usize, beside: &str) -> f64 {
     let cfg = EnvConfig {
         robot,
         ..EnvConfig::default()
@@ -89,7 +113,7 @@ fn bench(robot: Robot, rounds: usize) -> f64 {
     let (one, vec1, vec2) = (median(one), median(vec1), median(vec2));
     println!(
         "PuckHit, robot = {:?} (sim_dt = ctrl_dt = 1/240 s), {ENVS} envs × {EPISODES_PER_ENV} \
-         full episodes of random actions per variant, median of {rounds} interleaved rounds",
+         full episodes of random actions per variant, median of {rounds} interleaved rounds{beside}",
         robot
     );
     println!("  single env, 1 thread:        {one:>9.0} env steps/s");
@@ -138,10 +162,24 @@ fn anchor() -> Option<f64> {
 }
 
 fn main() {
+    if std::env::var_os("BENCH_SPIN").is_some() {
+        let mut x = 0u64;
+        loop {
+            x = std::hint::black_box(x.wrapping_add(1));
+        }
+    }
     let skip = std::env::var("BENCH_SKIP").unwrap_or_default();
-    let iiwa = bench(Robot::Iiwa, 5);
+    let iiwa = bench(Robot::Iiwa, 5, "");
     if !skip.contains("point") {
-        bench(Robot::Point, 9);
+        bench(Robot::Point, 9, "");
+    }
+    if !skip.contains("busy") {
+        match Spinner::start() {
+            Ok(_spinner) => {
+                bench(Robot::Iiwa, 5, ", a CPU-bound process beside it");
+            }
+            Err(e) => println!("busy-core case skipped: cannot start the spinner: {e}"),
+        }
     }
     if !skip.contains("anchor")
         && let Some(bullet) = anchor()
