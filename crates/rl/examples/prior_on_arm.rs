@@ -6,8 +6,9 @@
 //! puck's start), the return, how often the optimiser fell back, and the fastest joint speed
 //! and the joint angle nearest its limit over every step, as fractions of KUKA's limits.
 //!
-//! Rows: the prior's optimum a* (coded, and declared as in `configs/cep_ppo_experts.toml`), and
-//! CEP-PPO with a learned Σ_H and with σ_H = 0.3 fixed through the coded prior, each driven by
+//! Rows: the prior's optimum a* (`PuckHitPrior`, the declared experts that
+//! `configs/cep_ppo_experts.toml` also writes out), and CEP-PPO with a learned Σ_H and with
+//! σ_H = 0.3 fixed through that prior, each driven by
 //! an untrained agent: the actor as a run initialises it (orthogonal, output gain 0.01, seeded
 //! from the episode) and a_H drawn from N(μ_θ(s), std0² I) at the default std0 = 1, so that μ_H
 //! and log σ_H are what the first fit explores with.
@@ -16,7 +17,7 @@
 
 use std::sync::Arc;
 
-use cep::{ExpertsPrior, Prior};
+use cep::Prior;
 use env::Env;
 use env::puck_hit::{EnvConfig, PuckHit, iiwa};
 use env::puck_hit::{PuckHitPrior, PuckHitPriorConfig};
@@ -100,9 +101,7 @@ fn main() {
         .nth(1)
         .map_or(100, |e| e.parse().expect("EPISODES: a count"));
     let cfg = PuckHitPriorConfig::default();
-    let coded: Arc<dyn Prior> = Arc::new(PuckHitPrior::new(cfg.clone()).expect("default prior"));
-    let declared: Arc<dyn Prior> =
-        Arc::new(ExpertsPrior::new(cfg.as_experts(), 18).expect("the declared prior"));
+    let prior: Arc<dyn Prior> = Arc::new(PuckHitPrior::new(cfg).expect("default prior"));
     println!(
         "{episodes} episodes per row (seeds 0..{episodes}), default env (iiwa) and prior configs"
     );
@@ -110,21 +109,15 @@ fn main() {
         "| policy | striker contacts (episodes) | link contacts | tilt p99 / max [rad] | lowest centre [m] | untouched → final distance [m] | return | fallbacks | fastest joint / its speed limit | joint angle / its limit |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
-    let rows: [(&str, &Arc<dyn Prior>, Method); 4] = [
-        ("prior a* (coded)", &coded, Method::Prior),
-        ("prior a* (declared)", &declared, Method::Prior),
-        (
-            "CEP-PPO learned Σ_H, untrained",
-            &coded,
-            Method::CepPpoLearned,
-        ),
+    let rows: [(&str, Method); 3] = [
+        ("prior a*", Method::Prior),
+        ("CEP-PPO learned Σ_H, untrained", Method::CepPpoLearned),
         (
             "CEP-PPO σ_H = 0.3, untrained",
-            &coded,
             Method::CepPpoFixed { sigma_h: 0.3 },
         ),
     ];
-    for (name, prior, method) in rows {
+    for (name, method) in rows {
         let mut r = run(episodes, prior.as_ref(), method);
         r.tilts.sort_by(f64::total_cmp);
         let n = episodes as f64;
