@@ -3,9 +3,8 @@
 //! range with the key's dotted path and the accepted range.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use cep::{CepError, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, Prior};
+use cep::{ExpertConfig, ExpertsPriorConfig};
 pub use files::strict_config::ConfigError;
 pub(crate) use files::strict_config::{
     check_keys, check_run_name, into_config, parse_config, read_config,
@@ -124,21 +123,20 @@ fn is_ppo(learner: &toml::Table) -> bool {
 /// The string a config gives at `section.key` (the last `section.key=` override, else the
 /// file's), for its keys' template: `env.name` (the env) and `prior.kind`; `default` when it
 /// gives none or cannot be parsed (the parse reports that).
-fn named_in(text: &str, overrides: &[String], section: &str, key: &str, default: &str) -> String {
+fn named_in(
+    file: &toml::Table,
+    overrides: &[String],
+    section: &str,
+    key: &str,
+    default: &str,
+) -> String {
     let dotted = format!("{section}.{key}");
     let over = overrides.iter().rev().find_map(|o| {
         let (k, v) = o.split_once('=')?;
         (k.trim() == dotted).then(|| v.trim().trim_matches('"').to_string())
     });
-    over.or_else(|| {
-        toml::from_str::<toml::Table>(text)
-            .ok()?
-            .get(section)?
-            .get(key)?
-            .as_str()
-            .map(str::to_string)
-    })
-    .unwrap_or_else(|| default.to_string())
+    over.or_else(|| file.get(section)?.get(key)?.as_str().map(str::to_string))
+        .unwrap_or_else(|| default.to_string())
 }
 
 /// `[prior]` before it is typed, after `[env]` is resolved: `kind` defaults to `puck_hit`
@@ -227,58 +225,19 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
     }
 }
 
-/// A prior's error under its key: `prior.<key>` for the prior's own parameters,
-/// `prior.expert[i].<key>` for a declared expert's.
-fn prior_error(e: CepError) -> ConfigError {
-    match e {
-        CepError::OutOfRange {
-            name,
-            value,
-            allowed,
-        } => ConfigError::new(
-            path_of("prior", name),
-            format!("{value} is out of range: {allowed}"),
-        ),
-        CepError::Expert { index, source } => match *source {
-            CepError::OutOfRange {
-                name,
-                value,
-                allowed,
-            } => ConfigError::new(
-                format!("prior.expert[{index}].{name}"),
-                format!("{value} is out of range: {allowed}"),
-            ),
-            other => ConfigError::new(format!("prior.expert[{index}]"), other.to_string()),
-        },
-        other @ CepError::Uncovered { .. } => ConfigError::new("prior.expert", other.to_string()),
-        other => ConfigError::new("prior", other.to_string()),
-    }
-}
-
-/// The dotted path under `section` whose last segment is `name`, for range errors reported by
-/// a crate that only knows the field's name.
-fn path_of(section: &str, name: &str) -> String {
-    let template =
-        toml::Value::try_from(RunConfig::default()).expect("the default config serialises");
-    template
-        .get(section)
-        .and_then(|s| crate::registry::path_in(s, name, section))
-        .unwrap_or_else(|| format!("{section}.{name}"))
-}
-
 impl RunConfig {
     /// Parses `text` (a file's contents) with `overrides` (`KEY=VALUE`) applied, then validates.
     pub fn from_toml(text: &str, overrides: &[String]) -> Result<Self, ConfigError> {
         // A key the env moved out of [env] (kuka_reach's [env.cep]) names its new place, in the
         // file or in an override.
-        let name = named_in(text, overrides, "env", "name", crate::registry::PUCK_HIT);
-        let file_env: Vec<String> = toml::from_str::<toml::Table>(text)
-            .ok()
-            .and_then(|t| {
-                t.get("env")?
-                    .as_table()
-                    .map(|e| e.keys().cloned().collect())
-            })
+        // The file's tables, read once here for the names that choose the keys' template (a
+        // file that does not parse gets its error from `parse_config`).
+        let file: toml::Table = toml::from_str(text).unwrap_or_default();
+        let name = named_in(&file, overrides, "env", "name", crate::registry::PUCK_HIT);
+        let file_env: Vec<String> = file
+            .get("env")
+            .and_then(|e| e.as_table())
+            .map(|e| e.keys().cloned().collect())
             .unwrap_or_default();
         let overridden = overrides
             .iter()
@@ -289,7 +248,7 @@ impl RunConfig {
         // [env]'s keys are those of the env it names.
         if let Ok(defaults) = crate::registry::env_defaults(&name) {
             // [prior]'s are those of the prior it names: the env's own, or a declared one.
-            let kind = named_in(text, overrides, "prior", "kind", "puck_hit");
+            let kind = named_in(&file, overrides, "prior", "kind", "puck_hit");
             let mut prior = match kind.as_str() {
                 "experts" => toml::Value::try_from(ExpertsPriorConfig::default())
                     .ok()
@@ -302,7 +261,7 @@ impl RunConfig {
             template["env"] = toml::Value::Table(defaults);
         }
         // [learner]'s keys are those of the learner it names.
-        let learner = named_in(text, overrides, "learner", "kind", crate::registry::PPO);
+        let learner = named_in(&file, overrides, "learner", "kind", crate::registry::PPO);
         if let Some(t) = template.as_table_mut() {
             let learner = crate::registry::learner_template(&learner)?;
             t.insert("learner".into(), toml::Value::Table(learner));
@@ -367,94 +326,6 @@ impl RunConfig {
             PriorConfig::PuckHit(t) => toml::Value::Table(t.clone()).try_into().ok(),
             _ => None,
         }
-    }
-
-    /// The run's prior, for observations of `obs_dim` entries: the env's own for `puck_hit`
-    /// and `env` (built by its registration), cep's declared prior for `experts`.
-    /// The observation layout is the task's: a prior that reads another length than the env's
-    /// observation is refused here, where every run's prior is built.
-    pub fn build_prior(&self, obs_dim: usize) -> Result<Arc<dyn Prior>, crate::TrainError> {
-        let prior: Arc<dyn Prior> = match &self.prior {
-            PriorConfig::Experts(c) => Arc::new(ExpertsPrior::new(c.clone(), obs_dim)?),
-            PriorConfig::PuckHit(t) | PriorConfig::Env(t) => {
-                crate::registry::make_prior(&self.env, t).map_err(crate::TrainError::Build)?
-            }
-        };
-        match prior.obs_dim() {
-            Some(reads) if reads != obs_dim => Err(crate::TrainError::Build(format!(
-                "the prior reads observations of {reads} entries; env `{}` has {obs_dim}",
-                self.env_name()
-            ))),
-            _ => Ok(prior),
-        }
-    }
-
-    /// One env of the run, seeded with `seed`.
-    pub fn make_env(&self, seed: u64) -> Result<crate::TrainEnv, crate::TrainError> {
-        crate::registry::make_env(&self.env, seed).map_err(crate::TrainError::Build)
-    }
-
-    /// Checks every value, naming the key and the accepted range.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        crate::registry::resolve_env(self.env.clone())?;
-        crate::registry::check_learner(&self.learner)?;
-        let probe = crate::registry::make_env(&self.env, 0)
-            .map_err(|reason| ConfigError::new("env", reason))?;
-        let (obs_dim, act_dim) = (probe.observation_space().dim(), probe.action_space().dim());
-        self.ppo.validate().map_err(|e| match e {
-            rl::RlError::Config { key, reason } => ConfigError::new(format!("ppo.{key}"), reason),
-            other => ConfigError::new("ppo", other.to_string()),
-        })?;
-        if let PriorConfig::Experts(p) = &self.prior
-            && p.action_dim != act_dim
-        {
-            return Err(ConfigError::new(
-                "prior.action_dim",
-                format!(
-                    "{} differs from the env's action dimension {act_dim}",
-                    p.action_dim
-                ),
-            ));
-        }
-        // The coded PuckHit prior of a run that does not use it (PPO on a user's env) is not
-        // built.
-        let unused_coded =
-            self.method == Method::Ppo && matches!(self.prior, PriorConfig::PuckHit(_));
-        if !unused_coded || self.env_name() == crate::registry::PUCK_HIT {
-            self.build_prior(obs_dim).map_err(|e| match e {
-                crate::TrainError::Prior(e) => prior_error(e),
-                other => ConfigError::new("prior", other.to_string()),
-            })?;
-        }
-        if let Method::CepPpoFixed { sigma_h } = self.method
-            && !(sigma_h.is_finite() && sigma_h > 0.0)
-        {
-            return Err(ConfigError::new(
-                "method.sigma_h",
-                format!("{sigma_h} must be a finite number > 0"),
-            ));
-        }
-        if self.run.fits == 0 {
-            return Err(ConfigError::new("run.fits", "must be at least 1"));
-        }
-        if self.run.keep_checkpoints == 0 {
-            return Err(ConfigError::new(
-                "run.keep_checkpoints",
-                "must be at least 1",
-            ));
-        }
-        check_run_name("run.name", &self.run.name)?;
-        if self.bc.epochs == 0
-            || self.bc.batch == 0
-            || self.bc.episodes == 0
-            || !(self.bc.lr.is_finite() && self.bc.lr > 0.0)
-        {
-            return Err(ConfigError::new(
-                "bc",
-                "episodes, epochs and batch must be >= 1 and lr > 0",
-            ));
-        }
-        Ok(())
     }
 
     /// The resolved config as TOML (what a run directory stores).

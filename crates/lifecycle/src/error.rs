@@ -38,6 +38,9 @@ pub enum TrainError {
         /// The offending key and what is accepted.
         source: ConfigError,
     },
+    /// A config given in code, not read from a file, was rejected.
+    #[error("the run's config: {0}")]
+    Invalid(#[from] ConfigError),
     /// The env could not be built from its config.
     #[error(transparent)]
     Env(#[from] env::EnvConfigError),
@@ -92,7 +95,7 @@ impl TrainError {
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Interrupted { .. } | Self::SweepInterrupted { .. } => EXIT_INTERRUPTED,
-            Self::Config { .. } | Self::Build(_) => EXIT_BAD_INPUT,
+            Self::Config { .. } | Self::Invalid(_) | Self::Build(_) => EXIT_BAD_INPUT,
             _ => EXIT_FAILED,
         }
     }

@@ -8,16 +8,18 @@ mod config;
 mod error;
 pub mod plot;
 mod registry;
+mod resolve;
 mod run;
 pub mod stats;
 
 pub use config::{ConfigError, PriorConfig, RunConfig, RunSection, resolve_config_path};
 pub use error::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, TrainError};
 pub use registry::{
-    KUKA_REACH, LearnerInputs, PPO, PUCK_HIT, Registration, StepInfo, TrainEnv, build_learner,
-    env_names, learner_kinds, make_env, register_env, register_env_with_prior, register_learner,
-    resolve_env,
+    EnvFactory, KUKA_REACH, LearnerFactory, LearnerInputs, PPO, PUCK_HIT, Registration, StepInfo,
+    TrainEnv, bind_env, env_names, learner_kinds, register_env, register_env_with_prior,
+    register_learner, resolve_env,
 };
+pub use resolve::Resolved;
 pub use run::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, Policy, Summary, TENSORBOARD_TAGS,
     TIMING_COLUMNS, column, cumulative_wall, eval_policy, evaluate, latest_checkpoint,

@@ -28,10 +28,10 @@ struct EnvSpec {
 
 /// The `[env]` table of env `name` with the keyword arguments `config`, checked and completed as
 /// a run config's (`ValueError` naming the key), and the spec of an env made from it.
-fn resolve(name: &str, config: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
+fn resolve(name: &str, config: &Bound<'_, PyDict>) -> PyResult<(toml::Table, train::EnvFactory)> {
     let mut table = table_of(config)?;
     table.insert("name".into(), name.into());
-    train::resolve_env(table).map_err(|e| PyValueError::new_err(e.to_string()))
+    train::bind_env(table).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 impl EnvSpec {
@@ -142,8 +142,8 @@ impl RustEnv {
     #[new]
     #[pyo3(signature = (name, config, seed = 0, render = false))]
     fn new(name: &str, config: &Bound<'_, PyDict>, seed: u64, render: bool) -> PyResult<Self> {
-        let resolved = resolve(name, config)?;
-        let env = train::make_env(&resolved, seed).map_err(PyValueError::new_err)?;
+        let (resolved, make) = resolve(name, config)?;
+        let env = make(seed).map_err(PyValueError::new_err)?;
         let spec = EnvSpec::of(&resolved, &env);
         let trace = match (render, name == env::puck_hit::NAME) {
             (false, _) => None,
@@ -300,9 +300,9 @@ impl RustVecEnv {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be at least 1"));
         }
-        let resolved = resolve(name, config)?;
+        let (resolved, make) = resolve(name, config)?;
         let envs = (0..num_envs)
-            .map(|i| train::make_env(&resolved, i as u64))
+            .map(|i| make(i as u64))
             .collect::<Result<Vec<_>, _>>()
             .map_err(PyValueError::new_err)?;
         let spec = EnvSpec::of(&resolved, &envs[0]);
@@ -464,14 +464,12 @@ impl RustPrior {
         method.insert("kind".into(), "prior".into());
         doc.insert("method".into(), toml::Value::Table(method));
         let text = toml::to_string(&doc).expect("a table serialises");
-        let cfg = train::RunConfig::from_toml(&text, &[])
+        let run = train::RunConfig::from_toml(&text, &[])
+            .and_then(|cfg| cfg.resolve())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let probe = cfg
-            .make_env(0)
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let (obs_dim, action_dim) = (probe.observation_space().dim(), probe.action_space().dim());
-        let prior = cfg
-            .build_prior(obs_dim)
+        let (obs_dim, action_dim) = (run.obs_dim(), run.action_dim());
+        let prior = run
+            .prior()
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(Self {
             high_level_dim: prior.high_level_dim().unwrap_or(action_dim),

@@ -45,7 +45,7 @@ fn norm(v: &[f64]) -> f64 {
 
 fn run(dir: &Path, episodes: usize) -> Result<Vec<Episode>, train::TrainError> {
     let (cfg, mut env, policy) = train::eval_policy(dir)?;
-    let prior = cfg.build_prior(env.observation_space().dim())?;
+    let prior = cfg.resolve()?.prior()?;
     let seed = cfg.run.seed;
     let mut out = Vec::new();
     for k in 0..episodes {

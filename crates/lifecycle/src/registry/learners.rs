@@ -1,17 +1,16 @@
 //! Learners by name (`[learner] kind = "ppo"`), as envs are: a user's crate registers its
 //! [`rl::Learner`] with the type of its `[learner]` keys and a constructor, and every run,
-//! sweep, resume and evaluation builds it through [`build_learner`]. PPO is built in (its keys
+//! sweep, resume and evaluation builds it through the factory its config resolves to. PPO is built in (its keys
 //! are `[ppo]`'s).
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};
 
-use rl::{Composed, Learner, Ppo};
+use rl::{Composed, Learner, Ppo, PpoConfig};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use super::TrainEnv;
-use crate::config::RunConfig;
 use crate::error::TrainError;
 use files::strict_config::ConfigError;
 
@@ -29,18 +28,19 @@ pub struct LearnerInputs<'a> {
     pub evaluation: bool,
 }
 
-type Factory = dyn Fn(&RunConfig, &toml::Table, &LearnerInputs) -> Result<Box<dyn Learner>, String>
-    + Send
-    + Sync;
+/// The run's learner, built from its inputs (once to train, once per evaluation): the
+/// learner's keys were typed once, when the factory was bound.
+pub type LearnerFactory =
+    Arc<dyn Fn(&LearnerInputs) -> Result<Box<dyn Learner>, TrainError> + Send + Sync>;
 
-type Check = dyn Fn(&toml::Table) -> Result<(), String> + Send + Sync;
+/// Types a `[learner]` table (without `kind`) into the factory of its learners; the error is
+/// the table's (unknown keys, wrong types).
+type Bind = dyn Fn(&toml::Table) -> Result<LearnerFactory, String> + Send + Sync;
 
 struct Entry {
     /// The `[learner]` keys beside `kind`, with their defaults.
     defaults: toml::Table,
-    /// Checks a `[learner]` table (without `kind`): unknown keys and wrong types.
-    check: Box<Check>,
-    build: Box<Factory>,
+    bind: Box<Bind>,
 }
 
 static LEARNERS: LazyLock<RwLock<BTreeMap<String, Arc<Entry>>>> =
@@ -53,21 +53,26 @@ pub fn register_learner<C>(
     kind: &str,
     build: impl Fn(&C, &LearnerInputs) -> Result<Box<dyn Learner>, String> + Send + Sync + 'static,
 ) where
-    C: Serialize + DeserializeOwned + Default + 'static,
+    C: Serialize + DeserializeOwned + Default + Send + Sync + 'static,
 {
     let defaults = match toml::Value::try_from(C::default()) {
         Ok(toml::Value::Table(t)) => t,
         _ => toml::Table::new(),
     };
-    let parse = |keys: &toml::Table| -> Result<C, String> {
-        toml::Value::Table(keys.clone())
+    let build = Arc::new(build);
+    let name = kind.to_string();
+    let bind = move |keys: &toml::Table| -> Result<LearnerFactory, String> {
+        let cfg: C = toml::Value::Table(keys.clone())
             .try_into()
-            .map_err(|e: toml::de::Error| e.message().to_string())
+            .map_err(|e: toml::de::Error| e.message().to_string())?;
+        let (build, name) = (build.clone(), name.clone());
+        Ok(Arc::new(move |inputs: &LearnerInputs| {
+            build(&cfg, inputs).map_err(|e| TrainError::Build(format!("learner `{name}`: {e}")))
+        }))
     };
     let entry = Entry {
         defaults,
-        check: Box::new(move |keys| parse(keys).map(|_| ())),
-        build: Box::new(move |_, keys, inputs| build(&parse(keys)?, inputs)),
+        bind: Box::new(bind),
     };
     LEARNERS
         .write()
@@ -114,44 +119,36 @@ pub(crate) fn learner_template(kind: &str) -> Result<toml::Table, ConfigError> {
     Ok(table)
 }
 
-/// Checks a resolved `[learner]` table: a registered kind, keys its type takes.
-pub(crate) fn check_learner(table: &toml::Table) -> Result<(), ConfigError> {
+/// The factory of the learner a `[learner]` table names: PPO with `ppo` (`ppo.num_envs` envs,
+/// or one to evaluate), or the registered `learner.kind` with its keys, typed here once.
+pub(crate) fn bind_learner(
+    table: &toml::Table,
+    ppo: &PpoConfig,
+) -> Result<LearnerFactory, ConfigError> {
     let kind = table.get("kind").and_then(|v| v.as_str()).unwrap_or(PPO);
     let mut keys = table.clone();
     keys.remove("kind");
     match kind {
-        PPO if keys.is_empty() => Ok(()),
+        PPO if keys.is_empty() => {
+            let ppo = ppo.clone();
+            Ok(Arc::new(move |inputs: &LearnerInputs| {
+                let mut ppo = ppo.clone();
+                if inputs.evaluation {
+                    ppo.num_envs = 1;
+                    ppo.steps_per_fit = 1;
+                }
+                let envs = (0..ppo.num_envs as u64)
+                    .map(inputs.make_env)
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(TrainError::Build)?;
+                Ok(Box::new(Ppo::new(envs, ppo, inputs.seed)?) as Box<dyn Learner>)
+            }))
+        }
         PPO => Err(ConfigError::new(
             "learner",
             "the PPO learner's keys are [ppo]'s; [learner] takes only `kind` for it",
         )),
-        _ => (entry(kind).ok_or_else(|| unknown(kind))?.check)(&keys)
+        _ => (entry(kind).ok_or_else(|| unknown(kind))?.bind)(&keys)
             .map_err(|e| ConfigError::new("learner", e)),
     }
-}
-
-/// The learner of `cfg` over its composed envs: PPO with `[ppo]` (`ppo.num_envs` envs, or one
-/// to evaluate), or the registered `learner.kind` with its keys.
-pub fn build_learner(
-    cfg: &RunConfig,
-    inputs: &LearnerInputs,
-) -> Result<Box<dyn Learner>, TrainError> {
-    let kind = cfg.learner_kind();
-    if kind == PPO {
-        let mut ppo = cfg.ppo.clone();
-        if inputs.evaluation {
-            ppo.num_envs = 1;
-            ppo.steps_per_fit = 1;
-        }
-        let envs = (0..ppo.num_envs as u64)
-            .map(inputs.make_env)
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(TrainError::Build)?;
-        return Ok(Box::new(Ppo::new(envs, ppo, inputs.seed)?));
-    }
-    let entry = entry(kind).ok_or_else(|| TrainError::Build(unknown(kind).to_string()))?;
-    let mut keys = cfg.learner.clone();
-    keys.remove("kind");
-    (entry.build)(cfg, &keys, inputs)
-        .map_err(|e| TrainError::Build(format!("learner `{kind}`: {e}")))
 }

@@ -3,11 +3,14 @@
 //! [`run`](crate::run), `train::run_sweep` or `train::cli_main` and gets
 //! run directories, checkpoints, TensorBoard, sweeps and reports like the built-in task.
 
+mod bind;
 mod builtin;
 mod learners;
 
-pub use learners::{LearnerInputs, PPO, build_learner, learner_kinds, register_learner};
-pub(crate) use learners::{check_learner, learner_template};
+pub(crate) use bind::{BindError, Bound, PriorSpec, bind};
+
+pub use learners::{LearnerFactory, LearnerInputs, PPO, learner_kinds, register_learner};
+pub(crate) use learners::{bind_learner, learner_template};
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};
@@ -139,8 +142,12 @@ where
     }
 }
 
-type Make = dyn Fn(&toml::Table, u64) -> Result<TrainEnv, String> + Send + Sync;
-type Resolve = dyn Fn(toml::Table) -> Result<toml::Table, ConfigError> + Send + Sync;
+/// Builds one env of a run, seeded: an env's config typed once, captured.
+pub type EnvFactory = Arc<dyn Fn(u64) -> Result<TrainEnv, String> + Send + Sync>;
+
+/// An `[env]` table (without `name`) typed and validated once: the table written back with every
+/// key, and the factory of its envs.
+type Resolve = dyn Fn(toml::Table) -> Result<(toml::Table, EnvFactory), ConfigError> + Send + Sync;
 /// A `[prior]` table (without `kind`, given keys only) resolved against a resolved `[env]`.
 type ResolvePrior =
     dyn Fn(&toml::Table, toml::Table) -> Result<toml::Table, ConfigError> + Send + Sync;
@@ -160,7 +167,6 @@ struct PriorEntry {
 struct Entry {
     defaults: toml::Table,
     resolve: Arc<Resolve>,
-    make: Arc<Make>,
     prior: Option<PriorEntry>,
     /// `[env]` keys the env once had, with where they went.
     moved: Vec<(String, String)>,
@@ -188,12 +194,16 @@ pub(crate) fn path_in(v: &toml::Value, name: &str, prefix: &str) -> Option<Strin
 pub struct Registration<C> {
     name: String,
     entry: Entry,
-    _config: std::marker::PhantomData<fn() -> C>,
+    /// The env's constructor, kept typed for [`validated_by`](Self::validated_by).
+    make: Arc<TypedMake<C>>,
 }
+
+/// An env's constructor from its typed config and a seed.
+type TypedMake<C> = dyn Fn(&C, u64) -> Result<TrainEnv, String> + Send + Sync;
 
 impl<C> Registration<C>
 where
-    C: Serialize + DeserializeOwned + Default + 'static,
+    C: Serialize + DeserializeOwned + Default + Send + Sync + 'static,
 {
     /// The env `name`: its `[env]` table (without `name`) is a `C` (unknown keys are refused with
     /// the closest key, missing keys take `C::default()`), and `make(&cfg, seed)` builds one env;
@@ -201,12 +211,14 @@ where
     /// [`validated_by`](Self::validated_by) says otherwise.
     pub fn new<E>(
         name: &str,
-        make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + Clone + 'static,
+        make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + 'static,
     ) -> Self
     where
         E: Env + Send + 'static,
         E::Info: StepStats,
     {
+        let make: Arc<TypedMake<C>> =
+            Arc::new(move |cfg, seed| Ok(Box::new(Erased(make(cfg, seed)?)) as TrainEnv));
         let probe = make.clone();
         let validate = move |cfg: &C| {
             probe(cfg, 0)
@@ -215,8 +227,13 @@ where
         };
         Self {
             name: name.to_string(),
-            entry: entry(validate, make),
-            _config: std::marker::PhantomData,
+            entry: Entry {
+                defaults: to_table(&C::default()),
+                resolve: resolver(validate, make.clone()),
+                prior: None,
+                moved: Vec::new(),
+            },
+            make,
         }
     }
 
@@ -225,14 +242,13 @@ where
         mut self,
         validate: impl Fn(&C) -> Result<(), EnvConfigError> + Send + Sync + 'static,
     ) -> Self {
-        let typed = |t: toml::Table| -> Result<C, ConfigError> {
-            files::strict_config::into_config_at(toml::Value::Table(t), "env")
-        };
-        self.entry.resolve = Arc::new(move |t| {
-            let cfg = typed(t)?;
-            validate(&cfg).map_err(|e| ConfigError::new(format!("env.{}", e.key), e.reason))?;
-            Ok(to_table(&cfg))
-        });
+        let make = self.make.clone();
+        self.entry.resolve = resolver(
+            move |cfg: &C| {
+                validate(cfg).map_err(|e| ConfigError::new(format!("env.{}", e.key), e.reason))
+            },
+            make,
+        );
         self
     }
 
@@ -318,36 +334,23 @@ where
     }
 }
 
-fn entry<C, E>(
+/// An env's `[env]` resolver: the table typed as a `C` (an error under its dotted key),
+/// checked by `validate`, written back, and bound with its typed config into a factory.
+fn resolver<C>(
     validate: impl Fn(&C) -> Result<(), ConfigError> + Send + Sync + 'static,
-    make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + 'static,
-) -> Entry
+    make: Arc<TypedMake<C>>,
+) -> Arc<Resolve>
 where
-    C: Serialize + DeserializeOwned + Default + 'static,
-    E: Env + Send + 'static,
-    E::Info: StepStats,
+    C: Serialize + DeserializeOwned + Send + Sync + 'static,
 {
-    let defaults = to_table(&C::default());
-    let make = Arc::new(make);
-    let typed = |t: toml::Table| -> Result<C, ConfigError> {
-        files::strict_config::into_config_at(toml::Value::Table(t), "env")
-    };
-    let make_typed = make.clone();
-    Entry {
-        defaults,
-        resolve: Arc::new(move |t| {
-            let cfg = typed(t)?;
-            validate(&cfg)?;
-            Ok(to_table(&cfg))
-        }),
-        make: Arc::new(move |t, seed| {
-            let cfg = typed(t.clone()).map_err(|e| e.to_string())?;
-            let env = make_typed(&cfg, seed)?;
-            Ok(Box::new(Erased(env)) as TrainEnv)
-        }),
-        prior: None,
-        moved: Vec::new(),
-    }
+    Arc::new(move |t| {
+        let cfg: C = files::strict_config::into_config_at(toml::Value::Table(t), "env")?;
+        validate(&cfg)?;
+        let table = to_table(&cfg);
+        let make = make.clone();
+        let factory: EnvFactory = Arc::new(move |seed| make(&cfg, seed));
+        Ok((table, factory))
+    })
 }
 
 fn to_table<C: Serialize>(cfg: &C) -> toml::Table {
@@ -363,9 +366,9 @@ fn to_table<C: Serialize>(cfg: &C) -> toml::Table {
 /// under `env`. Registering a name again replaces it; `puck_hit` and `kuka_reach` are built in.
 pub fn register_env<C, E>(
     name: &str,
-    make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + Clone + 'static,
+    make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + 'static,
 ) where
-    C: Serialize + DeserializeOwned + Default + 'static,
+    C: Serialize + DeserializeOwned + Default + Send + Sync + 'static,
     E: Env + Send + 'static,
     E::Info: StepStats,
 {
@@ -377,10 +380,10 @@ pub fn register_env<C, E>(
 /// built-in `kuka_reach` registers the reactive benchmark's CEP).
 pub fn register_env_with_prior<C, E, P>(
     name: &str,
-    make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + Clone + 'static,
+    make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + 'static,
     prior: impl Fn(&C, &P) -> Result<Arc<dyn Prior>, String> + Send + Sync + 'static,
 ) where
-    C: Serialize + DeserializeOwned + Default + 'static,
+    C: Serialize + DeserializeOwned + Default + Send + Sync + 'static,
     E: Env + Send + 'static,
     E::Info: StepStats,
     P: Serialize + DeserializeOwned + Default + 'static,
@@ -427,7 +430,13 @@ pub(crate) fn env_defaults(name: &str) -> Result<toml::Table, ConfigError> {
 /// (what a run directory's config.toml records), `name` first: an unknown key is refused with the
 /// closest valid one, a bad value under its dotted path (what the Python package's keyword
 /// arguments go through).
-pub fn resolve_env(mut table: toml::Table) -> Result<toml::Table, ConfigError> {
+pub fn resolve_env(table: toml::Table) -> Result<toml::Table, ConfigError> {
+    bind_env(table).map(|(resolved, _)| resolved)
+}
+
+/// [`resolve_env`]'s table and the factory of its envs, in one pass: the env's config is typed
+/// once here, and each call of the factory builds one env with its seed.
+pub fn bind_env(mut table: toml::Table) -> Result<(toml::Table, EnvFactory), ConfigError> {
     let name = match table.remove("name") {
         None => PUCK_HIT.to_string(),
         Some(toml::Value::String(s)) => s,
@@ -445,11 +454,11 @@ pub fn resolve_env(mut table: toml::Table) -> Result<toml::Table, ConfigError> {
         &toml::Value::Table(entry.defaults.clone()),
         "env",
     )?;
-    let resolved = (entry.resolve)(table)?;
+    let (resolved, factory) = (entry.resolve)(table)?;
     let mut out = toml::Table::new();
     out.insert("name".into(), name.into());
     out.extend(resolved);
-    Ok(out)
+    Ok((out, factory))
 }
 
 /// Refuses an `[env]` key (its first segment) that env `name` has moved out of `[env]`, with
@@ -471,17 +480,6 @@ pub(crate) fn check_moved<'a>(
         }
     }
     Ok(())
-}
-
-/// One env of a resolved `[env]` table ([`resolve_env`]), seeded.
-pub fn make_env(table: &toml::Table, seed: u64) -> Result<TrainEnv, String> {
-    let mut t = table.clone();
-    let name = match t.remove("name") {
-        Some(toml::Value::String(s)) => s,
-        _ => PUCK_HIT.to_string(),
-    };
-    let entry = lookup(&name).map_err(|e| e.to_string())?;
-    (entry.make)(&t, seed)
 }
 
 /// The env's own prior of a resolved `[env]` table (`None` if it registers none).

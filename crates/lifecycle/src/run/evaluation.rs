@@ -7,7 +7,7 @@ use env::Env;
 use rl::{Composed, Method, try_roll_out};
 
 use super::checkpoints::restore_newest;
-use super::{in_env, learner_of};
+use super::{in_env, load_resolved};
 use crate::config::RunConfig;
 use crate::error::TrainError;
 use crate::registry::TrainEnv;
@@ -22,27 +22,18 @@ pub use rl::Policy;
 /// a_H = μ_θ(s) from the newest intact checkpoint (ignored by the `prior` method, whose env
 /// action is the prior's optimum). What [`evaluate`] and [`render_episode`] run.
 pub fn eval_policy(dir: &Path) -> Result<(RunConfig, Composed<TrainEnv>, Policy), TrainError> {
-    let cfg =
-        RunConfig::load(&dir.join("config.toml"), &[]).map_err(|source| TrainError::Config {
-            path: dir.join("config.toml"),
-            source,
-        })?;
-    let seed = cfg.run.seed;
-    let build = |e: String| TrainError::Build(e);
-    let new_env = || cfg.make_env(seed);
-    let prior = cfg.build_prior(new_env()?.observation_space().dim())?;
-    let p = cfg.method.uses_prior().then(|| prior.clone());
+    let run = load_resolved(dir)?;
+    let cfg = run.config().clone();
+    let env = run.composed_env(0).map_err(TrainError::Build)?;
     if cfg.method == Method::Prior {
-        let env = Composed::new(new_env()?, cfg.method, p, seed);
         let dim = env.action_space().dim();
         return Ok((cfg, env, Box::new(move |_: &[f64]| vec![0.0; dim])));
     }
-    let mut learner = learner_of(&cfg, true)?;
-    restore_newest(dir, learner.as_mut())?
-        .ok_or_else(|| build(format!("{} has no checkpoint to evaluate", dir.display())))?;
-    let policy = learner.policy();
-    let env = Composed::new(new_env()?, cfg.method, p, seed);
-    Ok((cfg, env, policy))
+    let mut learner = run.learner(true)?;
+    restore_newest(dir, learner.as_mut())?.ok_or_else(|| {
+        TrainError::Build(format!("{} has no checkpoint to evaluate", dir.display()))
+    })?;
+    Ok((cfg, env, learner.policy()))
 }
 
 /// Evaluates the run in `dir` with its last checkpoint: `episodes` episodes (seeds

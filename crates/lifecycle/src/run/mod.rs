@@ -6,18 +6,17 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use cep::Prior;
-use env::Env;
 
-use crate::registry::{LearnerInputs, TrainEnv, build_learner};
-use rl::{Composed, FitMetrics, Learner, Method, RlError, try_roll_out};
+use rl::{FitMetrics, Learner, Method, RlError, try_roll_out};
 
 use crate::config::RunConfig;
 use crate::error::{TrainError, io};
+use crate::registry::TrainEnv;
+use crate::resolve::Resolved;
 
 mod checkpoints;
 mod clock;
@@ -44,12 +43,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
 /// Runs `cfg` into `out_dir/<name>__seed<k>__<timestamp>/` and returns that directory.
 /// `on_fit` sees each fit's metrics (the CLI prints progress with it); when `stop` becomes true
 /// the run ends after the current fit with a checkpoint ([`TrainError::Interrupted`]).
+/// The config is resolved once, before the run directory exists, so a config that cannot run
+/// leaves nothing behind.
 pub fn run(
     cfg: &RunConfig,
     stamp: &str,
     on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<PathBuf, TrainError> {
+    let resolved = cfg.resolve()?;
     let dir = cfg
         .run
         .out_dir
@@ -68,7 +70,7 @@ pub fn run(
     }
     let ckpt_dir = dir.join("checkpoints");
     fs::create_dir(&ckpt_dir).map_err(io(&ckpt_dir))?;
-    execute(cfg, &dir, None, on_fit, stop)?;
+    execute(&resolved, &dir, None, on_fit, stop)?;
     Ok(dir)
 }
 
@@ -81,17 +83,14 @@ pub fn resume(
     on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<RunConfig, TrainError> {
-    let cfg =
-        RunConfig::load(&dir.join("config.toml"), &[]).map_err(|source| TrainError::Config {
-            path: dir.join("config.toml"),
-            source,
-        })?;
+    let resolved = load_resolved(dir)?;
+    let cfg = resolved.config();
     let csv_path = dir.join("metrics.csv");
     let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
     let (fits_done, learner) = if cfg.method == Method::Prior {
         (text.lines().count().saturating_sub(1), None)
     } else {
-        let mut learner = learner_of(&cfg, false)?;
+        let mut learner = resolved.learner(false)?;
         match restore_newest(dir, learner.as_mut())? {
             Some(fits) => (fits, Some(learner)),
             None => {
@@ -128,8 +127,16 @@ pub fn resume(
         );
         write_atomic(&log, format!("{}\n", kept.join("\n")).as_bytes())?;
     }
-    execute(&cfg, dir, Some((fits_done, learner)), on_fit, stop)?;
-    Ok(cfg)
+    execute(&resolved, dir, Some((fits_done, learner)), on_fit, stop)?;
+    Ok(resolved.config().clone())
+}
+
+/// The resolved config.toml of the run in `dir`.
+pub(crate) fn load_resolved(dir: &Path) -> Result<Resolved, TrainError> {
+    let path = dir.join("config.toml");
+    RunConfig::load(&path, &[])
+        .and_then(|cfg| cfg.resolve())
+        .map_err(|source| TrainError::Config { path, source })
 }
 
 /// A resumed run's fits done and its learner restored from a checkpoint (`None`: no intact
@@ -140,17 +147,18 @@ type ResumeFrom = (usize, Option<Box<dyn Learner>>);
 /// directory's metrics.csv: the prior's evaluation fits, or the learner's (after behavioural
 /// cloning for BC + PPO), then summary.json.
 fn execute(
-    cfg: &RunConfig,
+    run: &Resolved,
     dir: &Path,
     from: Option<ResumeFrom>,
     on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<(), TrainError> {
     let mut log = RunLog::open(dir, from.is_some())?;
+    let cfg = run.config();
     if cfg.method == Method::Prior {
-        prior_fits(cfg, from.map_or(0, |f| f.0), &mut log, on_fit, stop)?;
+        prior_fits(run, from.map_or(0, |f| f.0), &mut log, on_fit, stop)?;
     } else {
-        learner_fits(cfg, from, &mut log, on_fit, stop)?;
+        learner_fits(run, from, &mut log, on_fit, stop)?;
     }
     write_summary((&cfg.run.name, cfg.run.seed, cfg.method), dir)?;
     Ok(())
@@ -159,15 +167,16 @@ fn execute(
 /// The prior's evaluation fits: each "fit" is num_envs episodes of the prior, seeded by its
 /// index.
 fn prior_fits(
-    cfg: &RunConfig,
+    run: &Resolved,
     first_fit: usize,
     log: &mut RunLog,
     mut on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<(), TrainError> {
+    let cfg = run.config();
     let seed = cfg.run.seed;
-    let mut env = cfg.make_env(seed)?;
-    let prior = cfg.build_prior(env.observation_space().dim())?;
+    let mut env = run.make_env(seed)?;
+    let prior = run.prior()?;
     // Envs with a fixed horizon (`episode_steps`, PuckHit's) count num_envs full episodes per
     // fit, as training does; others the steps taken.
     let horizon = cfg.env.get("episode_steps").and_then(|v| v.as_integer());
@@ -185,7 +194,7 @@ fn prior_fits(
             seed0,
         )
         .map_err(in_env(cfg))?;
-        let steps = r.obs.len() / env.observation_space().dim();
+        let steps = r.obs.len() / run.obs_dim();
         env_steps = match horizon {
             Some(h) => (fit + 1) * cfg.ppo.num_envs * h as usize,
             None => env_steps + steps,
@@ -215,33 +224,6 @@ fn prior_fits(
     Ok(())
 }
 
-/// `cfg`'s learner ([`build_learner`]) over its composed envs (env i seeded `run.seed + i`,
-/// each with its own prior), to train or, with `evaluation`, to evaluate a checkpoint.
-fn learner_of(cfg: &RunConfig, evaluation: bool) -> Result<Box<dyn Learner>, TrainError> {
-    let make_env = |i: u64| composed_env(cfg, i);
-    let inputs = LearnerInputs {
-        make_env: &make_env,
-        seed: cfg.run.seed,
-        evaluation,
-    };
-    build_learner(cfg, &inputs)
-}
-
-/// Env `i` of the run behind its composer.
-fn composed_env(cfg: &RunConfig, i: u64) -> Result<Composed<TrainEnv>, String> {
-    let seed = cfg.run.seed;
-    let env = cfg
-        .make_env(seed.wrapping_add(i))
-        .map_err(|e| e.to_string())?;
-    let prior: Option<Arc<dyn Prior>> = if cfg.method.uses_prior() {
-        let dim = env.observation_space().dim();
-        Some(cfg.build_prior(dim).map_err(|e| e.to_string())?)
-    } else {
-        None
-    };
-    Ok(Composed::new(env, cfg.method, prior, seed))
-}
-
 /// A capability the config asks of the learner that it does not have.
 fn lacks(cfg: &RunConfig, what: &str) -> TrainError {
     TrainError::Build(format!(
@@ -254,22 +236,23 @@ fn lacks(cfg: &RunConfig, what: &str) -> TrainError {
 /// cloning first for BC + PPO), with a checkpoint every `run.checkpoint_every` fits, at the end
 /// and on a stop.
 fn learner_fits(
-    cfg: &RunConfig,
+    run: &Resolved,
     from: Option<ResumeFrom>,
     log: &mut RunLog,
     mut on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<(), TrainError> {
+    let cfg = run.config();
     let seed = cfg.run.seed;
     let (first_fit, restored) = from.map_or((0, None), |(fits, l)| (fits, l));
     let mut bc_loss = f64::NAN;
     let mut learner = match restored {
         Some(learner) => learner,
         None => {
-            let mut learner = learner_of(cfg, false)?;
+            let mut learner = run.learner(false)?;
             if cfg.method.pretraining() == Some(rl::Pretraining::BehaviourCloning) {
-                let mut env = cfg.make_env(seed.wrapping_add(10_000))?;
-                let prior = cfg.build_prior(env.observation_space().dim())?;
+                let mut env = run.make_env(seed.wrapping_add(10_000))?;
+                let prior = run.prior()?;
                 bc_loss = clone_prior(cfg, &log.dir, prior.as_ref(), &mut env, learner.as_mut())?;
             }
             learner
