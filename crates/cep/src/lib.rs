@@ -30,6 +30,8 @@ pub use error::{CepError, check_finite, check_range};
 pub use exact::least_violating;
 pub use go_to::{go_to_acceleration, go_to_velocity};
 pub use optimizer::{Optimizer, OptimizerConfig, Solver, UpdateRule};
-pub use prior::{Prior, PriorAction, SearchStart, StrikeGoal, decide, gaussian_product, project};
+pub use prior::{
+    Prior, PriorAction, SearchStart, StrikeGoal, StrikeShape, decide, gaussian_product, project,
+};
 pub use search::{Outcome, SearchDistribution, Solution};
 pub use task_map::TaskMap;

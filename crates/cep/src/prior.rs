@@ -14,16 +14,12 @@ use crate::error::{CepError, check_finite, check_range};
 use crate::optimizer::Optimizer;
 use crate::search::{Outcome, SearchDistribution};
 
-/// The Go-To goal of the puck strike (see the module docs): fly above the puck to a point
-/// `behind_distance` behind it, descend to `strike_height`, then aim `follow_through` past it.
-/// Heights are above `table_height`.
+/// Where the puck strike's Go-To goal goes, relative to the puck and the strike line (see
+/// the module docs): fly above the puck to a point `behind_distance` behind it, descend to
+/// `strike_height`, then aim `follow_through` past it. Heights are above the table. A task's
+/// prior config flattens it into its own keys (`env::puck_hit::PuckHitPriorConfig`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StrikeGoal {
-    /// Observation entries of the puck's position.
-    pub puck: [usize; 3],
-    /// Observation entries of the target.
-    pub target: [usize; 3],
+pub struct StrikeShape {
     /// End-effector centre height while repositioning.
     pub approach_height: f64,
     /// End-effector centre height while striking.
@@ -36,8 +32,6 @@ pub struct StrikeGoal {
     pub follow_through: f64,
     /// Largest sideways offset from the strike line that still counts as lined up.
     pub lateral_tolerance: f64,
-    /// Height of the table surface.
-    pub table_height: f64,
     /// Angle (rad) between the direction the puck is struck in and the puck–target line
     /// (default: 0, straight at the target). Turned towards the target's side of that line's
     /// x axis (+y when the target lies at +y of the puck).
@@ -48,6 +42,22 @@ pub struct StrikeGoal {
     /// glancing, moving faster along its fast direction than it could along the strike.
     #[serde(default)]
     pub swing_angle: f64,
+}
+
+/// The Go-To goal of the puck strike: its [`StrikeShape`] over the observation entries of the
+/// puck and the target.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrikeGoal {
+    /// Observation entries of the puck's position.
+    pub puck: [usize; 3],
+    /// Observation entries of the target.
+    pub target: [usize; 3],
+    /// The waypoints' heights, distances and angles, as keys beside these.
+    #[serde(flatten)]
+    pub shape: StrikeShape,
+    /// Height of the table surface.
+    pub table_height: f64,
     /// Distance between the striker and puck centres at contact: the two radii (default: 0;
     /// only used with a swing, to aim the striker's path at the contact point).
     #[serde(default)]
@@ -58,16 +68,16 @@ impl StrikeGoal {
     /// Checks the distances (>= 0) and the order of the heights.
     pub fn validate(&self) -> Result<(), CepError> {
         for (name, v) in [
-            ("behind_distance", self.behind_distance),
-            ("follow_through", self.follow_through),
-            ("lateral_tolerance", self.lateral_tolerance),
+            ("behind_distance", self.shape.behind_distance),
+            ("follow_through", self.shape.follow_through),
+            ("lateral_tolerance", self.shape.lateral_tolerance),
         ] {
             check_range(name, v, v >= 0.0, "a finite number >= 0")?;
         }
         check_finite("table_height", &[self.table_height])?;
         for (name, v) in [
-            ("launch_angle", self.launch_angle),
-            ("swing_angle", self.swing_angle),
+            ("launch_angle", self.shape.launch_angle),
+            ("swing_angle", self.shape.swing_angle),
         ] {
             check_range(name, v, v.abs() < 1.5, "an angle in (-1.5, 1.5) rad")?;
         }
@@ -79,21 +89,21 @@ impl StrikeGoal {
         )?;
         check_range(
             "strike_height",
-            self.strike_height,
-            self.strike_height > 0.0,
+            self.shape.strike_height,
+            self.shape.strike_height > 0.0,
             "a finite number > 0 (above the table)",
         )?;
         check_range(
             "approach_height",
-            self.approach_height,
-            self.approach_height > self.strike_height,
+            self.shape.approach_height,
+            self.shape.approach_height > self.shape.strike_height,
             "above strike_height",
         )?;
         check_range(
             "descend_tolerance",
-            self.descend_tolerance,
-            self.descend_tolerance >= self.strike_height
-                && self.descend_tolerance < self.approach_height,
+            self.shape.descend_tolerance,
+            self.shape.descend_tolerance >= self.shape.strike_height
+                && self.shape.descend_tolerance < self.shape.approach_height,
             "in [strike_height, approach_height)",
         )
     }
@@ -112,14 +122,14 @@ impl StrikeGoal {
         // The strike line: through the puck along u, or for a glancing swing along d, through
         // the point nearest the puck of the path that meets it at the contact normal n.
         let mut puck = puck;
-        if self.launch_angle != 0.0 || self.swing_angle != 0.0 {
+        if self.shape.launch_angle != 0.0 || self.shape.swing_angle != 0.0 {
             let side = if uy >= 0.0 { 1.0 } else { -1.0 };
             let turn = |(x, y): (f64, f64), a: f64| {
                 let (s, c) = (side * a).sin_cos();
                 (c * x - s * y, s * x + c * y)
             };
-            let n = turn((ux, uy), self.launch_angle);
-            let d = turn(n, self.swing_angle);
+            let n = turn((ux, uy), self.shape.launch_angle);
+            let d = turn(n, self.shape.swing_angle);
             let cos = n.0 * d.0 + n.1 * d.1;
             let r = self.contact_distance;
             puck[0] -= r * (n.0 - cos * d.0);
@@ -129,16 +139,17 @@ impl StrikeGoal {
         let (rx, ry) = (ee[0] - puck[0], ee[1] - puck[1]);
         let along = rx * ux + ry * uy;
         let lateral = (rx * uy - ry * ux).abs();
-        let lined_up = along < -0.25 * self.behind_distance && lateral < self.lateral_tolerance;
+        let lined_up =
+            along < -0.25 * self.shape.behind_distance && lateral < self.shape.lateral_tolerance;
         let behind = [
-            puck[0] - self.behind_distance * ux,
-            puck[1] - self.behind_distance * uy,
+            puck[0] - self.shape.behind_distance * ux,
+            puck[1] - self.shape.behind_distance * uy,
         ];
-        let strike_z = self.table_height + self.strike_height;
-        if lined_up && ee[2] < self.table_height + self.descend_tolerance {
+        let strike_z = self.table_height + self.shape.strike_height;
+        if lined_up && ee[2] < self.table_height + self.shape.descend_tolerance {
             [
-                puck[0] + self.follow_through * ux,
-                puck[1] + self.follow_through * uy,
+                puck[0] + self.shape.follow_through * ux,
+                puck[1] + self.shape.follow_through * uy,
                 strike_z,
             ]
         } else if lined_up {
@@ -147,7 +158,7 @@ impl StrikeGoal {
             [
                 behind[0],
                 behind[1],
-                self.table_height + self.approach_height,
+                self.table_height + self.shape.approach_height,
             ]
         }
     }

@@ -38,14 +38,14 @@ fn observation(rng: &mut Xoshiro256PlusPlus) -> Vec<f64> {
 /// product's mean, entry by entry, pushed into those bounds.
 #[test]
 fn puck_hit_prior_decides_by_the_papers_formulas() {
+    // Off zero, so that the table's height enters the gap.
     let mut cfg = PuckHitPriorConfig {
-        // Off zero, so that the table's height enters the gap.
         table_height: 0.01,
-        strike_height: 0.045,
-        descend_tolerance: 0.05,
-        approach_height: 0.07,
         ..PuckHitPriorConfig::default()
     };
+    cfg.strike.strike_height = 0.045;
+    cfg.strike.descend_tolerance = 0.05;
+    cfg.strike.approach_height = 0.07;
     cfg.optimizer.solver = Solver::Exact;
     let prior = PuckHitPrior::new(cfg.clone()).unwrap();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);

@@ -53,12 +53,9 @@ fn the_prior_hits_the_puck_towards_the_target_without_touching_the_table() {
     assert!(alone.iter().all(|e| e.2 == 0), "table contacts: {alone:?}");
     assert!(gain > 0.2, "the puck only {gain:.3} m closer to the target");
     // The straight strike of the point model does much less on the arm.
-    let straight = PuckHitPrior::new(PuckHitPriorConfig {
-        launch_angle: 0.0,
-        swing_angle: 0.0,
-        ..cfg
-    })
-    .unwrap();
+    let mut straight = cfg;
+    (straight.strike.launch_angle, straight.strike.swing_angle) = (0.0, 0.0);
+    let straight = PuckHitPrior::new(straight).unwrap();
     let plain = episodes(&straight, Method::Prior);
     let plain_gain: f64 = plain.iter().map(|(u, f, _)| u - f).sum::<f64>() / EPISODES as f64;
     assert!(

@@ -12,7 +12,7 @@
 
 use cep::{
     ApproachLimit, CepError, EnergyTree, ExpertsPrior, ExpertsPriorConfig, Gaussian, Optimizer,
-    OptimizerConfig, Prior, PriorAction, StrikeGoal, check_finite, check_range,
+    OptimizerConfig, Prior, PriorAction, StrikeGoal, StrikeShape, check_finite, check_range,
 };
 use cep::{ApproachLimitExpert, BoxExpert, ExpertConfig, GoToExpert, Goal};
 use serde::{Deserialize, Serialize};
@@ -33,31 +33,17 @@ pub struct PuckHitPriorConfig {
     pub variance_floor: f64,
     /// Weight β of the Go-To energy (default: 1.0; paper: β_k > 0).
     pub beta: f64,
-    /// End-effector centre height while repositioning, above the puck (default: 0.06; ours).
-    pub approach_height: f64,
-    /// End-effector centre height while striking: 2 mm of clearance, low enough to meet the
-    /// 4.9 mm puck (default: 0.032; ours).
-    pub strike_height: f64,
-    /// Striking starts once the centre is below this height (default: 0.036; ours).
-    pub descend_tolerance: f64,
-    /// Distance behind the puck, along -u, where the strike starts (default: 0.12; ours).
-    pub behind_distance: f64,
-    /// Distance past the puck, along u, the strike aims at (default: 0.3; ours).
-    pub follow_through: f64,
-    /// Largest sideways offset from the strike line that still counts as lined up (default:
-    /// 0.015; ours).
-    pub lateral_tolerance: f64,
-    /// Angle (rad) of the strike direction from the puck–target line, see
-    /// [`StrikeGoal::launch_angle`] (default: 0.4; ours, measured: on the iiwa a level striker
-    /// moves radially at most ≈ 0.39 m/s, A4 at its speed limit, and sideways (A1) twice as
-    /// fast, so a glancing swing launches the puck faster than a straight strike can; over 100
-    /// prior episodes launch/swing 0.4/0.8 brought the puck 0.42 m closer to the target (0.43 m once
-    /// the arm's torque guard was in), 0/0
-    /// (a straight strike, the point model's) 0.12 m, 0.5/0.6 0.40 m, 0.3/1.0 0.31 m).
-    pub launch_angle: f64,
-    /// Angle (rad) of the striker's path from the strike direction, see
-    /// [`StrikeGoal::swing_angle`] (default: 0.8; ours, measured with `launch_angle`).
-    pub swing_angle: f64,
+    /// The strike's waypoints, as keys of `[prior]` ([`StrikeShape`]'s fields). Defaults, all
+    /// ours: `approach_height` 0.06 (above the puck while repositioning), `strike_height`
+    /// 0.032 (2 mm of clearance, low enough to meet the 4.9 mm puck), `descend_tolerance`
+    /// 0.036, `behind_distance` 0.12, `follow_through` 0.3, `lateral_tolerance` 0.015, and
+    /// `launch_angle` 0.4 with `swing_angle` 0.8, measured: on the iiwa a level striker moves
+    /// radially at most ≈ 0.39 m/s, A4 at its speed limit, and sideways (A1) twice as fast, so
+    /// a glancing swing launches the puck faster than a straight strike can; over 100 prior
+    /// episodes launch/swing 0.4/0.8 brought the puck 0.42 m closer to the target, 0/0 (a
+    /// straight strike, the point model's) 0.12 m, 0.5/0.6 0.40 m, 0.3/1.0 0.31 m.
+    #[serde(flatten)]
+    pub strike: StrikeShape,
     /// End-effector radius, as in the env (default: 0.03).
     pub ee_radius: f64,
     /// Puck radius, as in the env (default: 0.03165).
@@ -86,15 +72,8 @@ impl PuckHitPriorConfig {
         StrikeGoal {
             puck: block(obs_index::PUCK_POS),
             target: block(obs_index::TARGET),
-            approach_height: self.approach_height,
-            strike_height: self.strike_height,
-            descend_tolerance: self.descend_tolerance,
-            behind_distance: self.behind_distance,
-            follow_through: self.follow_through,
-            lateral_tolerance: self.lateral_tolerance,
+            shape: self.strike,
             table_height: self.table_height,
-            launch_angle: self.launch_angle,
-            swing_angle: self.swing_angle,
             contact_distance: self.ee_radius + self.puck_radius,
         }
     }
@@ -107,14 +86,16 @@ impl Default for PuckHitPriorConfig {
             alpha: 1.0,
             variance_floor: 0.01,
             beta: 1.0,
-            approach_height: 0.06,
-            strike_height: 0.032,
-            descend_tolerance: 0.036,
-            behind_distance: 0.12,
-            follow_through: 0.3,
-            lateral_tolerance: 0.015,
-            launch_angle: 0.4,
-            swing_angle: 0.8,
+            strike: StrikeShape {
+                approach_height: 0.06,
+                strike_height: 0.032,
+                descend_tolerance: 0.036,
+                behind_distance: 0.12,
+                follow_through: 0.3,
+                lateral_tolerance: 0.015,
+                launch_angle: 0.4,
+                swing_angle: 0.8,
+            },
             ee_radius: 0.03,
             puck_radius: 0.03165,
             table_height: 0.0,
@@ -165,8 +146,8 @@ impl PuckHitPrior {
         // Heights are above the table (the goal adds table_height).
         check_range(
             "strike_height",
-            cfg.strike_height,
-            cfg.strike_height > cfg.ee_radius,
+            cfg.strike.strike_height,
+            cfg.strike.strike_height > cfg.ee_radius,
             "above ee_radius (heights are measured from the table surface)",
         )?;
         // Validates γ, α, β.
@@ -282,12 +263,9 @@ mod tests {
     #[test]
     fn goal_phases() {
         // The straight strike.
-        let prior = PuckHitPrior::new(PuckHitPriorConfig {
-            launch_angle: 0.0,
-            swing_angle: 0.0,
-            ..PuckHitPriorConfig::default()
-        })
-        .unwrap();
+        let mut straight = PuckHitPriorConfig::default();
+        (straight.strike.launch_angle, straight.strike.swing_angle) = (0.0, 0.0);
+        let prior = PuckHitPrior::new(straight).unwrap();
         let target = [0.6, 0.0, 0.00245];
         // Far away: fly to the point behind the puck at approach height.
         let g = prior
@@ -324,7 +302,7 @@ mod tests {
         };
         let path = (through[0] - behind[0], through[1] - behind[1]);
         let path_angle = path.1.atan2(path.0);
-        let want = u_angle + cfg.launch_angle + cfg.swing_angle;
+        let want = u_angle + cfg.strike.launch_angle + cfg.strike.swing_angle;
         assert!((path_angle - want).abs() < 1e-9, "{path_angle} vs {want}");
         // The path's nearest point to the puck lies at r sin(swing) from its centre, on the
         // side the contact normal n points away from.
@@ -333,7 +311,7 @@ mod tests {
         let miss = px * d.1 - py * d.0;
         let r = cfg.ee_radius + cfg.puck_radius;
         assert!(
-            (miss.abs() - r * cfg.swing_angle.sin()).abs() < 1e-9,
+            (miss.abs() - r * cfg.strike.swing_angle.sin()).abs() < 1e-9,
             "{miss}"
         );
         // Sliding along the path, the striker first touches the puck (centres r apart) where
@@ -342,14 +320,11 @@ mod tests {
         let s = along - (r * r - miss * miss).sqrt();
         let contact = (behind[0] + s * d.0, behind[1] + s * d.1);
         let n = ((puck[0] - contact.0) / r, (puck[1] - contact.1) / r);
-        let launch = u_angle + cfg.launch_angle;
+        let launch = u_angle + cfg.strike.launch_angle;
         assert!((n.1.atan2(n.0) - launch).abs() < 1e-9);
         // Zero angles are the straight strike, to the bit.
-        let straight = StrikeGoal {
-            launch_angle: 0.0,
-            swing_angle: 0.0,
-            ..goal
-        };
+        let mut straight = goal;
+        (straight.shape.launch_angle, straight.shape.swing_angle) = (0.0, 0.0);
         let plain = StrikeGoal {
             contact_distance: 0.0,
             ..straight
@@ -372,10 +347,8 @@ mod tests {
             prior.optimum(&o, 0),
             Err(CepError::NonFinite { index: 4, .. })
         ));
-        let cfg = PuckHitPriorConfig {
-            strike_height: 0.02,
-            ..PuckHitPriorConfig::default()
-        };
+        let mut cfg = PuckHitPriorConfig::default();
+        cfg.strike.strike_height = 0.02;
         assert!(matches!(
             PuckHitPrior::new(cfg),
             Err(CepError::OutOfRange {
