@@ -115,7 +115,7 @@ def cep_rl_range():
 @pytest.mark.parametrize("env_id,kwargs", COMPOSED_ENVS)
 @pytest.mark.parametrize("method", list(COMPOSERS))
 def test_stable_baselines3_takes_every_composer(method, env_id, kwargs):
-    # Needs the `sb3` extra (PyTorch, ~6 GB): skipped where it is not installed.
+    # Needs the `sb3` extra (PyTorch, ~6 GB), which CI installs; skipped where it is not.
     sb3 = pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
