@@ -11,6 +11,24 @@
 //!   capsules, so that what a controller avoids is what is checked.
 //! - [`scene`]: targets and obstacles, the built-in scenes; [`family`]: the scene families;
 //!   [`start`]: start regions and draws from them.
+//!
+//! # Example
+//!
+//! The LWR's flange at q = 0, and the collision checks against a ball:
+//!
+//! ```
+//! use arm::{Sphere, clearance, in_collision, kinematics::Arm};
+//!
+//! let arm = Arm::kuka_lwr();
+//! let q = vec![0.0; arm.dof()];
+//! let frames = arm.forward(&q);
+//! let flange = frames[arm.dof()].translation.vector;
+//! // Upright at zero: the flange straight above the base.
+//! assert!(flange.x.abs() < 1e-9 && flange.y.abs() < 1e-9 && flange.z > 1.0);
+//! let ball = Sphere { center: [0.5, 0.0, 0.5], radius: 0.1 };
+//! assert!(!in_collision(&arm, &q, &[ball], 0.05));
+//! assert!(clearance(&arm, &q, &[ball], 0.05) > 0.3);
+//! ```
 
 pub mod family;
 pub mod kinematics;

@@ -4,6 +4,31 @@
 //! Task-free: a task's coded prior lives with its task (`env::puck_hit`) or its controllers
 //! (`reactive::ReachPrior`).
 //! Depends on nalgebra only for linear algebra; knows nothing of simulators or networks.
+//!
+//! # Example
+//!
+//! A prior declared as data: a velocity Go-To from the position `obs[0..2]` to the point
+//! `obs[2..4]`, under a speed box, and its optimum at one observation:
+//!
+//! ```
+//! use cep::{ExpertsPrior, ExpertsPriorConfig, Prior};
+//!
+//! let cfg: ExpertsPriorConfig = toml::from_str(
+//!     r#"
+//!     action_dim = 2
+//!     expert = [
+//!       { kind = "go_to", position = [0, 1], goal = { kind = "obs", index = [2, 3] },
+//!         gain = 2.0, alpha = 1.0, variance_floor = 0.01 },
+//!       { kind = "box", low = [-1.0, -1.0], high = [1.0, 1.0] },
+//!     ]
+//!     "#,
+//! )?;
+//! let prior = ExpertsPrior::new(cfg, 4)?;
+//! let a = prior.optimum(&[0.0, 0.0, 0.2, 0.0], 0)?.action;
+//! // Towards the goal (the Go-To's mean is K (goal - x) = (0.4, 0)), inside the box.
+//! assert!(a[0] > 0.2 && a[0] <= 1.0 && a[1].abs() < 0.2, "{a:?}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod approach_limit;
 mod batch;

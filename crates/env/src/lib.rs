@@ -4,6 +4,23 @@
 //! built-in envs beside `Env`: puck hitting ([`puck_hit`], the iiwa arm or a point end effector,
 //! with its table penalty) and reaching ([`kuka_reach`]). A user's task implements the same trait
 //! in its own crate. Knows no network: `rl` joins envs with `cep`'s priors.
+//!
+//! # Example
+//!
+//! One step of the paper's task, the iiwa hitting the puck, as any Gymnasium env is stepped:
+//!
+//! ```
+//! use env::Env;
+//! use env::puck_hit::{EnvConfig, PuckHit};
+//!
+//! let mut env = PuckHit::new(EnvConfig::default(), 0)?;
+//! let obs = env.reset(Some(0));
+//! assert_eq!(obs.len(), env.observation_space().dim());
+//! let still = vec![0.0; env.action_space().dim()];
+//! let step = env.step(&still)?;
+//! assert!(step.reward.is_finite() && !step.terminated && !step.truncated);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod environment;
 mod error;

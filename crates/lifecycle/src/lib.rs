@@ -3,6 +3,23 @@
 //! directory with the resolved config, metrics.csv, TensorBoard scalars, checkpoints and a
 //! summary ([`run`], [`resume`]), and the evaluation of a run's checkpoint ([`evaluate`]). Sweeps
 //! (the `sweep` crate) and the `train` binary sit on top of it; `train` re-exports this API.
+//!
+//! # Example
+//!
+//! A run config resolved into what it runs, before anything is written:
+//!
+//! ```
+//! use env::Env;
+//!
+//! let cfg = lifecycle::RunConfig::from_toml("[env]\nrobot = \"point\"\n", &[])?;
+//! let run = cfg.resolve()?;
+//! // Env 0 behind CEP-PPO's composer (seed run.seed + 0), and the learner's policy over it.
+//! let env = run.composed_env(0)?;
+//! assert_eq!(env.observation_space().dim(), run.obs_dim());
+//! let policy = run.learner(true)?.policy();
+//! assert_eq!(policy(&vec![0.0; run.obs_dim()]).len(), env.action_space().dim());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod config;
 mod error;

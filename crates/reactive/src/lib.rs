@@ -11,6 +11,30 @@
 //! The arm, its kinematics and its collision model (four capsules around the segments between
 //! DH frame origins, whose closest points to each obstacle carry exact Jacobians) are the `arm`
 //! crate's, re-exported here: what a controller avoids is what is checked.
+//!
+//! # Example
+//!
+//! The paper's CEP controller on the LWR, one decision towards a goal in front of the arm:
+//!
+//! ```
+//! use reactive::{Controller, GoalPose, ReachState, ReactiveCep, kinematics::Arm};
+//!
+//! let arm = Arm::kuka_lwr();
+//! let q = vec![0.0, 0.5, 0.0, -1.2, 0.0, 0.6, 0.0];
+//! let goal = GoalPose { position: [0.5, 0.2, 0.6], orientation: None };
+//! let state = ReachState {
+//!     arm: &arm,
+//!     q: &q,
+//!     qd: &[0.0; 7],
+//!     goal: &goal,
+//!     obstacles: &[],
+//!     link_radius: 0.05,
+//! };
+//! let qdd = ReactiveCep::default().action(&state, 0)?;
+//! assert_eq!(qdd.len(), 7);
+//! assert!(qdd.iter().all(|a| a.is_finite()) && qdd.iter().any(|a| a.abs() > 1e-3));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod baselines;
 pub mod benchmark;

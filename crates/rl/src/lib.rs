@@ -2,6 +2,29 @@
 //! composers of the paper's comparison: plain PPO, CEP-PPO with fixed or learned Σ_H, residual
 //! PPO, behavioural cloning + PPO, and the prior alone. Joins `env` and `cep`; tensors appear
 //! only here.
+//!
+//! # Example
+//!
+//! CEP-PPO's composer over the arm's env: the agent's a_H = (μ_H, log σ_H) is multiplied with the
+//! prior's experts, and the env steps the product's optimum:
+//!
+//! ```
+//! use std::sync::Arc;
+//!
+//! use env::Env;
+//! use env::puck_hit::{EnvConfig, PuckHit, PuckHitPrior, PuckHitPriorConfig};
+//! use rl::{Composed, Method};
+//!
+//! let env = PuckHit::new(EnvConfig::default(), 0)?;
+//! let prior = Arc::new(PuckHitPrior::new(PuckHitPriorConfig::default())?);
+//! let mut composed = Composed::new(env, Method::CepPpoLearned, Some(prior), 0);
+//! composed.reset(Some(0));
+//! // μ_H = 0 with σ_H = 1 on each axis: the prior decides almost alone.
+//! let a_h = vec![0.0; composed.action_space().dim()];
+//! let step = composed.step(&a_h)?;
+//! assert!(step.reward.is_finite());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod bc;
 mod checkpoint;

@@ -4,6 +4,34 @@
 //! prior as a dashed reference line — the paper's pair of training-curve figures),
 //! returns_zoom.png (the returns on the range of their last quarter) and summary.md. [`report`]
 //! regenerates those four files from the runs' metrics.csv alone.
+//!
+//! # Example
+//!
+//! A sweep of two of the repository's configs over two seeds, validated member by member before
+//! anything is written:
+//!
+//! ```
+//! use std::path::Path;
+//!
+//! let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+//! let text = r#"
+//!     [sweep]
+//!     seeds = [0, 1]
+//!     [[member]]
+//!     name = "cep_ppo"
+//!     config = "cep_ppo"
+//!     [[member]]
+//!     name = "prior"
+//!     config = "prior"
+//! "#;
+//! let sweep = sweep::Sweep::from_toml(text, "doc", &configs, &[], None)?;
+//! assert_eq!(sweep.jobs.len(), 4);
+//! // A member whose config does not exist is refused, naming it.
+//! let typo = text.replace("config = \"prior\"", "config = \"priorr\"");
+//! let err = sweep::Sweep::from_toml(&typo, "doc", &configs, &[], None).unwrap_err();
+//! assert_eq!(err.key, "member[1].config");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::fs;
 use std::path::{Path, PathBuf};
