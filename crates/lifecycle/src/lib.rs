@@ -37,6 +37,8 @@ pub use registry::{
     register_learner, resolve_env,
 };
 pub use resolve::Resolved;
+/// What a fit reports (the `on_fit` callback's argument of [`run`] and [`resume`]).
+pub use rl::FitMetrics;
 pub use run::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, Policy, Summary, TENSORBOARD_TAGS,
     TIMING_COLUMNS, column, cumulative_wall, eval_policy, evaluate, latest_checkpoint,

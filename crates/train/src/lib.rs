@@ -24,7 +24,7 @@
 //! ];
 //! let cfg = train::RunConfig::from_toml("", &sets)?;
 //! let stop = AtomicBool::new(false);
-//! let progress = |m: &rl::FitMetrics| println!("fit {}: return {:.1}", m.fit, m.episodic_return);
+//! let progress = |m: &train::FitMetrics| println!("fit {}: return {:.1}", m.fit, m.episodic_return);
 //! let dir = train::run(&cfg, "doc", progress, &stop)?;
 //! for file in ["config.toml", "metrics.csv", "summary.json", "checkpoints/fit_000001.ckpt"] {
 //!     assert!(dir.join(file).exists(), "{file}");
@@ -41,3 +41,8 @@ pub use sweep::{
     Job, JobOutcome, Member, REPORT_FILES, STATISTICS_COLUMNS, SlurmSection, Sweep, SweepFile,
     SweepSection, is_sweep, open_sweep, plan_sweep, report, resume_sweep, run_job, run_sweep,
 };
+
+/// README.md's Rust example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeExamples;

@@ -1,4 +1,4 @@
-//! Every table of docs/results.md and docs/reactive.md is held by a committed file: the line
+//! Every table of docs/results.md, docs/reactive.md and docs/arm.md is held by a committed file: the line
 //! before each table is a marker, `<!-- table: SOURCE ... -->` or `<!-- table: prose -->`.
 //!
 //! - A SOURCE is a file under docs/ (a markdown or text file with markdown tables, or a CSV),
@@ -266,6 +266,12 @@ fn prose_number(cell: &str) -> bool {
 /// Checks every table of a docs file; returns the number of tables and rows checked and what
 /// failed.
 fn check_doc(name: &str) -> (usize, usize, Vec<String>) {
+    check_tables(name, true)
+}
+
+/// Checks a docs file's tables: every one (`all`), or only those with a marker (README, whose
+/// reference tables, configs and crates, are not results).
+fn check_tables(name: &str, all: bool) -> (usize, usize, Vec<String>) {
     let text = std::fs::read_to_string(docs().join(name)).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     let (mut n_tables, mut n_rows, mut failures) = (0, 0, Vec::new());
@@ -278,6 +284,9 @@ fn check_doc(name: &str) -> (usize, usize, Vec<String>) {
             .and_then(|l| l.trim().strip_prefix("<!-- table:"))
             .and_then(|l| l.strip_suffix("-->"))
             .map(str::trim);
+        if marker.is_none() && !all {
+            continue;
+        }
         n_tables += 1;
         let Some(marker) = marker else {
             failures.push(format!(
@@ -318,9 +327,84 @@ fn every_table_of_the_results_docs_is_held_by_a_committed_file() {
     let (t1, r1, mut failures) = check_doc("results.md");
     let (t2, r2, more) = check_doc("reactive.md");
     failures.extend(more);
+    let (t3, _, more) = check_doc("arm.md");
+    failures.extend(more);
+    assert!(t3 >= 3, "arm.md: {t3} tables");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     println!("results.md: {t1} tables, {r1} rows; reactive.md: {t2} tables, {r2} rows");
     assert!(t1 >= 20 && t2 >= 10, "tables found: {t1}, {t2}");
+}
+
+/// README's results tables are held by docs/results/headline.md (which headline.py regenerates
+/// from the committed runs, checked by crates/python/tests/test_readme.py), one per task; and
+/// every number in the Results section's prose is a number of those tables.
+#[test]
+fn readme_results_are_held_by_the_committed_runs() {
+    let (tables, rows, failures) = check_tables("../README.md", false);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        tables >= 3 && rows >= 10,
+        "README results: {tables} tables, {rows} rows"
+    );
+    let readme = std::fs::read_to_string(docs().join("../README.md")).unwrap();
+    let section = readme
+        .split("\n## Results\n")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .expect("README has a Results section");
+    let held = std::fs::read_to_string(docs().join("results/headline.md")).unwrap();
+    let numbers = |text: &str| -> Vec<String> {
+        let mut out = Vec::new();
+        let mut cur = String::new();
+        for c in text.replace('−', "-").chars().chain([' ']) {
+            if c.is_ascii_digit() || (c == '.' && !cur.is_empty()) || (c == '-' && cur.is_empty()) {
+                cur.push(c);
+            } else {
+                let n = cur
+                    .trim_end_matches('.')
+                    .trim_start_matches('-')
+                    .to_string();
+                if n.chars().any(|c| c.is_ascii_digit()) {
+                    out.push(cur.trim_end_matches('.').to_string());
+                }
+                cur.clear();
+            }
+        }
+        out
+    };
+    let held: Vec<String> = numbers(&norm(&held));
+    let prose: String = section
+        .lines()
+        .filter(|l| !l.starts_with('|') && !l.starts_with("<!--"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    // Link targets and code spans name files and commands, not results.
+    let prose = norm(&regex_free_strip(&prose));
+    let unheld: Vec<String> = numbers(&prose)
+        .into_iter()
+        .filter(|n| !held.contains(n) && !["95", "3-D", "6-D"].contains(&n.as_str()))
+        .collect();
+    assert!(
+        unheld.is_empty(),
+        "README's Results prose has numbers no table holds: {unheld:?}"
+    );
+}
+
+/// `text` without its code spans and link targets.
+fn regex_free_strip(text: &str) -> String {
+    let mut out = String::new();
+    let (mut code, mut target) = (false, false);
+    let chars: Vec<char> = text.chars().collect();
+    for (i, &c) in chars.iter().enumerate() {
+        match c {
+            '`' => code = !code,
+            '(' if !code && i > 0 && chars[i - 1] == ']' => target = true,
+            ')' if target => target = false,
+            _ if !code && !target => out.push(c),
+            _ => {}
+        }
+    }
+    out
 }
 
 /// The checker itself: a mistyped cell, a header the source lacks, a wrong sum, a number in a

@@ -1,0 +1,182 @@
+#!/usr/bin/env python3
+"""README's results tables, one per task, computed from the committed sweeps and benchmark CSVs.
+
+    python3 docs/results/headline.py            # rewrites docs/results/headline.md
+    python3 docs/results/headline.py --check    # exits 1 if headline.md is not what it computes
+
+Every number comes from a committed file: a sweep's summary.md (its member table: the final
+fit's return over seeds, training contacts), its statistics.csv (the probability of improvement
+with its bootstrap interval, as `train report` computes it), the evaluation CSV of the last
+checkpoints and the reactive benchmark's results.csv. README.md copies these tables, and
+crates/train/tests/docs_tables.rs checks README's rows against this file.
+"""
+
+import csv
+import os
+import sys
+import tomllib
+
+DOCS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+OUT = os.path.join(DOCS, "results", "headline.md")
+
+# The arm: the ten-seed sweep on today's arm, and its last checkpoints' evaluation.
+ARM = "results/arm/ten_seeds"
+ARM_EVAL = "results/arm/ten_seeds_eval.csv"
+ARM_REFERENCE = "CEP-PPO (learned Σ_H)"
+# Reaching: the four methods in both scenes (600 000 steps), and CEP-PPO's long runs.
+REACH = "results/reach/compare"
+REACH_LONG = ["results/reach/long", "results/reach/long_cross"]
+# The reactive benchmark on the calibrated scenes, and the barrier variant on the same scenes.
+REACTIVE = [
+    ("3-D", "reactive/calibrated_3d/results.csv"),
+    ("6-D", "reactive/calibrated_6d/results.csv"),
+]
+REACTIVE_BARRIER = ("3-D", "reactive/barrier_calibrated_3d/results.csv")
+METHODS = {
+    "rmp": "Riemannian Motion Policies",
+    "apf": "Artificial Potential Fields",
+    "cep": "Composable Energy Policies",
+    "cep_exact": "CEP, exact argmax (ours)",
+    "cep_slow_approach": "CEP + slow approach (ours)",
+    "cep_barrier": "CEP + discrete barrier (ours)",
+}
+
+
+def read(rel):
+    with open(os.path.join(DOCS, rel), encoding="utf-8") as f:
+        return f.read()
+
+
+def member_table(sweep):
+    """The member table of a sweep's summary.md, as dicts by header."""
+    lines = [l for l in read(f"{sweep}/summary.md").splitlines() if l.startswith("|")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    rows = []
+    for line in lines[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) != len(header):
+            break  # the next table (per run) starts
+        rows.append(dict(zip(header, cells)))
+    return rows
+
+
+def improvement(sweep, x, y):
+    """P(x better than y) on the final fit's return, with its interval, from statistics.csv."""
+    with open(os.path.join(DOCS, sweep, "statistics.csv"), encoding="utf-8") as f:
+        for r in csv.DictReader(f):
+            if (
+                r["score"] == "final_return"
+                and r["statistic"] == "probability_of_improvement"
+                and (r["member"], r["versus"]) == (x, y)
+            ):
+                return f"{float(r['estimate']):.2f} [{float(r['ci_low']):.2f}, {float(r['ci_high']):.2f}]"
+    raise SystemExit(f"{sweep}/statistics.csv has no P({x} > {y})")
+
+
+def labels(sweep):
+    """Member name → label, from sweep.toml (a label defaults to the name)."""
+    with open(os.path.join(DOCS, sweep, "sweep.toml"), "rb") as f:
+        members = tomllib.load(f)["member"]
+    return {m["name"]: m.get("label") or m["name"] for m in members}
+
+
+def checkpoint_range(member):
+    """The last checkpoints' deterministic returns of a member, min to max over seeds, and their
+    most table contacts per episode."""
+    with open(os.path.join(DOCS, ARM_EVAL), encoding="utf-8") as f:
+        rows = [r for r in csv.DictReader(f) if r["member"] == member]
+    if not rows:
+        return "—", "—"
+    returns = [float(r["return"]) for r in rows]
+    contacts = max(float(r["collisions_per_episode"]) for r in rows)
+    return f"{min(returns):.1f} to {max(returns):.1f}", f"{contacts:.2f}"
+
+
+def arm():
+    rows = member_table(ARM)
+    names = {v: k for k, v in labels(ARM).items()}
+    out = [
+        "## Arm",
+        "",
+        "| method | runs | final return | P(CEP-PPO better) | training table contacts | last checkpoints' returns | their most contacts / episode |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        m = r["member"]
+        p = "—" if m == ARM_REFERENCE else improvement(ARM, ARM_REFERENCE, m)
+        ckpt, most = ("—", "—") if r["method"].startswith("prior") else checkpoint_range(names[m])
+        out.append(
+            f"| {m} | {r['seeds']} | {r['final return']} | {p} | {r['training collisions']} "
+            f"| {ckpt} | {most} |"
+        )
+    return out
+
+
+def reach():
+    out = [
+        "## Reaching",
+        "",
+        "| method | scene | runs | env steps | final return | final success rate | P(CEP-PPO better) | training collisions |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for sweep in [REACH] + REACH_LONG:
+        for r in member_table(sweep):
+            method, _, scene = r["member"].partition(", ")
+            scene = scene.split(",")[0]
+            reference = f"CEP-PPO, {scene}"
+            if sweep == REACH and r["member"] != reference:
+                p = improvement(REACH, reference, r["member"])
+            else:
+                p = "—"
+            out.append(
+                f"| {method} | {scene} | {r['seeds']} | {r['env steps']} | {r['final return']} "
+                f"| {r['final success rate']} | {p} | {r['training collisions']} |"
+            )
+    return out
+
+
+def reactive():
+    totals = {}
+    for task, rel in REACTIVE + [REACTIVE_BARRIER]:
+        with open(os.path.join(DOCS, rel), encoding="utf-8") as f:
+            for r in csv.DictReader(f):
+                t = totals.setdefault((r["method"], task), [0, 0, 0])
+                t[0] += int(r["starts"])
+                t[1] += int(r["success"])
+                t[2] += int(r["collide"])
+    out = [
+        "## Reactive",
+        "",
+        "| method | 3-D success | 3-D collide | 6-D success | 6-D collide |",
+        "|---|---|---|---|---|",
+    ]
+    for key, name in METHODS.items():
+        cells = []
+        for task in ("3-D", "6-D"):
+            n, s, c = totals.get((key, task), (0, 0, 0))
+            cells += [f"{s}/{n}", f"{c}/{n}"] if n else ["—", "—"]
+        out.append(f"| {name} | " + " | ".join(cells) + " |")
+    return out
+
+
+def main():
+    text = "\n".join(
+        ["# The results tables of README", "", "Generated by `python3 docs/results/headline.py`; do not edit.", ""]
+        + arm()
+        + [""]
+        + reach()
+        + [""]
+        + reactive()
+    ) + "\n"
+    if "--check" in sys.argv:
+        with open(OUT, encoding="utf-8") as f:
+            if f.read() != text:
+                print("docs/results/headline.md differs from what headline.py computes", file=sys.stderr)
+                sys.exit(1)
+        return
+    with open(OUT, "w", encoding="utf-8") as f:
+        f.write(text)
+
+
+if __name__ == "__main__":
+    main()
