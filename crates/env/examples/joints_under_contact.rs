@@ -1,5 +1,5 @@
 //! Which joint the table's contacts push past its speed limit: the torque guard's inverse
-//! dynamics knows no contacts (docs/results.md, "The joints in training"). Under the harshest
+//! dynamics knows no contacts (docs/archive.md, "The joints in training"). Under the harshest
 //! protocol the tests use, ±2 m/s random steps held for 20 control steps (1/12 s), 10 000 steps
 //! from each seed, this prints per joint the largest |q̇_i| / its speed limit over the steps
 //! within 0.1 s (24 control steps) after a striker–table contact and over all other steps, and

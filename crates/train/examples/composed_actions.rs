@@ -1,5 +1,5 @@
 //! How far a trained CEP-PPO policy's actions are from the prior's, and what its strike does:
-//! the measurement behind docs/results.md's "why" of the σ_H ablation on the arm.
+//! the measurement behind docs/archive.md's "why" of the σ_H ablation on the arm.
 //!
 //! ```sh
 //! cargo run --release -p train --example composed_actions -- RUN_DIR... [--episodes N]

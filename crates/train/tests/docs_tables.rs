@@ -1,4 +1,4 @@
-//! Every table of docs/results.md, docs/reactive.md and docs/arm.md is held by a committed file: the line
+//! Every table of docs/results.md, reactive.md, arm.md, reaching.md and archive.md is held by a committed file: the line
 //! before each table is a marker, `<!-- table: SOURCE ... -->` or `<!-- table: prose -->`.
 //!
 //! - A SOURCE is a file under docs/ (a markdown or text file with markdown tables, or a CSV),
@@ -327,12 +327,20 @@ fn every_table_of_the_results_docs_is_held_by_a_committed_file() {
     let (t1, r1, mut failures) = check_doc("results.md");
     let (t2, r2, more) = check_doc("reactive.md");
     failures.extend(more);
-    let (t3, _, more) = check_doc("arm.md");
-    failures.extend(more);
-    assert!(t3 >= 3, "arm.md: {t3} tables");
+    let mut t3 = 0;
+    for page in ["arm.md", "reaching.md", "archive.md"] {
+        let (t, _, more) = check_doc(page);
+        failures.extend(more);
+        t3 += t;
+    }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
-    println!("results.md: {t1} tables, {r1} rows; reactive.md: {t2} tables, {r2} rows");
-    assert!(t1 >= 20 && t2 >= 10, "tables found: {t1}, {t2}");
+    println!(
+        "results.md: {t1} tables, {r1} rows; reactive.md: {t2} tables, {r2} rows; the rest {t3}"
+    );
+    assert!(
+        t1 >= 6 && t2 >= 10 && t3 >= 30,
+        "tables found: {t1}, {t2}, {t3}"
+    );
 }
 
 /// README's results tables are held by docs/results/headline.md (which headline.py regenerates

@@ -636,7 +636,7 @@ fn published_runs(folder: &str) -> Vec<(PathBuf, Vec<Vec<f64>>)> {
 }
 
 /// On both arms, every contact the runs counted is the striker's: the link-contact column of
-/// every fit of every run is 0 (docs/results.md, "On the first arm", claim 2).
+/// every fit of every run is 0 (docs/archive.md, "On the first arm", claim 2).
 #[test]
 fn on_the_arm_only_the_striker_touched_the_table() {
     let link = train::column("link_collisions_per_episode");
@@ -685,7 +685,7 @@ fn runs_with_joint_columns(folder: &str) -> Vec<(PathBuf, Vec<[f64; 3]>)> {
     runs
 }
 
-/// The joints in training on the arm (docs/results.md, "The joints in training"): no fit of any
+/// The joints in training on the arm (docs/archive.md, "The joints in training"): no fit of any
 /// published run that logged them passed a joint's position or speed limit, the fits with table
 /// contacts included (before the mallet had its own material against the table, `b103cda`,
 /// three fits of residual PPO at std0 = 0.1 passed a speed limit by up to 2.2 %; those runs were
