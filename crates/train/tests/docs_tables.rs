@@ -360,42 +360,83 @@ fn readme_results_are_held_by_the_committed_runs() {
         .nth(1)
         .and_then(|s| s.split("\n## ").next())
         .expect("README has a Results section");
-    let held = std::fs::read_to_string(docs().join("results/headline.md")).unwrap();
-    let numbers = |text: &str| -> Vec<String> {
-        let mut out = Vec::new();
-        let mut cur = String::new();
-        for c in text.replace('−', "-").chars().chain([' ']) {
-            if c.is_ascii_digit() || (c == '.' && !cur.is_empty()) || (c == '-' && cur.is_empty()) {
-                cur.push(c);
-            } else {
-                let n = cur
-                    .trim_end_matches('.')
-                    .trim_start_matches('-')
-                    .to_string();
-                if n.chars().any(|c| c.is_ascii_digit()) {
-                    out.push(cur.trim_end_matches('.').to_string());
-                }
-                cur.clear();
-            }
-        }
-        out
-    };
-    let held: Vec<String> = numbers(&norm(&held));
-    let prose: String = section
-        .lines()
-        .filter(|l| !l.starts_with('|') && !l.starts_with("<!--"))
-        .collect::<Vec<_>>()
-        .join("\n");
-    // Link targets and code spans name files and commands, not results.
-    let prose = norm(&regex_free_strip(&prose));
-    let unheld: Vec<String> = numbers(&prose)
-        .into_iter()
-        .filter(|n| !held.contains(n) && !["95", "3-D", "6-D"].contains(&n.as_str()))
-        .collect();
+    let unheld = unheld_numbers(section, &["results/headline.md"]);
     assert!(
         unheld.is_empty(),
         "README's Results prose has numbers no table holds: {unheld:?}"
     );
+}
+
+/// docs/arm.md's prose: every number in it is a number of its sources (README's table, the
+/// sweep's summary, the composed-actions measurement) or of its own held tables.
+#[test]
+fn the_arm_pages_prose_numbers_are_held() {
+    let page = std::fs::read_to_string(docs().join("arm.md")).unwrap();
+    let unheld = unheld_numbers(
+        &page,
+        &[
+            "results/headline.md",
+            "results/arm/ten_seeds/summary.md",
+            "results/arm/composed_actions.txt",
+            "arm.md",
+        ],
+    );
+    assert!(
+        unheld.is_empty(),
+        "docs/arm.md's prose has numbers no source holds: {unheld:?}"
+    );
+}
+
+/// The numbers of `text` (`−` read as `-`, digit groups joined).
+fn numbers(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    for c in norm(text).chars().chain([' ']) {
+        if c.is_ascii_digit() || (c == '.' && !cur.is_empty()) || (c == '-' && cur.is_empty()) {
+            cur.push(c);
+        } else {
+            if cur.chars().any(|c| c.is_ascii_digit()) {
+                out.push(cur.trim_end_matches('.').to_string());
+            }
+            cur.clear();
+        }
+    }
+    out
+}
+
+/// The numbers of `text`'s prose (its table rows, markers, code blocks, code spans and link
+/// targets left out) that no table row of the `sources` (files under docs/) shows.
+fn unheld_numbers(text: &str, sources: &[&str]) -> Vec<String> {
+    let table_rows = |t: &str| -> String {
+        t.lines()
+            .filter(|l| l.starts_with('|'))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let held: Vec<String> = sources
+        .iter()
+        .flat_map(|s| {
+            let t = std::fs::read_to_string(docs().join(s)).unwrap();
+            numbers(&table_rows(&t))
+        })
+        .collect();
+    let mut fenced = false;
+    let prose: String = text
+        .lines()
+        .filter(|l| {
+            if l.starts_with("```") {
+                fenced = !fenced;
+                return false;
+            }
+            !fenced && !l.starts_with('|') && !l.starts_with("<!--") && !l.starts_with('#')
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    // Link targets and code spans name files and commands, not results.
+    numbers(&regex_free_strip(&prose))
+        .into_iter()
+        .filter(|n| !held.contains(n) && !["95", "3", "6"].contains(&n.as_str()))
+        .collect()
 }
 
 /// `text` without its code spans and link targets.
