@@ -12,9 +12,13 @@
 //! table, a puck, a Jacobian pseudo-inverse velocity controller at 240 Hz), and the ratio of
 //! the iiwa PuckHit's single-thread steps/s to it.
 
+#[path = "shared/busy.rs"]
+mod busy;
+
 use std::process::Command;
 use std::time::Instant;
 
+use busy::{Spinner, median, spin_if_asked};
 use env::puck_hit::{EnvConfig, PuckHit, Robot};
 use env::{Env, VecEnv};
 use rand::rngs::StdRng;
@@ -69,31 +73,6 @@ fn vectorised(cfg: &EnvConfig, threads: usize) -> f64 {
         venv.step(&actions).unwrap();
     }
     (ENVS * EPISODES_PER_ENV * horizon) as f64 / start.elapsed().as_secs_f64()
-}
-
-fn median(mut xs: Vec<f64>) -> f64 {
-    xs.sort_by(f64::total_cmp);
-    xs[xs.len() / 2]
-}
-
-/// A CPU-bound process beside the bench (its own binary with `BENCH_SPIN` set, which spins),
-/// stopped when dropped.
-struct Spinner(std::process::Child);
-
-impl Spinner {
-    fn start() -> std::io::Result<Self> {
-        Command::new(std::env::current_exe()?)
-            .env("BENCH_SPIN", "1")
-            .spawn()
-            .map(Self)
-    }
-}
-
-impl Drop for Spinner {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
 }
 
 fn bench(robot: Robot, rounds: usize, beside: &str) -> f64 {
@@ -162,12 +141,7 @@ fn anchor() -> Option<f64> {
 }
 
 fn main() {
-    if std::env::var_os("BENCH_SPIN").is_some() {
-        let mut x = 0u64;
-        loop {
-            x = std::hint::black_box(x.wrapping_add(1));
-        }
-    }
+    spin_if_asked();
     let skip = std::env::var("BENCH_SKIP").unwrap_or_default();
     let iiwa = bench(Robot::Iiwa, 5, "");
     if !skip.contains("point") {

@@ -6,20 +6,31 @@
 //! are those of the final transition, and the final observation is kept in `final_obs[i]` so that
 //! a learner can bootstrap from it on truncation.
 //!
-//! The envs are split into one contiguous chunk per thread, and every env stays in its chunk for
-//! the runner's life: each env is stepped by exactly one thread, in order, and results are
-//! gathered in env order, so the numbers are the same bits for any thread count.
+//! Each env sits in a slot of its own. The envs are split into one contiguous home chunk per
+//! thread; on each step a thread claims the next unstepped env of its home chunk, and once that is
+//! empty it takes the unstepped envs of the other chunks. Each env is stepped once per step, by
+//! whichever thread claimed it, and the results are gathered in env order, so the numbers are the
+//! same bits for any thread count and any timing.
 //!
-//! The calling thread steps the first chunk itself; each other chunk lives on a worker thread that
-//! spins briefly for the next step before it parks. A PuckHit step takes ~3 µs, so waking a
-//! parked thread (tens of µs on this VM) on every step would eat the gain: a rayon scope per step
-//! reached 1.2–1.3× on 2 threads, this hand-off reaches the ~1.9× of two independent loops.
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+//! The calling thread steps envs itself; the other threads are workers that spin briefly for the
+//! next step before they park. A PuckHit step takes ~3 µs on the point model, so waking a parked
+//! thread (tens of µs on this VM) on every step would eat the gain. Claiming envs one at a time
+//! is what keeps a slow thread from holding the batch up: when another process holds a worker's
+//! core, the caller steps the worker's envs instead of waiting for them, and it parks (rather than
+//! spins) while the last envs in flight finish. Where even that loses, because the caller then
+//! waits for the scheduler to give the worker its env back, the runner steps on the calling
+//! thread alone: it times both ways and takes the faster ([`pacer`]).
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
+use std::thread::Thread;
 use std::time::{Duration, Instant};
 
 use crate::environment::Env;
 use crate::error::ActionError;
+
+mod pacer;
+use pacer::{Mode, Pacer};
 
 /// A batch step of [`VecEnv`]: entry i belongs to env i.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,19 +79,10 @@ pub enum VecStepError {
 pub struct VecEnv<E: Env + Send + 'static> {
     shared: Arc<Shared<E>>,
     workers: Vec<Worker>,
+    pacer: Pacer,
     num_envs: usize,
     obs_dim: usize,
     act_dim: usize,
-}
-
-/// The envs of one thread, with the actions of the step in flight and the chunk's share of the
-/// batch result, assembled by the thread that stepped it.
-struct Chunk<E: Env> {
-    envs: Vec<E>,
-    actions: Vec<f64>,
-    out: VecStep<E::Info>,
-    /// The first refusal in this chunk, by index within the chunk.
-    error: Option<(usize, ActionError)>,
 }
 
 impl<I> VecStep<I> {
@@ -94,86 +96,104 @@ impl<I> VecStep<I> {
             final_obs: Vec::with_capacity(n),
         }
     }
-
-    fn clear(&mut self) {
-        self.obs.clear();
-        self.rewards.clear();
-        self.terminated.clear();
-        self.truncated.clear();
-        self.infos.clear();
-        self.final_obs.clear();
-    }
-
-    /// Moves `other`'s entries to the end of `self`.
-    fn append(&mut self, other: &mut Self) {
-        self.obs.extend_from_slice(&other.obs);
-        self.rewards.extend_from_slice(&other.rewards);
-        self.terminated.extend_from_slice(&other.terminated);
-        self.truncated.extend_from_slice(&other.truncated);
-        self.infos.append(&mut other.infos);
-        self.final_obs.append(&mut other.final_obs);
-        other.clear();
-    }
 }
 
-impl<E: Env> Chunk<E> {
+/// One env, with its action of the step in flight and what that step gave.
+struct Slot<E: Env> {
+    env: E,
+    action: Vec<f64>,
+    outcome: Option<Result<Stepped<E::Info>, ActionError>>,
+}
+
+/// One env's share of a [`VecStep`].
+struct Stepped<I> {
+    obs: Vec<f64>,
+    reward: f64,
+    terminated: bool,
+    truncated: bool,
+    info: I,
+    final_obs: Option<Vec<f64>>,
+}
+
+impl<E: Env> Slot<E> {
     fn step(&mut self) {
-        let act_dim = self.actions.len() / self.envs.len();
-        self.out.clear();
-        self.error = None;
-        let out = &mut self.out;
-        for (i, (env, action)) in self
-            .envs
-            .iter_mut()
-            .zip(self.actions.chunks_exact(act_dim))
-            .enumerate()
-        {
-            let step = match env.step(action) {
-                Ok(step) => step,
-                Err(e) => {
-                    self.error.get_or_insert((i, e));
-                    continue;
-                }
-            };
-            if step.done() {
-                out.obs.extend_from_slice(&env.reset(None));
-                out.final_obs.push(Some(step.obs));
+        self.outcome = Some(self.env.step(&self.action).map(|step| {
+            let (obs, final_obs) = if step.done() {
+                (self.env.reset(None), Some(step.obs))
             } else {
-                out.obs.extend_from_slice(&step.obs);
-                out.final_obs.push(None);
+                (step.obs, None)
+            };
+            Stepped {
+                obs,
+                reward: step.reward,
+                terminated: step.terminated,
+                truncated: step.truncated,
+                info: step.info,
+                final_obs,
             }
-            out.rewards.push(step.reward);
-            out.terminated.push(step.terminated);
-            out.truncated.push(step.truncated);
-            out.infos.push(step.info);
-        }
+        }));
     }
 }
 
 struct Shared<E: Env> {
-    /// Chunk 0 belongs to the calling thread, chunk k >= 1 to worker k - 1.
-    chunks: Vec<Mutex<Chunk<E>>>,
+    slots: Vec<Mutex<Slot<E>>>,
+    /// Thread k's home chunk of slots: the caller's is chunk 0, worker k's chunk k.
+    chunks: Vec<Range<usize>>,
+    /// The next unclaimed slot of each chunk on the step in flight (past its end: none left).
+    cursors: Vec<AtomicUsize>,
+    /// Envs of the step in flight not stepped yet.
+    remaining: AtomicUsize,
     /// Bumped by the caller to publish a step to every worker.
     generation: AtomicU64,
     shutdown: AtomicBool,
+    /// The thread that called `step`, and whether it is parked waiting for the last envs.
+    caller: Mutex<Option<Thread>>,
+    caller_parked: AtomicBool,
+}
+
+impl<E: Env> Shared<E> {
+    /// Steps unclaimed envs, thread `home`'s chunk first, then the others', until none is left.
+    fn claim_and_step(&self, home: usize) {
+        let n = self.chunks.len();
+        for c in (0..n).map(|k| (home + k) % n) {
+            let end = self.chunks[c].end;
+            loop {
+                let i = self.cursors[c].fetch_add(1, Ordering::AcqRel);
+                if i >= end {
+                    break;
+                }
+                lock(&self.slots[i]).step();
+                if self.remaining.fetch_sub(1, Ordering::SeqCst) == 1
+                    && self.caller_parked.load(Ordering::SeqCst)
+                    && let Some(caller) = lock(&self.caller).as_ref()
+                {
+                    caller.unpark();
+                }
+            }
+        }
+    }
 }
 
 struct Worker {
-    /// The generation this worker finished last.
-    done: Arc<AtomicU64>,
     parked: Arc<AtomicBool>,
     handle: Option<std::thread::JoinHandle<()>>,
 }
 
-/// How long a thread spins for the next event before it parks or yields.
+/// How long a worker spins for the next step before it parks.
 const SPIN: Duration = Duration::from_micros(200);
+/// How long the caller spins for the envs still in flight before it parks: longer than an arm
+/// step with the prior's composition, so that on idle cores it rarely parks, and short against
+/// the scheduler's slice, so that a worker taken off its core does not hold the caller's too.
+const WAIT_SPIN: Duration = Duration::from_micros(200);
+/// How often a parked caller looks whether a worker died.
+const WAIT_PARK: Duration = Duration::from_millis(1);
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    // A poisoned chunk means an env panicked on its worker; the panic is re-raised in `step`.
+    // A poisoned slot means an env panicked on its worker; the panic is re-raised in `step`.
     m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
-fn work<E: Env>(shared: &Shared<E>, k: usize, done: &AtomicU64, parked: &AtomicBool) {
+fn work<E: Env>(shared: &Shared<E>, k: usize, parked: &AtomicBool) {
     let mut seen = 0;
     loop {
         let start = Instant::now();
@@ -198,8 +218,7 @@ fn work<E: Env>(shared: &Shared<E>, k: usize, done: &AtomicU64, parked: &AtomicB
             }
             parked.store(false, Ordering::SeqCst);
         }
-        lock(&shared.chunks[k]).step();
-        done.store(seen, Ordering::Release);
+        shared.claim_and_step(k);
     }
 }
 
@@ -226,36 +245,39 @@ impl<E: Env + Send + 'static> VecEnv<E> {
         }
         .min(num_envs);
         let per_chunk = num_envs.div_ceil(threads);
-        let mut envs = envs.into_iter();
-        let chunks = (0..threads)
-            .map(|_| envs.by_ref().take(per_chunk).collect::<Vec<E>>())
-            .filter(|chunk| !chunk.is_empty())
-            .map(|envs| {
-                Mutex::new(Chunk {
-                    actions: vec![0.0; envs.len() * act_dim],
-                    out: VecStep::with_capacity(envs.len(), obs_dim),
-                    error: None,
-                    envs,
+        let chunks: Vec<Range<usize>> = (0..num_envs)
+            .step_by(per_chunk)
+            .map(|start| start..(start + per_chunk).min(num_envs))
+            .collect();
+        let slots = envs
+            .into_iter()
+            .map(|env| {
+                Mutex::new(Slot {
+                    env,
+                    action: vec![0.0; act_dim],
+                    outcome: None,
                 })
             })
             .collect();
         let shared = Arc::new(Shared {
+            slots,
+            // Past every end: nothing to claim until the first step.
+            cursors: chunks.iter().map(|_| AtomicUsize::new(num_envs)).collect(),
             chunks,
+            remaining: AtomicUsize::new(0),
             generation: AtomicU64::new(0),
             shutdown: AtomicBool::new(false),
+            caller: Mutex::new(None),
+            caller_parked: AtomicBool::new(false),
         });
         let mut workers = Vec::new();
         for k in 1..shared.chunks.len() {
-            let (done, parked) = (
-                Arc::new(AtomicU64::new(0)),
-                Arc::new(AtomicBool::new(false)),
-            );
-            let (s, d, p) = (shared.clone(), done.clone(), parked.clone());
+            let parked = Arc::new(AtomicBool::new(false));
+            let (s, p) = (shared.clone(), parked.clone());
             let handle = std::thread::Builder::new()
                 .name(format!("vec-env-{k}"))
-                .spawn(move || work(&s, k, &d, &p))?;
+                .spawn(move || work(&s, k, &p))?;
             workers.push(Worker {
-                done,
                 parked,
                 handle: Some(handle),
             });
@@ -263,6 +285,7 @@ impl<E: Env + Send + 'static> VecEnv<E> {
         Ok(Self {
             shared,
             workers,
+            pacer: Pacer::new(),
             num_envs,
             obs_dim,
             act_dim,
@@ -275,8 +298,7 @@ impl<E: Env + Send + 'static> VecEnv<E> {
     /// If `i >= num_envs()`.
     pub fn with_env<R>(&self, i: usize, f: impl FnOnce(&E) -> R) -> R {
         assert!(i < self.num_envs, "env {i} of {}", self.num_envs);
-        let per_chunk = lock(&self.shared.chunks[0]).envs.len();
-        f(&lock(&self.shared.chunks[i / per_chunk]).envs[i % per_chunk])
+        f(&lock(&self.shared.slots[i]).env)
     }
 
     /// Number of envs.
@@ -298,12 +320,8 @@ impl<E: Env + Send + 'static> VecEnv<E> {
     /// observations, env-major.
     pub fn reset(&mut self, seed: u64) -> Vec<f64> {
         let mut obs = Vec::with_capacity(self.num_envs * self.obs_dim);
-        let mut i = 0u64;
-        for chunk in &self.shared.chunks {
-            for env in &mut lock(chunk).envs {
-                obs.extend(env.reset(Some(seed.wrapping_add(i))));
-                i += 1;
-            }
+        for (i, slot) in self.shared.slots.iter().enumerate() {
+            obs.extend(lock(slot).env.reset(Some(seed.wrapping_add(i as u64))));
         }
         obs
     }
@@ -323,67 +341,89 @@ impl<E: Env + Send + 'static> VecEnv<E> {
                 got: actions.len(),
             });
         }
-        let mut offset = 0;
-        for chunk in &self.shared.chunks {
-            let mut chunk = lock(chunk);
-            for (i, env) in chunk.envs.iter().enumerate() {
-                let env_index = offset / a + i;
-                let action = &actions[offset + i * a..offset + (i + 1) * a];
-                env.action_space()
-                    .check(action)
-                    .map_err(|source| VecStepError::Action {
-                        env: env_index,
-                        source,
-                    })?;
-            }
-            let len = chunk.actions.len();
-            chunk
-                .actions
-                .copy_from_slice(&actions[offset..offset + len]);
-            offset += len;
+        let shared = &*self.shared;
+        for (env, (slot, action)) in shared.slots.iter().zip(actions.chunks_exact(a)).enumerate() {
+            lock(slot)
+                .env
+                .action_space()
+                .check(action)
+                .map_err(|source| VecStepError::Action { env, source })?;
+        }
+        for (slot, action) in shared.slots.iter().zip(actions.chunks_exact(a)) {
+            lock(slot).action.copy_from_slice(action);
         }
 
-        let generation = self.shared.generation.fetch_add(1, Ordering::SeqCst) + 1;
-        for worker in &self.workers {
-            if worker.parked.load(Ordering::SeqCst)
-                && let Some(handle) = &worker.handle
-            {
-                handle.thread().unpark();
-            }
+        let mode = if self.workers.is_empty() {
+            Mode::Alone
+        } else {
+            self.pacer.next()
+        };
+        let start = Instant::now();
+        // Every env of the last step is done, so no thread is stepping; a worker still looking
+        // for work may claim from the new cursors, which is a claim of this step.
+        shared.remaining.store(n, Ordering::SeqCst);
+        *lock(&shared.caller) = Some(std::thread::current());
+        for (cursor, chunk) in shared.cursors.iter().zip(&shared.chunks) {
+            cursor.store(chunk.start, Ordering::Release);
         }
-        lock(&self.shared.chunks[0]).step();
-        for worker in &self.workers {
-            let start = Instant::now();
-            while worker.done.load(Ordering::Acquire) != generation {
-                let finished = worker.handle.as_ref().is_none_or(|h| h.is_finished());
-                assert!(
-                    !finished,
-                    "a VecEnv worker thread panicked while stepping its envs"
-                );
-                if start.elapsed() < SPIN {
-                    std::hint::spin_loop();
-                } else {
-                    std::thread::yield_now();
+        if mode == Mode::All {
+            shared.generation.fetch_add(1, Ordering::SeqCst);
+            for worker in &self.workers {
+                if worker.parked.load(Ordering::SeqCst)
+                    && let Some(handle) = &worker.handle
+                {
+                    handle.thread().unpark();
                 }
             }
         }
+        shared.claim_and_step(0);
+        self.wait_for_workers();
+        self.pacer
+            .record(mode, start.elapsed().as_secs_f64() / n as f64);
 
         let mut out = VecStep::with_capacity(n, self.obs_dim);
-        let mut first_env = 0;
-        for chunk in &self.shared.chunks {
-            let mut chunk = lock(chunk);
+        for (env, slot) in shared.slots.iter().enumerate() {
             // Only `NeedsReset` can occur after the checks above, and auto-reset rules it out
             // unless an env was handed over with its episode already finished.
-            if let Some((i, source)) = chunk.error.take() {
-                return Err(VecStepError::Action {
-                    env: first_env + i,
-                    source,
-                });
-            }
-            first_env += chunk.envs.len();
-            out.append(&mut chunk.out);
+            let stepped = lock(slot)
+                .outcome
+                .take()
+                .expect("every env was stepped")
+                .map_err(|source| VecStepError::Action { env, source })?;
+            out.obs.extend_from_slice(&stepped.obs);
+            out.rewards.push(stepped.reward);
+            out.terminated.push(stepped.terminated);
+            out.truncated.push(stepped.truncated);
+            out.infos.push(stepped.info);
+            out.final_obs.push(stepped.final_obs);
         }
         Ok(out)
+    }
+
+    /// Waits until the envs other threads claimed are stepped: spins for [`WAIT_SPIN`], then
+    /// parks, woken by the thread that steps the last one.
+    fn wait_for_workers(&self) {
+        let shared = &*self.shared;
+        let start = Instant::now();
+        while shared.remaining.load(Ordering::Acquire) != 0 {
+            let died = self
+                .workers
+                .iter()
+                .any(|w| w.handle.as_ref().is_none_or(|h| h.is_finished()));
+            assert!(
+                !died,
+                "a VecEnv worker thread panicked while stepping its envs"
+            );
+            if start.elapsed() < WAIT_SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            shared.caller_parked.store(true, Ordering::SeqCst);
+            if shared.remaining.load(Ordering::SeqCst) != 0 {
+                std::thread::park_timeout(WAIT_PARK);
+            }
+            shared.caller_parked.store(false, Ordering::SeqCst);
+        }
     }
 }
 
@@ -397,5 +437,75 @@ impl<E: Env + Send + 'static> Drop for VecEnv<E> {
                 let _ = handle.join();
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::environment::Step;
+    use crate::space::BoxSpace;
+    use std::thread::ThreadId;
+
+    /// An env that reports the thread that stepped it. A step takes 1 ms, except that env `slow`
+    /// stalls for 100 ms whenever a thread other than `caller` steps it, as a worker does that
+    /// the scheduler took off its core.
+    struct Probe {
+        index: usize,
+        slow: usize,
+        caller: ThreadId,
+        space: BoxSpace,
+    }
+
+    impl Env for Probe {
+        type Info = ThreadId;
+        fn observation_space(&self) -> &BoxSpace {
+            &self.space
+        }
+        fn action_space(&self) -> &BoxSpace {
+            &self.space
+        }
+        fn reset(&mut self, _seed: Option<u64>) -> Vec<f64> {
+            vec![0.0]
+        }
+        fn step(&mut self, _action: &[f64]) -> Result<Step<ThreadId>, ActionError> {
+            let me = std::thread::current().id();
+            let stall = self.index == self.slow && me != self.caller;
+            std::thread::sleep(Duration::from_millis(if stall { 100 } else { 1 }));
+            Ok(Step {
+                obs: vec![self.index as f64],
+                reward: 0.0,
+                terminated: false,
+                truncated: false,
+                info: me,
+            })
+        }
+    }
+
+    #[test]
+    fn the_caller_steps_the_envs_of_a_stalled_worker_instead_of_waiting_for_them() {
+        let caller = std::thread::current().id();
+        // Two threads: the caller's chunk is envs 0..4, the worker's 4..8; env 4 stalls.
+        let envs = (0..8)
+            .map(|index| Probe {
+                index,
+                slow: 4,
+                caller,
+                space: BoxSpace::symmetric(1, 1.0),
+            })
+            .collect();
+        let mut venv = VecEnv::new(envs, 2).unwrap();
+        let mut stalled = 0;
+        for _ in 0..10 {
+            let step = venv.step(&[0.0; 8]).unwrap();
+            assert_eq!(step.obs, (0..8).map(f64::from).collect::<Vec<_>>());
+            if step.infos[4] != caller {
+                // The worker claimed env 4 and stalled on it: the caller took all the rest.
+                stalled += 1;
+                assert!(step.infos[..4].iter().all(|&t| t == caller));
+                assert!(step.infos[5..].iter().all(|&t| t == caller));
+            }
+        }
+        assert!(stalled > 0, "the worker never claimed its first env");
     }
 }
