@@ -3,7 +3,11 @@ threads, Gymnasium's SyncVectorEnv over the single env, and the PyBullet puck sc
 anchors (../shared/anchors/bullet_puck.py, bullet_iiwa_puck.py) run by the same interpreter in
 the same session. Each loop draws uniform random actions and resets finished episodes.
 
-    python crates/python/bench/throughput.py [--steps N] [--envs N] [--anchors DIR]
+    python crates/python/bench/throughput.py [--steps N] [--envs N] [--anchors DIR] [--busy]
+
+The vector env runs twice, on as many Rust threads as cores and on one, so its gain is read in
+one run. `--busy` keeps the other core busy with a CPU-bound process for the whole run, as on
+a shared machine or a Slurm node that packs tasks onto cores.
 
 Needs the cep_rl package (README, "Python"); the PyBullet rows need pybullet in the same
 virtualenv and are left out with a note without it.
@@ -57,8 +61,25 @@ def main():
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--envs", type=int, default=8)
     ap.add_argument("--anchors", type=Path, default=Path(__file__).parents[4] / "shared/anchors")
+    ap.add_argument("--busy", action="store_true", help="a CPU-bound process beside the run")
     args = ap.parse_args()
     n, steps = args.envs, args.steps
+    spinner = None
+    if args.busy:
+        spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        print("(a CPU-bound process runs beside the loops)")
+    try:
+        rows = measure(args, n, steps)
+    finally:
+        if spinner is not None:
+            spinner.kill()
+            spinner.wait()
+    print("| loop | env steps/s |\n|---|---|")
+    for label, sps in rows:
+        print(f"| {label} | {sps:,.0f} |".replace(",", "\u202f"))
+
+
+def measure(args, n, steps):
     rows = []
     for robot in ["point", "iiwa"]:
         rows.append((f"cep_rl/PuckHit-v0 ({robot}), one env", single(robot, steps)))
@@ -66,6 +87,14 @@ def main():
             (
                 f"CepRlVectorEnv ({robot}), {n} envs on Rust threads",
                 vector(lambda: cep_rl.CepRlVectorEnv("puck_hit", n, robot=robot), n, steps),
+            )
+        )
+        rows.append(
+            (
+                f"CepRlVectorEnv ({robot}), {n} envs on 1 Rust thread",
+                vector(
+                    lambda: cep_rl.CepRlVectorEnv("puck_hit", n, threads=1, robot=robot), n, steps
+                ),
             )
         )
         rows.append(
@@ -90,9 +119,7 @@ def main():
                 rows.append((f"PyBullet anchor {script} ({name})", anchor(path, steps)))
     except ImportError:
         print("(no pybullet in this virtualenv: the anchor rows are left out)")
-    print("| loop | env steps/s |\n|---|---|")
-    for label, sps in rows:
-        print(f"| {label} | {sps:,.0f} |".replace(",", "\u202f"))
+    return rows
 
 
 if __name__ == "__main__":
