@@ -20,7 +20,8 @@ use rand::{RngExt, SeedableRng};
 use rl::{Composed, Method};
 
 const ENVS: usize = 32;
-/// Steps of each env per variant: one episode.
+/// Steps of each env per variant: the first 300 of its episode (of 1400), so that a variant takes
+/// about a second.
 const STEPS: usize = 300;
 /// a_H = (μ_H, log σ_H).
 const AGENT_DIM: usize = 6;

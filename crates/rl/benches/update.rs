@@ -9,6 +9,11 @@
 //! `crates/rl/benches/anchors/mushroom_ppo_fit.py 2 2` (Mushroom-RL's PPO, 2 threads, 2 fits) right
 //! after, and prints the ratios against its targets. `ANCHORS_VENV` names another
 //! virtualenv; `BENCH_SKIP=anchor,fit` skips parts.
+//!
+//! It also states the limit the update is measured against: the critic's multiply-adds per fit
+//! (forward, and twice that backward) at the rate burn's matrix product reaches on one core at
+//! the critic's 256 × 256 × 256 minibatch product. The critic runs on its own thread beside the
+//! actor and is most of the update, so that is the update's floor on 2 cores.
 
 use std::process::Command;
 use std::time::Instant;
@@ -188,6 +193,30 @@ fn anchor() -> Option<f64> {
     Some(total / 2.0)
 }
 
+/// Multiply-adds of one forward pass of one sample through layers `sizes` (weights only).
+fn macs(sizes: &[usize]) -> usize {
+    sizes.windows(2).map(|w| w[0] * w[1]).sum()
+}
+
+/// FLOP/s of burn's matrix product on one core at an n × n × n product.
+fn gemm_rate(n: usize) -> f64 {
+    let device = Device::flex();
+    let a = Tensor::<2>::random([n, n], burn::tensor::Distribution::Default, &device);
+    let b = Tensor::<2>::random([n, n], burn::tensor::Distribution::Default, &device);
+    std::hint::black_box(a.clone().matmul(b.clone()).into_data());
+    let reps = 200;
+    let best = (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..reps {
+                std::hint::black_box(a.clone().matmul(b.clone()).into_data());
+            }
+            start.elapsed().as_secs_f64() / reps as f64
+        })
+        .fold(f64::INFINITY, f64::min);
+    2.0 * (n * n * n) as f64 / best
+}
+
 fn main() {
     let skip = std::env::var("BENCH_SKIP").unwrap_or_default();
     let cfg = PpoConfig::default();
@@ -204,6 +233,20 @@ fn main() {
         "  inference of 30 observations: actor + critic {:.1} µs, actor alone (what the rollout runs per step) {:.1} µs",
         both * 1e6,
         actor_only * 1e6
+    );
+    let rate = gemm_rate(cfg.batch_critic);
+    // Forward 2 FLOPs per multiply-add, backward twice the forward (input and weight gradients).
+    let critic_flops = (6 * macs(&[OBS, 256, 256, 1]) * ROWS * cfg.epochs_critic) as f64;
+    let actor_flops = (6 * macs(&[OBS, 128, 128, ACT]) * ROWS * cfg.epochs_actor) as f64;
+    println!(
+        "  limit: critic {:.0} GFLOP + actor {:.1} GFLOP per fit; burn's {n}³ product on one core \
+         {:.1} GFLOP/s, so the critic alone needs {:.2} s (update / limit {:.2})",
+        critic_flops / 1e9,
+        actor_flops / 1e9,
+        rate / 1e9,
+        critic_flops / rate,
+        concurrent / (critic_flops / rate),
+        n = cfg.batch_critic,
     );
     let fit = (!skip.contains("fit")).then(cep_fit);
     if let Some(sps) = fit {
