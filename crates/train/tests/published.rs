@@ -24,8 +24,10 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// task's under docs/results/reach/ and, before the discrete barrier, docs/results/reach_first/
 /// (superseded); reach/horizon is the CEP alone at six episode lengths; each guard's five_seeds
 /// is compare_baselines' CEP-PPO against residual PPO at std0 = 0.1 over 5 seeds.
-const SWEEPS: [&str; 17] = [
+const SWEEPS: [&str; 19] = [
     "arm/ten_seeds",
+    "arm/compare_baselines",
+    "arm/ablation_sigma",
     "compare_baselines",
     "ablation_sigma",
     "iiwa/compare_baselines",
@@ -723,43 +725,58 @@ fn in_training_on_the_arm_no_joint_passed_its_limits() {
     );
 }
 
-/// Today's arm (docs/arm.md, README's results): over the ten-seed sweep's 20 CEP-PPO runs
-/// (learned Σ_H and σ_H = 3) no training episode touched the table; in its 40 runs only the
-/// striker ever did; and every run logs the joints, none of whose fits passed a joint's speed or
-/// position limit, the fits of residual PPO with table contacts included.
+/// Today's arm (docs/arm.md, docs/ablation.md, README's results): over the ten-seed sweep's 20
+/// CEP-PPO runs (learned Σ_H and σ_H = 3), and the CEP-PPO runs of the three-seed
+/// compare_baselines and ablation, no training episode touched the table; in all their runs
+/// only the striker ever did; and every run logs the joints, none of whose fits passed a joint's
+/// speed or position limit, the baselines' fits with table contacts included.
 #[test]
 fn on_todays_arm_cep_ppo_never_touched_the_table_and_no_joint_passed_its_limits() {
-    assert_eq!(cep_ppo_runs_never_collide("arm/ten_seeds", 48, 30.0), 20);
-    let link = train::column("link_collisions_per_episode");
-    let runs = published_runs("arm/ten_seeds");
-    assert_eq!(runs.len(), 40);
-    for (dir, fits) in &runs {
-        assert!(fits.iter().all(|r| r[link] == 0.0), "{}", dir.display());
-    }
-    let logged = runs_with_joint_columns("arm/ten_seeds");
-    assert_eq!(logged.len(), 40, "every run logs the joints");
-    let (mut contact_fits, mut fastest) = (0, 0.0_f64);
-    for (dir, rows) in logged {
-        for [speed, angle, contacts] in rows {
-            assert!(
-                speed > 0.0 && speed <= 1.0,
-                "{}: speed {speed}",
-                dir.display()
-            );
-            assert!(
-                angle > 0.0 && angle <= 1.0,
-                "{}: angle {angle}",
-                dir.display()
-            );
-            contact_fits += usize::from(contacts > 0.0);
-            fastest = fastest.max(speed);
+    // (sweep, its CEP-PPO runs, all its runs, fits with table contacts at least)
+    for (sweep, cep_runs, all_runs, min_contact_fits) in [
+        ("arm/ten_seeds", 20, 40, 50),
+        ("arm/compare_baselines", 6, 24, 20),
+        ("arm/ablation_sigma", 12, 15, 0),
+    ] {
+        assert_eq!(
+            cep_ppo_runs_never_collide(sweep, 48, 30.0),
+            cep_runs,
+            "{sweep}"
+        );
+        let link = train::column("link_collisions_per_episode");
+        let runs = published_runs(sweep);
+        assert_eq!(runs.len(), all_runs, "{sweep}");
+        for (dir, fits) in &runs {
+            assert!(fits.iter().all(|r| r[link] == 0.0), "{}", dir.display());
         }
+        let logged = runs_with_joint_columns(sweep);
+        assert_eq!(logged.len(), all_runs, "{sweep}: every run logs the joints");
+        let (mut contact_fits, mut fastest) = (0, 0.0_f64);
+        for (dir, rows) in logged {
+            for [speed, angle, contacts] in rows {
+                assert!(
+                    speed > 0.0 && speed <= 1.0,
+                    "{}: speed {speed}",
+                    dir.display()
+                );
+                assert!(
+                    angle > 0.0 && angle <= 1.0,
+                    "{}: angle {angle}",
+                    dir.display()
+                );
+                contact_fits += usize::from(contacts > 0.0);
+                fastest = fastest.max(speed);
+            }
+        }
+        assert!(
+            contact_fits >= min_contact_fits,
+            "{sweep}: {contact_fits} fits with table contacts"
+        );
+        assert!(
+            fastest > 0.9,
+            "{sweep}: the fastest joint reached only {fastest}× its limit"
+        );
     }
-    assert!(contact_fits > 50, "{contact_fits} fits with table contacts");
-    assert!(
-        fastest > 0.9,
-        "the fastest joint reached only {fastest}× its limit"
-    );
 }
 
 /// When the runs before `b103cda` (the mallet's own material against the table, a contact hook
