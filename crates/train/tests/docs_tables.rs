@@ -1,4 +1,4 @@
-//! Every table of docs/results.md, reactive.md, arm.md, reaching.md and archive.md is held by a committed file: the line
+//! Every table of docs/results.md, reactive.md, arm.md, ablation.md, reaching.md and archive.md is held by a committed file: the line
 //! before each table is a marker, `<!-- table: SOURCE ... -->` or `<!-- table: prose -->`.
 //!
 //! - A SOURCE is a file under docs/ (a markdown or text file with markdown tables, or a CSV),
@@ -14,6 +14,8 @@
 //!   source rows that agree with its other text cells.
 //! - A `prose` table shows no measured-looking number in its rows (a decimal, a percentage, a
 //!   ratio), link targets and code spans aside.
+//! - A `measured YYYY-MM-DD` table is a measurement of that day that no committed file holds
+//!   (the archive's earlier benchmarks); its marker must carry the date.
 //!
 //! The sources are themselves held: summary.md, statistics.csv and the reactive results are
 //! regenerated or recomputed from their CSVs by `published.rs` and `reactive.rs`; the example
@@ -294,6 +296,22 @@ fn check_tables(name: &str, all: bool) -> (usize, usize, Vec<String>) {
             ));
             continue;
         };
+        if let Some(date) = marker.strip_prefix("measured ") {
+            let ok = date.len() == 10
+                && date.char_indices().all(|(i, c)| {
+                    if i == 4 || i == 7 {
+                        c == '-'
+                    } else {
+                        c.is_ascii_digit()
+                    }
+                });
+            if !ok {
+                failures.push(format!(
+                    "{at}: `measured {date}` is not a date (YYYY-MM-DD)"
+                ));
+            }
+            continue;
+        }
         if marker == "prose" {
             for row in table
                 .rows
@@ -328,7 +346,7 @@ fn every_table_of_the_results_docs_is_held_by_a_committed_file() {
     let (t2, r2, more) = check_doc("reactive.md");
     failures.extend(more);
     let mut t3 = 0;
-    for page in ["arm.md", "reaching.md", "archive.md"] {
+    for page in ["arm.md", "ablation.md", "reaching.md", "archive.md"] {
         let (t, _, more) = check_doc(page);
         failures.extend(more);
         t3 += t;
@@ -384,6 +402,17 @@ fn the_arm_pages_prose_numbers_are_held() {
     assert!(
         unheld.is_empty(),
         "docs/arm.md's prose has numbers no source holds: {unheld:?}"
+    );
+}
+
+/// docs/ablation.md's prose: every number in it is a number of its own held tables.
+#[test]
+fn the_ablation_pages_prose_numbers_are_held() {
+    let page = std::fs::read_to_string(docs().join("ablation.md")).unwrap();
+    let unheld = unheld_numbers(&page, &["ablation.md"]);
+    assert!(
+        unheld.is_empty(),
+        "docs/ablation.md's prose has numbers no source holds: {unheld:?}"
     );
 }
 
