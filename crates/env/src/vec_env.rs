@@ -330,7 +330,8 @@ impl<E: Env + Send + 'static> VecEnv<E> {
     /// ends (see the module docs). Every action is checked first; on error nothing is stepped.
     ///
     /// # Panics
-    /// If an env panicked while stepping on a worker thread.
+    /// If an env panicked while stepping on a worker thread. After a panic in `step`, on any
+    /// thread, the runner may be left mid-step: drop it rather than step or reset it again.
     pub fn step(&mut self, actions: &[f64]) -> Result<VecStep<E::Info>, VecStepError> {
         let (n, a) = (self.num_envs, self.act_dim);
         if actions.len() != n * a {
