@@ -59,22 +59,100 @@ struct Inner {
     env: train::TrainEnv,
     /// A panic left the env in an unknown state: only `reset` is accepted.
     broken: bool,
-    /// The episode so far, drawn by `render` (PuckHit with `render_mode="rgb_array"` only).
-    trace: Option<(env::puck_hit::EnvConfig, train::plot::EpisodeTrace)>,
+    /// The episode so far, drawn by `render` (with `render_mode="rgb_array"` only).
+    trace: Option<Trace>,
+}
+
+/// What `render` draws an episode from.
+enum Trace {
+    /// PuckHit from above: its config and the paths so far.
+    PuckHit(Box<env::puck_hit::EnvConfig>, train::plot::EpisodeTrace),
+    /// KukaReach from the side and above: its scene (the target the episode's), the link
+    /// capsules' radius and q at every step so far.
+    KukaReach(Box<arm::scene::Scene>, f64, Vec<Vec<f64>>),
+}
+
+impl Trace {
+    /// The trace `render` needs for env `name` with its resolved `[env]` table, or why it has none.
+    fn new(name: &str, resolved: &toml::Table) -> PyResult<Self> {
+        let mut t = resolved.clone();
+        t.remove("name");
+        let bad = |e: toml::de::Error| PyValueError::new_err(e.to_string());
+        match name {
+            env::puck_hit::NAME => Ok(Self::PuckHit(
+                Box::new(toml::Value::Table(t).try_into().map_err(bad)?),
+                train::plot::EpisodeTrace::default(),
+            )),
+            env::kuka_reach::NAME => {
+                let cfg: env::kuka_reach::ReachConfig =
+                    toml::Value::Table(t).try_into().map_err(bad)?;
+                let scene = cfg
+                    .scene()
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                Ok(Self::KukaReach(
+                    Box::new(scene),
+                    cfg.link_radius,
+                    Vec::new(),
+                ))
+            }
+            _ => Err(PyValueError::new_err(format!(
+                "render_mode=\"rgb_array\": `{name}` does not render; accepted: {}, {}",
+                env::puck_hit::NAME,
+                env::kuka_reach::NAME
+            ))),
+        }
+    }
+
+    /// Starts the trace of a new episode at its first observation.
+    fn restart(&mut self, obs: &[f64]) {
+        match self {
+            Self::PuckHit(_, t) => *t = train::plot::EpisodeTrace::default(),
+            Self::KukaReach(_, _, qs) => qs.clear(),
+        }
+        self.record(obs, false);
+    }
+
+    /// Records an observation (and whether its step collided: PuckHit's table contact).
+    fn record(&mut self, obs: &[f64], contact: bool) {
+        match self {
+            Self::PuckHit(_, t) => {
+                use env::puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
+                let xy = |i: usize| (obs[i], obs[i + 1]);
+                t.ee.push(xy(EE_POS));
+                t.puck.push(xy(PUCK_POS));
+                t.target = xy(TARGET);
+                if contact {
+                    t.contacts.push(xy(EE_POS));
+                }
+            }
+            Self::KukaReach(scene, _, qs) => {
+                use env::kuka_reach::obs::{Q, TARGET};
+                scene.target.copy_from_slice(&obs[TARGET..TARGET + 3]);
+                qs.push(obs[Q..Q + 7].to_vec());
+            }
+        }
+    }
+
+    /// The picture: (pixels, width, height).
+    fn draw(&self) -> Result<(Vec<u8>, u32, u32), String> {
+        match self {
+            Self::PuckHit(cfg, t) => {
+                train::plot::episode_rgb("cep_rl/PuckHit-v0", cfg, t).map_err(|e| e.to_string())
+            }
+            Self::KukaReach(scene, radius, qs) => {
+                let title = format!("cep_rl/KukaReach-v0, {}: step {}", scene.name, qs.len() - 1);
+                reactive::benchmark::arm_episode_rgb(&title, scene, qs, *radius)
+                    .map_err(|e| e.to_string())
+            }
+        }
+    }
 }
 
 impl Inner {
     /// Records an observation (and whether its step touched the table) in the trace.
     fn record(&mut self, obs: &[f64], contact: bool) {
-        use env::puck_hit::obs_index::{EE_POS, PUCK_POS, TARGET};
-        if let Some((_, t)) = &mut self.trace {
-            let xy = |i: usize| (obs[i], obs[i + 1]);
-            t.ee.push(xy(EE_POS));
-            t.puck.push(xy(PUCK_POS));
-            t.target = xy(TARGET);
-            if contact {
-                t.contacts.push(xy(EE_POS));
-            }
+        if let Some(t) = &mut self.trace {
+            t.record(obs, contact);
         }
     }
 }
@@ -138,28 +216,17 @@ fn panic_message(e: &(dyn std::any::Any + Send)) -> String {
 impl RustEnv {
     /// The env `name` of the registry with `config`, its `[env]` keys (a dict); unknown keys and
     /// bad values raise `ValueError` naming the key (and the closest valid one).
-    /// With `render`, the env keeps the episode's paths for `render()` (PuckHit only).
+    /// With `render`, the env keeps the episode's paths for `render()` (PuckHit and KukaReach).
     #[new]
     #[pyo3(signature = (name, config, seed = 0, render = false))]
     fn new(name: &str, config: &Bound<'_, PyDict>, seed: u64, render: bool) -> PyResult<Self> {
         let (resolved, make) = resolve(name, config)?;
         let env = make(seed).map_err(PyValueError::new_err)?;
         let spec = EnvSpec::of(&resolved, &env);
-        let trace = match (render, name == env::puck_hit::NAME) {
-            (false, _) => None,
-            (true, true) => {
-                let mut t = resolved.clone();
-                t.remove("name");
-                let cfg: env::puck_hit::EnvConfig = toml::Value::Table(t)
-                    .try_into()
-                    .map_err(|e: toml::de::Error| PyValueError::new_err(e.to_string()))?;
-                Some((cfg, train::plot::EpisodeTrace::default()))
-            }
-            (true, false) => {
-                return Err(PyValueError::new_err(format!(
-                    "render_mode=\"rgb_array\": `{name}` does not render yet; puck_hit does"
-                )));
-            }
+        let trace = if render {
+            Some(Trace::new(name, &resolved)?)
+        } else {
+            None
         };
         Ok(Self {
             env: Mutex::new(Inner {
@@ -182,10 +249,8 @@ impl RustEnv {
             let mut inner = self.env.lock().unwrap_or_else(|p| p.into_inner());
             let obs = catch_unwind(AssertUnwindSafe(|| inner.env.reset(seed)));
             inner.broken = obs.is_err();
-            if let (Ok(o), Some((_, t))) = (&obs, &mut inner.trace) {
-                *t = train::plot::EpisodeTrace::default();
-                let o = o.clone();
-                inner.record(&o, false);
+            if let (Ok(o), Some(t)) = (&obs, &mut inner.trace) {
+                t.restart(o);
             }
             obs.map_err(|e| panic_message(&*e))
         });
@@ -197,17 +262,17 @@ impl RustEnv {
         }
     }
 
-    /// The episode so far from above, as `eval --render` draws it: an (height, width, 3) uint8
-    /// array.
+    /// The episode so far, an (height, width, 3) uint8 array: PuckHit from above, as `eval
+    /// --render` draws it; KukaReach from the side and above, as the reactive benchmark's
+    /// pictures (the arm at the start, along the way and now, the flange's path).
     fn render<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let inner = self.env.lock().unwrap_or_else(|p| p.into_inner());
-        let Some((cfg, trace)) = &inner.trace else {
+        let Some(trace) = &inner.trace else {
             return Err(PyRuntimeError::new_err(
                 "this env was made without render_mode=\"rgb_array\"",
             ));
         };
-        let (pixels, w, h) = train::plot::episode_rgb("cep_rl/PuckHit-v0", cfg, trace)
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let (pixels, w, h) = trace.draw().map_err(PyRuntimeError::new_err)?;
         Ok(PyArray1::from_vec(py, pixels)
             .reshape([h as usize, w as usize, 3])?
             .into_any())
@@ -597,10 +662,11 @@ fn env_names() -> Vec<String> {
     train::env_names()
 }
 
-/// Whether env `name` renders (`render_mode="rgb_array"`): PuckHit, from above.
+/// Whether env `name` renders (`render_mode="rgb_array"`): PuckHit, from above, and KukaReach,
+/// from the side and above.
 #[pyfunction]
 fn renders(name: &str) -> bool {
-    name == env::puck_hit::NAME
+    [env::puck_hit::NAME, env::kuka_reach::NAME].contains(&name)
 }
 
 /// The boundary's test probe, registered as `panic_probe` only when `CEP_RL_TEST_PROBES` is

@@ -40,10 +40,35 @@ def test_rgb_array_renders_the_episode_from_above(robot):
     # The end effector's path has grown: the picture changed, and most of it is the table.
     assert np.count_nonzero(np.any(later != first, axis=2)) > 100
     assert len(np.unique(later.reshape(-1, 3), axis=0)) > 5
-    with pytest.raises(ValueError, match="does not render"):
-        gymnasium.make("cep_rl/KukaReach-v0", render_mode="rgb_array")
     with pytest.raises(ValueError, match="render_mode"):
         cep_rl.CepRlEnv("puck_hit", render_mode="ansi")
+
+
+def _red(img):
+    """Pixels of the obstacles' red, at any of the picture's blends with white."""
+    r, g, b = (img[..., k].astype(int) for k in range(3))
+    return (r > 200) & (g < 180) & (b < 180) & (r - g > 60)
+
+
+@pytest.mark.parametrize("scene", ["three_obstacles", "cross"])
+def test_kuka_reach_renders_the_arm_from_the_side_and_above(scene):
+    env = gymnasium.make("cep_rl/KukaReach-v0", scene=scene, render_mode="rgb_array")
+    check_env(env.unwrapped)
+    env.reset(seed=1)
+    first = env.render()
+    assert first.dtype == np.uint8 and first.shape == (640, 1200, 3)
+    # Both views show the scene's obstacles.
+    assert _red(first[:, :600]).sum() > 500 and _red(first[:, 600:]).sum() > 500
+    for _ in range(200):
+        env.step(np.full(7, 20.0))
+    later = env.render()
+    assert later.shape == first.shape
+    # The arm moved: its final pose and the flange's path are drawn where the start pose was not.
+    assert np.count_nonzero(np.any(later != first, axis=2)) > 1000
+    # Another scene draws other obstacles.
+    other = gymnasium.make("cep_rl/KukaReach-v0", scene="one_obstacle", render_mode="rgb_array")
+    other.reset(seed=1)
+    assert _red(other.render()).sum() != _red(first).sum()
 
 
 def test_the_envs_are_registered_under_gymnasiums_names():

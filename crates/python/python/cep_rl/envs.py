@@ -28,8 +28,8 @@ class CepRlEnv(gymnasium.Env):
     ``untouched_reward`` (the reward had the task been left as the episode started; None where
     the env has no such reference) and ``reward_terms``. An action of the wrong shape or with a NaN raises ``ValueError``; stepping
     a finished episode raises ``RuntimeError`` until ``reset``. ``render_mode="rgb_array"``
-    (PuckHit) renders the episode so far from above; ``metadata["render_modes"]`` says which
-    envs do.
+    renders the episode so far: PuckHit from above, KukaReach from the side and above;
+    ``metadata["render_modes"]`` says which envs do.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -56,9 +56,11 @@ class CepRlEnv(gymnasium.Env):
         return self._env.reset(seed), {}
 
     def render(self):
-        """``render_mode="rgb_array"``: the episode so far from above, as ``train eval --render``
-        draws it (table, rims, target, end-effector and puck paths, table contacts), an
-        (height, width, 3) uint8 array. PuckHit only."""
+        """``render_mode="rgb_array"``: the episode so far, an (height, width, 3) uint8 array.
+        PuckHit from above, as ``train eval --render`` draws it (table, rims, target,
+        end-effector and puck paths, table contacts); KukaReach from the side and above, as the
+        reactive benchmark's pictures (obstacles, target, the arm's link capsules at the start,
+        along the way and now, the flange's path)."""
         if self.render_mode is None:
             return None
         return self._env.render()

@@ -11,3 +11,5 @@ pub mod calibrate;
 pub mod episode;
 mod picture;
 pub mod scene;
+
+pub use picture::{PICTURE_SIZE, arm_episode_rgb};

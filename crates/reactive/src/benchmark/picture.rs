@@ -61,15 +61,50 @@ pub fn arm_episode_png(
     trace: &[Vec<f64>],
     link_radius: f64,
 ) -> Result<(), PlotError> {
-    register_font();
-    let poses = frame_origins(trace);
     let tmp = path.with_extension("tmp.png");
     {
         let root = BitMapBackend::new(&tmp, PICTURE_SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
         let title = title(env, task, method, episode);
+        draw(&root, path, &title, env, trace, link_radius)?;
+        root.present().map_err(|e| plot_error(path, e))?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
+}
+
+/// The picture of [`arm_episode_png`] under `title`, as RGB pixels row by row from the top left:
+/// (pixels, width, height). What the Python KukaReach env's `render_mode="rgb_array"` returns.
+pub fn arm_episode_rgb(
+    title: &str,
+    env: &Scene,
+    trace: &[Vec<f64>],
+    link_radius: f64,
+) -> Result<(Vec<u8>, u32, u32), PlotError> {
+    let (w, h) = PICTURE_SIZE;
+    let mut pixels = vec![0u8; (w * h * 3) as usize];
+    let name = Path::new("rgb_array");
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        draw(&root, name, title, env, trace, link_radius)?;
+        root.present().map_err(|e| plot_error(name, e))?;
+    }
+    Ok((pixels, w, h))
+}
+
+/// Draws the side and top views onto `root`; errors name `path`.
+fn draw(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    path: &Path,
+    title: &str,
+    env: &Scene,
+    trace: &[Vec<f64>],
+    link_radius: f64,
+) -> Result<(), PlotError> {
+    register_font();
+    let poses = frame_origins(trace);
+    {
+        root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
         let root = root
-            .titled(&title, (FAMILY, 20))
+            .titled(title, (FAMILY, 20))
             .map_err(|e| plot_error(path, e))?;
         let panels = root.split_evenly((1, 2));
         // (panel, horizontal axis, vertical axis, their names, centre of the view)
@@ -162,7 +197,6 @@ pub fn arm_episode_png(
                 });
             draw_legend(&mut chart, 12, SeriesLabelPosition::UpperRight, path)?;
         }
-        root.present().map_err(|e| plot_error(path, e))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
+    Ok(())
 }
