@@ -13,7 +13,7 @@
 //! same bits for any thread count and any timing.
 //!
 //! The calling thread steps envs itself; the other threads are workers that spin briefly for the
-//! next step before they park. A PuckHit step takes ~3 µs on the point model, so waking a parked
+//! next step before they park. A PuckHit step takes ~7 µs on the point model, so waking a parked
 //! thread (tens of µs on this VM) on every step would eat the gain. Claiming envs one at a time
 //! is what keeps a slow thread from holding the batch up: when another process holds a worker's
 //! core, the caller steps the worker's envs instead of waiting for them, and it parks (rather than
