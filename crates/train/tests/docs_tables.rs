@@ -385,6 +385,92 @@ fn readme_results_are_held_by_the_committed_runs() {
     );
 }
 
+/// README's prose outside its Results section states no measurement: no paragraph there holds a
+/// decimal, a percentage or a ratio (what [`prose_number`] finds; a toolchain's version, `Rust
+/// 1.95`, aside) unless it carries the date it was measured on. Results' numbers are held by
+/// `readme_results_are_held_by_the_committed_runs`.
+#[test]
+fn readme_states_no_undated_measurement_outside_its_results() {
+    let readme = std::fs::read_to_string(docs().join("../README.md")).unwrap();
+    let (before, results) = readme
+        .split_once("\n## Results\n")
+        .expect("README has a Results section");
+    let after = results.split_once("\n## ").map_or("", |(_, rest)| rest);
+    let mut offending = Vec::new();
+    for text in [before, after] {
+        let mut fenced = false;
+        let mut paragraph = String::new();
+        for line in text.lines().chain([""]) {
+            if line.starts_with("```") {
+                fenced = !fenced;
+            }
+            let prose = !fenced
+                && !line.starts_with("```")
+                && !line.trim().is_empty()
+                && !["|", "<!--", "#", "<img"]
+                    .iter()
+                    .any(|p| line.starts_with(p));
+            if prose {
+                paragraph.push_str(line);
+                paragraph.push(' ');
+                continue;
+            }
+            let unversioned = ["Rust ", "Python "]
+                .iter()
+                .fold(paragraph.clone(), |p, tool| strip_versions(&p, tool));
+            if !has_date(&paragraph) && prose_number(&unversioned) {
+                offending.push(paragraph.trim().to_string());
+            }
+            paragraph.clear();
+        }
+    }
+    assert!(
+        offending.is_empty(),
+        "README paragraphs with an undated measurement:\n{}",
+        offending.join("\n")
+    );
+}
+
+/// `text` without the version numbers that follow `tool` (`Rust 1.95` → `Rust `).
+fn strip_versions(text: &str, tool: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(at) = rest.find(tool) {
+        let after = &rest[at + tool.len()..];
+        let version = after
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(after.len());
+        out.push_str(&rest[..at + tool.len()]);
+        rest = &after[version..];
+    }
+    out + rest
+}
+
+/// Whether `text` holds a date, YYYY-MM-DD.
+fn has_date(text: &str) -> bool {
+    let b = text.as_bytes();
+    (0..b.len().saturating_sub(9)).any(|i| {
+        b[i..i + 10].iter().enumerate().all(|(k, &c)| {
+            if k == 4 || k == 7 {
+                c == b'-'
+            } else {
+                c.is_ascii_digit()
+            }
+        })
+    })
+}
+
+#[test]
+fn the_undated_measurement_check_catches_one() {
+    assert!(prose_number("It runs at 5.4× PyBullet."));
+    assert!(!prose_number(&strip_versions(
+        "Rust 1.95 or newer",
+        "Rust "
+    )));
+    assert!(has_date("measured on 2026-12-21, 5.4×"));
+    assert!(!has_date("fits 2026 and 12-21"));
+}
+
 /// docs/arm.md's prose: every number in it is a number of its sources (README's table, the
 /// sweep's summary, the composed-actions measurement) or of its own held tables.
 #[test]
