@@ -71,7 +71,8 @@ pub fn arm_episode_png(
     std::fs::rename(&tmp, path).map_err(|e| plot_error(path, e))
 }
 
-/// The picture of [`arm_episode_png`] under `title`, as RGB pixels row by row from the top left:
+/// The picture `train reactive` writes of an episode (`pictures/<scene>.png`) under `title`, as
+/// RGB pixels row by row from the top left:
 /// (pixels, width, height). What the Python KukaReach env's `render_mode="rgb_array"` returns.
 pub fn arm_episode_rgb(
     title: &str,
