@@ -343,15 +343,15 @@ impl<E: Env + Send + 'static> VecEnv<E> {
             });
         }
         let shared = &*self.shared;
+        // An action is handed to its slot once checked; a refusal further on leaves the slots
+        // unstepped, and the next step hands every slot its action again.
         for (env, (slot, action)) in shared.slots.iter().zip(actions.chunks_exact(a)).enumerate() {
-            lock(slot)
-                .env
+            let mut slot = lock(slot);
+            slot.env
                 .action_space()
                 .check(action)
                 .map_err(|source| VecStepError::Action { env, source })?;
-        }
-        for (slot, action) in shared.slots.iter().zip(actions.chunks_exact(a)) {
-            lock(slot).action.copy_from_slice(action);
+            slot.action.copy_from_slice(action);
         }
 
         let mode = if self.workers.is_empty() {

@@ -69,3 +69,21 @@ pub fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
         })
         .collect()
 }
+
+/// A figure of `size` drawn by `draw` into memory, as RGB pixels row by row from the top left:
+/// (pixels, width, height), what a Gymnasium env's `render_mode="rgb_array"` returns. `draw`
+/// gets the drawing area and the name its errors give (`rgb_array`).
+pub fn rgb_pixels<E: From<PlotError>>(
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>, &Path) -> Result<(), E>,
+) -> Result<(Vec<u8>, u32, u32), E> {
+    let (w, h) = size;
+    let mut pixels = vec![0u8; (w * h * 3) as usize];
+    let name = Path::new("rgb_array");
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        draw(&root, name)?;
+        root.present().map_err(|e| plot_error(name, e))?;
+    }
+    Ok((pixels, w, h))
+}

@@ -7,6 +7,7 @@ use std::path::Path;
 use env::puck_hit::EnvConfig;
 use plotters::prelude::*;
 
+use files::figure::rgb_pixels;
 pub(crate) use files::figure::{FAMILY, circle, register_font};
 
 use crate::error::TrainError;
@@ -337,15 +338,9 @@ pub fn episode_rgb(
     env: &EnvConfig,
     trace: &EpisodeTrace,
 ) -> Result<(Vec<u8>, u32, u32), TrainError> {
-    let (w, h) = episode_size(env);
-    let mut pixels = vec![0u8; (w * h * 3) as usize];
-    let name = Path::new("rgb_array");
-    {
-        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
-        draw_episode(&root, name, title, env, trace)?;
-        root.present().map_err(|e| plot_error(name, e))?;
-    }
-    Ok((pixels, w, h))
+    rgb_pixels(episode_size(env), |root, name| {
+        draw_episode(root, name, title, env, trace)
+    })
 }
 
 /// Draws the picture of [`episode_png`] onto `root`; errors name `path`.

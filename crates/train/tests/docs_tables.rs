@@ -297,15 +297,7 @@ fn check_tables(name: &str, all: bool) -> (usize, usize, Vec<String>) {
             continue;
         };
         if let Some(date) = marker.strip_prefix("measured ") {
-            let ok = date.len() == 10
-                && date.char_indices().all(|(i, c)| {
-                    if i == 4 || i == 7 {
-                        c == '-'
-                    } else {
-                        c.is_ascii_digit()
-                    }
-                });
-            if !ok {
+            if !is_date(date) {
                 failures.push(format!(
                     "{at}: `measured {date}` is not a date (YYYY-MM-DD)"
                 ));
@@ -446,18 +438,21 @@ fn strip_versions(text: &str, tool: &str) -> String {
     out + rest
 }
 
-/// Whether `text` holds a date, YYYY-MM-DD.
-fn has_date(text: &str) -> bool {
-    let b = text.as_bytes();
-    (0..b.len().saturating_sub(9)).any(|i| {
-        b[i..i + 10].iter().enumerate().all(|(k, &c)| {
-            if k == 4 || k == 7 {
-                c == b'-'
+/// Whether `s` is a date, YYYY-MM-DD.
+fn is_date(s: &str) -> bool {
+    s.len() == 10
+        && s.char_indices().all(|(i, c)| {
+            if i == 4 || i == 7 {
+                c == '-'
             } else {
                 c.is_ascii_digit()
             }
         })
-    })
+}
+
+/// Whether `text` holds a date, YYYY-MM-DD.
+fn has_date(text: &str) -> bool {
+    (0..text.len().saturating_sub(9)).any(|i| text.get(i..i + 10).is_some_and(is_date))
 }
 
 #[test]
@@ -471,13 +466,22 @@ fn the_undated_measurement_check_catches_one() {
     assert!(!has_date("fits 2026 and 12-21"));
 }
 
+/// Every number in the prose of docs page `page` is a number of a table row of `sources`.
+fn assert_prose_held(page: &str, sources: &[&str]) {
+    let text = std::fs::read_to_string(docs().join(page)).unwrap();
+    let unheld = unheld_numbers(&text, sources);
+    assert!(
+        unheld.is_empty(),
+        "docs/{page}'s prose has numbers no source holds: {unheld:?}"
+    );
+}
+
 /// docs/arm.md's prose: every number in it is a number of its sources (README's table, the
 /// sweep's summary, the composed-actions measurement) or of its own held tables.
 #[test]
 fn the_arm_pages_prose_numbers_are_held() {
-    let page = std::fs::read_to_string(docs().join("arm.md")).unwrap();
-    let unheld = unheld_numbers(
-        &page,
+    assert_prose_held(
+        "arm.md",
         &[
             "results/headline.md",
             "results/arm/ten_seeds/summary.md",
@@ -485,21 +489,12 @@ fn the_arm_pages_prose_numbers_are_held() {
             "arm.md",
         ],
     );
-    assert!(
-        unheld.is_empty(),
-        "docs/arm.md's prose has numbers no source holds: {unheld:?}"
-    );
 }
 
 /// docs/ablation.md's prose: every number in it is a number of its own held tables.
 #[test]
 fn the_ablation_pages_prose_numbers_are_held() {
-    let page = std::fs::read_to_string(docs().join("ablation.md")).unwrap();
-    let unheld = unheld_numbers(&page, &["ablation.md"]);
-    assert!(
-        unheld.is_empty(),
-        "docs/ablation.md's prose has numbers no source holds: {unheld:?}"
-    );
+    assert_prose_held("ablation.md", &["ablation.md"]);
 }
 
 /// The numbers of `text` (`−` read as `-`, digit groups joined).

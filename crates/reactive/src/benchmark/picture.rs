@@ -9,7 +9,9 @@ use arm::kinematics::Arm;
 use plotters::prelude::*;
 
 use crate::benchmark::scene::{ControllerKind, EpisodeOutcome, Scene, Task};
-use files::figure::{FAMILY, PlotError, circle, draw_legend, plot_error, register_font};
+use files::figure::{
+    FAMILY, PlotError, circle, draw_legend, plot_error, register_font, rgb_pixels,
+};
 
 /// Pixel size of the picture.
 pub const PICTURE_SIZE: (u32, u32) = (1200, 640);
@@ -80,15 +82,9 @@ pub fn arm_episode_rgb(
     trace: &[Vec<f64>],
     link_radius: f64,
 ) -> Result<(Vec<u8>, u32, u32), PlotError> {
-    let (w, h) = PICTURE_SIZE;
-    let mut pixels = vec![0u8; (w * h * 3) as usize];
-    let name = Path::new("rgb_array");
-    {
-        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
-        draw(&root, name, title, env, trace, link_radius)?;
-        root.present().map_err(|e| plot_error(name, e))?;
-    }
-    Ok((pixels, w, h))
+    rgb_pixels(PICTURE_SIZE, |root, name| {
+        draw(root, name, title, env, trace, link_radius)
+    })
 }
 
 /// Draws the side and top views onto `root`; errors name `path`.
