@@ -33,6 +33,11 @@ pub struct RunSection {
     /// pair's gaps over the last three steps, for envs that report them (the reaching task;
     /// default: false).
     pub log_collisions: bool,
+    /// Record one episode of the policy every this many fits into
+    /// `recordings/fit_<k>.rrd`, for the rerun viewer: the deterministic policy after fit k
+    /// through the run's composer, on the evaluation's first seed (PuckHit runs; needs a build
+    /// with the `viewer` feature; default: 0, never).
+    pub record_every: usize,
 }
 
 impl Default for RunSection {
@@ -45,6 +50,7 @@ impl Default for RunSection {
             keep_checkpoints: 3,
             out_dir: PathBuf::from("runs"),
             log_collisions: false,
+            record_every: 0,
         }
     }
 }

@@ -57,6 +57,14 @@ pub enum TrainError {
     /// A reactive benchmark could not be run or written.
     #[error(transparent)]
     Bench(#[from] reactive::benchmark::bench::BenchError),
+    /// A rerun recording could not be written or read back (the `viewer` feature).
+    #[error("recording {path}: {source}")]
+    Recording {
+        /// The .rrd file.
+        path: PathBuf,
+        /// rerun's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// A figure could not be drawn or written.
     #[error("plot {path}: {source}")]
     Plot {

@@ -28,6 +28,8 @@ mod registry;
 mod resolve;
 mod run;
 pub mod stats;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 
 pub use config::{ConfigError, PriorConfig, RunConfig, RunSection, resolve_config_path};
 pub use error::{EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED, TrainError};
@@ -37,6 +39,10 @@ pub use registry::{
     register_learner, resolve_env,
 };
 pub use resolve::Resolved;
+
+/// The rerun SDK's version behind the `viewer` feature (the workspace's pin): the viewer of the
+/// same version, `pip install rerun-sdk==0.36.3`, opens the recordings.
+pub const RERUN_VERSION: &str = "0.36.3";
 /// What a fit reports (the `on_fit` callback's argument of [`run`] and [`resume`]).
 pub use rl::FitMetrics;
 pub use run::{

@@ -76,6 +76,22 @@ impl RunConfig {
             ));
         }
         check_run_name("run.name", &self.run.name)?;
+        if self.run.record_every > 0 && !cfg!(feature = "viewer") {
+            return Err(ConfigError::new(
+                "run.record_every",
+                "recordings need the viewer: build train with `--features viewer` \
+                 (cargo run --release -p train --features viewer -- ...), or set 0",
+            ));
+        }
+        if self.run.record_every > 0 && self.env_name() != crate::registry::PUCK_HIT {
+            return Err(ConfigError::new(
+                "run.record_every",
+                format!(
+                    "records PuckHit runs; this run's env is `{}` (set 0)",
+                    self.env_name()
+                ),
+            ));
+        }
         if self.bc.epochs == 0
             || self.bc.batch == 0
             || self.bc.episodes == 0

@@ -373,6 +373,11 @@ impl<E: Env> Composed<E> {
     pub fn totals(&self) -> ComposerTotals {
         self.totals
     }
+
+    /// The env it composes for, to read its state (a viewer's poses).
+    pub fn inner(&self) -> &E {
+        &self.inner
+    }
 }
 
 impl<E: Env> Env for Composed<E> {

@@ -378,8 +378,8 @@ fn readme_results_are_held_by_the_committed_runs() {
 }
 
 /// README's prose outside its Results section states no measurement: no paragraph there holds a
-/// decimal, a percentage or a ratio (what [`prose_number`] finds; a toolchain's version, `Rust
-/// 1.95`, aside) unless it carries the date it was measured on. Results' numbers are held by
+/// decimal, a percentage or a ratio (what [`prose_number`] finds; a toolchain's or the viewer's
+/// version, `Rust 1.95`, `rerun 0.36.3`, aside) unless it carries the date it was measured on. Results' numbers are held by
 /// `readme_results_are_held_by_the_committed_runs`.
 #[test]
 fn readme_states_no_undated_measurement_outside_its_results() {
@@ -407,7 +407,7 @@ fn readme_states_no_undated_measurement_outside_its_results() {
                 paragraph.push(' ');
                 continue;
             }
-            let unversioned = ["Rust ", "Python "]
+            let unversioned = ["Rust ", "Python ", "rerun "]
                 .iter()
                 .fold(paragraph.clone(), |p, tool| strip_versions(&p, tool));
             if !has_date(&paragraph) && prose_number(&unversioned) {

@@ -31,6 +31,63 @@ struct Model {
     effort: [f64; DOF],
     /// Joint position limits (rad), from the URDF.
     position: [f64; DOF],
+    /// The links' collision primitives, from the URDF.
+    shapes: Vec<LinkShape>,
+}
+
+/// One collision primitive of the URDF in its link's frame, the link's body pose being
+/// [`PuckHit::link_poses`](crate::puck_hit::PuckHit::link_poses)' entry: what a viewer draws.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkShape {
+    /// The link: 0 (the fixed base) ..= 7 (flange and striker rod).
+    pub link: usize,
+    /// Centre in the link's frame (m); the shape's axis is the link frame's z.
+    pub centre: [f64; 3],
+    /// Radius (m).
+    pub radius: f64,
+    /// Length of the straight part (m): a capsule's between its caps, a cylinder's whole.
+    pub length: f64,
+    /// A capsule (hemispherical caps) rather than a cylinder (flat ends).
+    pub capsule: bool,
+}
+
+/// The links' collision primitives in their order in the URDF (the striker rod is link 7's
+/// cylinder; the mallet at its end is the env's, [`STRIKER_LENGTH`] from the flange).
+pub fn link_shapes() -> &'static [LinkShape] {
+    &model().shapes
+}
+
+/// [`LinkShape`]s of the parsed URDF: capsules and cylinders along their link's z axis.
+fn shapes_of(urdf: &rapier3d_urdf::urdf_rs::Robot) -> Vec<LinkShape> {
+    use rapier3d_urdf::urdf_rs::Geometry;
+    let mut out = Vec::new();
+    for link in &urdf.links {
+        let Some(index) = link.name.strip_prefix("link_").and_then(|i| i.parse().ok()) else {
+            continue;
+        };
+        for c in &link.collision {
+            // The committed URDF's primitives are unrotated capsules and cylinders.
+            assert!(
+                c.origin.rpy.iter().all(|&a| a == 0.0),
+                "{} is rotated",
+                link.name
+            );
+            let (radius, length, capsule) = match c.geometry {
+                Geometry::Capsule { radius, length } => (radius, length, true),
+                Geometry::Cylinder { radius, length } => (radius, length, false),
+                ref other => panic!("{}: no viewer shape for {other:?}", link.name),
+            };
+            let o = &c.origin.xyz;
+            out.push(LinkShape {
+                link: index,
+                centre: [o[0], o[1], o[2]],
+                radius,
+                length,
+                capsule,
+            });
+        }
+    }
+    out
 }
 
 fn model() -> &'static Model {
@@ -55,6 +112,7 @@ fn model() -> &'static Model {
             velocity: std::array::from_fn(|i| joints[i].limit.velocity),
             effort: std::array::from_fn(|i| joints[i].limit.effort),
             position: std::array::from_fn(|i| joints[i].limit.upper),
+            shapes: shapes_of(&urdf),
         }
     })
 }

@@ -217,6 +217,13 @@ fn prior_fits(
         };
         log.row(&m, f64::NAN)?;
         on_fit(&m);
+        #[cfg(feature = "viewer")]
+        if cfg.run.record_every > 0 && (fit + 1) % cfg.run.record_every == 0 {
+            // The prior's action ignores a_H.
+            let env = run.composed_env(0).map_err(TrainError::Build)?;
+            let dim = env::Env::action_space(&env).dim();
+            record_fit(run, &log.dir, fit + 1, &move |_: &[f64]| vec![0.0; dim])?;
+        }
         if stop.load(Ordering::SeqCst) && fit + 1 < cfg.run.fits {
             return Err(log.interrupted(fit + 1));
         }
@@ -274,6 +281,10 @@ fn learner_fits(
             append_collisions(&log.dir, fit, &records, cfg.method.uses_prior())?;
         }
         on_fit(&m);
+        #[cfg(feature = "viewer")]
+        if cfg.run.record_every > 0 && (fit + 1) % cfg.run.record_every == 0 {
+            record_fit(run, &log.dir, fit + 1, &*learner.policy())?;
+        }
         let last = fit + 1 == cfg.run.fits;
         let interrupted = stop.load(Ordering::SeqCst) && !last;
         let due = cfg.run.checkpoint_every > 0 && (fit + 1) % cfg.run.checkpoint_every == 0;
@@ -293,6 +304,24 @@ fn learner_fits(
             return Err(log.interrupted(fit + 1));
         }
     }
+    Ok(())
+}
+
+/// `run.record_every`: one episode of the learner's policy after fit `fit` into
+/// `recordings/fit_<fit>.rrd`.
+#[cfg(feature = "viewer")]
+fn record_fit(
+    run: &Resolved,
+    dir: &Path,
+    fit: usize,
+    policy: &dyn Fn(&[f64]) -> Vec<f64>,
+) -> Result<(), TrainError> {
+    let folder = dir.join("recordings");
+    std::fs::create_dir_all(&folder).map_err(crate::error::io(&folder))?;
+    let cfg = run.config();
+    let name = format!("{} seed {} after fit {fit}", cfg.run.name, cfg.run.seed);
+    let out = folder.join(format!("fit_{fit:06}.rrd"));
+    crate::viewer::record_policy(run, policy, 1, EVAL_SEED, &out, &name)?;
     Ok(())
 }
 

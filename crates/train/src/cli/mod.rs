@@ -72,6 +72,18 @@ struct ConfigArgs {
     set: Vec<String>,
 }
 
+/// `train reactive`'s flags: the config's, and where to record its episodes.
+#[derive(clap::Args, Debug, Clone)]
+struct ReactiveArgs {
+    #[command(flatten)]
+    args: ConfigArgs,
+    /// Also records start 0 of every method × environment for the rerun viewer, one
+    /// `<method>__<environment>.rrd` each in DIR: the LWR's capsules, the spheres and the goal
+    /// in 3-D beside the clearance and goal errors (a build with `--features viewer`).
+    #[arg(long, value_name = "DIR")]
+    rerun: Option<PathBuf>,
+}
+
 /// The programs a config file can be for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Program {
@@ -128,7 +140,7 @@ enum Command {
     /// Runs the reactive-motion benchmark of a [reactive] config (reactive_3d.toml, …): RMP, APF
     /// and CEP on the KUKA LWR into runs/<name>__<time>/ (results.md, results.csv, episodes.csv,
     /// pictures/).
-    Reactive(ConfigArgs),
+    Reactive(ReactiveArgs),
     /// Calibrates the benchmark's scenes on the baselines (reactive_calibration.toml) into
     /// runs/<name>__<time>/ (calibration.md, candidates.csv, scenes/).
     Calibrate(ConfigArgs),
@@ -144,6 +156,11 @@ enum Command {
         /// end-effector and puck paths).
         #[arg(long, value_name = "OUT_PNG")]
         render: Option<PathBuf>,
+        /// Also records the evaluated episodes for the rerun viewer into this .rrd file: the
+        /// arm, puck and table in 3-D beside the reward, the actions and the joint speeds
+        /// (a build with `--features viewer`).
+        #[arg(long, value_name = "FILE.rrd")]
+        rerun: Option<PathBuf>,
     },
     /// Lays a sweep out for a Slurm job array without running it: the sweep directory with one
     /// resolved config per member × seed (jobs/), jobs.tsv and sbatch.sh (resources from the
@@ -250,18 +267,30 @@ fn fit_line(m: &FitMetrics) -> String {
 /// 1 a run failed, 2 bad input, 130 interrupted).
 pub fn cli_main() -> ExitCode {
     let cli = Cli::parse();
+    // `train reactive --rerun DIR`.
+    let mut recordings = None;
     let (program, args) = match cli.command {
         Some(Command::Eval {
             run_dir,
             episodes,
             render,
-        }) => return eval(&run_dir, episodes, render.as_deref()),
+            rerun,
+        }) => {
+            let outputs = runs::EvalOutputs {
+                render: render.as_deref(),
+                rerun: rerun.as_deref(),
+            };
+            return eval(&run_dir, episodes, &outputs);
+        }
         Some(Command::Plan { config, set, out }) => return plan(&config, &set, out.as_deref()),
         Some(Command::Report { sweep_dir }) => return report(&sweep_dir),
         Some(Command::Job { sweep_dir, index }) => return job(&sweep_dir, index, &stop_flag()),
         Some(Command::Run(args)) => (Some(Program::Run), args),
         Some(Command::Sweep(args)) => (Some(Program::Sweep), args),
-        Some(Command::Reactive(args)) => (Some(Program::Reactive), args),
+        Some(Command::Reactive(ReactiveArgs { args, rerun })) => {
+            recordings = rerun;
+            (Some(Program::Reactive), args)
+        }
         Some(Command::Calibrate(args)) => (Some(Program::Calibrate), args),
         None => (None, cli.args),
     };
@@ -306,7 +335,11 @@ pub fn cli_main() -> ExitCode {
             let path = found.map(|(_, p)| p).unwrap_or_default();
             sweep(&args, SweepFrom::Config(&path), &stop)
         }
-        (Program::Reactive, _) => reactive(&args, &found.map(|(_, p)| p).unwrap_or_default()),
+        (Program::Reactive, _) => reactive(
+            &args,
+            &found.map(|(_, p)| p).unwrap_or_default(),
+            recordings.as_deref(),
+        ),
         (Program::Calibrate, _) => calibrate(&args, &found.map(|(_, p)| p).unwrap_or_default()),
         (Program::Run, _) => run_one(&args, &stop),
     }
@@ -334,6 +367,17 @@ fn failed(e: &TrainError) -> ExitCode {
 fn bad_input(why: impl std::fmt::Display) -> ExitCode {
     eprintln!("error: {why}");
     ExitCode::from(EXIT_BAD_INPUT)
+}
+
+/// A recording flag (`flag`) given to a build without the `viewer` feature: how to get one.
+#[cfg(not(feature = "viewer"))]
+fn no_viewer(flag: &str) -> ExitCode {
+    bad_input(format!(
+        "{flag}: recordings for the rerun viewer need a build with the `viewer` feature: \
+         cargo run --release -p train --features viewer -- ... (then open them with \
+         `pip install rerun-sdk=={v}` and `rerun FILE.rrd`)",
+        v = crate::RERUN_VERSION
+    ))
 }
 
 /// `--release ` when this binary was built with the release profile, so the commands it prints

@@ -6,9 +6,14 @@ use std::process::ExitCode;
 use super::{ConfigArgs, bad_input, failed, lines_only, progress_bar};
 use crate::{TrainError, timestamp};
 
-/// `train --config reactive_3d.toml`: the reactive-motion benchmark.
-pub(super) fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
+/// `train --config reactive_3d.toml`: the reactive-motion benchmark, and with `--rerun DIR`
+/// its recordings.
+pub(super) fn reactive(cli: &ConfigArgs, path: &Path, recordings: Option<&Path>) -> ExitCode {
     use ::reactive::benchmark::bench::{Bench, run_bench};
+    #[cfg(not(feature = "viewer"))]
+    if recordings.is_some() {
+        return super::no_viewer("--rerun");
+    }
     if cli.seed.is_some() {
         return bad_input("--seed: set the benchmark's seed with --set reactive.seed=K");
     }
@@ -51,11 +56,38 @@ pub(super) fn reactive(cli: &ConfigArgs, path: &Path) -> ExitCode {
     };
     let result = run_bench(&bench, &timestamp(), &on_episode);
     bar.finish_and_clear();
-    report_run_dir(
+    let ran = result.is_ok();
+    let code = report_run_dir(
         result,
         "results.md",
         "results.md, results.csv, failures.csv, episodes.csv, pictures/",
-    )
+    );
+    #[cfg(feature = "viewer")]
+    if ran && let Some(dir) = recordings {
+        return record(&bench, dir);
+    }
+    #[cfg(not(feature = "viewer"))]
+    let _ = (ran, recordings);
+    code
+}
+
+/// `train reactive --rerun DIR`: the benchmark's first start of each method × environment.
+#[cfg(feature = "viewer")]
+fn record(bench: &::reactive::benchmark::bench::Bench, dir: &Path) -> ExitCode {
+    match crate::viewer::record_bench(bench, dir) {
+        Ok(files) => {
+            eprintln!(
+                "recordings: {} file(s) in {}; open one with `rerun {}/<method>__<environment>.rrd` \
+                 (pip install rerun-sdk=={})",
+                files.len(),
+                dir.display(),
+                dir.display(),
+                crate::RERUN_VERSION
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => failed(&e),
+    }
 }
 
 /// Prints a finished benchmark or calibration directory's `table` and where it is, or the

@@ -15,8 +15,20 @@ use crate::{
     Job, RunConfig, Sweep, TrainError, resolve_config_path, resume, run, run_sweep, timestamp,
 };
 
-/// `train eval RUN_DIR [--render OUT_PNG]`.
-pub(super) fn eval(run_dir: &Path, episodes: usize, render: Option<&Path>) -> ExitCode {
+/// What `train eval` writes beside its line of metrics.
+pub(super) struct EvalOutputs<'a> {
+    /// `--render OUT_PNG`: the first episode from above.
+    pub render: Option<&'a Path>,
+    /// `--rerun FILE.rrd`: the evaluated episodes for the rerun viewer.
+    pub rerun: Option<&'a Path>,
+}
+
+/// `train eval RUN_DIR [--render OUT_PNG] [--rerun FILE.rrd]`.
+pub(super) fn eval(run_dir: &Path, episodes: usize, outputs: &EvalOutputs<'_>) -> ExitCode {
+    #[cfg(not(feature = "viewer"))]
+    if outputs.rerun.is_some() {
+        return super::no_viewer("--rerun");
+    }
     let print = |what: &str, m: &rl::EvalMetrics| {
         println!(
             "{}: {what}{} episode(s), return {:.1}, collisions/episode {:.2}, final distance {:.3} m",
@@ -31,12 +43,27 @@ pub(super) fn eval(run_dir: &Path, episodes: usize, render: Option<&Path>) -> Ex
         Ok(m) => print("", &m),
         Err(e) => return failed(&e),
     }
-    if let Some(out) = render {
+    if let Some(out) = outputs.render {
         match crate::render_episode(run_dir, out) {
             Ok(m) => {
                 print("rendered ", &m);
                 eprintln!("picture: {}", out.display());
             }
+            Err(e) => return failed(&e),
+        }
+    }
+    #[cfg(feature = "viewer")]
+    if let Some(out) = outputs.rerun {
+        match crate::viewer::record_eval(run_dir, episodes, out) {
+            Ok(r) => eprintln!(
+                "recording: {} ({} episode(s), {} steps); open it with `rerun {}` \
+                 (pip install rerun-sdk=={})",
+                r.path.display(),
+                r.episodes.len(),
+                r.steps,
+                r.path.display(),
+                crate::RERUN_VERSION
+            ),
             Err(e) => return failed(&e),
         }
     }

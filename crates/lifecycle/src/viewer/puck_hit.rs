@@ -1,0 +1,377 @@
+//! PuckHit episodes in 3-D: the iiwa's links as their URDF capsules posed by the simulation,
+//! the mallet, the table with its rims and target, the puck with its velocity arrow and the
+//! table contacts, beside the policy's signals.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use env::Env;
+use env::puck_hit::{EnvConfig, PuckHit, PuckHitInfo, iiwa};
+use rl::{Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method};
+
+use super::{Recording, f32x3, layout, rgb};
+use crate::error::TrainError;
+use crate::resolve::Resolved;
+use crate::run::{EVAL_SEED, eval_policy, load_resolved};
+
+/// The puck's velocity arrow points where the puck will be this many seconds on (m/s → m).
+pub const ARROW_SECONDS: f64 = 0.2;
+
+/// The plots beside the 3-D view: (title, entity folder).
+const PLOTS: [(&str, &str); 5] = [
+    ("reward and its terms", "/signals/reward"),
+    ("command a and the prior's optimum a*", "/signals/action"),
+    ("agent: μ_H, σ_H (or a_H)", "/signals/agent"),
+    ("joint speed / KUKA's limit", "/signals/joint_speed"),
+    (
+        "mallet above the table (m), prior fallback",
+        "/signals/safety",
+    ),
+];
+
+/// What a recording of PuckHit episodes ran: each episode's seed and return.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recorded {
+    /// The file written.
+    pub path: PathBuf,
+    /// (seed, undiscounted return) of each episode, in order.
+    pub episodes: Vec<(u64, f64)>,
+    /// Control steps recorded, over all episodes (the timeline also gives each episode's start
+    /// a step of its own).
+    pub steps: usize,
+}
+
+/// Records the first `episodes` evaluation episodes of the run in `dir` into `out`: the
+/// episodes [`evaluate`](crate::evaluate) runs (seeds 1 000 000 + k), with the deterministic
+/// policy of its newest checkpoint through the run's composer.
+pub fn record_eval(dir: &Path, episodes: usize, out: &Path) -> Result<Recorded, TrainError> {
+    let run = load_resolved(dir)?;
+    let (cfg, _, policy) = eval_policy(dir)?;
+    let name = format!(
+        "{} seed {} ({})",
+        cfg.run.name,
+        cfg.run.seed,
+        cfg.method.kind()
+    );
+    record_policy(&run, &*policy, episodes, EVAL_SEED, out, &name)
+}
+
+/// Records `episodes` episodes of `policy` (observation → a_H) on the PuckHit run `run`, seeds
+/// `seed` + k, through the run's composer, into `out` under the recording name `name`.
+pub fn record_policy(
+    run: &Resolved,
+    policy: &dyn Fn(&[f64]) -> Vec<f64>,
+    episodes: usize,
+    seed: u64,
+    out: &Path,
+    name: &str,
+) -> Result<Recorded, TrainError> {
+    let cfg = run.config();
+    let env_cfg = cfg.puck_hit_env().ok_or_else(|| {
+        TrainError::Build(format!(
+            "recordings show PuckHit runs and the reactive benchmark; this run's env is `{}`",
+            cfg.env_name()
+        ))
+    })?;
+    let prior = if cfg.method.uses_prior() {
+        Some(run.prior()?)
+    } else {
+        None
+    };
+    let inner = PuckHit::new(env_cfg.clone(), cfg.run.seed)?;
+    let mut env = Composed::new(inner, cfg.method, prior.clone(), cfg.run.seed);
+    let rec = Recording::create(out, name)?;
+    scene(&rec, &env_cfg)?;
+    rec.blueprint(layout(&PLOTS))?;
+    let episode = Episode {
+        rec: &rec,
+        cfg: &env_cfg,
+        method: cfg.method,
+        prior: prior.as_ref(),
+        seed: cfg.run.seed,
+    };
+    // The timeline: each episode's start at its own step, then one step per control step.
+    let mut at = 0;
+    let mut done = Vec::with_capacity(episodes);
+    for k in 0..episodes {
+        let s = seed.wrapping_add(k as u64);
+        let ret = episode.run(&mut env, policy, s, &mut at, k)?;
+        done.push((s, ret));
+        at += 1;
+    }
+    Ok(Recorded {
+        path: rec.finish()?,
+        episodes: done,
+        steps: at - episodes,
+    })
+}
+
+/// One episode's recording context.
+struct Episode<'a> {
+    rec: &'a Recording,
+    cfg: &'a EnvConfig,
+    method: Method,
+    prior: Option<&'a Arc<dyn cep::Prior>>,
+    /// The composer's seed (the run's), for the prior's optimum a*.
+    seed: u64,
+}
+
+impl Episode<'_> {
+    /// Runs episode `k` (seed `seed`), its start at timeline step `*step` and its control
+    /// steps after; returns its return, `*step` at its last step.
+    fn run(
+        &self,
+        env: &mut Composed<PuckHit>,
+        policy: &dyn Fn(&[f64]) -> Vec<f64>,
+        seed: u64,
+        step: &mut usize,
+        k: usize,
+    ) -> Result<f64, TrainError> {
+        let rec = self.rec;
+        let dt = self.cfg.ctrl_dt;
+        let mut obs = env.reset(Some(seed));
+        rec.at(*step, dt);
+        rec.log(
+            "log",
+            &rerun::TextLog::new(format!("episode {k}: seed {seed}")),
+        )?;
+        rec.log(
+            "world/target",
+            &rerun::Points3D::new([f32x3(env.inner().target())])
+                .with_radii([0.02])
+                .with_colors([rgb(30, 160, 60)])
+                .with_labels(["target"]),
+        )?;
+        self.state(env.inner(), &[])?;
+        let mut contacts: Vec<[f32; 3]> = Vec::new();
+        let mut ret = 0.0;
+        loop {
+            let a_h = policy(&obs);
+            let optimum = match self.prior {
+                Some(p) => Some(p.optimum(&obs, self.seed)?.action.to_vec()),
+                None => None,
+            };
+            let s = env
+                .step(&a_h)
+                .map_err(|e| TrainError::Build(format!("episode {k}, seed {seed}: {e}")))?;
+            *step += 1;
+            rec.at(*step, dt);
+            ret += s.reward;
+            let world = env.inner();
+            if s.info.inner.table_collision || s.info.inner.link_collision() {
+                contacts.push(f32x3(world.ee_position()));
+            }
+            self.state(world, &contacts)?;
+            self.signals(world, &s.info, s.reward, &a_h, optimum.as_deref())?;
+            obs = s.obs;
+            if s.terminated || s.truncated {
+                return Ok(ret);
+            }
+        }
+    }
+
+    /// The bodies' poses after a step: links, mallet, puck and its velocity, the contacts so far.
+    fn state(&self, world: &PuckHit, contacts: &[[f32; 3]]) -> Result<(), TrainError> {
+        let rec = self.rec;
+        for (i, (t, q)) in world.link_poses().unwrap_or_default().iter().enumerate() {
+            rec.log(
+                &format!("world/arm/link_{i}"),
+                &rerun::Transform3D::from_translation_rotation(
+                    f32x3(*t),
+                    rerun::Quaternion::from_xyzw(q.map(|v| v as f32)),
+                ),
+            )?;
+        }
+        rec.log(
+            "world/mallet",
+            &rerun::Transform3D::from_translation(f32x3(world.ee_position())),
+        )?;
+        let (p, v, axis) = (
+            world.puck_position(),
+            world.puck_velocity(),
+            world.puck_axis(),
+        );
+        rec.log(
+            "world/puck",
+            &rerun::Transform3D::from_translation_rotation(f32x3(p), z_onto(axis)),
+        )?;
+        rec.log(
+            "world/puck_velocity",
+            &rerun::Arrows3D::from_vectors([f32x3(v.map(|c| c * ARROW_SECONDS))])
+                .with_origins([f32x3(p)])
+                .with_colors([rgb(230, 120, 20)]),
+        )?;
+        if !contacts.is_empty() {
+            rec.log(
+                "world/contacts",
+                &rerun::Points3D::new(contacts.iter().copied())
+                    .with_radii([0.012])
+                    .with_colors([rgb(220, 30, 30)]),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The step's signals: reward and terms, a and a*, the agent's a_H (μ_H and σ_H for
+    /// learned Σ_H), the fallback flag, joint speeds against KUKA's limits, the mallet's height.
+    fn signals(
+        &self,
+        world: &PuckHit,
+        info: &ComposedInfo<PuckHitInfo>,
+        reward: f64,
+        a_h: &[f64],
+        optimum: Option<&[f64]>,
+    ) -> Result<(), TrainError> {
+        let rec = self.rec;
+        rec.scalar("signals/reward/total", reward)?;
+        for (name, v) in info.inner.reward_terms() {
+            rec.scalar(&format!("signals/reward/{name}"), v)?;
+        }
+        for (i, v) in info.env_action.iter().enumerate() {
+            rec.scalar(&format!("signals/action/a/{}", axis_name(i)), *v)?;
+        }
+        for (i, v) in optimum.unwrap_or_default().iter().enumerate() {
+            rec.scalar(&format!("signals/action/a_star/{}", axis_name(i)), *v)?;
+        }
+        if self.method == Method::CepPpoLearned {
+            let d = a_h.len() / 2;
+            let (lo, hi) = LOG_SIGMA_H_RANGE;
+            for i in 0..d {
+                rec.scalar(&format!("signals/agent/mu_h/{}", axis_name(i)), a_h[i])?;
+                let sigma = a_h[d + i].clamp(lo, hi).exp();
+                rec.scalar(&format!("signals/agent/sigma_h/{}", axis_name(i)), sigma)?;
+            }
+        } else {
+            let what = match self.method {
+                Method::CepPpoFixed { .. } => "mu_h",
+                _ => "a_h",
+            };
+            for (i, v) in a_h.iter().enumerate() {
+                rec.scalar(&format!("signals/agent/{what}/{}", axis_name(i)), *v)?;
+            }
+        }
+        if let Some(qd) = world.joint_velocities() {
+            for (i, (v, limit)) in qd.iter().zip(iiwa::velocity_limits()).enumerate() {
+                rec.scalar(&format!("signals/joint_speed/a{}", i + 1), v.abs() / limit)?;
+            }
+        }
+        let ee = world.ee_position();
+        rec.scalar("signals/safety/mallet_height", ee[2] - self.cfg.ee_radius)?;
+        rec.scalar(
+            "signals/safety/fallback",
+            f64::from(u8::from(info.fallback)),
+        )?;
+        rec.scalar(
+            "signals/puck_target_distance",
+            info.inner.puck_target_distance,
+        )?;
+        Ok(())
+    }
+}
+
+/// `x`, `y`, `z` for the first three entries of an action, their index after.
+fn axis_name(i: usize) -> String {
+    ["x", "y", "z"]
+        .get(i)
+        .map_or_else(|| i.to_string(), |s| (*s).to_owned())
+}
+
+/// The rotation taking z onto the unit vector `axis` (the puck's cylinder axis).
+fn z_onto(axis: [f64; 3]) -> rerun::Quaternion {
+    let z = nalgebra::Vector3::z();
+    let to = nalgebra::Vector3::from(axis);
+    let r = nalgebra::UnitQuaternion::rotation_between(&z, &to)
+        .unwrap_or_else(nalgebra::UnitQuaternion::identity);
+    let q = r.quaternion();
+    rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
+}
+
+/// What does not move: the axes, the table top, its rims, the target region, and the shapes of
+/// the links, mallet and puck in their own frames.
+fn scene(rec: &Recording, cfg: &EnvConfig) -> Result<(), TrainError> {
+    rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    let (hl, hw) = (0.5 * cfg.table_length, 0.5 * cfg.table_width);
+    let (rim_w, rim_h, th) = (cfg.rim_width, cfg.rim_height, cfg.table_thickness);
+    rec.log_static(
+        "world/table/top",
+        &rerun::Boxes3D::from_centers_and_half_sizes(
+            [f32x3([0.0, 0.0, -0.5 * th])],
+            [f32x3([hl + rim_w, hw + rim_w, 0.5 * th])],
+        )
+        .with_colors([rgb(90, 110, 140)])
+        .with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    // As the env's colliders: long rims along x cover the corners, short ones sit between.
+    let rims = [
+        ([0.0, hw + 0.5 * rim_w], [hl + rim_w, 0.5 * rim_w]),
+        ([0.0, -hw - 0.5 * rim_w], [hl + rim_w, 0.5 * rim_w]),
+        ([hl + 0.5 * rim_w, 0.0], [0.5 * rim_w, hw]),
+        ([-hl - 0.5 * rim_w, 0.0], [0.5 * rim_w, hw]),
+    ];
+    rec.log_static(
+        "world/table/rims",
+        &rerun::Boxes3D::from_centers_and_half_sizes(
+            rims.map(|(c, _)| f32x3([c[0], c[1], 0.5 * rim_h])),
+            rims.map(|(_, h)| f32x3([h[0], h[1], 0.5 * rim_h])),
+        )
+        .with_colors([rgb(60, 70, 90)])
+        .with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    let t = &cfg.target;
+    rec.log_static(
+        "world/table/target_region",
+        &rerun::Boxes3D::from_centers_and_half_sizes(
+            [f32x3([
+                0.5 * (t.x[0] + t.x[1]),
+                0.5 * (t.y[0] + t.y[1]),
+                0.001,
+            ])],
+            [f32x3([
+                0.5 * (t.x[1] - t.x[0]),
+                0.5 * (t.y[1] - t.y[0]),
+                0.001,
+            ])],
+        )
+        .with_colors([rgb(30, 160, 60)]),
+    )?;
+    for (j, s) in iiwa::link_shapes().iter().enumerate() {
+        let entity = format!("world/arm/link_{}/collision_{j}", s.link);
+        let colour = rgb(235, 110, 20);
+        if cfg.robot != env::puck_hit::Robot::Iiwa {
+            break;
+        }
+        if s.capsule {
+            let base = [s.centre[0], s.centre[1], s.centre[2] - 0.5 * s.length];
+            rec.log_static(
+                &entity,
+                &rerun::Capsules3D::from_lengths_and_radii([s.length as f32], [s.radius as f32])
+                    .with_translations([f32x3(base)])
+                    .with_colors([colour]),
+            )?;
+        } else {
+            rec.log_static(
+                &entity,
+                &rerun::Cylinders3D::from_lengths_and_radii([s.length as f32], [s.radius as f32])
+                    .with_centers([f32x3(s.centre)])
+                    .with_colors([rgb(200, 200, 200)]),
+            )?;
+        }
+    }
+    rec.log_static(
+        "world/mallet/shape",
+        &rerun::Cylinders3D::from_lengths_and_radii(
+            [2.0 * cfg.ee_radius as f32],
+            [cfg.ee_radius as f32],
+        )
+        .with_colors([rgb(200, 30, 30)]),
+    )?;
+    rec.log_static(
+        "world/puck/shape",
+        &rerun::Cylinders3D::from_lengths_and_radii(
+            [cfg.puck_height as f32],
+            [cfg.puck_radius as f32],
+        )
+        .with_colors([rgb(20, 20, 20)]),
+    )?;
+    Ok(())
+}

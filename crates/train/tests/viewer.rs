@@ -1,0 +1,375 @@
+//! Recordings for the rerun viewer. With the `viewer` feature
+//! (`cargo test --release -p train --features viewer --test viewer`): `train eval --rerun`,
+//! `run.record_every` and `train reactive --rerun` write files that rerun's own decoder reads
+//! back, holding every entity of the scene and the episode's own values. Without it: each of
+//! these says how to get the feature, exits 2 and writes nothing.
+
+// Tests are exempt from the workspace's 120-line rule (clippy.toml).
+#![allow(clippy::too_many_lines)]
+
+#[cfg(feature = "viewer")]
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn train() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_train"))
+}
+
+fn scratch(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cep-rl-viewer-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn configs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
+}
+
+/// The pinned SDK is the one README tells users to install the viewer of.
+#[test]
+fn the_pinned_sdk_is_the_viewer_readme_installs() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let manifest = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
+    let pin = format!("rerun = {{ version = \"={}\"", train::RERUN_VERSION);
+    assert!(manifest.contains(&pin), "Cargo.toml does not pin {pin}");
+    let decoder = format!(
+        "re_log_encoding = {{ version = \"={}\"",
+        train::RERUN_VERSION
+    );
+    assert!(
+        manifest.contains(&decoder),
+        "Cargo.toml does not pin {decoder}"
+    );
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let pip = format!("pip install rerun-sdk=={}", train::RERUN_VERSION);
+    assert!(readme.contains(&pip), "README does not say `{pip}`");
+}
+
+#[cfg(not(feature = "viewer"))]
+mod without_the_feature {
+    use super::*;
+
+    fn refused(args: &[&str], flag: &str) {
+        let out = train().args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag), "{args:?}: {err}");
+        assert!(err.contains("--features viewer"), "{args:?}: {err}");
+    }
+
+    #[test]
+    fn each_recording_flag_says_how_to_get_the_viewer_and_writes_nothing() {
+        let dir = scratch("refused");
+        let out = dir.join("out");
+        let rrd = dir.join("episode.rrd");
+        refused(
+            &[
+                "eval",
+                dir.to_str().unwrap(),
+                "--rerun",
+                rrd.to_str().unwrap(),
+            ],
+            "--rerun",
+        );
+        assert!(!rrd.exists());
+        let bench = configs().join("reactive_3d.toml");
+        let recordings = dir.join("recordings");
+        refused(
+            &[
+                "reactive",
+                "--config",
+                bench.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--rerun",
+                recordings.to_str().unwrap(),
+            ],
+            "--rerun",
+        );
+        let cep_ppo = configs().join("cep_ppo.toml");
+        refused(
+            &[
+                "run",
+                "--config",
+                cep_ppo.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--set",
+                "run.record_every=2",
+            ],
+            "run.record_every",
+        );
+        assert!(!out.exists(), "a refused command wrote {}", out.display());
+        assert!(!recordings.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[cfg(feature = "viewer")]
+mod with_the_feature {
+    use std::sync::atomic::AtomicBool;
+
+    use super::*;
+    use env::puck_hit::obs_index::{EE_POS, PUCK_POS};
+    use train::viewer::ReadBack;
+
+    /// A tiny CEP-PPO (learned Σ_H) run on the iiwa, written to `dir`, with `extra` keys.
+    fn tiny_arm(dir: &Path, extra: &[&str]) -> train::RunConfig {
+        let mut sets = vec![
+            "run.name=\"arm\"".to_string(),
+            "run.fits=2".into(),
+            "run.checkpoint_every=1".into(),
+            format!("run.out_dir={:?}", dir.display().to_string()),
+            "env.episode_steps=40".into(),
+            "ppo.steps_per_fit=80".into(),
+        ];
+        sets.extend(extra.iter().map(|s| (*s).to_string()));
+        let text = [
+            "[method]\nkind = \"cep_ppo_learned\"\n",
+            common::SMALL_LEARNER,
+        ]
+        .concat();
+        train::RunConfig::from_toml(&text, &sets).unwrap()
+    }
+
+    /// Every entity a PuckHit recording of the iiwa under learned Σ_H holds.
+    fn puck_hit_entities() -> Vec<String> {
+        let mut e: Vec<String> = [
+            "world/table/top",
+            "world/table/rims",
+            "world/table/target_region",
+            "world/target",
+            "world/mallet",
+            "world/mallet/shape",
+            "world/puck",
+            "world/puck/shape",
+            "world/puck_velocity",
+            "signals/reward/total",
+            "signals/reward/distance",
+            "signals/reward/table",
+            "signals/safety/mallet_height",
+            "signals/safety/fallback",
+            "signals/puck_target_distance",
+        ]
+        .map(String::from)
+        .to_vec();
+        for i in 0..8 {
+            e.push(format!("world/arm/link_{i}"));
+        }
+        for (j, s) in env::puck_hit::iiwa::link_shapes().iter().enumerate() {
+            e.push(format!("world/arm/link_{}/collision_{j}", s.link));
+        }
+        for axis in ["x", "y", "z"] {
+            for what in ["action/a", "action/a_star", "agent/mu_h", "agent/sigma_h"] {
+                e.push(format!("signals/{what}/{axis}"));
+            }
+        }
+        for i in 1..=7 {
+            e.push(format!("signals/joint_speed/a{i}"));
+        }
+        e
+    }
+
+    #[test]
+    fn an_evaluation_recording_holds_the_scene_and_the_evaluations_own_values() {
+        let dir = scratch("eval");
+        let cfg = tiny_arm(&dir, &[]);
+        let run = train::run(&cfg, "T", |_| {}, &AtomicBool::new(false)).unwrap();
+        let rrd = dir.join("eval.rrd");
+        let out = train()
+            .args(["eval", run.to_str().unwrap(), "--episodes", "2", "--rerun"])
+            .arg(&rrd)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert!(
+            err.contains("recording:") && err.contains("rerun-sdk==0.36.3"),
+            "{err}"
+        );
+        assert!(!rrd.with_extension("rrd.part").exists());
+        let back = ReadBack::open(&rrd).unwrap();
+        let entities = back.entities();
+        for e in puck_hit_entities() {
+            assert!(entities.contains(&e), "{e} missing from {entities:?}");
+        }
+
+        // The episodes are evaluate's: the same mean return, and, step by step, the mallet and
+        // the puck where the evaluation's own observations put them.
+        let recorded = train::viewer::record_eval(&run, 2, &dir.join("again.rrd")).unwrap();
+        let mean = recorded.episodes.iter().map(|e| e.1).sum::<f64>() / 2.0;
+        let eval = train::evaluate(&run, 2).unwrap();
+        assert!(
+            (mean - eval.episodic_return).abs() < 1e-9,
+            "{mean} vs {eval:?}"
+        );
+        assert_eq!(recorded.steps, 2 * 40);
+        let (cfg, mut env, policy) = train::eval_policy(&run).unwrap();
+        let r = rl::try_roll_out(&mut env, |o| Ok(policy(o)), 2, train::EVAL_SEED).unwrap();
+        let dim = env::Env::observation_space(&env).dim();
+        // The roll-out's observations: each episode's first, then after each step but the last.
+        let obs: Vec<&[f64]> = r.obs.chunks_exact(dim).collect();
+        assert_eq!(obs.len(), 80);
+        let mallet = back.translations("world/mallet");
+        let puck = back.translations("world/puck");
+        // Recording steps: 0 (episode 0's start), 1..=40, then 41 (episode 1's start)..=81.
+        assert_eq!(mallet.len(), 82);
+        let starts = [0usize, 41];
+        for (k, o) in obs.iter().enumerate() {
+            let (episode, t) = (k / 40, k % 40);
+            let row = starts[episode] + t;
+            for (got, at) in [(mallet[row].1, EE_POS), (puck[row].1, PUCK_POS)] {
+                for i in 0..3 {
+                    assert!(
+                        (f64::from(got[i]) - o[at + i]).abs() < 1e-5,
+                        "step {k}: {got:?} against obs {:?}",
+                        &o[at..at + 3]
+                    );
+                }
+            }
+        }
+        // Each episode's target, where its observation puts it.
+        let targets = back.points("world/target");
+        assert_eq!(targets.len(), 2);
+        for (e, (_, t)) in targets.iter().enumerate() {
+            let o = obs[40 * e];
+            let at = env::puck_hit::obs_index::TARGET;
+            for i in 0..2 {
+                assert!((f64::from(t[0][i]) - o[at + i]).abs() < 1e-5, "{t:?}");
+            }
+        }
+        // The reward series sums to each episode's return.
+        let rewards = back.scalars("signals/reward/total");
+        assert_eq!(rewards.len(), 80);
+        let first: f64 = rewards[..40].iter().map(|r| r.1).sum();
+        assert!((first - recorded.episodes[0].1).abs() < 1e-9);
+        // The links are posed as the arm is: the striker's tip, STRIKER_LENGTH past the flange
+        // along link 7's z, is the mallet.
+        let link7 = back.translations("world/arm/link_7");
+        assert_eq!(link7.len(), mallet.len());
+        let base = back.translations("world/arm/link_0");
+        let b = cfg.puck_hit_env().unwrap().iiwa.base;
+        for (t, p) in &base {
+            for i in 0..3 {
+                assert!(
+                    (f64::from(p[i]) - b[i]).abs() < 1e-4,
+                    "step {t}: base at {p:?}"
+                );
+            }
+        }
+        let reach: Vec<f64> = link7
+            .iter()
+            .zip(&mallet)
+            .map(|((_, l), (_, m))| {
+                let d: f64 = (0..3).map(|i| f64::from(l[i] - m[i]).powi(2)).sum();
+                d.sqrt()
+            })
+            .collect();
+        for d in reach {
+            // link_7's origin sits 0.045 m below the flange; the mallet 0.12 m past it.
+            assert!((d - 0.165).abs() < 2e-3, "link 7 to mallet: {d} m");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn record_every_records_the_policy_and_leaves_the_training_bits_alone() {
+        let dir = scratch("every");
+        let plain = train::run(
+            &tiny_arm(&dir.join("plain"), &[]),
+            "T",
+            |_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        let recorded = train::run(
+            &tiny_arm(&dir.join("recorded"), &["run.record_every=1"]),
+            "T",
+            |_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        assert_eq!(
+            common::learning_rows(&plain),
+            common::learning_rows(&recorded),
+            "recording changed the training"
+        );
+        for fit in [1, 2] {
+            let file = recorded.join(format!("recordings/fit_{fit:06}.rrd"));
+            let back = ReadBack::open(&file).unwrap();
+            let entities = back.entities();
+            for e in puck_hit_entities() {
+                assert!(entities.contains(&e), "{}: {e} missing", file.display());
+            }
+            assert_eq!(back.scalars("signals/reward/total").len(), 40);
+        }
+        // The last recording is the final checkpoint's evaluation episode.
+        let last = ReadBack::open(&recorded.join("recordings/fit_000002.rrd")).unwrap();
+        let ret: f64 = last
+            .scalars("signals/reward/total")
+            .iter()
+            .map(|r| r.1)
+            .sum();
+        let eval = train::evaluate(&recorded, 1).unwrap();
+        assert!(
+            (ret - eval.episodic_return).abs() < 1e-9,
+            "{ret} vs {eval:?}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_benchmark_recording_replays_the_scored_episode() {
+        use reactive::benchmark::bench::Bench;
+        let dir = scratch("reactive");
+        let sets = [
+            "reactive.starts=1".to_string(),
+            "reactive.duration_s=0.2".to_string(),
+            "reactive.methods=[\"apf\", \"cep\"]".to_string(),
+            "reactive.environments=[\"three_obstacles\"]".to_string(),
+            "cep.optimizer.samples=200".to_string(),
+        ];
+        let bench = Bench::load(&configs().join("reactive_3d.toml"), &sets, Some(&dir)).unwrap();
+        let recorded = train::viewer::record_bench(&bench, &dir.join("rrd")).unwrap();
+        assert_eq!(recorded.len(), 2);
+        let steps = (0.2f64 * bench.cfg.reactive.rate_hz).round() as usize;
+        for ep in &recorded {
+            let name = ep.path.file_name().unwrap().to_string_lossy().into_owned();
+            let scene = reactive::benchmark::bench::slug(&bench.environments[0].name);
+            assert!(name.ends_with(&format!("__{scene}.rrd")), "{name}");
+            let back = ReadBack::open(&ep.path).unwrap();
+            let entities = back.entities();
+            for e in [
+                "world/arm/links",
+                "world/obstacles",
+                "world/goal",
+                "world/flange_path",
+                "signals/clearance/nearest",
+                "signals/goal/position_error",
+                "signals/goal/orientation_error",
+                "signals/joint_speed/a1",
+                "signals/joint_speed/a7",
+            ] {
+                assert!(
+                    entities.contains(e),
+                    "{name}: {e} missing from {entities:?}"
+                );
+            }
+            // The scored outcome, from the recording: the final error and the smallest
+            // clearance after a step.
+            let error = back.scalars("signals/goal/position_error");
+            assert_eq!(error.len(), steps + 1);
+            assert_eq!(error[steps].1, ep.outcome.position_error, "{name}");
+            let clearance = back.scalars("signals/clearance/nearest");
+            let min = clearance[1..]
+                .iter()
+                .map(|c| c.1)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(min, ep.outcome.min_clearance, "{name}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
