@@ -1,6 +1,7 @@
 //! The `Env` trait with Gymnasium's meaning: seeded `reset`, `step` returning
 //! `terminated` (the MDP ended) apart from `truncated` (the time limit).
 
+use crate::bodies::Body;
 use crate::error::ActionError;
 use crate::space::BoxSpace;
 
@@ -106,6 +107,12 @@ pub trait Env {
     /// Advances one control period. A malformed action (wrong length, NaN or inf) or a step after
     /// the episode ended returns an [`ActionError`] and leaves the state untouched.
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError>;
+
+    /// The env's bodies as they stand, for a viewer: each a primitive shape at a world pose
+    /// (none by default; the built-in tasks list their robot, table or obstacles and puck).
+    fn bodies(&self) -> Vec<Body> {
+        Vec::new()
+    }
 }
 
 /// A boxed env is an env (`Box<dyn Env<Info = I> + Send>` holds any of them).
@@ -126,5 +133,9 @@ impl<E: Env + ?Sized> Env for Box<E> {
 
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
         (**self).step(action)
+    }
+
+    fn bodies(&self) -> Vec<Body> {
+        (**self).bodies()
     }
 }

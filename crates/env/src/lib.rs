@@ -22,6 +22,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod bodies;
 mod environment;
 mod error;
 pub mod kuka_reach;
@@ -30,6 +31,7 @@ mod space;
 mod stats;
 mod vec_env;
 
+pub use bodies::{Body, Shape};
 pub use environment::{Env, Step};
 pub use error::{ActionError, EnvConfigError};
 pub use space::BoxSpace;

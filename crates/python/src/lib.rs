@@ -262,6 +262,43 @@ impl RustEnv {
         }
     }
 
+    /// The env's bodies now, for a viewer (`env::Env::bodies`): a list of dicts with `name`,
+    /// `shape` ("capsule", "cylinder", "cuboid" or "sphere"), its sizes (`radius` and
+    /// `length`, or `half_extents`), `position` [x, y, z], `rotation` [x, y, z, w] and `moves`.
+    fn bodies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let inner = self.env.lock().unwrap_or_else(|p| p.into_inner());
+        let out = PyList::empty(py);
+        for b in inner.env.bodies() {
+            let d = PyDict::new(py);
+            d.set_item("name", &b.name)?;
+            match b.shape {
+                env::Shape::Capsule { radius, length } => {
+                    d.set_item("shape", "capsule")?;
+                    d.set_item("radius", radius)?;
+                    d.set_item("length", length)?;
+                }
+                env::Shape::Cylinder { radius, length } => {
+                    d.set_item("shape", "cylinder")?;
+                    d.set_item("radius", radius)?;
+                    d.set_item("length", length)?;
+                }
+                env::Shape::Cuboid { half_extents } => {
+                    d.set_item("shape", "cuboid")?;
+                    d.set_item("half_extents", half_extents.to_vec())?;
+                }
+                env::Shape::Sphere { radius } => {
+                    d.set_item("shape", "sphere")?;
+                    d.set_item("radius", radius)?;
+                }
+            }
+            d.set_item("position", b.position.to_vec())?;
+            d.set_item("rotation", b.rotation.to_vec())?;
+            d.set_item("moves", b.moves)?;
+            out.append(d)?;
+        }
+        Ok(out)
+    }
+
     /// The episode so far, an (height, width, 3) uint8 array: PuckHit from above, as `eval
     /// --render` draws it; KukaReach from the side and above, as the reactive benchmark's
     /// pictures (the arm at the start, along the way and now, the flange's path).

@@ -397,6 +397,10 @@ impl<E: Env> Env for Composed<E> {
         self.obs.clone()
     }
 
+    fn bodies(&self) -> Vec<env::Body> {
+        self.inner.bodies()
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
         self.act_space.check(action)?;
         let start = Instant::now();

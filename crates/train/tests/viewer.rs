@@ -276,6 +276,37 @@ mod with_the_feature {
     }
 
     #[test]
+    fn a_mallet_pressed_on_the_table_leaves_contact_marks_where_it_touched() {
+        let dir = scratch("contacts");
+        let cfg = tiny_arm(&dir, &["method.kind=\"ppo\"", "env.episode_steps=240"]);
+        let run = cfg.resolve().unwrap();
+        let down = |_: &[f64]| vec![0.0, 0.0, -1.0];
+        let out = dir.join("down.rrd");
+        train::viewer::record_policy(&run, &down, 1, train::EVAL_SEED, &out, "down").unwrap();
+        let back = ReadBack::open(&out).unwrap();
+        let table = back.scalars("signals/reward/table");
+        let penalised = table.iter().filter(|(_, r)| *r != 0.0).count();
+        assert!(penalised > 0, "the mallet never touched the table");
+        let marks = back.points("world/contacts");
+        let last = &marks.last().expect("contact marks").1;
+        assert!(
+            last.len() >= penalised,
+            "{} marks, {penalised} contacts",
+            last.len()
+        );
+        let mallet = back.translations("world/mallet");
+        for p in last {
+            assert_eq!(p[2], 0.0, "a mark off the table: {p:?}");
+            // Under the mallet at some step of the episode.
+            let under = mallet
+                .iter()
+                .any(|(_, m)| (m[0] - p[0]).abs() < 1e-6 && (m[1] - p[1]).abs() < 1e-6);
+            assert!(under, "{p:?} is under no mallet position");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn record_every_records_the_policy_and_leaves_the_training_bits_alone() {
         let dir = scratch("every");
         let plain = train::run(

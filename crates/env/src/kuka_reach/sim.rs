@@ -281,6 +281,37 @@ impl Env for KukaReach {
         self.observation()
     }
 
+    /// The LWR's link capsules (its collision model, `arm::LINKS`), the obstacles and the
+    /// target (a marker sphere, no collider).
+    fn bodies(&self) -> Vec<crate::Body> {
+        use crate::bodies::{Body, Shape, capsule_between};
+        let frames = self.arm.forward(&self.q);
+        let origin = |i: usize| -> [f64; 3] { frames[i].translation.vector.into() };
+        let mut out: Vec<Body> = arm::LINKS
+            .iter()
+            .enumerate()
+            .map(|(k, &(a, b))| {
+                capsule_between(
+                    format!("arm/link_{k}"),
+                    origin(a),
+                    origin(b),
+                    self.cfg.link_radius,
+                )
+            })
+            .collect();
+        for (i, o) in self.scene.obstacles.iter().enumerate() {
+            let sphere = Shape::Sphere { radius: o.radius };
+            out.push(Body::at(format!("obstacle_{i}"), sphere, o.center, false));
+        }
+        out.push(Body::at(
+            "target",
+            Shape::Sphere { radius: 0.02 },
+            self.target,
+            false,
+        ));
+        out
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<ReachInfo>, ActionError> {
         self.act_space.check(action)?;
         if self.t >= self.cfg.episode_steps {

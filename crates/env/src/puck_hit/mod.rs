@@ -16,6 +16,7 @@ use std::sync::Arc;
 
 pub use config::{EnvConfig, IiwaConfig, Region, Robot, TableRule, Volume};
 pub use prior::{PuckHitPrior, PuckHitPriorConfig};
+pub use scene::table_boxes;
 pub use sim::{ACT_DIM, OBS_DIM, PuckHit, PuckHitInfo, obs_index};
 
 /// The task's registered name, the default of `env.name`.

@@ -269,3 +269,99 @@ pub(super) fn to_f64(v: Vector) -> [f64; 3] {
 pub(super) fn to_vector3(v: Vector) -> Vector3<f64> {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }
+
+/// The table's top and rims as the colliders [`insert_table`] makes: (name, half extents,
+/// centre), in f64 for a viewer.
+pub fn table_boxes(cfg: &EnvConfig) -> [(&'static str, [f64; 3], [f64; 3]); 5] {
+    let (hl, hw) = (0.5 * cfg.table_length, 0.5 * cfg.table_width);
+    let (rim_w, rim_h, th) = (cfg.rim_width, cfg.rim_height, cfg.table_thickness);
+    let rim = |hx: f64, hy: f64, x: f64, y: f64| [hx, hy, 0.5 * rim_h, x, y, 0.5 * rim_h];
+    let r = [
+        rim(hl + rim_w, 0.5 * rim_w, 0.0, hw + 0.5 * rim_w),
+        rim(hl + rim_w, 0.5 * rim_w, 0.0, -hw - 0.5 * rim_w),
+        rim(0.5 * rim_w, hw, hl + 0.5 * rim_w, 0.0),
+        rim(0.5 * rim_w, hw, -hl - 0.5 * rim_w, 0.0),
+    ];
+    let split = |b: [f64; 6]| ([b[0], b[1], b[2]], [b[3], b[4], b[5]]);
+    let (top_half, top_centre) = ([hl + rim_w, hw + rim_w, 0.5 * th], [0.0, 0.0, -0.5 * th]);
+    let names = ["table/rim_0", "table/rim_1", "table/rim_2", "table/rim_3"];
+    let [a, b, c, d] = [0, 1, 2, 3].map(|i| {
+        let (h, c) = split(r[i]);
+        (names[i], h, c)
+    });
+    [("table/top", top_half, top_centre), a, b, c, d]
+}
+
+/// [`Env::bodies`](crate::Env::bodies) of PuckHit: the table's top and rims, the target (a
+/// disc on the table, no collider), the puck, the mallet, and the iiwa's links as their URDF
+/// collision shapes.
+pub(super) fn bodies(env: &super::PuckHit) -> Vec<crate::Body> {
+    use crate::bodies::{Body, Shape, z_onto};
+    let cfg = env.config();
+    let mut out: Vec<Body> = table_boxes(cfg)
+        .into_iter()
+        .map(|(name, half_extents, centre)| {
+            Body::at(name, Shape::Cuboid { half_extents }, centre, false)
+        })
+        .collect();
+    let [tx, ty, _] = env.target();
+    out.push(Body::at(
+        "target",
+        Shape::Cylinder {
+            radius: cfg.puck_radius,
+            length: 0.002,
+        },
+        [tx, ty, 0.001],
+        false,
+    ));
+    out.push(Body {
+        rotation: z_onto(env.puck_axis()),
+        ..Body::at(
+            "puck",
+            Shape::Cylinder {
+                radius: cfg.puck_radius,
+                length: cfg.puck_height,
+            },
+            env.puck_position(),
+            true,
+        )
+    });
+    out.push(Body::at(
+        "mallet",
+        Shape::Cylinder {
+            radius: cfg.ee_radius,
+            length: 2.0 * cfg.ee_radius,
+        },
+        env.ee_position(),
+        true,
+    ));
+    let poses = env.link_poses().unwrap_or_default();
+    for (j, s) in super::iiwa::link_shapes().iter().enumerate() {
+        let Some((p, q)) = poses.get(s.link) else {
+            continue;
+        };
+        let r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            q[3], q[0], q[1], q[2],
+        ));
+        let c = r * nalgebra::Vector3::from(s.centre);
+        let shape = if s.capsule {
+            Shape::Capsule {
+                radius: s.radius,
+                length: s.length,
+            }
+        } else {
+            Shape::Cylinder {
+                radius: s.radius,
+                length: s.length,
+            }
+        };
+        out.push(Body {
+            name: format!("arm/link_{}/collision_{j}", s.link),
+            shape,
+            position: [p[0] + c[0], p[1] + c[1], p[2] + c[2]],
+            rotation: *q,
+            moves: true,
+        });
+    }
+    out
+}

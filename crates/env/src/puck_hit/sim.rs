@@ -461,6 +461,10 @@ impl Env for PuckHit {
         self.observation()
     }
 
+    fn bodies(&self) -> Vec<crate::Body> {
+        super::scene::bodies(self)
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<PuckHitInfo>, ActionError> {
         self.act_space.check(action)?;
         if self.t >= self.cfg.episode_steps {

@@ -118,6 +118,10 @@ where
         self.0.reset(seed)
     }
 
+    fn bodies(&self) -> Vec<env::Body> {
+        self.0.bodies()
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<StepInfo>, ActionError> {
         let s = self.0.step(action)?;
         let info = StepInfo {

@@ -158,8 +158,16 @@ impl Episode<'_> {
             rec.at(*step, dt);
             ret += s.reward;
             let world = env.inner();
-            if s.info.inner.table_collision || s.info.inner.link_collision() {
-                contacts.push(f32x3(world.ee_position()));
+            // Where on the table: under the mallet, and under each link that touched it.
+            let on_table = |p: [f64; 3]| [p[0] as f32, p[1] as f32, 0.0];
+            if s.info.inner.striker_contact || s.info.inner.table_collision {
+                contacts.push(on_table(world.ee_position()));
+            }
+            let links = world.link_poses().unwrap_or_default();
+            for (i, (p, _)) in links.iter().enumerate().skip(1) {
+                if s.info.inner.link_contacts & (1 << (i - 1)) != 0 {
+                    contacts.push(on_table(*p));
+                }
             }
             self.state(world, &contacts)?;
             self.signals(world, &s.info, s.reward, &a_h, optimum.as_deref())?;
@@ -290,29 +298,20 @@ fn z_onto(axis: [f64; 3]) -> rerun::Quaternion {
 /// the links, mallet and puck in their own frames.
 fn scene(rec: &Recording, cfg: &EnvConfig) -> Result<(), TrainError> {
     rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    let (hl, hw) = (0.5 * cfg.table_length, 0.5 * cfg.table_width);
-    let (rim_w, rim_h, th) = (cfg.rim_width, cfg.rim_height, cfg.table_thickness);
+    // The top and rims as the env's colliders.
+    let boxes = env::puck_hit::table_boxes(cfg);
+    let (top, rims) = boxes.split_at(1);
     rec.log_static(
         "world/table/top",
-        &rerun::Boxes3D::from_centers_and_half_sizes(
-            [f32x3([0.0, 0.0, -0.5 * th])],
-            [f32x3([hl + rim_w, hw + rim_w, 0.5 * th])],
-        )
-        .with_colors([rgb(90, 110, 140)])
-        .with_fill_mode(rerun::FillMode::Solid),
+        &rerun::Boxes3D::from_centers_and_half_sizes([f32x3(top[0].2)], [f32x3(top[0].1)])
+            .with_colors([rgb(90, 110, 140)])
+            .with_fill_mode(rerun::FillMode::Solid),
     )?;
-    // As the env's colliders: long rims along x cover the corners, short ones sit between.
-    let rims = [
-        ([0.0, hw + 0.5 * rim_w], [hl + rim_w, 0.5 * rim_w]),
-        ([0.0, -hw - 0.5 * rim_w], [hl + rim_w, 0.5 * rim_w]),
-        ([hl + 0.5 * rim_w, 0.0], [0.5 * rim_w, hw]),
-        ([-hl - 0.5 * rim_w, 0.0], [0.5 * rim_w, hw]),
-    ];
     rec.log_static(
         "world/table/rims",
         &rerun::Boxes3D::from_centers_and_half_sizes(
-            rims.map(|(c, _)| f32x3([c[0], c[1], 0.5 * rim_h])),
-            rims.map(|(_, h)| f32x3([h[0], h[1], 0.5 * rim_h])),
+            rims.iter().map(|r| f32x3(r.2)),
+            rims.iter().map(|r| f32x3(r.1)),
         )
         .with_colors([rgb(60, 70, 90)])
         .with_fill_mode(rerun::FillMode::Solid),

@@ -92,6 +92,7 @@ fn record_trace(
     )?;
     let path_every = (r.rate_hz / 10.0).round().max(1.0) as usize;
     let mut path: Vec<[f32; 3]> = Vec::new();
+    let mut contacts: Vec<[f32; 3]> = Vec::new();
     for (k, q) in trace.iter().enumerate() {
         rec.at(k, dt);
         let frames = arm.forward(q);
@@ -114,10 +115,17 @@ fn record_trace(
                 &rerun::LineStrips3D::new([path.clone()]).with_colors([rgb(40, 90, 200)]),
             )?;
         }
-        rec.scalar(
-            "signals/clearance/nearest",
-            clearance_of(&frames, &scene.obstacles, r.link_radius),
-        )?;
+        let clearance = clearance_of(&frames, &scene.obstacles, r.link_radius);
+        rec.scalar("signals/clearance/nearest", clearance)?;
+        if clearance < 0.0 {
+            contacts.extend(touches(&frames, scene, r.link_radius));
+            rec.log(
+                "world/contacts",
+                &rerun::Points3D::new(contacts.iter().copied())
+                    .with_radii([0.01])
+                    .with_colors([rgb(220, 30, 30)]),
+            )?;
+        }
         let (position, orientation) = goal_errors(&Kinematics::new(arm, q), &goal);
         rec.scalar("signals/goal/position_error", position)?;
         rec.scalar("signals/goal/orientation_error", orientation)?;
@@ -131,4 +139,28 @@ fn record_trace(
         }
     }
     Ok(())
+}
+
+/// Where the arm touches the obstacles at `frames`: for each capsule that intersects a sphere,
+/// the point of the sphere's surface nearest the capsule's axis.
+fn touches(frames: &[nalgebra::Isometry3<f64>], scene: &Scene, link_radius: f64) -> Vec<[f32; 3]> {
+    let mut out = Vec::new();
+    for &(a, b) in &LINKS {
+        let (pa, pb) = (frames[a].translation.vector, frames[b].translation.vector);
+        for o in &scene.obstacles {
+            let c = nalgebra::Vector3::from(o.center);
+            let ab = pb - pa;
+            let t = if ab.norm_squared() > 0.0 {
+                ((c - pa).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let p = pa + ab * t;
+            let d = (p - c).norm();
+            if d - o.radius - link_radius < 0.0 && d > 0.0 {
+                out.push(f32x3((c + (p - c) * (o.radius / d)).into()));
+            }
+        }
+    }
+    out
 }

@@ -9,7 +9,8 @@ Gymnasium's conventions (``gymnasium_id("puck_hit")`` is ``"cep_rl/PuckHit-v0"``
 
 The keyword arguments are the env's ``[env]`` keys (README, docs/results.md), checked as a run
 config's are: an unknown key raises ``ValueError`` naming the closest valid key.
-``cep_rl.CepRlVectorEnv("puck_hit", num_envs=8, robot="point")`` steps N of them on Rust threads.
+``cep_rl.CepRlVectorEnv("puck_hit", num_envs=8, robot="point")`` steps N of them on Rust threads;
+``cep_rl.RerunRecorder(env, "episode.rrd")`` records an env's episodes for the rerun viewer.
 """
 
 import gymnasium
@@ -18,6 +19,7 @@ from ._cep_rl import env_names
 from .composers import FixedSigmaCep, LearnedSigmaCep, Prior, PriorOnly, Residual
 from .envs import CepRlEnv, gymnasium_id
 from .vector import CepRlVectorEnv
+from .viewer import RerunRecorder
 
 __all__ = [
     "CepRlEnv",
@@ -26,6 +28,7 @@ __all__ = [
     "LearnedSigmaCep",
     "Prior",
     "PriorOnly",
+    "RerunRecorder",
     "Residual",
     "env_names",
     "gymnasium_id",

@@ -65,6 +65,13 @@ class CepRlEnv(gymnasium.Env):
             return None
         return self._env.render()
 
+    def bodies(self):
+        """The env's bodies now, what a viewer draws (the Rust env's ``Env::bodies``): a list of
+        dicts with ``name``, ``shape`` ("capsule", "cylinder", "cuboid" or "sphere"), its sizes
+        (``radius`` and ``length``, or ``half_extents``), ``position``, ``rotation`` (a
+        quaternion x, y, z, w) and ``moves``. ``cep_rl.RerunRecorder`` logs them."""
+        return self._env.bodies()
+
     def step(self, action):
         a = np.ascontiguousarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
