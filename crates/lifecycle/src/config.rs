@@ -35,8 +35,8 @@ pub struct RunSection {
     pub log_collisions: bool,
     /// Record one episode of the policy every this many fits into
     /// `recordings/fit_<k>.rrd`, for the rerun viewer: the deterministic policy after fit k
-    /// through the run's composer, on the evaluation's first seed (PuckHit runs; needs a build
-    /// with the `viewer` feature; default: 0, never).
+    /// through the run's composer, on the evaluation's first seed (needs a build with the
+    /// `viewer` feature; default: 0, never).
     pub record_every: usize,
 }
 

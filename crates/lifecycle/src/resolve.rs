@@ -83,15 +83,6 @@ impl RunConfig {
                  (cargo run --release -p train --features viewer -- ...), or set 0",
             ));
         }
-        if self.run.record_every > 0 && self.env_name() != crate::registry::PUCK_HIT {
-            return Err(ConfigError::new(
-                "run.record_every",
-                format!(
-                    "records PuckHit runs; this run's env is `{}` (set 0)",
-                    self.env_name()
-                ),
-            ));
-        }
         if self.bc.epochs == 0
             || self.bc.batch == 0
             || self.bc.episodes == 0

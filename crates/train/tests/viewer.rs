@@ -353,6 +353,57 @@ mod with_the_feature {
     }
 
     #[test]
+    fn a_reaching_run_records_from_its_bodies_with_record_every_and_eval() {
+        let dir = scratch("reach");
+        let sets: Vec<String> = [
+            "run.fits=1",
+            "run.record_every=1",
+            "env.episode_steps=60",
+            "ppo.steps_per_fit=120",
+            "ppo.num_envs=2",
+            "ppo.actor_hidden=[16]",
+            "ppo.critic_hidden=[16]",
+            "prior.optimizer.samples=100",
+        ]
+        .iter()
+        .map(|s| (*s).to_string())
+        .chain([format!("run.out_dir={:?}", dir.display().to_string())])
+        .collect();
+        let cfg = train::RunConfig::load(&configs().join("reach_cep_ppo.toml"), &sets).unwrap();
+        let run = train::run(&cfg, "T", |_| {}, &AtomicBool::new(false)).unwrap();
+        let during = ReadBack::open(&run.join("recordings/fit_000001.rrd")).unwrap();
+        let eval = train::viewer::record_eval(&run, 1, &dir.join("eval.rrd")).unwrap();
+        let after = ReadBack::open(&eval.path).unwrap();
+        // The run's one checkpoint is the policy after fit 1: the same episode both times.
+        assert_eq!(
+            during.scalars("signals/reward/total"),
+            after.scalars("signals/reward/total")
+        );
+        let evaluated = train::evaluate(&run, 1).unwrap();
+        assert!((eval.episodes[0].1 - evaluated.episodic_return).abs() < 1e-9);
+        let entities = after.entities();
+        for e in [
+            "world/arm/link_0",
+            "world/arm/link_0/shape",
+            "world/arm/link_3/shape",
+            "world/target",
+            "world/target/shape",
+            "signals/reward/total",
+            "signals/safety/distance",
+            "signals/safety/collision",
+            "signals/action/a/6",
+        ] {
+            assert!(entities.contains(e), "{e} missing from {entities:?}");
+        }
+        assert!(entities.iter().any(|e| e.starts_with("world/obstacle_")));
+        // The distance series is the env's own: its last value the evaluation's final distance.
+        let distance = after.scalars("signals/safety/distance");
+        assert_eq!(distance.len(), 60);
+        assert!((distance[59].1 - evaluated.final_distance).abs() < 1e-12);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn a_benchmark_recording_replays_the_scored_episode() {
         use reactive::benchmark::bench::Bench;
         let dir = scratch("reactive");

@@ -9,6 +9,7 @@
 //! - [`record_bench`]: the reactive benchmark's episodes (`train reactive --rerun`);
 //! - [`ReadBack`]: a recording read back with the SDK's own decoder.
 
+mod bodies;
 mod puck_hit;
 mod reaching;
 mod read_back;
@@ -30,6 +31,18 @@ pub const APP_ID: &str = "cep_rl";
 pub const STEP: &str = "step";
 /// The timeline in seconds: [`STEP`] × the control period.
 pub const TIME: &str = "time";
+
+/// What a recording of PuckHit episodes ran: each episode's seed and return.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recorded {
+    /// The file written.
+    pub path: PathBuf,
+    /// (seed, undiscounted return) of each episode, in order.
+    pub episodes: Vec<(u64, f64)>,
+    /// Control steps recorded, over all episodes (the timeline also gives each episode's start
+    /// a step of its own).
+    pub steps: usize,
+}
 
 /// A recording being written: into `<path>.part`, renamed onto `path` when it is complete, so
 /// that a failed or interrupted recording leaves no file a viewer would open half-written.

@@ -2,14 +2,14 @@
 //! the mallet, the table with its rims and target, the puck with its velocity arrow and the
 //! table contacts, beside the policy's signals.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use env::Env;
 use env::puck_hit::{EnvConfig, PuckHit, PuckHitInfo, iiwa};
 use rl::{Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method};
 
-use super::{Recording, f32x3, layout, rgb};
+use super::{Recorded, Recording, f32x3, layout, rgb};
 use crate::error::TrainError;
 use crate::resolve::Resolved;
 use crate::run::{EVAL_SEED, eval_policy, load_resolved};
@@ -29,18 +29,6 @@ const PLOTS: [(&str, &str); 5] = [
     ),
 ];
 
-/// What a recording of PuckHit episodes ran: each episode's seed and return.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Recorded {
-    /// The file written.
-    pub path: PathBuf,
-    /// (seed, undiscounted return) of each episode, in order.
-    pub episodes: Vec<(u64, f64)>,
-    /// Control steps recorded, over all episodes (the timeline also gives each episode's start
-    /// a step of its own).
-    pub steps: usize,
-}
-
 /// Records the first `episodes` evaluation episodes of the run in `dir` into `out`: the
 /// episodes [`evaluate`](crate::evaluate) runs (seeds 1 000 000 + k), with the deterministic
 /// policy of its newest checkpoint through the run's composer.
@@ -56,8 +44,10 @@ pub fn record_eval(dir: &Path, episodes: usize, out: &Path) -> Result<Recorded, 
     record_policy(&run, &*policy, episodes, EVAL_SEED, out, &name)
 }
 
-/// Records `episodes` episodes of `policy` (observation → a_H) on the PuckHit run `run`, seeds
-/// `seed` + k, through the run's composer, into `out` under the recording name `name`.
+/// Records `episodes` episodes of `policy` (observation → a_H) on the run `run`, seeds `seed` +
+/// k, through the run's composer, into `out` under the recording name `name`: PuckHit with its
+/// arm, table and puck and the prior's signals, any other env from its bodies
+/// (`env::Env::bodies`).
 pub fn record_policy(
     run: &Resolved,
     policy: &dyn Fn(&[f64]) -> Vec<f64>,
@@ -67,12 +57,9 @@ pub fn record_policy(
     name: &str,
 ) -> Result<Recorded, TrainError> {
     let cfg = run.config();
-    let env_cfg = cfg.puck_hit_env().ok_or_else(|| {
-        TrainError::Build(format!(
-            "recordings show PuckHit runs and the reactive benchmark; this run's env is `{}`",
-            cfg.env_name()
-        ))
-    })?;
+    let Some(env_cfg) = cfg.puck_hit_env() else {
+        return super::bodies::record_bodies(run, policy, episodes, seed, out, name);
+    };
     let prior = if cfg.method.uses_prior() {
         Some(run.prior()?)
     } else {
