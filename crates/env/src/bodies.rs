@@ -58,8 +58,9 @@ impl Body {
     }
 }
 
-/// The rotation taking z onto `axis` (any unit axis; z itself for a zero one), as [x, y, z, w].
-pub(crate) fn z_onto(axis: [f64; 3]) -> [f64; 4] {
+/// The rotation taking z onto the unit vector `axis` (half a turn about x for −z; none for a zero
+/// vector), as a quaternion [x, y, z, w]: the pose of a shape whose axis is `axis`.
+pub fn z_onto(axis: [f64; 3]) -> [f64; 4] {
     let to = nalgebra::Vector3::from(axis);
     let r = nalgebra::UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &to)
         .unwrap_or_else(|| {

@@ -31,7 +31,7 @@ mod space;
 mod stats;
 mod vec_env;
 
-pub use bodies::{Body, Shape};
+pub use bodies::{Body, Shape, z_onto};
 pub use environment::{Env, Step};
 pub use error::{ActionError, EnvConfigError};
 pub use space::BoxSpace;

@@ -129,6 +129,8 @@ impl Episode<'_> {
                 .with_colors([rgb(30, 160, 60)])
                 .with_labels(["target"]),
         )?;
+        // The last episode's contact marks go.
+        rec.log("world/contacts", &rerun::Clear::flat())?;
         self.state(env.inner(), &[])?;
         let mut contacts: Vec<[f32; 3]> = Vec::new();
         let mut ret = 0.0;
@@ -188,7 +190,10 @@ impl Episode<'_> {
         );
         rec.log(
             "world/puck",
-            &rerun::Transform3D::from_translation_rotation(f32x3(p), z_onto(axis)),
+            &rerun::Transform3D::from_translation_rotation(
+                f32x3(p),
+                rerun::Quaternion::from_xyzw(env::z_onto(axis).map(|v| v as f32)),
+            ),
         )?;
         rec.log(
             "world/puck_velocity",
@@ -269,16 +274,6 @@ fn axis_name(i: usize) -> String {
     ["x", "y", "z"]
         .get(i)
         .map_or_else(|| i.to_string(), |s| (*s).to_owned())
-}
-
-/// The rotation taking z onto the unit vector `axis` (the puck's cylinder axis).
-fn z_onto(axis: [f64; 3]) -> rerun::Quaternion {
-    let z = nalgebra::Vector3::z();
-    let to = nalgebra::Vector3::from(axis);
-    let r = nalgebra::UnitQuaternion::rotation_between(&z, &to)
-        .unwrap_or_else(nalgebra::UnitQuaternion::identity);
-    let q = r.quaternion();
-    rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
 }
 
 /// What does not move: the axes, the table top, its rims, the target region, and the shapes of
