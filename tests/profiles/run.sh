@@ -37,10 +37,12 @@ iterations = 2
 reuse_noise = true
 TOML
 
+# The dev binary as README's `cargo run -p train` builds it; the release binary as README's test
+# command (`cargo test --release --workspace`) builds it, so that CI, which has just run that
+# command, compiles nothing more for it.
+cargo build -q -p train
+cargo test -q --release --workspace --no-run
 for profile in dev release; do
-  flag=()
-  [ "$profile" = release ] && flag=(--release)
-  cargo build -q "${flag[@]}" -p train
   dir="$CARGO_TARGET_DIR/$([ "$profile" = release ] && echo release || echo debug)"
   "$dir/train" --quiet --config "$work/tiny.toml" --out "$work/$profile" >/dev/null
 done
