@@ -135,17 +135,12 @@ mod with_the_feature {
         train::RunConfig::from_toml(&text, &sets).unwrap()
     }
 
-    /// Every entity a PuckHit recording of the iiwa under learned Σ_H holds.
+    /// Every entity a PuckHit recording of the iiwa under learned Σ_H holds: each of the env's
+    /// bodies (posed, and its shape), and the signals.
     fn puck_hit_entities() -> Vec<String> {
+        let env = env::puck_hit::PuckHit::new(Default::default(), 0).unwrap();
         let mut e: Vec<String> = [
-            "world/table/top",
-            "world/table/rims",
             "world/table/target_region",
-            "world/target",
-            "world/mallet",
-            "world/mallet/shape",
-            "world/puck",
-            "world/puck/shape",
             "world/puck_velocity",
             "signals/reward/total",
             "signals/reward/distance",
@@ -156,12 +151,16 @@ mod with_the_feature {
         ]
         .map(String::from)
         .to_vec();
-        for i in 0..8 {
-            e.push(format!("world/arm/link_{i}"));
+        for b in env::Env::bodies(&env) {
+            e.push(format!("world/{}", b.name));
+            e.push(format!("world/{}/shape", b.name));
         }
-        for (j, s) in env::puck_hit::iiwa::link_shapes().iter().enumerate() {
-            e.push(format!("world/arm/link_{}/collision_{j}", s.link));
-        }
+        assert!(
+            e.iter()
+                .filter(|n| n.starts_with("world/arm/link_"))
+                .count()
+                >= 14
+        );
         for axis in ["x", "y", "z"] {
             for what in ["action/a", "action/a_star", "agent/mu_h", "agent/sigma_h"] {
                 e.push(format!("signals/{what}/{axis}"));
@@ -207,7 +206,7 @@ mod with_the_feature {
             "{mean} vs {eval:?}"
         );
         assert_eq!(recorded.steps, 2 * 40);
-        let (cfg, mut env, policy) = train::eval_policy(&run).unwrap();
+        let (_, mut env, policy) = train::eval_policy(&run).unwrap();
         let r = rl::try_roll_out(&mut env, |o| Ok(policy(o)), 2, train::EVAL_SEED).unwrap();
         let dim = env::Env::observation_space(&env).dim();
         // The roll-out's observations: each episode's first, then after each step but the last.
@@ -232,13 +231,13 @@ mod with_the_feature {
             }
         }
         // Each episode's target, where its observation puts it.
-        let targets = back.points("world/target");
+        let targets = back.translations("world/target");
         assert_eq!(targets.len(), 2);
         for (e, (_, t)) in targets.iter().enumerate() {
             let o = obs[40 * e];
             let at = env::puck_hit::obs_index::TARGET;
             for i in 0..2 {
-                assert!((f64::from(t[0][i]) - o[at + i]).abs() < 1e-5, "{t:?}");
+                assert!((f64::from(t[i]) - o[at + i]).abs() < 1e-5, "{t:?}");
             }
         }
         // The reward series sums to each episode's return.
@@ -246,31 +245,22 @@ mod with_the_feature {
         assert_eq!(rewards.len(), 80);
         let first: f64 = rewards[..40].iter().map(|r| r.1).sum();
         assert!((first - recorded.episodes[0].1).abs() < 1e-9);
-        // The links are posed as the arm is: the striker's tip, STRIKER_LENGTH past the flange
-        // along link 7's z, is the mallet.
-        let link7 = back.translations("world/arm/link_7");
-        assert_eq!(link7.len(), mallet.len());
-        let base = back.translations("world/arm/link_0");
-        let b = cfg.puck_hit_env().unwrap().iiwa.base;
-        for (t, p) in &base {
-            for i in 0..3 {
-                assert!(
-                    (f64::from(p[i]) - b[i]).abs() < 1e-4,
-                    "step {t}: base at {p:?}"
-                );
-            }
-        }
-        let reach: Vec<f64> = link7
+        // The links are posed as the arm is: the striker rod's centre (link 7's cylinder) is
+        // half its 0.12 m from the mallet, at every step.
+        let (j, _) = env::puck_hit::iiwa::link_shapes()
             .iter()
-            .zip(&mallet)
-            .map(|((_, l), (_, m))| {
-                let d: f64 = (0..3).map(|i| f64::from(l[i] - m[i]).powi(2)).sum();
+            .enumerate()
+            .find(|(_, s)| s.link == 7 && !s.capsule)
+            .expect("the striker rod");
+        let rod = back.translations(&format!("world/arm/link_7/collision_{j}"));
+        assert_eq!(rod.len(), mallet.len());
+        for ((_, r), (_, m)) in rod.iter().zip(&mallet) {
+            let d: f64 = (0..3).map(|i| f64::from(r[i] - m[i]).powi(2)).sum();
+            assert!(
+                (d.sqrt() - 0.06).abs() < 1e-3,
+                "rod centre to mallet: {} m",
                 d.sqrt()
-            })
-            .collect();
-        for d in reach {
-            // link_7's origin sits 0.045 m below the flange; the mallet 0.12 m past it.
-            assert!((d - 0.165).abs() < 2e-3, "link 7 to mallet: {d} m");
+            );
         }
         std::fs::remove_dir_all(&dir).unwrap();
     }

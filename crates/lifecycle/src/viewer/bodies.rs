@@ -103,7 +103,7 @@ pub(super) fn record_bodies(
 /// Logs `bodies`: each one's shape once (in its frame, at `world/<name>/shape`), and its pose at
 /// `world/<name>` now if it moves, or if `all` (an episode's start: a target moves between
 /// episodes).
-fn log_bodies(
+pub(super) fn log_bodies(
     rec: &Recording,
     bodies: &[Body],
     shapes: &mut BTreeSet<String>,

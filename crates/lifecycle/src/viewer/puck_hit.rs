@@ -2,13 +2,16 @@
 //! the mallet, the table with its rims and target, the puck with its velocity arrow and the
 //! table contacts, beside the policy's signals.
 
+use std::cell::RefCell;
+use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::Arc;
 
-use env::Env;
+use env::Env as _;
 use env::puck_hit::{EnvConfig, PuckHit, PuckHitInfo, iiwa};
 use rl::{Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method};
 
+use super::bodies::log_bodies;
 use super::{Recorded, Recording, f32x3, layout, rgb};
 use crate::error::TrainError;
 use crate::resolve::Resolved;
@@ -76,6 +79,7 @@ pub fn record_policy(
         method: cfg.method,
         prior: prior.as_ref(),
         seed: cfg.run.seed,
+        shapes: RefCell::default(),
     };
     // The timeline: each episode's start at its own step, then one step per control step.
     let mut at = 0;
@@ -101,6 +105,8 @@ struct Episode<'a> {
     prior: Option<&'a Arc<dyn cep::Prior>>,
     /// The composer's seed (the run's), for the prior's optimum a*.
     seed: u64,
+    /// The bodies whose shapes are logged.
+    shapes: RefCell<BTreeSet<String>>,
 }
 
 impl Episode<'_> {
@@ -122,16 +128,9 @@ impl Episode<'_> {
             "log",
             &rerun::TextLog::new(format!("episode {k}: seed {seed}")),
         )?;
-        rec.log(
-            "world/target",
-            &rerun::Points3D::new([f32x3(env.inner().target())])
-                .with_radii([0.02])
-                .with_colors([rgb(30, 160, 60)])
-                .with_labels(["target"]),
-        )?;
         // The last episode's contact marks go.
         rec.log("world/contacts", &rerun::Clear::flat())?;
-        self.state(env.inner(), &[])?;
+        self.state(env.inner(), &[], true)?;
         let mut contacts: Vec<[f32; 3]> = Vec::new();
         let mut ret = 0.0;
         loop {
@@ -158,7 +157,7 @@ impl Episode<'_> {
                     contacts.push(on_table(*p));
                 }
             }
-            self.state(world, &contacts)?;
+            self.state(world, &contacts, false)?;
             self.signals(world, &s.info, s.reward, &a_h, optimum.as_deref())?;
             obs = s.obs;
             if s.terminated || s.truncated {
@@ -167,34 +166,13 @@ impl Episode<'_> {
         }
     }
 
-    /// The bodies' poses after a step: links, mallet, puck and its velocity, the contacts so far.
-    fn state(&self, world: &PuckHit, contacts: &[[f32; 3]]) -> Result<(), TrainError> {
+    /// The bodies after a step (the env's own, `Env::bodies`: links, mallet, puck, table and
+    /// target, the ones that stay only at an episode's start, `start`), the puck's velocity
+    /// arrow and the contacts so far.
+    fn state(&self, world: &PuckHit, contacts: &[[f32; 3]], start: bool) -> Result<(), TrainError> {
         let rec = self.rec;
-        for (i, (t, q)) in world.link_poses().unwrap_or_default().iter().enumerate() {
-            rec.log(
-                &format!("world/arm/link_{i}"),
-                &rerun::Transform3D::from_translation_rotation(
-                    f32x3(*t),
-                    rerun::Quaternion::from_xyzw(q.map(|v| v as f32)),
-                ),
-            )?;
-        }
-        rec.log(
-            "world/mallet",
-            &rerun::Transform3D::from_translation(f32x3(world.ee_position())),
-        )?;
-        let (p, v, axis) = (
-            world.puck_position(),
-            world.puck_velocity(),
-            world.puck_axis(),
-        );
-        rec.log(
-            "world/puck",
-            &rerun::Transform3D::from_translation_rotation(
-                f32x3(p),
-                rerun::Quaternion::from_xyzw(env::z_onto(axis).map(|v| v as f32)),
-            ),
-        )?;
+        log_bodies(rec, &world.bodies(), &mut self.shapes.borrow_mut(), start)?;
+        let (p, v) = (world.puck_position(), world.puck_velocity());
         rec.log(
             "world/puck_velocity",
             &rerun::Arrows3D::from_vectors([f32x3(v.map(|c| c * ARROW_SECONDS))])
@@ -276,28 +254,9 @@ fn axis_name(i: usize) -> String {
         .map_or_else(|| i.to_string(), |s| (*s).to_owned())
 }
 
-/// What does not move: the axes, the table top, its rims, the target region, and the shapes of
-/// the links, mallet and puck in their own frames.
+/// What is not one of the env's bodies: the axes and the target region.
 fn scene(rec: &Recording, cfg: &EnvConfig) -> Result<(), TrainError> {
     rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    // The top and rims as the env's colliders.
-    let boxes = env::puck_hit::table_boxes(cfg);
-    let (top, rims) = boxes.split_at(1);
-    rec.log_static(
-        "world/table/top",
-        &rerun::Boxes3D::from_centers_and_half_sizes([f32x3(top[0].2)], [f32x3(top[0].1)])
-            .with_colors([rgb(90, 110, 140)])
-            .with_fill_mode(rerun::FillMode::Solid),
-    )?;
-    rec.log_static(
-        "world/table/rims",
-        &rerun::Boxes3D::from_centers_and_half_sizes(
-            rims.iter().map(|r| f32x3(r.2)),
-            rims.iter().map(|r| f32x3(r.1)),
-        )
-        .with_colors([rgb(60, 70, 90)])
-        .with_fill_mode(rerun::FillMode::Solid),
-    )?;
     let t = &cfg.target;
     rec.log_static(
         "world/table/target_region",
@@ -314,45 +273,6 @@ fn scene(rec: &Recording, cfg: &EnvConfig) -> Result<(), TrainError> {
             ])],
         )
         .with_colors([rgb(30, 160, 60)]),
-    )?;
-    for (j, s) in iiwa::link_shapes().iter().enumerate() {
-        let entity = format!("world/arm/link_{}/collision_{j}", s.link);
-        let colour = rgb(235, 110, 20);
-        if cfg.robot != env::puck_hit::Robot::Iiwa {
-            break;
-        }
-        if s.capsule {
-            let base = [s.centre[0], s.centre[1], s.centre[2] - 0.5 * s.length];
-            rec.log_static(
-                &entity,
-                &rerun::Capsules3D::from_lengths_and_radii([s.length as f32], [s.radius as f32])
-                    .with_translations([f32x3(base)])
-                    .with_colors([colour]),
-            )?;
-        } else {
-            rec.log_static(
-                &entity,
-                &rerun::Cylinders3D::from_lengths_and_radii([s.length as f32], [s.radius as f32])
-                    .with_centers([f32x3(s.centre)])
-                    .with_colors([rgb(200, 200, 200)]),
-            )?;
-        }
-    }
-    rec.log_static(
-        "world/mallet/shape",
-        &rerun::Cylinders3D::from_lengths_and_radii(
-            [2.0 * cfg.ee_radius as f32],
-            [cfg.ee_radius as f32],
-        )
-        .with_colors([rgb(200, 30, 30)]),
-    )?;
-    rec.log_static(
-        "world/puck/shape",
-        &rerun::Cylinders3D::from_lengths_and_radii(
-            [cfg.puck_height as f32],
-            [cfg.puck_radius as f32],
-        )
-        .with_colors([rgb(20, 20, 20)]),
     )?;
     Ok(())
 }
