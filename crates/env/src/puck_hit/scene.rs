@@ -270,7 +270,7 @@ pub(super) fn to_vector3(v: Vector) -> Vector3<f64> {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
-/// The table's top and rims as the colliders [`insert_table`] makes: (name, half extents,
+/// The table's top and rims as the colliders the scene inserts: (name, half extents,
 /// centre), in f64 for a viewer.
 pub fn table_boxes(cfg: &EnvConfig) -> [(&'static str, [f64; 3], [f64; 3]); 5] {
     let (hl, hw) = (0.5 * cfg.table_length, 0.5 * cfg.table_width);
