@@ -127,24 +127,37 @@ pub(super) fn log_bodies(
     Ok(())
 }
 
+/// A body's colour by its role, read from its name: the target green, the puck red, the mallet
+/// blue, an obstacle a darker grey, anything else that moves (the arm's links) orange and the
+/// rest (the table) grey.
+fn colour(b: &Body) -> rerun::Color {
+    let name = b.name.rsplit('/').next().unwrap_or_default();
+    match name {
+        "target" | "goal" => rgb(40, 200, 80),
+        "puck" => rgb(210, 40, 40),
+        "mallet" => rgb(40, 100, 220),
+        _ if name.starts_with("obstacle") => rgb(90, 95, 110),
+        _ if b.moves => rgb(235, 110, 20),
+        _ => rgb(120, 130, 150),
+    }
+}
+
 /// The shape of `b`, centred on its frame's origin along z, at `entity` for all times.
 fn log_shape(rec: &Recording, entity: &str, b: &Body) -> Result<(), TrainError> {
-    let colour = if b.moves {
-        rgb(235, 110, 20)
-    } else {
-        rgb(120, 130, 150)
-    };
+    let colour = colour(b);
     match b.shape {
         Shape::Capsule { radius, length } => rec.log_static(
             entity,
             &rerun::Capsules3D::from_lengths_and_radii([length as f32], [radius as f32])
                 .with_translations([[0.0, 0.0, -0.5 * length as f32]])
-                .with_colors([colour]),
+                .with_colors([colour])
+                .with_fill_mode(rerun::FillMode::Solid),
         ),
         Shape::Cylinder { radius, length } => rec.log_static(
             entity,
             &rerun::Cylinders3D::from_lengths_and_radii([length as f32], [radius as f32])
-                .with_colors([colour]),
+                .with_colors([colour])
+                .with_fill_mode(rerun::FillMode::Solid),
         ),
         Shape::Cuboid { half_extents } => rec.log_static(
             entity,
