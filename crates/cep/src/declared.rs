@@ -609,4 +609,22 @@ impl Prior for ExpertsPrior {
     fn obs_dim(&self) -> Option<usize> {
         Some(self.obs_dim)
     }
+
+    /// The tree's moments ([`crate::tree_moments`]); where no draw is feasible, the decision's
+    /// action (its fallback) with variance 0.
+    fn moments(
+        &self,
+        obs: &[f64],
+        samples: usize,
+        seed: u64,
+    ) -> Result<Option<crate::Moments>, CepError> {
+        let tree = self.tree(obs, None)?;
+        Ok(Some(match crate::tree_moments(&tree, samples, seed) {
+            Some(m) => m,
+            None => crate::Moments {
+                mean: self.decide(obs, None, seed)?.action,
+                variance: vec![0.0; self.cfg.action_dim],
+            },
+        }))
+    }
 }

@@ -56,7 +56,8 @@ pub use exact::least_violating;
 pub use go_to::{go_to_acceleration, go_to_velocity};
 pub use optimizer::{Optimizer, OptimizerConfig, Solver, UpdateRule};
 pub use prior::{
-    Prior, PriorAction, SearchStart, StrikeGoal, StrikeShape, decide, gaussian_product, project,
+    Moments, Prior, PriorAction, SearchStart, StrikeGoal, StrikeShape, decide, gaussian_product,
+    project, tree_moments,
 };
 pub use search::{Outcome, SearchDistribution, Solution};
 pub use task_map::TaskMap;

@@ -250,6 +250,82 @@ pub trait Prior: std::fmt::Debug + Send + Sync {
     fn obs_dim(&self) -> Option<usize> {
         None
     }
+
+    /// The mean and the per-dimension variance of π_q(a | s) itself (not its argmax), estimated
+    /// from `samples` draws seeded by `seed`: what behavioural cloning by KL(π_q ‖ π_θ) fits.
+    /// `None` (the default): the prior does not say.
+    fn moments(&self, obs: &[f64], samples: usize, seed: u64) -> Result<Option<Moments>, CepError> {
+        let _ = (obs, samples, seed);
+        Ok(None)
+    }
+}
+
+/// The mean and the per-dimension variance of a distribution over actions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Moments {
+    /// E[a].
+    pub mean: Vec<f64>,
+    /// Var[a_j], one entry per action dimension.
+    pub variance: Vec<f64>,
+}
+
+/// The moments of the tree's normalised density exp(E(a)) / Z, by self-normalised importance
+/// sampling from its Gaussian product N(H⁻¹ g, H⁻¹) ([`EnergyTree::gaussian_proposal`]): each
+/// draw a weighs exp(E(a) − log q(a)), so a hard constraint (E = −∞) removes the draws it
+/// forbids and the estimate is of the truncated product. `None` when the tree has no Gaussian
+/// to draw from, or no draw of `samples` is feasible.
+pub fn tree_moments(tree: &EnergyTree, samples: usize, seed: u64) -> Option<Moments> {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+    let proposal = tree.gaussian_proposal()?;
+    let d = tree.dim();
+    let chol = proposal.covariance.clone().cholesky()?;
+    let l = chol.l();
+    let precision = chol.inverse();
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
+    // Coordinate-major, as the tree evaluates a batch.
+    let mut data = vec![0.0; d * samples];
+    let mut log_q = vec![0.0; samples];
+    for k in 0..samples {
+        let z: Vec<f64> = (0..d).map(|_| StandardNormal.sample(&mut rng)).collect();
+        for i in 0..d {
+            let dev: f64 = (0..=i).map(|j| l[(i, j)] * z[j]).sum();
+            data[i * samples + k] = proposal.mean[i] + dev;
+        }
+        let dev: Vec<f64> = (0..d)
+            .map(|i| data[i * samples + k] - proposal.mean[i])
+            .collect();
+        let quad: f64 = (0..d)
+            .map(|i| {
+                (0..d)
+                    .map(|j| dev[i] * precision[(i, j)] * dev[j])
+                    .sum::<f64>()
+            })
+            .sum();
+        log_q[k] = -0.5 * quad;
+    }
+    let mut energy = vec![0.0; samples];
+    tree.evaluate(crate::batch::Batch::new(&data, d, samples), &mut energy);
+    let log_w: Vec<f64> = energy.iter().zip(&log_q).map(|(e, q)| e - q).collect();
+    let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !top.is_finite() {
+        return None;
+    }
+    let w: Vec<f64> = log_w.iter().map(|l| (l - top).exp()).collect();
+    let total: f64 = w.iter().sum();
+    let mut mean = vec![0.0; d];
+    let mut variance = vec![0.0; d];
+    for i in 0..d {
+        let xs = &data[i * samples..(i + 1) * samples];
+        mean[i] = xs.iter().zip(&w).map(|(x, w)| x * w).sum::<f64>() / total;
+        variance[i] = xs
+            .iter()
+            .zip(&w)
+            .map(|(x, w)| w * (x - mean[i]).powi(2))
+            .sum::<f64>()
+            / total;
+    }
+    Some(Moments { mean, variance })
 }
 
 /// Where a prior's search starts (see [`decide`]).

@@ -78,8 +78,8 @@ pub enum PriorConfig {
 pub struct RunConfig {
     /// `[run]`.
     pub run: RunSection,
-    /// `[method]`: the composer (kind = ppo | cep_ppo_fixed | cep_ppo_learned | residual_ppo |
-    /// bc_ppo | prior).
+    /// `[method]`: the composer (kind = ppo | cep_ppo_fixed | cep_ppo_learned |
+    /// cep_ppo_policy_sigma | cep_ppo_policy_sigma_fixed | residual_ppo | bc_ppo | prior).
     pub method: Method,
     /// `[env]`: `name`, a registered env (default "puck_hit", the PuckHit task of
     /// `env::puck_hit::EnvConfig`), and that env's own keys, every one written out once loaded.
@@ -101,7 +101,7 @@ impl Default for RunConfig {
     fn default() -> Self {
         Self {
             run: RunSection::default(),
-            method: Method::CepPpoLearned,
+            method: Method::CEP_PPO_LEARNED,
             env: crate::registry::env_defaults(crate::registry::PUCK_HIT)
                 .expect("puck_hit is built in"),
             prior: PriorConfig::PuckHit(
@@ -291,6 +291,14 @@ impl RunConfig {
         if cfg.method == Method::ResidualPpo && !gain_given {
             cfg.ppo.actor_out_gain = 0.0;
         }
+        // The policy-σ kinds hand PPO's σ to the composer, the fixed one freezes it: the
+        // method says so, not a key of its own.
+        cfg.ppo.std_in_action = cfg.method.policy_std_in_action();
+        cfg.ppo.learn_std = !cfg.method.frozen_policy_std();
+        cfg.ppo.sigma_head0 = match cfg.method {
+            Method::CepPpoLearned { sigma_h0 } => Some(sigma_h0),
+            _ => None,
+        };
         cfg.validate()?;
         Ok(cfg)
     }

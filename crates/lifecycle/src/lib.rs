@@ -47,7 +47,7 @@ pub const RERUN_VERSION: &str = "0.36.3";
 pub use rl::FitMetrics;
 pub use run::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, Policy, Summary, TENSORBOARD_TAGS,
-    TIMING_COLUMNS, column, cumulative_wall, eval_policy, evaluate, latest_checkpoint,
+    TIMING_COLUMNS, column, cumulative_wall, eval_policy, evaluate, extend, latest_checkpoint,
     metrics_rows, newest_intact_checkpoint, render_episode, resume, run, timestamp, write_atomic,
     write_summary,
 };

@@ -66,6 +66,14 @@ impl RunConfig {
                 format!("{sigma_h} must be a finite number > 0"),
             ));
         }
+        if let Method::CepPpoLearned { sigma_h0 } = self.method
+            && !(sigma_h0.is_finite() && sigma_h0 > 0.0)
+        {
+            return Err(ConfigError::new(
+                "method.sigma_h0",
+                format!("{sigma_h0} must be a finite number > 0 (the learned σ_H's start, m/s)"),
+            ));
+        }
         if self.run.fits == 0 {
             return Err(ConfigError::new("run.fits", "must be at least 1"));
         }
@@ -86,11 +94,12 @@ impl RunConfig {
         if self.bc.epochs == 0
             || self.bc.batch == 0
             || self.bc.episodes == 0
+            || self.bc.samples == 0
             || !(self.bc.lr.is_finite() && self.bc.lr > 0.0)
         {
             return Err(ConfigError::new(
                 "bc",
-                "episodes, epochs and batch must be >= 1 and lr > 0",
+                "episodes, epochs, batch and samples must be >= 1 and lr > 0",
             ));
         }
         Ok(())

@@ -598,11 +598,10 @@ impl RustPrior {
         let (o, a) = (obs.as_array(), a_h.as_array());
         // The agent's dimension as rl::Composed sets it: the high level's for CEP, the action's
         // for the residual and the prior alone.
-        let want = match method {
-            rl::Method::CepPpoFixed { .. } | rl::Method::CepPpoLearned => {
-                method.agent_dim(self.high_level_dim)
-            }
-            _ => self.action_dim,
+        let want = if method.composes_gaussian() {
+            method.agent_dim(self.high_level_dim)
+        } else {
+            self.action_dim
         };
         if o.ncols() != self.obs_dim || a.ncols() != want || o.nrows() != a.nrows() {
             return Err(PyValueError::new_err(format!(

@@ -176,7 +176,7 @@ pub(crate) struct Row {
 
 fn composed(cfg: &ReachConfig, prior: &Arc<dyn Prior>, seed: u64) -> Composed<KukaReach> {
     let env = KukaReach::new(cfg.clone(), seed).expect("a valid reach config");
-    Composed::new(env, Method::CepPpoLearned, Some(prior.clone()), seed)
+    Composed::new(env, Method::CEP_PPO_LEARNED, Some(prior.clone()), seed)
 }
 
 /// One env, stepped here, with the per-collision details.

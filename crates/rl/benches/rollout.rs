@@ -30,7 +30,7 @@ fn composed(prior: &Arc<PuckHitPrior>) -> Composed<PuckHit> {
     let env = PuckHit::new(EnvConfig::default(), 0).unwrap();
     Composed::new(
         env,
-        Method::CepPpoLearned,
+        Method::CEP_PPO_LEARNED,
         Some(prior.clone() as Arc<dyn cep::Prior>),
         7,
     )

@@ -159,7 +159,7 @@ fn cep_fit() -> f64 {
             let env = PuckHit::new(EnvConfig::default(), i).expect("default env");
             Composed::new(
                 env,
-                Method::CepPpoLearned,
+                Method::CEP_PPO_LEARNED,
                 Some(std::sync::Arc::new(prior)),
                 0,
             )

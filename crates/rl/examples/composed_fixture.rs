@@ -19,7 +19,7 @@ pub fn methods() -> [(&'static str, f64, Method); 4] {
         ("prior", 0.0, Method::Prior),
         ("residual_ppo", 0.0, Method::ResidualPpo),
         ("cep_ppo_fixed", 0.3, Method::CepPpoFixed { sigma_h: 0.3 }),
-        ("cep_ppo_learned", 0.0, Method::CepPpoLearned),
+        ("cep_ppo_learned", 0.0, Method::CEP_PPO_LEARNED),
     ]
 }
 
@@ -29,7 +29,7 @@ fn a_h(method: Method, t: usize) -> Vec<f64> {
     (0..d)
         .map(|k| {
             let x = ((t * 7 + k * 3) as f64 * 0.37).sin();
-            if matches!(method, Method::CepPpoLearned) && k >= 3 {
+            if matches!(method, Method::CepPpoLearned { .. }) && k >= 3 {
                 -1.5 + x // log σ_H
             } else {
                 1.5 * x

@@ -111,7 +111,7 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let rows: [(&str, Method); 3] = [
         ("prior a*", Method::Prior),
-        ("CEP-PPO learned Σ_H, untrained", Method::CepPpoLearned),
+        ("CEP-PPO learned Σ_H, untrained", Method::CEP_PPO_LEARNED),
         (
             "CEP-PPO σ_H = 0.3, untrained",
             Method::CepPpoFixed { sigma_h: 0.3 },

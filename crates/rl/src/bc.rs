@@ -1,6 +1,12 @@
 //! Behavioural cloning of the prior (paper: "Behavioural Cloning + RL", θ* = argmin
-//! E_p(s)[KL(π_q(a|s) || π_θ(a|s))]): with the prior's deterministic optimum as its action and
-//! the actor's σ held at std0, the KL reduces to the squared error of the actor's mean.
+//! E_p(s)[KL(π_q(a|s) || π_θ(a|s))]). For the Gaussian actor π_θ = N(μ_θ(s), diag σ²) and a
+//! prior of mean m(s) and per-dimension variance v(s) (cep's `Prior::moments`),
+//!
+//! KL(π_q ‖ π_θ) = Σ_j [(v_j + (m_j − μ_j)²) / (2σ_j²) + log σ_j] + terms free of θ,
+//!
+//! which is exact for a Gaussian π_q and the moment-matching fit (the best Gaussian) for any
+//! other: both the mean and the state-independent σ are fitted (`objective = "kl"`, the
+//! default). `objective = "mse"` fits the mean to the prior's argmax a* and keeps σ at std0.
 
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
@@ -12,10 +18,24 @@ use serde::{Deserialize, Serialize};
 use crate::error::RlError;
 use crate::policy::Actor;
 
+/// What behavioural cloning minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BcObjective {
+    /// E_s KL(π_q ‖ π_θ) over the prior's moments: mean and σ (the paper's).
+    Kl,
+    /// The squared error between μ_θ(s) and the prior's argmax a*; σ stays at std0.
+    Mse,
+}
+
 /// Behavioural-cloning settings (`[bc]` in a run config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BcConfig {
+    /// "kl" (default; the paper's KL(π_q ‖ π_θ), fitting mean and σ) or "mse" (the mean to a*).
+    pub objective: BcObjective,
+    /// Draws of π_q per state for its moments, with `objective = "kl"` (default: 256; ours).
+    pub samples: usize,
     /// Prior episodes whose states form the data set (default: 30, one fit's worth; ours).
     pub episodes: usize,
     /// Passes over the data (default: 20; ours).
@@ -29,6 +49,8 @@ pub struct BcConfig {
 impl Default for BcConfig {
     fn default() -> Self {
         Self {
+            objective: BcObjective::Kl,
+            samples: 256,
             episodes: 30,
             epochs: 20,
             batch: 256,
@@ -37,12 +59,16 @@ impl Default for BcConfig {
     }
 }
 
-/// Fits the actor's mean to `actions` at `obs` (row-major) by mean squared error; returns the
-/// fitted actor and the mean loss of each epoch.
+/// Fits the actor to `actions` at `obs` (row-major): with `variances` (the prior's per-state,
+/// per-dimension variance beside its mean `actions`), mean and σ by the KL of the module docs;
+/// without, the mean alone by mean squared error. Returns the fitted actor and the mean loss of
+/// each epoch.
+#[allow(clippy::too_many_arguments)]
 pub fn behaviour_clone(
     mut actor: Actor,
     obs: &[f64],
     actions: &[f64],
+    variances: Option<&[f64]>,
     obs_dim: usize,
     cfg: &BcConfig,
     seed: u64,
@@ -77,7 +103,24 @@ pub fn behaviour_clone(
                 .collect();
             let x = Tensor::<2>::from_data(TensorData::new(x, [b, obs_dim]), device);
             let y = Tensor::<2>::from_data(TensorData::new(y, [b, act_dim]), device);
-            let loss = (actor.mean.forward(x) - y).square().mean();
+            let error = (actor.mean.forward(x) - y).square();
+            let loss = match variances {
+                None => error.mean(),
+                Some(var) => {
+                    let v: Vec<f32> = mb
+                        .iter()
+                        .flat_map(|&k| {
+                            var[k * act_dim..(k + 1) * act_dim]
+                                .iter()
+                                .map(|&v| v as f32)
+                        })
+                        .collect();
+                    let v = Tensor::<2>::from_data(TensorData::new(v, [b, act_dim]), device);
+                    let log_std = actor.log_std.val().unsqueeze::<2>().expand([b, act_dim]);
+                    let two_var = log_std.clone().mul_scalar(2.0).exp().mul_scalar(2.0);
+                    ((v + error) / two_var + log_std).sum_dim(1).mean()
+                }
+            };
             let value = loss.clone().into_scalar::<f32>() as f64;
             if !value.is_finite() {
                 return Err(RlError::NonFinite {

@@ -21,8 +21,23 @@ pub enum Method {
         /// σ_H in m/s (small: trust the agent; large: trust the prior).
         sigma_h: f64,
     },
-    /// The same with a learned Σ_H: a_H = (μ_H, log σ_H) (6-D), Σ_H = diag(σ_H²).
-    CepPpoLearned,
+    /// The same with a learned Σ_H as a second head of the policy (the first reading of the
+    /// paper's eq. hrl_policy): a_H = (μ_H, log σ_H) (6-D), both drawn from PPO's Gaussian over
+    /// the net's 6 outputs, and Σ_H = diag(σ_H²) with σ_H = `sigma_h0` · exp(a_H's last half).
+    CepPpoLearned {
+        /// σ_H where the head's output is 0, as it is at the start (default: 1 m/s).
+        #[serde(default = "one")]
+        sigma_h0: f64,
+    },
+    /// Σ_H is the PPO policy's own diagonal variance (the second reading: the paper's table gives
+    /// one net, 18-128-128-3, for every method): the net outputs μ_θ(s) (3-D), a_H ~ N(μ_θ(s),
+    /// diag σ²) with σ PPO's state-independent std (starting at `ppo.std0`), and a =
+    /// argmax π_q(a | s) · N(a | a_H, diag σ²). The learner hands σ to the composer: the env's
+    /// action is a_H followed by log σ (|a| = 6; [`Method::policy_std_in_action`]).
+    CepPpoPolicySigma,
+    /// [`Method::CepPpoPolicySigma`] with σ frozen at `ppo.std0`: the same reading with Σ_H
+    /// fixed, from the same start as the learned one.
+    CepPpoPolicySigmaFixed,
     /// a = a* + a_H, a* = argmax π_q(a | s); the residual mean head starts at zero.
     ResidualPpo,
     /// a = a_H after behavioural cloning of the prior.
@@ -38,35 +53,50 @@ pub enum Pretraining {
     BehaviourCloning,
 }
 
+fn one() -> f64 {
+    1.0
+}
+
 /// Every method's `kind`, as configs write it (`[method] kind = "…"`).
-pub const METHOD_KINDS: [&str; 6] = [
+pub const METHOD_KINDS: [&str; 8] = [
     "ppo",
     "cep_ppo_fixed",
     "cep_ppo_learned",
+    "cep_ppo_policy_sigma",
+    "cep_ppo_policy_sigma_fixed",
     "residual_ppo",
     "bc_ppo",
     "prior",
 ];
 
 impl Method {
+    /// CEP-PPO with a learned Σ_H head from σ_H = 1, the default method.
+    pub const CEP_PPO_LEARNED: Method = Method::CepPpoLearned { sigma_h0: 1.0 };
+
     /// The method's one spelling: its `[method] kind` (one of [`METHOD_KINDS`]), which the
     /// CLI, the examples and the Python package take too.
     pub fn kind(&self) -> &'static str {
         match self {
             Self::Ppo => "ppo",
             Self::CepPpoFixed { .. } => "cep_ppo_fixed",
-            Self::CepPpoLearned => "cep_ppo_learned",
+            Self::CepPpoLearned { .. } => "cep_ppo_learned",
+            Self::CepPpoPolicySigma => "cep_ppo_policy_sigma",
+            Self::CepPpoPolicySigmaFixed => "cep_ppo_policy_sigma_fixed",
             Self::ResidualPpo => "residual_ppo",
             Self::BcPpo => "bc_ppo",
             Self::Prior => "prior",
         }
     }
 
-    /// The method of `kind`, with `sigma_h` for the fixed-Σ_H composer (and only there).
+    /// The method of `kind`, with `sigma_h` for the Σ_H-head composers: the fixed σ_H of
+    /// `cep_ppo_fixed` (required there), the start σ_H of `cep_ppo_learned` (default 1).
     ///
     /// ```
     /// use rl::Method;
-    /// assert_eq!(Method::from_kind("cep_ppo_learned", None), Ok(Method::CepPpoLearned));
+    /// assert_eq!(
+    ///     Method::from_kind("cep_ppo_learned", None),
+    ///     Ok(Method::CepPpoLearned { sigma_h0: 1.0 })
+    /// );
     /// assert_eq!(
     ///     Method::from_kind("cep_ppo_fixed", Some(0.3)),
     ///     Ok(Method::CepPpoFixed { sigma_h: 0.3 })
@@ -83,7 +113,11 @@ impl Method {
             "cep_ppo_fixed" => Self::CepPpoFixed {
                 sigma_h: sigma_h.ok_or("method `cep_ppo_fixed` needs sigma_h (m/s, > 0)")?,
             },
-            "cep_ppo_learned" => Self::CepPpoLearned,
+            "cep_ppo_learned" => Self::CepPpoLearned {
+                sigma_h0: sigma_h.unwrap_or(1.0),
+            },
+            "cep_ppo_policy_sigma" => Self::CepPpoPolicySigma,
+            "cep_ppo_policy_sigma_fixed" => Self::CepPpoPolicySigmaFixed,
             "residual_ppo" => Self::ResidualPpo,
             "bc_ppo" => Self::BcPpo,
             "prior" => Self::Prior,
@@ -94,9 +128,15 @@ impl Method {
                 ));
             }
         };
-        if sigma_h.is_some() && !matches!(method, Self::CepPpoFixed { .. }) {
+        if sigma_h.is_some()
+            && !matches!(
+                method,
+                Self::CepPpoFixed { .. } | Self::CepPpoLearned { .. }
+            )
+        {
             return Err(format!(
-                "method `{kind}` takes no sigma_h (only cep_ppo_fixed does)"
+                "method `{kind}` takes no sigma_h (only cep_ppo_fixed and cep_ppo_learned do; \
+                 the policy-σ kinds start at ppo.std0)"
             ));
         }
         Ok(method)
@@ -107,19 +147,65 @@ impl Method {
         match self {
             Self::Ppo => "PPO".into(),
             Self::CepPpoFixed { sigma_h } => format!("CEP-PPO, fixed σ_H = {sigma_h}"),
-            Self::CepPpoLearned => "CEP-PPO, learned Σ_H".into(),
+            Self::CepPpoLearned { sigma_h0 } if *sigma_h0 == 1.0 => "CEP-PPO, learned Σ_H".into(),
+            Self::CepPpoLearned { sigma_h0 } => format!("CEP-PPO, learned Σ_H from {sigma_h0}"),
+            Self::CepPpoPolicySigma => "CEP-PPO, Σ_H the policy's learned σ".into(),
+            Self::CepPpoPolicySigmaFixed => "CEP-PPO, Σ_H the policy's fixed σ".into(),
             Self::ResidualPpo => "residual PPO".into(),
             Self::BcPpo => "BC + PPO".into(),
             Self::Prior => "prior a* (no learning)".into(),
         }
     }
 
-    /// Dimension of the agent's action a_H for an env action of dimension `env_dim`.
+    /// Dimension of the agent's action a_H for an env action of dimension `env_dim`: what
+    /// the composed env takes (for the policy-σ kinds, a_H and then log σ).
     pub fn agent_dim(&self, env_dim: usize) -> usize {
         match self {
-            Self::CepPpoLearned => 2 * env_dim,
+            Self::CepPpoLearned { .. } | Self::CepPpoPolicySigma | Self::CepPpoPolicySigmaFixed => {
+                2 * env_dim
+            }
             _ => env_dim,
         }
+    }
+
+    /// The composed env's action is the policy's sample followed by the policy's own log σ
+    /// (the policy-σ kinds): a learner samples only the first half and appends its log-std.
+    pub fn policy_std_in_action(&self) -> bool {
+        matches!(self, Self::CepPpoPolicySigma | Self::CepPpoPolicySigmaFixed)
+    }
+
+    /// The policy's σ stays at its start (`cep_ppo_policy_sigma_fixed`).
+    pub fn frozen_policy_std(&self) -> bool {
+        matches!(self, Self::CepPpoPolicySigmaFixed)
+    }
+
+    /// σ_H of each action dimension that the composed action `a_h` carries in its last half
+    /// (the learned head's, or the policy's own σ); `None` for the methods whose a_H has no σ.
+    ///
+    /// ```
+    /// use rl::Method;
+    /// let head = Method::CepPpoLearned { sigma_h0: 3.0 };
+    /// assert_eq!(head.sigma_h(&[0.0, 0.0]), Some(vec![3.0]));
+    /// assert_eq!(Method::CepPpoPolicySigma.sigma_h(&[0.5, 0.0]), Some(vec![1.0]));
+    /// assert_eq!(Method::Ppo.sigma_h(&[0.5]), None);
+    /// ```
+    pub fn sigma_h(&self, a_h: &[f64]) -> Option<Vec<f64>> {
+        (self.agent_dim(1) == 2).then(|| {
+            log_sigma_h(*self, &a_h[a_h.len() / 2..])
+                .map(f64::exp)
+                .collect()
+        })
+    }
+
+    /// Whether the agent's Gaussian N(μ_H, Σ_H) is multiplied with the prior.
+    pub fn composes_gaussian(&self) -> bool {
+        matches!(
+            self,
+            Self::CepPpoFixed { .. }
+                | Self::CepPpoLearned { .. }
+                | Self::CepPpoPolicySigma
+                | Self::CepPpoPolicySigmaFixed
+        )
     }
 
     /// Whether the method uses the prior.
@@ -166,6 +252,19 @@ pub enum ComposeError {
 /// Bounds on log σ_H of [`Method::CepPpoLearned`]: σ_H ∈ [1e-3, 1e2] m/s keeps Σ_H invertible.
 pub const LOG_SIGMA_H_RANGE: (f64, f64) = (-6.907_755_278_982_137, 4.605_170_185_988_092);
 
+/// log σ_H of each action dimension from the last half of the composed action `log_part`:
+/// for a learned head, the head's output plus log `sigma_h0`; for the policy-σ kinds, the
+/// policy's log σ as the learner handed it; clamped to [`LOG_SIGMA_H_RANGE`].
+fn log_sigma_h(method: Method, log_part: &[f64]) -> impl Iterator<Item = f64> + '_ {
+    let offset = match method {
+        // ln 1 = 0 exactly, so the default start keeps the published runs' bits.
+        Method::CepPpoLearned { sigma_h0 } => sigma_h0.ln(),
+        _ => 0.0,
+    };
+    let (lo, hi) = LOG_SIGMA_H_RANGE;
+    log_part.iter().map(move |l| (l + offset).clamp(lo, hi))
+}
+
 /// The env action for agent action `a_h` at observation `obs`.
 ///
 /// # Errors
@@ -207,12 +306,12 @@ pub fn compose_with_fallback(
             let p = prior()?.compose(obs, &high, seed)?;
             (p.action.to_vec(), p.fallback)
         }
-        Method::CepPpoLearned => {
+        Method::CepPpoLearned { .. }
+        | Method::CepPpoPolicySigma
+        | Method::CepPpoPolicySigmaFixed => {
             let d = a_h.len() / 2;
-            let (lo, hi) = LOG_SIGMA_H_RANGE;
-            let var: Vec<f64> = a_h[d..]
-                .iter()
-                .map(|l| (2.0 * l.clamp(lo, hi)).exp())
+            let var: Vec<f64> = log_sigma_h(method, &a_h[d..])
+                .map(|l| (2.0 * l).exp())
                 .collect();
             let high = Gaussian::diagonal(&a_h[..d], &var)?;
             let p = prior()?.compose(obs, &high, seed)?;
@@ -348,11 +447,10 @@ impl<E: Env> Composed<E> {
         );
         let d = inner.action_space().dim();
         // A prior whose agent Gaussian lives in a task space of its own sets its size.
-        let high = match method {
-            Method::CepPpoFixed { .. } | Method::CepPpoLearned => {
-                prior.as_ref().and_then(|p| p.high_level_dim()).unwrap_or(d)
-            }
-            _ => d,
+        let high = if method.composes_gaussian() {
+            prior.as_ref().and_then(|p| p.high_level_dim()).unwrap_or(d)
+        } else {
+            d
         };
         let agent = method.agent_dim(high);
         let act_space = BoxSpace::symmetric(agent, f64::INFINITY);
@@ -413,15 +511,10 @@ impl<E: Env> Env for Composed<E> {
         )
         .map_err(|e| ActionError::Composer(e.to_string()))?;
         let composed = Instant::now();
-        let sigma_h = matches!(self.method, Method::CepPpoLearned).then(|| {
-            let d = action.len() / 2;
-            let (lo, hi) = LOG_SIGMA_H_RANGE;
-            action[d..]
-                .iter()
-                .map(|l| l.clamp(lo, hi).exp())
-                .sum::<f64>()
-                / d as f64
-        });
+        let sigma_h = self
+            .method
+            .sigma_h(action)
+            .map(|s| s.iter().sum::<f64>() / s.len() as f64);
         let step = self.inner.step(&env_action)?;
         let t = &mut self.totals;
         t.steps += 1;

@@ -60,6 +60,21 @@ pub struct PpoConfig {
     /// Run the actor's and the critic's epochs concurrently, one per core (default: true; ours).
     /// They are independent given the rollout, so the numbers are the same bits either way.
     pub concurrent_update: bool,
+    /// PPO learns σ (default: true); false keeps it at `std0`. Not a key of its own: set from
+    /// the method (`cep_ppo_policy_sigma_fixed` freezes it).
+    #[serde(skip)]
+    pub learn_std: bool,
+    /// The env's action is the sample a_H followed by the policy's log σ, so that the
+    /// composer uses the policy's own Σ_H (`cep_ppo_policy_sigma*`); the actor then has half
+    /// the env's action dimension. Not a key of its own: set from the method.
+    #[serde(skip)]
+    pub std_in_action: bool,
+    /// The last half of the actor's output is a log σ_H head whose zero means this σ_H
+    /// (`cep_ppo_learned`'s `sigma_h0`): each fit then logs the deterministic policy's σ_H,
+    /// σ_H0 · exp(the head's mean), as the named scalar `policy_sigma_h` (for the policy-σ
+    /// kinds, σ itself). Not a key of its own: set from the method.
+    #[serde(skip)]
+    pub sigma_head0: Option<f64>,
 }
 
 impl Default for PpoConfig {
@@ -86,6 +101,9 @@ impl Default for PpoConfig {
             normalize_advantages: true,
             reward_scale: 1.0,
             concurrent_update: true,
+            learn_std: true,
+            std_in_action: false,
+            sigma_head0: None,
         }
     }
 }

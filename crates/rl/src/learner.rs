@@ -47,11 +47,14 @@ pub trait Learner {
 
 /// Fitting a learner's policy to demonstrated actions before it learns (BC + PPO).
 pub trait Imitation {
-    /// Fits the policy to `actions` at `obs` (row-major) and returns each epoch's loss.
+    /// Fits the policy to `actions` at `obs` (row-major) and returns each epoch's loss: with
+    /// `variances`, `actions` are the prior's means and `variances` its per-dimension variances
+    /// at each state, fitted by KL(π_q ‖ π_θ) (mean and σ); without, the actions alone.
     fn imitate(
         &mut self,
         obs: &[f64],
         actions: &[f64],
+        variances: Option<&[f64]>,
         cfg: &BcConfig,
         seed: u64,
     ) -> Result<Vec<f64>, RlError>;

@@ -17,7 +17,7 @@
 //!
 //! let env = PuckHit::new(EnvConfig::default(), 0)?;
 //! let prior = Arc::new(PuckHitPrior::new(PuckHitPriorConfig::default())?);
-//! let mut composed = Composed::new(env, Method::CepPpoLearned, Some(prior), 0);
+//! let mut composed = Composed::new(env, Method::CEP_PPO_LEARNED, Some(prior), 0);
 //! composed.reset(Some(0));
 //! // μ_H = 0 with σ_H = 1 on each axis: the prior decides almost alone.
 //! let a_h = vec![0.0; composed.action_space().dim()];
@@ -40,7 +40,7 @@ mod ppo;
 mod rollout;
 mod update;
 
-pub use bc::{BcConfig, behaviour_clone};
+pub use bc::{BcConfig, BcObjective, behaviour_clone};
 pub use checkpoint::Checkpoint;
 pub use composer::{
     COMPOSER_COUNTERS, ComposeError, Composed, ComposedInfo, ComposerTotals, LOG_SIGMA_H_RANGE,

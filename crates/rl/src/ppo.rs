@@ -49,6 +49,20 @@ pub struct Ppo<E: Env + Send + 'static> {
     collisions: Option<Vec<(usize, CollisionRecord)>>,
 }
 
+/// Each env's a_H (rows of `log_std.len()`) followed by the policy's log σ: the action of an env
+/// whose composer uses the policy's own Σ_H ([`PpoConfig::std_in_action`]).
+fn with_log_std(actions: &[f64], log_std: &[f64]) -> Vec<f64> {
+    actions
+        .chunks(log_std.len())
+        .flat_map(|a| a.iter().chain(log_std).copied())
+        .collect()
+}
+
+fn mean_of(xs: impl ExactSizeIterator<Item = f64>) -> f64 {
+    let n = xs.len() as f64;
+    xs.sum::<f64>() / n
+}
+
 fn to_f32(xs: &[f64]) -> Vec<f32> {
     xs.iter().map(|&x| x as f32).collect()
 }
@@ -85,7 +99,21 @@ where
         let device = Device::flex().autodiff();
         let mut rng = StdRng::seed_from_u64(seed);
         let obs_dim = envs[0].observation_space().dim();
-        let act_dim = envs[0].action_space().dim();
+        let env_dim = envs[0].action_space().dim();
+        // With σ handed to the env, the env takes a_H and log σ: the actor samples the first half.
+        let act_dim = if cfg.std_in_action {
+            if env_dim % 2 != 0 {
+                return Err(RlError::Config {
+                    key: "std_in_action",
+                    reason: format!(
+                        "the env's action dimension {env_dim} is not a_H's and log σ's"
+                    ),
+                });
+            }
+            env_dim / 2
+        } else {
+            env_dim
+        };
         let actor = Actor::new(
             obs_dim,
             &cfg.actor_hidden,
@@ -153,13 +181,14 @@ where
         &self.learner.actor
     }
 
-    /// Behavioural cloning before PPO (`bc_ppo`): fits the actor's mean to `actions` at `obs`
-    /// (row-major, e.g. from [`roll_out`](crate::roll_out) of the prior) and returns the loss of
-    /// each epoch.
+    /// Behavioural cloning before PPO (`bc_ppo`): fits the actor to `actions` at `obs`
+    /// (row-major, e.g. from [`roll_out`](crate::roll_out) of the prior), by KL where the prior's
+    /// `variances` are given ([`crate::behaviour_clone`]), and returns the loss of each epoch.
     pub fn clone_policy(
         &mut self,
         obs: &[f64],
         actions: &[f64],
+        variances: Option<&[f64]>,
         cfg: &crate::bc::BcConfig,
         seed: u64,
     ) -> Result<Vec<f64>, RlError> {
@@ -168,6 +197,7 @@ where
             self.learner.actor.clone(),
             obs,
             actions,
+            variances,
             obs_dim,
             cfg,
             seed,
@@ -289,16 +319,18 @@ where
             self.cfg.num_envs,
             self.cfg.steps_per_fit / self.cfg.num_envs,
         );
-        let (obs_dim, act_dim) = (self.venv.obs_dim(), self.venv.act_dim());
+        let obs_dim = self.venv.obs_dim();
         let inner = Device::flex();
         let mean = self.learner.actor.valid().mean;
         let log_std = self.learner.actor.log_std_values();
+        let act_dim = log_std.len();
         let std: Vec<f64> = log_std.iter().map(|l| l.exp()).collect();
         let log_norm: f64 = log_std
             .iter()
             .map(|l| -l - 0.5 * (2.0 * std::f64::consts::PI).ln())
             .sum();
         let mut r = Rollout::with_capacity(n, steps, obs_dim, act_dim);
+        let policy_sigma = self.cfg.std_in_action.then(|| mean_of(std.iter().copied()));
         let mut totals = FitTotals::default();
         let mut composers: Vec<Option<ComposerTotals>> = vec![None; n];
         for t in 0..steps {
@@ -323,7 +355,11 @@ where
                 r.log_probs.push((log_norm - 0.5 * sq) as f32);
             }
             let t1 = Instant::now();
-            let step = self.venv.step(&actions)?;
+            let step = if self.cfg.std_in_action {
+                self.venv.step(&with_log_std(&actions, &log_std))?
+            } else {
+                self.venv.step(&actions)?
+            };
             m.env_seconds += t1.elapsed().as_secs_f64();
             for (i, info) in step.infos.iter().enumerate() {
                 composers[i] = ComposerTotals::from_counters(&info.counters());
@@ -339,6 +375,16 @@ where
                 }
                 totals.add_terms(&info.reward_terms());
                 totals.add_scalars(&info.scalars());
+                if let Some(s0) = self.cfg.sigma_head0 {
+                    let head = &mu[i * act_dim + act_dim / 2..(i + 1) * act_dim];
+                    let (lo, hi) = crate::composer::LOG_SIGMA_H_RANGE;
+                    let sigma = head
+                        .iter()
+                        .map(|&l| (f64::from(l) + s0.ln()).clamp(lo, hi).exp());
+                    totals.add_scalars(&[("policy_sigma_h", mean_of(sigma))]);
+                } else if let Some(sigma) = policy_sigma {
+                    totals.add_scalars(&[("policy_sigma_h", sigma)]);
+                }
                 totals.add_joint_limits(info.joint_limit_ratios());
                 let ep = &mut self.episodes[i];
                 ep.add(
@@ -403,9 +449,17 @@ where
 
     fn policy(&self) -> crate::Policy {
         let mean = self.learner.actor.mean.to_plain();
+        let log_std = self
+            .cfg
+            .std_in_action
+            .then(|| self.learner.actor.log_std_values());
         Box::new(move |obs: &[f64]| {
             let x: Vec<f32> = obs.iter().map(|&v| v as f32).collect();
-            mean.forward(&x, 1).iter().map(|&v| f64::from(v)).collect()
+            let mu: Vec<f64> = mean.forward(&x, 1).iter().map(|&v| f64::from(v)).collect();
+            match &log_std {
+                Some(l) => with_log_std(&mu, l),
+                None => mu,
+            }
         })
     }
 
@@ -426,10 +480,11 @@ where
         &mut self,
         obs: &[f64],
         actions: &[f64],
+        variances: Option<&[f64]>,
         cfg: &crate::BcConfig,
         seed: u64,
     ) -> Result<Vec<f64>, RlError> {
-        self.clone_policy(obs, actions, cfg, seed)
+        self.clone_policy(obs, actions, variances, cfg, seed)
     }
 }
 

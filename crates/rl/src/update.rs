@@ -210,10 +210,16 @@ fn update_actor(
                 let std = centred.clone().square().mean().sqrt().add_scalar(1e-8);
                 adv = centred / std.expand([b]);
             }
-            let new = log_prob(actor.mean.forward(x), actor.log_std.val(), a);
+            // A frozen σ (`learn_std = false`) is kept out of the graph: Adam gets no gradient
+            // for it and leaves it at std0.
+            let log_std = match cfg.learn_std {
+                true => actor.log_std.val(),
+                false => actor.log_std.val().detach(),
+            };
+            let new = log_prob(actor.mean.forward(x), log_std.clone(), a);
             let log_ratio = (new.clone() - old.clone()).detach();
             let surrogate = clipped_surrogate(new, old, adv, cfg.clip);
-            let loss = surrogate.clone() - entropy(actor.log_std.val()).mul_scalar(cfg.ent_coef);
+            let loss = surrogate.clone() - entropy(log_std).mul_scalar(cfg.ent_coef);
             let ratio_m1 = log_ratio.clone().exp().sub_scalar(1.0);
             kl_sum = kl_sum + (ratio_m1.clone() - log_ratio).mean();
             clipped_sum = clipped_sum + ratio_m1.abs().greater_elem(cfg.clip).float().mean();

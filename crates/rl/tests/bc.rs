@@ -53,8 +53,17 @@ fn cloning_fits_the_prior() {
         epochs: 15,
         ..BcConfig::default()
     };
-    let (cloned, losses) =
-        behaviour_clone(actor, &train.obs, &train.actions, 18, &cfg, 2, &device).unwrap();
+    let (cloned, losses) = behaviour_clone(
+        actor,
+        &train.obs,
+        &train.actions,
+        None,
+        18,
+        &cfg,
+        2,
+        &device,
+    )
+    .unwrap();
     let after = mse(&cloned, &held_out.obs, &held_out.actions);
     assert_eq!(losses.len(), 15);
     assert!(losses[14] < 0.3 * losses[0], "loss {:?}", losses);

@@ -75,7 +75,14 @@ fn tiny_sigma_h_gives_mu_h_and_huge_sigma_h_gives_the_prior() {
             1e-4f64.ln(),
             1e-4f64.ln(),
         ];
-        let lt = compose(Method::CepPpoLearned, Some(&prior), &obs, &learned_tight, 1).unwrap();
+        let lt = compose(
+            Method::CEP_PPO_LEARNED,
+            Some(&prior),
+            &obs,
+            &learned_tight,
+            1,
+        )
+        .unwrap();
         assert!((0..3).all(|i| (lt[i] - mu_h[i]).abs() < 2e-3), "{lt:?}");
         checked += 1;
     }
@@ -140,7 +147,7 @@ fn residual_at_initialisation_is_exactly_the_prior() {
 #[test]
 fn composing_without_a_prior_is_an_error() {
     let obs = states(1).remove(0);
-    for method in [Method::Prior, Method::ResidualPpo, Method::CepPpoLearned] {
+    for method in [Method::Prior, Method::ResidualPpo, Method::CEP_PPO_LEARNED] {
         let a_h = vec![0.1; method.agent_dim(3)];
         assert_eq!(
             compose(method, None, &obs, &a_h, 0),
@@ -160,7 +167,7 @@ fn the_composer_totals_its_own_steps_and_sigma_h() {
     let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
     let mut env = rl::Composed::new(
         PuckHit::new(EnvConfig::default(), 0).unwrap(),
-        Method::CepPpoLearned,
+        Method::CEP_PPO_LEARNED,
         Some(std::sync::Arc::new(prior)),
         1,
     );
@@ -249,7 +256,7 @@ fn every_composer_takes_a_user_prior() {
     // Learned Σ_H, log σ_H = 0 (σ_H = 1): the same.
     let learned = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
     assert_eq!(
-        compose(Method::CepPpoLearned, p, &obs, &learned, 0).unwrap(),
+        compose(Method::CEP_PPO_LEARNED, p, &obs, &learned, 0).unwrap(),
         [0.5, 1.0, 0.0]
     );
     // And through the env wrapper.

@@ -67,7 +67,10 @@ fn the_prior_hits_the_puck_towards_the_target_without_touching_the_table() {
 #[test]
 fn an_untrained_cep_ppo_agent_explores_without_touching_the_table() {
     let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
-    for method in [Method::CepPpoLearned, Method::CepPpoFixed { sigma_h: 0.3 }] {
+    for method in [
+        Method::CEP_PPO_LEARNED,
+        Method::CepPpoFixed { sigma_h: 0.3 },
+    ] {
         let runs = episodes(&prior, method);
         assert!(runs.iter().all(|e| e.2 == 0), "{method:?}: {runs:?}");
     }

@@ -198,6 +198,15 @@ impl Prior for PuckHitPrior {
     fn obs_dim(&self) -> Option<usize> {
         Some(OBS_DIM)
     }
+
+    fn moments(
+        &self,
+        obs: &[f64],
+        samples: usize,
+        seed: u64,
+    ) -> Result<Option<cep::Moments>, CepError> {
+        self.experts.moments(obs, samples, seed)
+    }
 }
 
 impl PuckHitPriorConfig {

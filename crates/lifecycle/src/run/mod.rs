@@ -131,6 +131,35 @@ pub fn resume(
     Ok(resolved.config().clone())
 }
 
+/// Extends the run in `dir` to `fits` fits: its config.toml is rewritten with `run.fits =
+/// fits` (atomically), so that [`resume`] runs the fits after its last checkpoint. No random
+/// stream depends on `run.fits`, so the extended run has the bits of one configured that long.
+///
+/// # Errors
+/// `fits` below the run's own `run.fits` (nothing is written), or a config.toml that does not
+/// load.
+pub fn extend(dir: &Path, fits: usize) -> Result<(), TrainError> {
+    let path = dir.join("config.toml");
+    let mut cfg = RunConfig::load(&path, &[]).map_err(|source| TrainError::Config {
+        path: path.clone(),
+        source,
+    })?;
+    if fits < cfg.run.fits {
+        return Err(TrainError::Config {
+            path,
+            source: files::strict_config::ConfigError::new(
+                "--fits",
+                format!(
+                    "{fits} is fewer than the run's run.fits = {}; give at least that many",
+                    cfg.run.fits
+                ),
+            ),
+        });
+    }
+    cfg.run.fits = fits;
+    write_atomic(&path, cfg.to_toml().as_bytes())
+}
+
 /// The resolved config.toml of the run in `dir`.
 pub(crate) fn load_resolved(dir: &Path) -> Result<Resolved, TrainError> {
     let path = dir.join("config.toml");
@@ -325,8 +354,9 @@ fn record_fit(
     Ok(())
 }
 
-/// Behavioural cloning for BC + PPO: the actor's mean fitted to the prior's actions on
-/// `bc.episodes` of its roll-outs, the losses written to bc_loss.csv; returns the last loss.
+/// Behavioural cloning for BC + PPO: the actor fitted to the prior on the states of
+/// `bc.episodes` of its roll-outs (by KL to π_q's moments there, or to its actions with
+/// `bc.objective = "mse"`), the losses written to bc_loss.csv; returns the last loss.
 fn clone_prior(
     cfg: &RunConfig,
     dir: &Path,
@@ -339,6 +369,14 @@ fn clone_prior(
     let policy = prior_policy(prior, seed, &fallbacks);
     let data = try_roll_out(env, policy, cfg.bc.episodes, seed.wrapping_add(20_000))
         .map_err(in_env(cfg))?;
+    let (targets, variances) = match cfg.bc.objective {
+        rl::BcObjective::Mse => (data.actions.clone(), None),
+        rl::BcObjective::Kl => {
+            let obs_dim = env::Env::observation_space(env).dim();
+            let (mean, var) = prior_moments(cfg, prior, &data.obs, obs_dim, seed)?;
+            (mean, Some(var))
+        }
+    };
     let losses = learner
         .imitation()
         .ok_or_else(|| {
@@ -347,13 +385,44 @@ fn clone_prior(
                 "method.kind = \"bc_ppo\" pretrains by behavioural cloning",
             )
         })?
-        .imitate(&data.obs, &data.actions, &cfg.bc, seed)?;
+        .imitate(&data.obs, &targets, variances.as_deref(), &cfg.bc, seed)?;
     let bc_path = dir.join("bc_loss.csv");
     let text: String = std::iter::once("epoch,loss\n".to_string())
         .chain(losses.iter().enumerate().map(|(e, l)| format!("{e},{l}\n")))
         .collect();
     write_atomic(&bc_path, text.as_bytes())?;
     Ok(*losses.last().unwrap_or(&f64::NAN))
+}
+
+/// π_q's mean and per-dimension variance at each of `obs`'s states (row-major), `bc.samples`
+/// draws each, the draws of state k seeded from (`seed`, k).
+fn prior_moments(
+    cfg: &RunConfig,
+    prior: &dyn Prior,
+    obs: &[f64],
+    obs_dim: usize,
+    seed: u64,
+) -> Result<(Vec<f64>, Vec<f64>), TrainError> {
+    let (mut mean, mut var) = (Vec::new(), Vec::new());
+    for (k, o) in obs.chunks(obs_dim.max(1)).enumerate() {
+        let m = prior
+            .moments(
+                o,
+                cfg.bc.samples,
+                seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            )
+            .map_err(RlError::from)?
+            .ok_or_else(|| {
+                TrainError::Build(
+                    "bc.objective = \"kl\" fits the prior's moments, and this prior gives none \
+                     (cep::Prior::moments); set bc.objective = \"mse\" to fit its actions"
+                        .into(),
+                )
+            })?;
+        mean.extend(m.mean);
+        var.extend(m.variance);
+    }
+    Ok((mean, var))
 }
 
 /// The prior's optimum as a policy; `fallbacks` counts the decisions that fell back.

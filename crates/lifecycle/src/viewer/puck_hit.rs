@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use env::Env as _;
 use env::puck_hit::{EnvConfig, PuckHit, PuckHitInfo, iiwa};
-use rl::{Composed, ComposedInfo, LOG_SIGMA_H_RANGE, Method};
+use rl::{Composed, ComposedInfo, Method};
 
 use super::bodies::log_bodies;
 use super::{Recorded, Recording, f32x3, layout, rgb};
@@ -211,12 +211,9 @@ impl Episode<'_> {
         for (i, v) in optimum.unwrap_or_default().iter().enumerate() {
             rec.scalar(&format!("signals/action/a_star/{}", axis_name(i)), *v)?;
         }
-        if self.method == Method::CepPpoLearned {
-            let d = a_h.len() / 2;
-            let (lo, hi) = LOG_SIGMA_H_RANGE;
-            for i in 0..d {
+        if let Some(sigma_h) = self.method.sigma_h(a_h) {
+            for (i, sigma) in sigma_h.into_iter().enumerate() {
                 rec.scalar(&format!("signals/agent/mu_h/{}", axis_name(i)), a_h[i])?;
-                let sigma = a_h[d + i].clamp(lo, hi).exp();
                 rec.scalar(&format!("signals/agent/sigma_h/{}", axis_name(i)), sigma)?;
             }
         } else {

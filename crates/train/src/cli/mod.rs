@@ -56,6 +56,11 @@ struct ConfigArgs {
     /// sweep in a sweep directory (finished runs kept, interrupted ones resumed, the rest run).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["config", "seed", "out", "set"])]
     resume: Option<PathBuf>,
+    /// With `--resume RUN_DIR`: extends the run to N fits (at least its `run.fits`); its
+    /// config.toml is rewritten with `run.fits = N`, and the fits after its last checkpoint give
+    /// the bits of a run configured with N fits from the start.
+    #[arg(long, value_name = "N", requires = "resume")]
+    fits: Option<usize>,
     /// Overrides `run.seed` (a run only: a sweep runs its `sweep.seeds`, the benchmark and the
     /// calibration take `--set reactive.seed=K` / `--set calibration.seed=K`).
     #[arg(long)]
@@ -330,6 +335,9 @@ pub fn cli_main() -> ExitCode {
         .unwrap_or(Program::Run);
     let stop = stop_flag();
     match (program, &args.resume) {
+        (Program::Sweep, Some(_)) if args.fits.is_some() => {
+            bad_input("--fits extends one run: give --resume RUN_DIR (a run of the sweep)")
+        }
         (Program::Sweep, Some(dir)) => sweep(&args, SweepFrom::Dir(dir), &stop),
         (Program::Sweep, None) => {
             let path = found.map(|(_, p)| p).unwrap_or_default();

@@ -243,6 +243,11 @@ pub(super) fn report(sweep_dir: &Path) -> ExitCode {
 /// `train run --config RUN_CONFIG` or `train run --resume RUN_DIR`.
 pub(super) fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
     // The config is parsed once: a new run's here, a resumed run's by `resume` itself.
+    if let (Some(dir), Some(fits)) = (&cli.resume, cli.fits)
+        && let Err(e) = lifecycle::extend(dir, fits)
+    {
+        return failed(&e);
+    }
     let (fits, label, new_run) = match (&cli.resume, &cli.config) {
         (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
             Ok(c) => (c.run.fits, format!("resuming {}", dir.display()), None),
