@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Copies a finished sweep directory's published part into docs/results/<dest>/ (sweep.toml and,
-# per run, config.toml, metrics.csv, summary.json and bc_loss.csv; no checkpoints or event
+# per run, config.toml, metrics.csv, summary.json, bc_loss.csv and evaluation.json; no checkpoints or event
 # files), regenerates its report there and copies the figures to docs/figures/<dest>_*.png.
 #   bash docs/results/publish.sh runs/compare_baselines__<time> iiwa/compare_baselines
 set -euo pipefail
@@ -13,7 +13,7 @@ cp "$src/sweep.toml" "$out/"
 for run in "$src"/*__seed*; do
   [ -f "$run/summary.json" ] || { echo "publish: $run is unfinished" >&2; rm -rf "$out"; exit 1; }
   mkdir -p "$out/$(basename "$run")"
-  for f in config.toml metrics.csv summary.json bc_loss.csv; do
+  for f in config.toml metrics.csv summary.json bc_loss.csv evaluation.json; do
     [ -f "$run/$f" ] && cp "$run/$f" "$out/$(basename "$run")/"
   done
 done

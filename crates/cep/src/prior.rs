@@ -263,9 +263,9 @@ pub trait Prior: std::fmt::Debug + Send + Sync {
 /// The mean and the per-dimension variance of a distribution over actions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Moments {
-    /// E[a].
+    /// The mean, E(a).
     pub mean: Vec<f64>,
-    /// Var[a_j], one entry per action dimension.
+    /// The variance Var(a_j), one entry per action dimension.
     pub variance: Vec<f64>,
 }
 

@@ -293,12 +293,7 @@ impl RunConfig {
         }
         // The policy-σ kinds hand PPO's σ to the composer, the fixed one freezes it: the
         // method says so, not a key of its own.
-        cfg.ppo.std_in_action = cfg.method.policy_std_in_action();
-        cfg.ppo.learn_std = !cfg.method.frozen_policy_std();
-        cfg.ppo.sigma_head0 = match cfg.method {
-            Method::CepPpoLearned { sigma_h0 } => Some(sigma_h0),
-            _ => None,
-        };
+        cfg.method.configure(&mut cfg.ppo);
         cfg.validate()?;
         Ok(cfg)
     }

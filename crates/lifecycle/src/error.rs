@@ -7,8 +7,11 @@ use crate::config::ConfigError;
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
-    /// The run directory exists already (runs never overwrite).
-    #[error("run directory {0} already exists; runs never overwrite each other")]
+    /// The run directory exists already, and so do its numbered alternatives (runs never
+    /// overwrite).
+    #[error(
+        "run directory {0} and its numbered alternatives exist already; runs never overwrite each other"
+    )]
     Clash(PathBuf),
     /// Reading or writing an output failed.
     #[error("{path}: {source}")]

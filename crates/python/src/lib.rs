@@ -533,7 +533,8 @@ fn method_of(kind: &str, sigma_h: Option<f64>) -> PyResult<rl::Method> {
     match rl::Method::from_kind(kind, sigma_h).map(|m| m.composer()) {
         Ok(rl::Method::Ppo) => Err(PyValueError::new_err(format!(
             "method `{kind}` composes nothing (a = a_H); accepted: cep_ppo_fixed, \
-             cep_ppo_learned, residual_ppo, prior"
+             cep_ppo_learned, cep_ppo_policy_sigma (a_h = a_H then the policy's log σ), \
+             cep_ppo_policy_sigma_fixed, residual_ppo, prior"
         ))),
         Ok(m) => Ok(m),
         Err(e) => Err(PyValueError::new_err(e)),

@@ -1,7 +1,7 @@
 //! A short PPO run on PuckHit with a chosen composer, printing each fit's metrics.
 //! `cargo run --release -p rl --example ppo_puck -- [method] [fits] [steps_per_fit] [num_envs]`
 //! with method one of the configs' kinds but the prior (ppo, cep_ppo_fixed with σ_H = 0.3,
-//! cep_ppo_learned, residual_ppo, bc_ppo).
+//! cep_ppo_learned, cep_ppo_policy_sigma, cep_ppo_policy_sigma_fixed, residual_ppo, bc_ppo).
 
 use env::puck_hit::{EnvConfig, PuckHit};
 use env::puck_hit::{PuckHitPrior, PuckHitPriorConfig};
@@ -14,7 +14,8 @@ fn main() {
     let method = match Method::from_kind(&kind, sigma_h) {
         Ok(Method::Prior) | Err(_) => {
             eprintln!(
-                "method `{kind}`: accepted: ppo, cep_ppo_fixed, cep_ppo_learned, residual_ppo, bc_ppo"
+                "method `{kind}`: accepted: ppo, cep_ppo_fixed, cep_ppo_learned, \
+                 cep_ppo_policy_sigma, cep_ppo_policy_sigma_fixed, residual_ppo, bc_ppo"
             );
             std::process::exit(2);
         }
@@ -23,7 +24,7 @@ fn main() {
     let fits: usize = args.next().map_or(3, |a| a.parse().unwrap());
     let steps: usize = args.next().map_or(4200, |a| a.parse().unwrap());
     let num_envs: usize = args.next().map_or(6, |a| a.parse().unwrap());
-    let cfg = PpoConfig {
+    let mut cfg = PpoConfig {
         steps_per_fit: steps,
         num_envs,
         actor_out_gain: if method == Method::ResidualPpo {
@@ -33,6 +34,7 @@ fn main() {
         },
         ..PpoConfig::default()
     };
+    method.configure(&mut cfg);
     let envs = (0..cfg.num_envs as u64)
         .map(|i| {
             let prior = method.uses_prior().then(|| {

@@ -25,8 +25,9 @@ pub enum Method {
     /// paper's eq. hrl_policy): a_H = (μ_H, log σ_H) (6-D), both drawn from PPO's Gaussian over
     /// the net's 6 outputs, and Σ_H = diag(σ_H²) with σ_H = `sigma_h0` · exp(a_H's last half).
     CepPpoLearned {
-        /// σ_H where the head's output is 0, as it is at the start (default: 1 m/s).
-        #[serde(default = "one")]
+        /// σ_H where the head's output is 0, as it is at the start (default: 1 m/s; left out of
+        /// a written config at its default, as the runs before the key were written).
+        #[serde(default = "one", skip_serializing_if = "is_one")]
         sigma_h0: f64,
     },
     /// Σ_H is the PPO policy's own diagonal variance (the second reading: the paper's table gives
@@ -55,6 +56,10 @@ pub enum Pretraining {
 
 fn one() -> f64 {
     1.0
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 /// Every method's `kind`, as configs write it (`[method] kind = "…"`).
@@ -195,6 +200,18 @@ impl Method {
                 .map(f64::exp)
                 .collect()
         })
+    }
+
+    /// Sets what PPO must know of this method's composer ([`crate::PpoConfig`]'s derived fields): σ
+    /// handed to the env and frozen or learned (the policy-σ kinds), the σ_H head's start (the
+    /// learned head). Every run config goes through it; a learner built by hand should too.
+    pub fn configure(&self, ppo: &mut crate::PpoConfig) {
+        ppo.std_in_action = self.policy_std_in_action();
+        ppo.learn_std = !self.frozen_policy_std();
+        ppo.sigma_head0 = match self {
+            Method::CepPpoLearned { sigma_h0 } => Some(*sigma_h0),
+            _ => None,
+        };
     }
 
     /// Whether the agent's Gaussian N(μ_H, Σ_H) is multiplied with the prior.

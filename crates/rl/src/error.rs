@@ -72,4 +72,28 @@ pub enum RlError {
     /// A checkpoint cannot be taken or read.
     #[error("checkpoint: {0}")]
     Checkpoint(String),
+    /// A policy's action was refused by the env (non-finite, or of the wrong length) on a
+    /// roll-out.
+    #[error("episode {episode}, step {step}: the policy's action was refused: {source}")]
+    PolicyAction {
+        /// Episode index.
+        episode: usize,
+        /// Step within the episode.
+        step: usize,
+        /// The env's reason.
+        #[source]
+        source: env::ActionError,
+    },
+    /// An episode of a roll-out did not end (no termination or truncation) within the steps
+    /// allowed.
+    #[error(
+        "episode {episode} did not end within {steps} steps: the env neither terminates nor \
+         truncates; give it a time limit"
+    )]
+    EndlessEpisode {
+        /// Episode index.
+        episode: usize,
+        /// The steps allowed ([`crate::MAX_EPISODE_STEPS`]).
+        steps: usize,
+    },
 }

@@ -86,11 +86,19 @@ where
     for k in 0..episodes {
         let mut obs = env.reset(Some(seed.wrapping_add(k as u64)));
         for t in 0.. {
+            if t == MAX_EPISODE_STEPS {
+                return Err(RlError::EndlessEpisode {
+                    episode: k,
+                    steps: MAX_EPISODE_STEPS,
+                });
+            }
             check_observation(k, t, &obs)?;
             let action = policy(&obs)?;
-            let step = env
-                .step(&action)
-                .expect("the policy's action is finite and of the right length");
+            let step = env.step(&action).map_err(|source| RlError::PolicyAction {
+                episode: k,
+                step: t,
+                source,
+            })?;
             obs_buf.extend_from_slice(&obs);
             act_buf.extend_from_slice(&action);
             ret += step.reward;
@@ -144,6 +152,11 @@ where
         },
     })
 }
+
+/// The most steps a roll-out's episode may take before it is an error: an env that never
+/// terminates or truncates would otherwise loop forever (ten million; PuckHit's episodes are
+/// 1400).
+pub const MAX_EPISODE_STEPS: usize = 10_000_000;
 
 /// Observation `obs` of step `step` of episode `episode` is finite.
 fn check_observation(episode: usize, step: usize, obs: &[f64]) -> Result<(), RlError> {

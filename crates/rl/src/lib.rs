@@ -50,7 +50,7 @@ pub use config::PpoConfig;
 /// The step statistics are env's (each task implements them); re-exported for learners' code.
 pub use env::{CollisionRecord, StepStats};
 pub use error::RlError;
-pub use evaluation::{EvalMetrics, Rollouts, roll_out, try_roll_out};
+pub use evaluation::{EvalMetrics, MAX_EPISODE_STEPS, Rollouts, roll_out, try_roll_out};
 pub use gae::{Transition, gae};
 pub use learner::{CollisionLog, Imitation, Learner, Policy};
 pub use metrics::FitMetrics;

@@ -102,7 +102,7 @@ where
         let env_dim = envs[0].action_space().dim();
         // With σ handed to the env, the env takes a_H and log σ: the actor samples the first half.
         let act_dim = if cfg.std_in_action {
-            if env_dim % 2 != 0 {
+            if !env_dim.is_multiple_of(2) {
                 return Err(RlError::Config {
                     key: "std_in_action",
                     reason: format!(

@@ -269,3 +269,55 @@ fn every_composer_takes_a_user_prior() {
     let step = env.step(&a_h).unwrap();
     assert_eq!(step.info.env_action, [0.5, 1.0, 0.0]);
 }
+
+/// The learned head's start and the policy-σ reading compose the Gaussians they say: a head at
+/// zero from σ_H0 is the fixed σ_H0, and the policy-σ kinds read the last half as log σ itself.
+#[test]
+fn the_sigma_h_start_and_the_policy_sigma_compose_their_gaussians() {
+    let prior = PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap();
+    let mut rng = StdRng::seed_from_u64(5);
+    for obs in states(10) {
+        let mu: [f64; 3] = [0; 3].map(|_| rng.random_range(-1.0..1.0));
+        let at_zero = [mu[0], mu[1], mu[2], 0.0, 0.0, 0.0];
+        let head = compose(
+            Method::CepPpoLearned { sigma_h0: 3.0 },
+            Some(&prior),
+            &obs,
+            &at_zero,
+            1,
+        );
+        let fixed = compose(
+            Method::CepPpoFixed { sigma_h: 3.0 },
+            Some(&prior),
+            &obs,
+            &mu,
+            1,
+        );
+        let (head, fixed) = (head.unwrap(), fixed.unwrap());
+        for i in 0..3 {
+            assert!((head[i] - fixed[i]).abs() < 1e-9, "{head:?} vs {fixed:?}");
+        }
+        let log_sigma = 0.3f64.ln();
+        let a = [mu[0], mu[1], mu[2], log_sigma, log_sigma, log_sigma];
+        let policy = compose(Method::CepPpoPolicySigma, Some(&prior), &obs, &a, 1).unwrap();
+        let frozen = compose(Method::CepPpoPolicySigmaFixed, Some(&prior), &obs, &a, 1).unwrap();
+        let fixed = compose(
+            Method::CepPpoFixed { sigma_h: 0.3 },
+            Some(&prior),
+            &obs,
+            &mu,
+            1,
+        );
+        let fixed = fixed.unwrap();
+        assert_eq!(policy, frozen);
+        for i in 0..3 {
+            assert!(
+                (policy[i] - fixed[i]).abs() < 1e-9,
+                "{policy:?} vs {fixed:?}"
+            );
+        }
+    }
+    assert_eq!(Method::CepPpoPolicySigma.agent_dim(3), 6);
+    assert!(Method::CepPpoPolicySigmaFixed.frozen_policy_std());
+    assert!(!Method::CepPpoPolicySigma.frozen_policy_std());
+}

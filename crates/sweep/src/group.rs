@@ -11,6 +11,8 @@ pub(super) struct RunRows {
     pub(super) rows: Vec<Vec<f64>>,
     /// The fits its config asks for (0 where an old config does not say).
     pub(super) fits: usize,
+    /// The last checkpoint's deterministic return from its evaluation.json, where written.
+    pub(super) evaluation: Option<f64>,
 }
 
 /// One member's runs.

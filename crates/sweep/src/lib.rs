@@ -66,6 +66,10 @@ pub struct SweepSection {
     pub out_dir: PathBuf,
     /// Overrides (`KEY=VALUE`, as `--set`) applied to every member's run config (default: none).
     pub set: Vec<String>,
+    /// Episodes of each finished run's last checkpoint, deterministic, on `train eval`'s
+    /// episodes (seeds 1 000 000 + k), written to its evaluation.json; the report scores them as
+    /// the deterministic return. 0: none (default: 30; ours).
+    pub eval_episodes: usize,
 }
 
 impl Default for SweepSection {
@@ -76,6 +80,7 @@ impl Default for SweepSection {
             parallel: 0,
             out_dir: PathBuf::from("runs"),
             set: Vec::new(),
+            eval_episodes: 30,
         }
     }
 }

@@ -91,7 +91,16 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     let (seed, fits) = (cfg.run.seed, cfg.run.fits);
-    Ok(Some((cfg, RunRows { seed, rows, fits })))
+    let evaluation = lifecycle::read_evaluation(dir).map(|e| e.0);
+    Ok(Some((
+        cfg,
+        RunRows {
+            seed,
+            rows,
+            fits,
+            evaluation,
+        },
+    )))
 }
 
 /// The sweep's members with their runs, in sweep.toml's order (runs of other names after them,

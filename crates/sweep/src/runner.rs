@@ -76,25 +76,31 @@ pub(crate) fn sweep_stamp(dir: &Path) -> Result<String, TrainError> {
 /// One job of a sweep in its directory `dir`: a finished run (with summary.json) is kept, an
 /// interrupted one resumes from its last checkpoint, a run never started starts. The local
 /// runner and `train job` (a Slurm array task) both go through here, so they write the same
-/// run directory for the same config and seed. Returns the run directory and whether the run
-/// had finished before.
+/// run directory for the same config and seed. A finished run without an evaluation.json is
+/// evaluated on `eval_episodes` episodes (none for 0). Returns the run directory and whether the
+/// run had finished before.
 pub(crate) fn run_or_resume(
     cfg: &lifecycle::RunConfig,
     dir: &Path,
     stamp: &str,
+    eval_episodes: usize,
     on_fit: &dyn Fn(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<(PathBuf, bool), TrainError> {
     let mut cfg = cfg.clone();
     cfg.run.out_dir = dir.to_path_buf();
     let run_dir = dir.join(format!("{}__seed{}__{stamp}", cfg.run.name, cfg.run.seed));
-    if run_dir.join("summary.json").is_file() {
-        Ok((run_dir, true))
+    let done = if run_dir.join("summary.json").is_file() {
+        (run_dir, true)
     } else if run_dir.is_dir() {
-        resume(&run_dir, on_fit, stop).map(|_| (run_dir, false))
+        resume(&run_dir, on_fit, stop).map(|_| (run_dir, false))?
     } else {
-        run(&cfg, stamp, on_fit, stop).map(|d| (d, false))
+        run(&cfg, stamp, on_fit, stop).map(|d| (d, false))?
+    };
+    if eval_episodes > 0 && lifecycle::read_evaluation(&done.0).is_none() {
+        lifecycle::record_evaluation(&done.0, eval_episodes)?;
     }
+    Ok(done)
 }
 
 /// Runs or continues every job of `sweep` (from [`open_sweep`], or a new one) in its directory
@@ -120,8 +126,10 @@ pub fn resume_sweep(
                     }
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     let Some(job) = sweep.jobs.get(k) else { return };
-                    let r = run_or_resume(&job.cfg, &dir, stamp, &|m| on_fit(job, m), stop)
-                        .map(|(run_dir, _)| run_dir);
+                    let episodes = sweep.file.sweep.eval_episodes;
+                    let r =
+                        run_or_resume(&job.cfg, &dir, stamp, episodes, &|m| on_fit(job, m), stop)
+                            .map(|(run_dir, _)| run_dir);
                     if let Err(e) = &r
                         && !matches!(e, TrainError::Interrupted { .. })
                     {

@@ -208,6 +208,17 @@ pub enum JobOutcome {
     Finished(PathBuf),
 }
 
+/// `sweep.eval_episodes` of the planned sweep in `dir` (its sweep.toml), 30 where it is not said.
+fn eval_episodes(dir: &Path) -> usize {
+    fs::read_to_string(dir.join("sweep.toml"))
+        .ok()
+        .and_then(|t| toml::from_str::<toml::Table>(&t).ok())
+        .and_then(|t| t.get("sweep")?.get("eval_episodes")?.as_integer())
+        .map_or(super::SweepSection::default().eval_episodes, |n| {
+            n.max(0) as usize
+        })
+}
+
 /// Runs job `k` of the planned sweep directory `dir` into its run directory exactly as the
 /// local runner would, resuming from its checkpoint if an earlier attempt was stopped; a
 /// finished run is left alone.
@@ -237,7 +248,7 @@ pub fn run_job(
         source,
     })?;
     let stamp = sweep_stamp(dir)?;
-    let (run_dir, before) = run_or_resume(&cfg, dir, &stamp, on_fit, stop)?;
+    let (run_dir, before) = run_or_resume(&cfg, dir, &stamp, eval_episodes(dir), on_fit, stop)?;
     Ok(if before {
         JobOutcome::AlreadyFinished(run_dir)
     } else {

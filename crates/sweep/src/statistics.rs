@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::group::{Group, contacts};
+use super::group::{Group, RunRows, contacts};
 use lifecycle::TrainError;
 use lifecycle::plot::profiles_png;
 use lifecycle::stats::{self, Interval, RESAMPLES};
@@ -29,7 +29,24 @@ struct Score {
     name: &'static str,
     label: &'static str,
     higher_is_better: bool,
-    of: fn(&[Vec<f64>]) -> f64,
+    of: fn(&RunRows) -> f64,
+}
+
+fn final_return_of(run: &RunRows) -> f64 {
+    final_return(&run.rows)
+}
+
+fn last_quarter_of(run: &RunRows) -> f64 {
+    last_quarter_return(&run.rows)
+}
+
+fn training_collisions_of(run: &RunRows) -> f64 {
+    training_collisions(&run.rows)
+}
+
+/// The last checkpoint's deterministic return (evaluation.json), NaN where not evaluated.
+fn deterministic_return(run: &RunRows) -> f64 {
+    run.evaluation.unwrap_or(f64::NAN)
 }
 
 fn final_return(rows: &[Vec<f64>]) -> f64 {
@@ -51,24 +68,30 @@ fn training_collisions(rows: &[Vec<f64>]) -> f64 {
     rows.iter().map(|r| contacts(r)).sum()
 }
 
-const SCORES: [Score; 3] = [
+const SCORES: [Score; 4] = [
     Score {
         name: "final_return",
         label: "final-fit return",
         higher_is_better: true,
-        of: final_return,
+        of: final_return_of,
     },
     Score {
         name: "last_quarter_return",
         label: "mean return over the last quarter of fits",
         higher_is_better: true,
-        of: last_quarter_return,
+        of: last_quarter_of,
     },
     Score {
         name: "training_collisions",
         label: "training collisions (table-contact steps over all training episodes)",
         higher_is_better: false,
-        of: training_collisions,
+        of: training_collisions_of,
+    },
+    Score {
+        name: "deterministic_return",
+        label: "deterministic return of the last checkpoint (evaluation.json)",
+        higher_is_better: true,
+        of: deterministic_return,
     },
 ];
 
@@ -119,8 +142,12 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
     for (si, score) in SCORES.iter().enumerate() {
         let samples: Vec<Vec<f64>> = groups
             .iter()
-            .map(|g| g.runs.iter().map(|r| (score.of)(&r.rows)).collect())
+            .map(|g| g.runs.iter().map(|r| (score.of)(r)).collect())
             .collect();
+        // A score no run has (no evaluation.json in the sweep) is left out.
+        if samples.iter().flatten().all(|v| v.is_nan()) {
+            continue;
+        }
         let _ = writeln!(
             md,
             "### {}\n\n| member | runs | mean [95 % CI] | IQM [95 % CI] |\n|---|---|---|---|",

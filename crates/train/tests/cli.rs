@@ -28,6 +28,28 @@ fn tiny_config(dir: &Path, fits: usize) -> PathBuf {
     path
 }
 
+/// Each case (the arguments, a needle of the error) exits 2, says the needle and writes no run
+/// directory.
+fn refused(dir: &Path, cases: &[(Vec<&str>, &str)]) {
+    for (i, (args, needle)) in cases.iter().enumerate() {
+        let out = dir.join(format!("runs{i}"));
+        let output = train()
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .current_dir(dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: `{needle}` not in {stderr}"
+        );
+        assert!(!out.exists(), "{args:?} left {}", out.display());
+    }
+}
+
 #[test]
 fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
     let dir = scratch("bad");
@@ -115,6 +137,14 @@ fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
         (vec!["--config", bad_file], "did you mean `env`"),
         (vec!["--config", "no_such_config"], "no_such_config.toml"),
         (vec!["--config", config, "--seed", "minus-one"], "--seed"),
+        (
+            vec!["--config", config, "--seed", "-1"],
+            "run.seed: `-1` is not a whole number",
+        ),
+        (
+            vec!["--config", config, "--set", "bc.objective=\"l2\""],
+            "bc.objective: unknown variant `l2`",
+        ),
         (vec!["--config", config, "--bogus"], "--bogus"),
         (vec![], "--config"),
         // Each subcommand takes its own kind of file and says which one a file is for.
@@ -131,23 +161,7 @@ fn bad_configs_and_flags_exit_2_naming_the_key_without_a_run_directory() {
         ),
         (vec!["run"], "--config"),
     ];
-    for (i, (args, needle)) in cases.iter().enumerate() {
-        let out = dir.join(format!("runs{i}"));
-        let output = train()
-            .args(args)
-            .arg("--out")
-            .arg(&out)
-            .current_dir(&dir)
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(
-            stderr.contains(needle),
-            "{args:?}: `{needle}` not in {stderr}"
-        );
-        assert!(!out.exists(), "{args:?} left {}", out.display());
-    }
+    refused(&dir, &cases);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

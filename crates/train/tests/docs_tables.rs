@@ -338,7 +338,13 @@ fn every_table_of_the_results_docs_is_held_by_a_committed_file() {
     let (t2, r2, more) = check_doc("reactive.md");
     failures.extend(more);
     let mut t3 = 0;
-    for page in ["arm.md", "ablation.md", "reaching.md", "archive.md"] {
+    for page in [
+        "arm.md",
+        "ablation.md",
+        "reaching.md",
+        "archive.md",
+        "tuning.md",
+    ] {
         let (t, _, more) = check_doc(page);
         failures.extend(more);
         t3 += t;

@@ -160,14 +160,18 @@ fn tiny_run_leaves_every_artefact() {
     assert_eq!(resolved, cfg);
     let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let mut lines = csv.lines();
-    // Today's columns, then the task's named scalars (PuckHit's `StepStats::scalars`).
-    let header = format!("{},mean_puck_target_distance", CSV_COLUMNS.join(","));
+    // Today's columns, then the task's named scalars (PuckHit's `StepStats::scalars`), then
+    // the learner's (the learned head's deterministic σ_H).
+    let header = format!(
+        "{},mean_puck_target_distance,policy_sigma_h",
+        CSV_COLUMNS.join(",")
+    );
     assert_eq!(lines.next().unwrap(), header);
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
     assert_eq!(rows.len(), 2);
-    assert!(rows.iter().all(|r| r.len() == CSV_COLUMNS.len() + 1));
+    assert!(rows.iter().all(|r| r.len() == CSV_COLUMNS.len() + 2));
     // The mean over every step of the puck–target distance: a distance on the table, and not
     // the episodes' final one.
     let mean_distance = rows[1][CSV_COLUMNS.len()];
@@ -209,13 +213,14 @@ fn tiny_run_leaves_every_artefact() {
                 expected.push((tag.to_string(), row[1] as i64, v as f32));
             }
         }
-        // The named scalar's column under `task/<name>`.
-        let v = row[CSV_COLUMNS.len()];
-        expected.push((
-            "task/mean_puck_target_distance".into(),
-            row[1] as i64,
-            v as f32,
-        ));
+        // The named scalars' columns under `task/<name>`.
+        for (k, name) in ["mean_puck_target_distance", "policy_sigma_h"]
+            .iter()
+            .enumerate()
+        {
+            let v = row[CSV_COLUMNS.len() + k];
+            expected.push((format!("task/{name}"), row[1] as i64, v as f32));
+        }
     }
     assert!(expected.len() >= 2 * 12, "{expected:?}");
     // The named reward terms are logged too, and per episode they add up to its return (each
@@ -269,10 +274,14 @@ fn tiny_run_leaves_every_artefact() {
         "{}",
         info.height
     );
-    // The same stamp again clashes instead of overwriting.
-    assert!(matches!(
-        run(&cfg, "20260101T000000Z", |_| {}, &AtomicBool::new(false)),
-        Err(train::TrainError::Clash(_))
-    ));
+    // The same stamp again (two runs in the same second) runs beside it, numbered, instead of
+    // overwriting it.
+    let before = std::fs::read(dir.join("metrics.csv")).unwrap();
+    let again = run(&cfg, "20260101T000000Z", |_| {}, &AtomicBool::new(false)).unwrap();
+    assert_eq!(
+        again.file_name().unwrap().to_str().unwrap(),
+        format!("{}_2", dir.file_name().unwrap().to_str().unwrap())
+    );
+    assert_eq!(std::fs::read(dir.join("metrics.csv")).unwrap(), before);
     std::fs::remove_dir_all(&out).unwrap();
 }

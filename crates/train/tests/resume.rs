@@ -135,3 +135,28 @@ fn a_run_resumed_from_an_older_metrics_csv_keeps_its_columns() {
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// A finished run extended with more fits (`train --resume DIR --fits N`) continues from its
+/// last checkpoint and ends with the metrics of a run configured with N fits from the start;
+/// fewer fits than it has are refused and nothing is written.
+#[test]
+fn a_finished_run_extended_equals_one_configured_that_long() {
+    let (out, cfg) = tiny_in("extend");
+    let whole = run(&cfg, "A", |_| {}, &AtomicBool::new(false)).unwrap();
+    let mut short = cfg.clone();
+    short.run.fits = 2;
+    let dir = run(&short, "B", |_| {}, &AtomicBool::new(false)).unwrap();
+    let before = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    let err = train::extend(&dir, 1).unwrap_err();
+    assert!(err.to_string().contains("--fits"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("config.toml")).unwrap(),
+        before
+    );
+    train::extend(&dir, 3).unwrap();
+    resume(&dir, |_| {}, &AtomicBool::new(false)).unwrap();
+    assert_eq!(common::learning_rows(&dir), common::learning_rows(&whole));
+    let written = RunConfig::load(&dir.join("config.toml"), &[]).unwrap();
+    assert_eq!(written.run.fits, 3);
+    std::fs::remove_dir_all(&out).unwrap();
+}

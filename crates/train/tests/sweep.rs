@@ -68,12 +68,23 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
     .unwrap();
     assert_eq!(*fits.lock().unwrap(), 12);
     assert_eq!(dir, out.join("tiny_sweep__20260101T000000Z"));
+    // Each finished run's last checkpoint is evaluated (sweep.eval_episodes = 30, the
+    // default) with `train eval`'s numbers, and the statistics score it.
     for name in ["cep", "ppo", "prior"] {
         for seed in [4, 5] {
             let run = dir.join(format!("{name}__seed{seed}__20260101T000000Z"));
             assert!(run.join("summary.json").is_file(), "{}", run.display());
+            let (ret, episodes) = train::read_evaluation(&run).expect("an evaluation.json");
+            assert_eq!(episodes, 30);
+            assert_eq!(ret, train::evaluate(&run, 30).unwrap().episodic_return);
         }
     }
+    let statistics = std::fs::read_to_string(dir.join("statistics.csv")).unwrap();
+    let deterministic = statistics
+        .lines()
+        .filter(|l| l.starts_with("deterministic_return,iqm,"))
+        .count();
+    assert_eq!(deterministic, 3, "{statistics}");
     for png in ["returns.png", "returns_zoom.png", "collisions.png"] {
         assert_eq!(png_size(&dir.join(png)), CURVE_SIZE, "{png}");
     }

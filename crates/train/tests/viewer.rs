@@ -28,21 +28,29 @@ fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
 }
 
-/// The pinned SDK is the one README tells users to install the viewer of.
+/// The SDK the workspace builds (Cargo.toml's caret requirement, Cargo.lock's resolved
+/// version) is the one README tells users to install the viewer of.
 #[test]
 fn the_pinned_sdk_is_the_viewer_readme_installs() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let manifest = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
-    let pin = format!("rerun = {{ version = \"={}\"", train::RERUN_VERSION);
-    assert!(manifest.contains(&pin), "Cargo.toml does not pin {pin}");
-    let decoder = format!(
-        "re_log_encoding = {{ version = \"={}\"",
-        train::RERUN_VERSION
-    );
-    assert!(
-        manifest.contains(&decoder),
-        "Cargo.toml does not pin {decoder}"
-    );
+    let lock = std::fs::read_to_string(root.join("Cargo.lock")).unwrap();
+    for krate in ["rerun", "re_log_encoding"] {
+        let requirement = format!("{krate} = {{ version = \"{}\"", train::RERUN_VERSION);
+        assert!(
+            manifest.contains(&requirement),
+            "Cargo.toml does not ask for {requirement}"
+        );
+        let locked = format!(
+            "name = \"{krate}\"\nversion = \"{}\"\n",
+            train::RERUN_VERSION
+        );
+        assert!(
+            lock.contains(&locked),
+            "Cargo.lock does not resolve {krate} {}",
+            train::RERUN_VERSION
+        );
+    }
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
     let pip = format!("pip install rerun-sdk=={}", train::RERUN_VERSION);
     assert!(readme.contains(&pip), "README does not say `{pip}`");

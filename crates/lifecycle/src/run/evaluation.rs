@@ -45,6 +45,40 @@ pub fn evaluate(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainErr
     Ok(r.map_err(in_env(&cfg))?.metrics)
 }
 
+/// The file [`record_evaluation`] writes into a run directory.
+pub const EVALUATION_JSON: &str = "evaluation.json";
+
+/// [`evaluate`]s the run in `dir` and writes the result into its `evaluation.json` (through a
+/// temporary file and a rename): episodes, their first seed, return, untouched return, contacts
+/// and final distance of the last checkpoint's deterministic policy. What `train eval` and a
+/// sweep's `sweep.eval_episodes` leave for the sweep report's deterministic score.
+pub fn record_evaluation(dir: &Path, episodes: usize) -> Result<rl::EvalMetrics, TrainError> {
+    let m = evaluate(dir, episodes)?;
+    let value = serde_json::json!({
+        "episodes": m.episodes,
+        "first_seed": EVAL_SEED,
+        "policy": "deterministic: a_H = μ_θ(s) of the newest intact checkpoint",
+        "episodic_return": m.episodic_return,
+        "untouched_return": m.untouched_return,
+        "collisions_per_episode": m.collisions_per_episode,
+        "final_distance": m.final_distance,
+    });
+    let text = serde_json::to_string_pretty(&value).expect("json serialises");
+    super::write_atomic(&dir.join(EVALUATION_JSON), text.as_bytes())?;
+    Ok(m)
+}
+
+/// The deterministic return and episode count of the run in `dir`'s `evaluation.json`, where
+/// one was written and is readable.
+pub fn read_evaluation(dir: &Path) -> Option<(f64, usize)> {
+    let text = std::fs::read_to_string(dir.join(EVALUATION_JSON)).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    Some((
+        v.get("episodic_return")?.as_f64()?,
+        v.get("episodes")?.as_u64()? as usize,
+    ))
+}
+
 /// Draws the first evaluation episode of the run in `dir` (the one [`evaluate`] starts with)
 /// from above into the PNG `out`: table, rims, target, end-effector and puck paths, table
 /// contacts. Returns that episode's metrics.

@@ -26,7 +26,10 @@ mod log;
 pub use checkpoints::{latest_checkpoint, newest_intact_checkpoint};
 use checkpoints::{prune, restore_newest};
 pub use clock::timestamp;
-pub use evaluation::{EVAL_SEED, Policy, eval_policy, evaluate, render_episode};
+pub use evaluation::{
+    EVAL_SEED, EVALUATION_JSON, Policy, eval_policy, evaluate, read_evaluation, record_evaluation,
+    render_episode,
+};
 pub use log::write_summary;
 pub use log::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS,
@@ -52,15 +55,8 @@ pub fn run(
     stop: &AtomicBool,
 ) -> Result<PathBuf, TrainError> {
     let resolved = cfg.resolve()?;
-    let dir = cfg
-        .run
-        .out_dir
-        .join(format!("{}__seed{}__{stamp}", cfg.run.name, cfg.run.seed));
     fs::create_dir_all(&cfg.run.out_dir).map_err(io(&cfg.run.out_dir))?;
-    if dir.exists() {
-        return Err(TrainError::Clash(dir));
-    }
-    fs::create_dir(&dir).map_err(io(&dir))?;
+    let dir = new_run_dir(cfg, stamp)?;
     fs::write(dir.join("config.toml"), cfg.to_toml()).map_err(io(&dir))?;
     let csv_path = dir.join("metrics.csv");
     fs::write(&csv_path, format!("{}\n", CSV_COLUMNS.join(","))).map_err(io(&csv_path))?;
@@ -72,6 +68,27 @@ pub fn run(
     fs::create_dir(&ckpt_dir).map_err(io(&ckpt_dir))?;
     execute(&resolved, &dir, None, on_fit, stop)?;
     Ok(dir)
+}
+
+/// Creates `out_dir/<name>__seed<k>__<stamp>/`, or, where a run of the same config, seed and
+/// second has it already, the first free `…__<stamp>_2`, `_3`, … (as SB3 numbers `PPO_1`,
+/// `PPO_2`): two runs started in the same second both run, and neither overwrites the other.
+fn new_run_dir(cfg: &RunConfig, stamp: &str) -> Result<PathBuf, TrainError> {
+    let base = format!("{}__seed{}__{stamp}", cfg.run.name, cfg.run.seed);
+    for n in 1..1000 {
+        let name = if n == 1 {
+            base.clone()
+        } else {
+            format!("{base}_{n}")
+        };
+        let dir = cfg.run.out_dir.join(name);
+        match fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(io(&dir)(e)),
+        }
+    }
+    Err(TrainError::Clash(cfg.run.out_dir.join(base)))
 }
 
 /// Continues the run in `dir` from its newest intact checkpoint (or, for the prior, its last

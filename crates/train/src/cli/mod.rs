@@ -63,7 +63,7 @@ struct ConfigArgs {
     fits: Option<usize>,
     /// Overrides `run.seed` (a run only: a sweep runs its `sweep.seeds`, the benchmark and the
     /// calibration take `--set reactive.seed=K` / `--set calibration.seed=K`).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_seed)]
     seed: Option<u64>,
     /// Overrides the parent folder of the run directory (`run.out_dir`, `sweep.out_dir`,
     /// `reactive.out_dir`, `calibration.out_dir`).
@@ -351,6 +351,16 @@ pub fn cli_main() -> ExitCode {
         (Program::Calibrate, _) => calibrate(&args, &found.map(|(_, p)| p).unwrap_or_default()),
         (Program::Run, _) => run_one(&args, &stop),
     }
+}
+
+/// `--seed`'s value: a whole number >= 0 (`run.seed`), or an error naming the key.
+fn parse_seed(text: &str) -> Result<u64, String> {
+    text.parse().map_err(|_| {
+        format!(
+            "run.seed: `{text}` is not a whole number >= 0 (0 to {})",
+            u64::MAX
+        )
+    })
 }
 
 /// The flag Ctrl-C sets: a run checkpoints at the end of its fit and stops.

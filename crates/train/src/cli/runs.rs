@@ -39,7 +39,7 @@ pub(super) fn eval(run_dir: &Path, episodes: usize, outputs: &EvalOutputs<'_>) -
             m.final_distance
         );
     };
-    match crate::evaluate(run_dir, episodes) {
+    match crate::record_evaluation(run_dir, episodes) {
         Ok(m) => print("", &m),
         Err(e) => return failed(&e),
     }
