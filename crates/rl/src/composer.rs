@@ -190,7 +190,8 @@ impl Method {
     /// ```
     /// use rl::Method;
     /// let head = Method::CepPpoLearned { sigma_h0: 3.0 };
-    /// assert_eq!(head.sigma_h(&[0.0, 0.0]), Some(vec![3.0]));
+    /// let sigma = head.sigma_h(&[0.0, 0.0]).unwrap();
+    /// assert!((sigma[0] - 3.0).abs() < 1e-12);
     /// assert_eq!(Method::CepPpoPolicySigma.sigma_h(&[0.5, 0.0]), Some(vec![1.0]));
     /// assert_eq!(Method::Ppo.sigma_h(&[0.5]), None);
     /// ```
@@ -245,7 +246,7 @@ impl Method {
     /// use rl::{Method, Pretraining};
     /// assert_eq!(Method::BcPpo.pretraining(), Some(Pretraining::BehaviourCloning));
     /// assert_eq!(Method::BcPpo.composer(), Method::Ppo);
-    /// assert_eq!(Method::CepPpoLearned.pretraining(), None);
+    /// assert_eq!(Method::CEP_PPO_LEARNED.pretraining(), None);
     /// ```
     pub fn pretraining(&self) -> Option<Pretraining> {
         match self {
