@@ -20,3 +20,23 @@ def test_the_results_tables_are_regenerated_from_the_committed_runs():
     script = ROOT / "docs/results/headline.py"
     done = subprocess.run([sys.executable, script, "--check"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_the_tuning_choice_is_regenerated_from_the_committed_runs():
+    script = ROOT / "docs/results/tuning/select.py"
+    done = subprocess.run([sys.executable, script, "--check"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+
+
+def test_the_tuning_choice_check_catches_a_changed_cell(tmp_path):
+    """select.py --check fails on a copy of chosen.md with one cell changed."""
+    text = (ROOT / "docs/results/tuning/chosen.md").read_text()
+    probe = text.replace("| 30 |", "| 31 |", 1)
+    assert probe != text, "chosen.md has no ceiling row to probe"
+    copy = tmp_path / "chosen.md"
+    copy.write_text(probe)
+    script = ROOT / "docs/results/tuning/select.py"
+    done = subprocess.run(
+        [sys.executable, script, "--check", copy], capture_output=True, text=True
+    )
+    assert done.returncode != 0

@@ -24,7 +24,9 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// task's under docs/results/reach/ and, before the discrete barrier, docs/results/reach_first/
 /// (superseded); reach/horizon is the CEP alone at six episode lengths; each guard's five_seeds
 /// is compare_baselines' CEP-PPO against residual PPO at std0 = 0.1 over 5 seeds.
-const SWEEPS: [&str; 19] = [
+const SWEEPS: [&str; 21] = [
+    "tuning/tune_arm",
+    "tuning/tune_arm_std0",
     "arm/ten_seeds",
     "arm/compare_baselines",
     "arm/ablation_sigma",
@@ -79,9 +81,12 @@ fn committed_sweeps_regenerate_their_figures_and_tables() {
             .map(|e| e.unwrap().path())
             .filter(|p| p.join("summary.json").is_file())
             .collect();
-        // Every sweep has 10 runs or more but the long reach runs' one member × 3 seeds.
+        // Every sweep has 10 runs or more but the long reach runs' one member × 3 seeds and the
+        // tuning's second step (4 settings × 2 seeds).
         let least = if sweep.starts_with("reach/long") {
             3
+        } else if sweep == "tuning/tune_arm_std0" {
+            8
         } else {
             10
         };
@@ -190,6 +195,8 @@ struct Run {
     seed: u64,
     kind: String,
     rows: Vec<Vec<f64>>,
+    /// The deterministic return of its evaluation.json, where the sweep wrote one.
+    evaluation: Option<f64>,
 }
 
 /// The runs of `sweep` named `name`, by seed.
@@ -208,6 +215,7 @@ fn runs_of(sweep: &Path, name: &str) -> Vec<Run> {
             seed: cfg["run"]["seed"].as_integer().unwrap() as u64,
             kind: cfg["method"]["kind"].as_str().unwrap().to_string(),
             rows: train::metrics_rows(&std::fs::read_to_string(dir.join("metrics.csv")).unwrap()),
+            evaluation: train::read_evaluation(&dir).map(|e| e.0),
         });
     }
     runs.sort_by_key(|r| r.seed);
@@ -237,7 +245,7 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
         let summary = tables::markdown(&std::fs::read_to_string(dir.join("summary.md")).unwrap());
         let (members, per_run) = (&summary[0], &summary[1]);
         let statistics = tables::csv(&std::fs::read_to_string(dir.join("statistics.csv")).unwrap());
-        let mut scores: Vec<(String, [Vec<f64>; 3])> = Vec::new();
+        let mut scores: Vec<(String, [Vec<f64>; 4])> = Vec::new();
         let mut checked = 0;
         for member in file["member"].as_array().unwrap() {
             let (name, label) = (
@@ -395,6 +403,7 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
                         tail.iter().map(|x| x[col("episodic_return")]).sum::<f64>() / k as f64
                     }),
                     score(&|r| r.rows.iter().map(|x| contact_steps(x)).sum()),
+                    score(&|r| r.evaluation.unwrap_or(f64::NAN)),
                 ],
             ));
             checked += 1;
@@ -415,12 +424,26 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
             "{sweep}: member rows without a run"
         );
 
-        // statistics.csv: every (score, statistic, member[, versus]) row.
-        let names = ["final_return", "last_quarter_return", "training_collisions"];
+        // statistics.csv: every (score, statistic, member[, versus]) row; the deterministic
+        // return where the sweep evaluated its runs (evaluation.json), of every run then.
+        let names = [
+            "final_return",
+            "last_quarter_return",
+            "training_collisions",
+            "deterministic_return",
+        ];
         let n = scores.len();
+        let evaluated = scores.iter().any(|s| s.1[3].iter().any(|v| !v.is_nan()));
+        if evaluated {
+            assert!(
+                scores.iter().all(|s| s.1[3].iter().all(|v| !v.is_nan())),
+                "{sweep}: a run without its evaluation.json"
+            );
+        }
+        let kinds = if evaluated { 4 } else { 3 };
         assert_eq!(
             statistics.rows.len(),
-            3 * (2 * n + n * (n - 1) / 2),
+            kinds * (2 * n + n * (n - 1) / 2),
             "{sweep}: statistics.csv rows"
         );
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
@@ -464,7 +487,7 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
                 }
                 "probability_of_improvement" => {
                     let ys = of(get("versus"));
-                    let higher = si < 2;
+                    let higher = si != 2;
                     let mut wins = 0.0;
                     for x in xs {
                         for y in ys {
