@@ -1,4 +1,4 @@
-//! `cep_rl._cep_rl`, the extension module under the `cep_rl` Python package: any env of `train`'s
+//! `cep_rl._cep_rl`, the extension module under the `cep_rl` Python package: any env of the run lifecycle's
 //! registry (the built-in `puck_hit` and `kuka_reach`) behind one class, `RustEnv`, whose
 //! config is the env's `[env]` keys, checked as a run config's are. The Gymnasium classes and
 //! their registration are Python (`python/cep_rl/`).
@@ -28,14 +28,17 @@ struct EnvSpec {
 
 /// The `[env]` table of env `name` with the keyword arguments `config`, checked and completed as
 /// a run config's (`ValueError` naming the key), and the spec of an env made from it.
-fn resolve(name: &str, config: &Bound<'_, PyDict>) -> PyResult<(toml::Table, train::EnvFactory)> {
+fn resolve(
+    name: &str,
+    config: &Bound<'_, PyDict>,
+) -> PyResult<(toml::Table, lifecycle::EnvFactory)> {
     let mut table = table_of(config)?;
     table.insert("name".into(), name.into());
-    train::bind_env(table).map_err(|e| PyValueError::new_err(e.to_string()))
+    lifecycle::bind_env(table).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 impl EnvSpec {
-    fn of(resolved: &toml::Table, env: &train::TrainEnv) -> Self {
+    fn of(resolved: &toml::Table, env: &lifecycle::TrainEnv) -> Self {
         let (o, a) = (env.observation_space().clone(), env.action_space().clone());
         Self {
             config: toml::to_string(resolved).expect("a resolved config serialises"),
@@ -56,7 +59,7 @@ struct RustEnv {
 }
 
 struct Inner {
-    env: train::TrainEnv,
+    env: lifecycle::TrainEnv,
     /// A panic left the env in an unknown state: only `reset` is accepted.
     broken: bool,
     /// The episode so far, drawn by `render` (with `render_mode="rgb_array"` only).
@@ -66,7 +69,7 @@ struct Inner {
 /// What `render` draws an episode from.
 enum Trace {
     /// PuckHit from above: its config and the paths so far.
-    PuckHit(Box<env::puck_hit::EnvConfig>, train::plot::EpisodeTrace),
+    PuckHit(Box<env::puck_hit::EnvConfig>, lifecycle::plot::EpisodeTrace),
     /// KukaReach from the side and above: its scene (the target the episode's), the link
     /// capsules' radius and q at every step so far.
     KukaReach(Box<arm::scene::Scene>, f64, Vec<Vec<f64>>),
@@ -81,7 +84,7 @@ impl Trace {
         match name {
             env::puck_hit::NAME => Ok(Self::PuckHit(
                 Box::new(toml::Value::Table(t).try_into().map_err(bad)?),
-                train::plot::EpisodeTrace::default(),
+                lifecycle::plot::EpisodeTrace::default(),
             )),
             env::kuka_reach::NAME => {
                 let cfg: env::kuka_reach::ReachConfig =
@@ -106,7 +109,7 @@ impl Trace {
     /// Starts the trace of a new episode at its first observation.
     fn restart(&mut self, obs: &[f64]) {
         match self {
-            Self::PuckHit(_, t) => *t = train::plot::EpisodeTrace::default(),
+            Self::PuckHit(_, t) => *t = lifecycle::plot::EpisodeTrace::default(),
             Self::KukaReach(_, _, qs) => qs.clear(),
         }
         self.record(obs, false);
@@ -137,7 +140,7 @@ impl Trace {
     fn draw(&self) -> Result<(Vec<u8>, u32, u32), String> {
         match self {
             Self::PuckHit(cfg, t) => {
-                train::plot::episode_rgb("cep_rl/PuckHit-v0", cfg, t).map_err(|e| e.to_string())
+                lifecycle::plot::episode_rgb("cep_rl/PuckHit-v0", cfg, t).map_err(|e| e.to_string())
             }
             Self::KukaReach(scene, radius, qs) => {
                 let title = format!("cep_rl/KukaReach-v0, {}: step {}", scene.name, qs.len() - 1);
@@ -379,7 +382,7 @@ impl RustEnv {
 struct RustVecEnv {
     /// The envs, and whether one panicked (its worker thread may be gone: the vector env is then
     /// refused from there on).
-    envs: Mutex<(env::VecEnv<train::TrainEnv>, bool)>,
+    envs: Mutex<(env::VecEnv<lifecycle::TrainEnv>, bool)>,
     #[pyo3(get)]
     num_envs: usize,
     /// Each env's spec.
@@ -473,8 +476,9 @@ impl RustVecEnv {
             }
         }
         let info = &step.infos;
-        let flags =
-            |f: &dyn Fn(&train::StepInfo) -> bool| -> Vec<bool> { info.iter().map(f).collect() };
+        let flags = |f: &dyn Fn(&lifecycle::StepInfo) -> bool| -> Vec<bool> {
+            info.iter().map(f).collect()
+        };
         let distance: Vec<f64> = info
             .iter()
             .map(|i| i.distance.unwrap_or(f64::NAN))
@@ -567,7 +571,7 @@ impl RustPrior {
         method.insert("kind".into(), "prior".into());
         doc.insert("method".into(), toml::Value::Table(method));
         let text = toml::to_string(&doc).expect("a table serialises");
-        let run = train::RunConfig::from_toml(&text, &[])
+        let run = lifecycle::RunConfig::from_toml(&text, &[])
             .and_then(|cfg| cfg.resolve())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let (obs_dim, action_dim) = (run.obs_dim(), run.action_dim());
@@ -696,7 +700,7 @@ fn rows_of<'py>(
 /// The registered env names.
 #[pyfunction]
 fn env_names() -> Vec<String> {
-    train::env_names()
+    lifecycle::env_names()
 }
 
 /// Whether env `name` renders (`render_mode="rgb_array"`): PuckHit, from above, and KukaReach,
@@ -764,7 +768,7 @@ mod probe {
 #[pymodule]
 fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     if std::env::var_os("CEP_RL_TEST_PROBES").is_some() {
-        train::register_env("panic_probe", probe::Probe::new);
+        lifecycle::register_env("panic_probe", probe::Probe::new);
     }
     m.add_class::<EnvSpec>()?;
     m.add_class::<RustEnv>()?;
