@@ -85,37 +85,20 @@ pub fn behaviour_clone(
         let (mut sum, mut batches) = (0.0, 0);
         for mb in order.chunks(cfg.batch.max(1)) {
             let b = mb.len();
-            let x: Vec<f32> = mb
-                .iter()
-                .flat_map(|&k| {
-                    obs[k * obs_dim..(k + 1) * obs_dim]
-                        .iter()
-                        .map(|&v| v as f32)
-                })
-                .collect();
-            let y: Vec<f32> = mb
-                .iter()
-                .flat_map(|&k| {
-                    actions[k * act_dim..(k + 1) * act_dim]
-                        .iter()
-                        .map(|&v| v as f32)
-                })
-                .collect();
-            let x = Tensor::<2>::from_data(TensorData::new(x, [b, obs_dim]), device);
-            let y = Tensor::<2>::from_data(TensorData::new(y, [b, act_dim]), device);
+            // Rows `mb` of a row-major array of `width` columns, as a [b, width] tensor.
+            let rows = |data: &[f64], width: usize| {
+                let v: Vec<f32> = mb
+                    .iter()
+                    .flat_map(|&k| data[k * width..(k + 1) * width].iter().map(|&v| v as f32))
+                    .collect();
+                Tensor::<2>::from_data(TensorData::new(v, [b, width]), device)
+            };
+            let (x, y) = (rows(obs, obs_dim), rows(actions, act_dim));
             let error = (actor.mean.forward(x) - y).square();
             let loss = match variances {
                 None => error.mean(),
                 Some(var) => {
-                    let v: Vec<f32> = mb
-                        .iter()
-                        .flat_map(|&k| {
-                            var[k * act_dim..(k + 1) * act_dim]
-                                .iter()
-                                .map(|&v| v as f32)
-                        })
-                        .collect();
-                    let v = Tensor::<2>::from_data(TensorData::new(v, [b, act_dim]), device);
+                    let v = rows(var, act_dim);
                     let log_std = actor.log_std.val().unsqueeze::<2>().expand([b, act_dim]);
                     let two_var = log_std.clone().mul_scalar(2.0).exp().mul_scalar(2.0);
                     ((v + error) / two_var + log_std).sum_dim(1).mean()
