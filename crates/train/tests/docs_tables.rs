@@ -1,4 +1,4 @@
-//! Every table of docs/results.md, reactive.md, arm.md, ablation.md, reaching.md and archive.md is held by a committed file: the line
+//! Every table of docs/results.md, reactive.md, arm.md, ablation.md, reaching.md, tuning.md and archive.md is held by a committed file: the line
 //! before each table is a marker, `<!-- table: SOURCE ... -->` or `<!-- table: prose -->`.
 //!
 //! - A SOURCE is a file under docs/ (a markdown or text file with markdown tables, or a CSV),
@@ -16,6 +16,12 @@
 //!   ratio), link targets and code spans aside.
 //! - A `measured YYYY-MM-DD` table is a measurement of that day that no committed file holds
 //!   (the archive's earlier benchmarks); its marker must carry the date.
+//!
+//! - Every page's prose (every page directly under docs/ but the archive) is held too: each
+//!   number is a number of a table row of the page or of a file its one
+//!   `<!-- prose: FILE ... -->` marker names, or stands in a paragraph that carries the date it
+//!   was measured and names the committed output it came from
+//!   (`every_pages_prose_numbers_are_held`; what counts as a number: `stated_numbers`).
 //!
 //! The sources are themselves held: summary.md, statistics.csv and the reactive results are
 //! regenerated or recomputed from their CSVs by `published.rs` and `reactive.rs`; the example
@@ -37,7 +43,7 @@ fn norm(cell: &str) -> String {
     let s = cell
         .replace("**", "")
         .replace('−', "-")
-        .replace(['\u{a0}', '\u{2009}'], " ");
+        .replace(['\u{a0}', '\u{2009}', '\u{202f}'], " ");
     let chars: Vec<char> = s.chars().collect();
     let mut out = String::new();
     for (i, &c) in chars.iter().enumerate() {
@@ -472,35 +478,286 @@ fn the_undated_measurement_check_catches_one() {
     assert!(!has_date("fits 2026 and 12-21"));
 }
 
-/// Every number in the prose of docs page `page` is a number of a table row of `sources`.
-fn assert_prose_held(page: &str, sources: &[&str]) {
-    let text = std::fs::read_to_string(docs().join(page)).unwrap();
-    let unheld = unheld_numbers(&text, sources);
+/// The pages whose prose [`prose_findings`] holds: every page directly under docs/ but the
+/// archive, which keeps earlier measurements as they were.
+fn prose_pages() -> Vec<String> {
+    let mut pages: Vec<String> = std::fs::read_dir(docs())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".md") && n != "archive.md")
+        .collect();
+    pages.sort();
+    pages
+}
+
+/// The sources a page's prose names in its marker, `<!-- prose: SOURCE ... -->` (files under
+/// docs/); the page's own tables always count.
+fn prose_sources(page: &str, text: &str) -> Result<Vec<String>, String> {
+    let mut out = vec![page.to_string()];
+    let mut markers = 0;
+    for line in text.lines() {
+        if let Some(rest) = line.trim().strip_prefix("<!-- prose:") {
+            markers += 1;
+            let spec = rest.trim_end_matches("-->");
+            for file in spec.split_whitespace() {
+                if !docs().join(file).is_file() {
+                    return Err(format!(
+                        "{page}: prose source {file} is not a file under docs/"
+                    ));
+                }
+                out.push(file.to_string());
+            }
+        }
+    }
+    match markers {
+        1 => Ok(out),
+        n => Err(format!(
+            "{page}: {n} `<!-- prose: SOURCE ... -->` markers; give exactly one, naming the files \
+             its prose's numbers come from"
+        )),
+    }
+}
+
+/// The numbers a source holds: a markdown file's table rows (headers included), every number
+/// of any other file (a CSV, a bench binary's printed output).
+fn held_numbers(file: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(docs().join(file)).unwrap();
+    if file.ends_with(".md") {
+        let rows: Vec<&str> = text.lines().filter(|l| l.starts_with('|')).collect();
+        numbers(&rows.join("\n"))
+    } else {
+        numbers(&text)
+    }
+}
+
+/// The prose paragraphs of a page, each with its first line's number: code blocks, tables,
+/// markers, headings and images left out.
+fn paragraphs(text: &str) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    let (mut fenced, mut comment) = (false, false);
+    let mut cur: Option<(usize, String)> = None;
+    for (i, line) in text.lines().enumerate() {
+        let trimmed = line.trim_start();
+        let skip = if trimmed.starts_with("```") {
+            fenced = !fenced;
+            true
+        } else if comment || trimmed.starts_with("<!--") {
+            comment = !trimmed.contains("-->");
+            true
+        } else {
+            fenced
+                || trimmed.is_empty()
+                || ["|", "#", "<img", "![", "<"]
+                    .iter()
+                    .any(|p| trimmed.starts_with(p))
+        };
+        if skip {
+            out.extend(cur.take());
+            continue;
+        }
+        let (_, par) = cur.get_or_insert_with(|| (i + 1, String::new()));
+        par.push_str(line);
+        par.push(' ');
+    }
+    out.extend(cur);
+    out
+}
+
+/// The code spans and link targets of `text`: where a paragraph names files.
+fn named_paths(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let chars: Vec<char> = text.chars().collect();
+    let (mut code, mut target) = (None::<String>, None::<String>);
+    for (i, &c) in chars.iter().enumerate() {
+        match (c, &mut code, &mut target) {
+            ('`', Some(_), _) => out.extend(code.take()),
+            ('`', None, None) => code = Some(String::new()),
+            ('(', None, None) if i > 0 && chars[i - 1] == ']' => target = Some(String::new()),
+            (')', None, Some(_)) => out.extend(target.take()),
+            (c, Some(s), _) | (c, None, Some(s)) => s.push(c),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Whether the paragraph is a dated measurement: it carries a date (YYYY-MM-DD) and names, in a
+/// code span or link, a committed file (under docs/ or the repository root) that holds its output.
+fn dated_with_output(par: &str, page_dir: &Path) -> bool {
+    has_date(par)
+        && named_paths(par).iter().any(|p| {
+            let p = p.split('#').next().unwrap_or("").trim();
+            !p.is_empty()
+                && (p.contains('.') || p.contains('/'))
+                && [docs(), docs().join(".."), page_dir.to_path_buf()]
+                    .iter()
+                    .any(|d| d.join(p).is_file())
+        })
+}
+
+/// The numbers a paragraph's prose states: code spans (commands, config values such as
+/// `run.fits = 48`), link targets, dates, versions (`2.9.2`: two dots or more) and names
+/// (digits joined to letters: `3-D`, `SB3`, `H100`, `PuckHit-v0`; a unit such as `40s` still
+/// counts as a number) left out.
+fn stated_numbers(par: &str) -> Vec<String> {
+    let plain = regex_free_strip(par);
+    let mut masked = String::new();
+    let chars: Vec<char> = plain.chars().collect();
+    let mut i = 0;
+    while i < chars.len() {
+        if chars.len() >= i + 10 && is_date(&chars[i..i + 10].iter().collect::<String>()) {
+            masked.push_str(" date ");
+            i += 10;
+        } else {
+            masked.push(chars[i]);
+            i += 1;
+        }
+    }
+    const UNITS: &[&str] = &[
+        "s", "ms", "us", "µs", "ns", "m", "mm", "cm", "km", "h", "min", "Hz", "kHz", "GB", "GiB",
+        "MB", "MiB", "KB", "KiB", "k", "M", "G", "x",
+    ];
+    let chars: Vec<char> = norm(&masked).chars().collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i];
+        let signed = c == '-'
+            && chars.get(i + 1).is_some_and(char::is_ascii_digit)
+            && (i == 0 || !(chars[i - 1].is_alphanumeric() || chars[i - 1] == '-'));
+        if !(c.is_ascii_digit() || signed) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        i += 1;
+        while i < chars.len()
+            && (chars[i].is_ascii_digit()
+                || (chars[i] == '.' && chars.get(i + 1).is_some_and(char::is_ascii_digit)))
+        {
+            i += 1;
+        }
+        let token: String = chars[start..i].iter().collect();
+        let before = |k: usize| start.checked_sub(k).map(|j| chars[j]);
+        let glued_before = before(1).is_some_and(|c| c.is_alphabetic() || c == '_')
+            || (before(1) == Some('-') && before(2).is_some_and(char::is_alphabetic));
+        let mut j = i;
+        if chars.get(j) == Some(&'-') {
+            j += 1;
+        }
+        let word: String = chars[j..]
+            .iter()
+            .take_while(|c| c.is_alphabetic() || **c == '_')
+            .collect();
+        let glued_after = !word.is_empty() && !(j == i && UNITS.contains(&word.as_str()));
+        let version = token.matches('.').count() >= 2;
+        if !(glued_before || glued_after || version) {
+            out.push(token);
+        }
+    }
+    out
+}
+
+/// What is wrong with a page's prose: each number that neither a table row of its sources (its
+/// own tables and those its `<!-- prose: -->` marker names) holds nor a dated paragraph that
+/// names its committed output carries, as `page:line: number`.
+fn prose_findings(page: &str, text: &str) -> Result<Vec<String>, String> {
+    let sources = prose_sources(page, text)?;
+    let held: Vec<String> = sources
+        .iter()
+        .flat_map(|s| {
+            if s == page {
+                let rows: Vec<&str> = text.lines().filter(|l| l.starts_with('|')).collect();
+                numbers(&rows.join("\n"))
+            } else {
+                held_numbers(s)
+            }
+        })
+        .collect();
+    let page_dir = docs().join(page).parent().unwrap().to_path_buf();
+    let mut out = Vec::new();
+    for (line, par) in paragraphs(text) {
+        if dated_with_output(&par, &page_dir) {
+            continue;
+        }
+        for n in stated_numbers(&par) {
+            if !held.contains(&n) {
+                out.push(format!("{page}:{line}: {n}"));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Every number in the prose of every page under docs/ (the archive aside) is held: a number of
+/// a table row of the page or of a file its `<!-- prose: -->` marker names, or of a paragraph
+/// that carries the date it was measured on and names the committed output it came from.
+#[test]
+fn every_pages_prose_numbers_are_held() {
+    let mut failures = Vec::new();
+    let pages = prose_pages();
+    for page in &pages {
+        let text = std::fs::read_to_string(docs().join(page)).unwrap();
+        match prose_findings(page, &text) {
+            Ok(found) => failures.extend(found),
+            Err(e) => failures.push(e),
+        }
+    }
+    assert!(pages.len() >= 8, "pages found: {pages:?}");
     assert!(
-        unheld.is_empty(),
-        "docs/{page}'s prose has numbers no source holds: {unheld:?}"
+        failures.is_empty(),
+        "numbers in the docs' prose that no named source holds ({}):\n{}",
+        failures.len(),
+        failures.join("\n")
     );
 }
 
-/// docs/arm.md's prose: every number in it is a number of its sources (README's table, the
-/// sweep's summary, the composed-actions measurement) or of its own held tables.
+/// The probe: on every page, the first number the check holds, changed, is caught; a dated
+/// paragraph whose output file is not committed is checked like any other.
 #[test]
-fn the_arm_pages_prose_numbers_are_held() {
-    assert_prose_held(
-        "arm.md",
-        &[
-            "results/headline.md",
-            "results/arm/ten_seeds/summary.md",
-            "results/arm/composed_actions.txt",
-            "arm.md",
-        ],
+fn the_prose_check_catches_a_changed_number_on_every_page() {
+    for page in prose_pages() {
+        let text = std::fs::read_to_string(docs().join(page.as_str())).unwrap();
+        let page_dir = docs();
+        let (line, n) = paragraphs(&text)
+            .into_iter()
+            .filter(|(_, p)| !dated_with_output(p, &page_dir))
+            .find_map(|(line, p)| stated_numbers(&p).first().map(|n| (line, n.clone())))
+            .unwrap_or_else(|| panic!("{page}: no prose number to probe"));
+        // The probe: the number with digits appended ("48" → "4897531") at one of its places
+        // on the paragraph's lines (the first that is prose, not a code span).
+        let lines: Vec<String> = text.lines().map(norm).collect();
+        let end = (line - 1..lines.len())
+            .find(|&i| lines[i].trim().is_empty())
+            .unwrap_or(lines.len());
+        let changed = format!("{n}97531");
+        let caught = (line - 1..end).any(|i| {
+            lines[i].match_indices(n.as_str()).any(|(at, _)| {
+                let mut probe = lines.clone();
+                probe[i].insert_str(at + n.len(), "97531");
+                prose_findings(&page, &probe.join("\n"))
+                    .unwrap()
+                    .iter()
+                    .any(|f| f.ends_with(&format!(": {changed}")))
+            })
+        });
+        assert!(
+            caught,
+            "{page}: {n} (line {line}) changed to {changed} is not caught"
+        );
+    }
+    let par = "Measured on 2026-12-21 (`docs/benchmarks/no_such_output.txt`): 5.4× PyBullet.";
+    assert!(!dated_with_output(par, &docs()));
+    assert!(dated_with_output(
+        "Measured on 2026-12-21 (`docs/results/tuning/ceiling.csv`): 5.4×.",
+        &docs()
+    ));
+    assert_eq!(
+        stated_numbers(
+            "3-D, SB3, H100, `run.fits = 48`, 2.9.2, 2026-12-21, 40 s, 40s, −925.7 and 8 016 steps"
+        ),
+        ["40", "40", "-925.7", "8016"]
     );
-}
-
-/// docs/ablation.md's prose: every number in it is a number of its own held tables.
-#[test]
-fn the_ablation_pages_prose_numbers_are_held() {
-    assert_prose_held("ablation.md", &["ablation.md"]);
 }
 
 /// The numbers of `text` (`−` read as `-`, digit groups joined).
