@@ -270,26 +270,27 @@ impl<E: Env + Send + 'static> VecEnv<E> {
             caller: Mutex::new(None),
             caller_parked: AtomicBool::new(false),
         });
-        let mut workers = Vec::new();
-        for k in 1..shared.chunks.len() {
-            let parked = Arc::new(AtomicBool::new(false));
-            let (s, p) = (shared.clone(), parked.clone());
-            let handle = std::thread::Builder::new()
-                .name(format!("vec-env-{k}"))
-                .spawn(move || work(&s, k, &p))?;
-            workers.push(Worker {
-                parked,
-                handle: Some(handle),
-            });
-        }
-        Ok(Self {
+        let mut out = Self {
             shared,
-            workers,
+            workers: Vec::new(),
             pacer: Pacer::new(),
             num_envs,
             obs_dim,
             act_dim,
-        })
+        };
+        for k in 1..out.shared.chunks.len() {
+            let parked = Arc::new(AtomicBool::new(false));
+            let (s, p) = (out.shared.clone(), parked.clone());
+            // On a failed spawn `out` is dropped, which stops and joins the workers so far.
+            let handle = std::thread::Builder::new()
+                .name(format!("vec-env-{k}"))
+                .spawn(move || work(&s, k, &p))?;
+            out.workers.push(Worker {
+                parked,
+                handle: Some(handle),
+            });
+        }
+        Ok(out)
     }
 
     /// Runs `f` on env `i`.
@@ -318,12 +319,41 @@ impl<E: Env + Send + 'static> VecEnv<E> {
 
     /// Resets every env, env i with seed `seed + i` (Gymnasium's vector convention); returns the
     /// observations, env-major.
+    ///
+    /// The envs reset in parallel, one scoped thread per chunk of the workers' (the calling thread
+    /// takes the first, and any chunk whose thread fails to spawn); env i's observation depends
+    /// only on its seed, whichever thread resets it.
     pub fn reset(&mut self, seed: u64) -> Vec<f64> {
-        let mut obs = Vec::with_capacity(self.num_envs * self.obs_dim);
-        for (i, slot) in self.shared.slots.iter().enumerate() {
-            obs.extend(lock(slot).env.reset(Some(seed.wrapping_add(i as u64))));
-        }
-        obs
+        let slots = &self.shared.slots;
+        let reset_chunk = |chunk: &Range<usize>| -> Vec<f64> {
+            chunk
+                .clone()
+                .flat_map(|i| lock(&slots[i]).env.reset(Some(seed.wrapping_add(i as u64))))
+                .collect()
+        };
+        let chunks = &self.shared.chunks;
+        let parts: Vec<Vec<f64>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = chunks[1..]
+                .iter()
+                .map(|chunk| {
+                    std::thread::Builder::new()
+                        .name("vec-env-reset".into())
+                        .spawn_scoped(scope, move || reset_chunk(chunk))
+                        .map_err(|_| chunk)
+                })
+                .collect();
+            let mut parts = vec![reset_chunk(&chunks[0])];
+            for handle in handles {
+                parts.push(match handle {
+                    Ok(h) => h
+                        .join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+                    Err(chunk) => reset_chunk(chunk),
+                });
+            }
+            parts
+        });
+        parts.concat()
     }
 
     /// Steps env i with `actions[i * act_dim .. (i + 1) * act_dim]`, resetting those whose episode
@@ -508,5 +538,49 @@ mod tests {
             }
         }
         assert!(stalled > 0, "the worker never claimed its first env");
+    }
+
+    /// An env whose reset returns its seed and records the thread that ran it.
+    struct Resets {
+        space: BoxSpace,
+        threads: Arc<Mutex<Vec<ThreadId>>>,
+    }
+
+    impl Env for Resets {
+        type Info = ();
+        fn observation_space(&self) -> &BoxSpace {
+            &self.space
+        }
+        fn action_space(&self) -> &BoxSpace {
+            &self.space
+        }
+        fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+            lock(&self.threads).push(std::thread::current().id());
+            vec![seed.unwrap() as f64]
+        }
+        fn step(&mut self, _action: &[f64]) -> Result<Step<()>, ActionError> {
+            unreachable!("the test only resets")
+        }
+    }
+
+    #[test]
+    fn reset_runs_each_env_once_on_every_threads_chunk_and_keeps_env_order() {
+        let threads = Arc::new(Mutex::new(Vec::new()));
+        let envs = (0..7)
+            .map(|_| Resets {
+                space: BoxSpace::symmetric(1, 1.0),
+                threads: threads.clone(),
+            })
+            .collect();
+        let mut venv = VecEnv::new(envs, 3).unwrap();
+        assert_eq!(
+            venv.reset(10),
+            (10..17).map(|s| s as f64).collect::<Vec<_>>()
+        );
+        let mut seen = lock(&threads).clone();
+        assert_eq!(seen.len(), 7, "one reset per env");
+        seen.sort_by_key(|t| format!("{t:?}"));
+        seen.dedup();
+        assert_eq!(seen.len(), 3, "the three chunks reset on three threads");
     }
 }

@@ -133,8 +133,7 @@ where
                 .with_grad_clipping(clipping.clone())
                 .init()
         };
-        let mut venv = VecEnv::new(envs, cfg.env_threads).map_err(RlError::Threads)?;
-        let obs = venv.reset(seed.wrapping_mul(1_000_003));
+        let venv = VecEnv::new(envs, cfg.env_threads).map_err(RlError::Threads)?;
         let episodes = vec![EpisodeTotals::default(); cfg.num_envs];
         let cfg_envs = cfg.num_envs;
         Ok(Self {
@@ -148,7 +147,8 @@ where
             venv,
             seed,
             device,
-            obs,
+            // The first fit resets the envs (each once) before its first step.
+            obs: Vec::new(),
             episodes,
             composer_seen: vec![ComposerTotals::default(); cfg_envs],
             fit: 0,
