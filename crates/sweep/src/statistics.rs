@@ -135,8 +135,9 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
          final-fit return in profiles.png. All of it is in statistics.csv. With {n} runs a \
          member the bootstrap sees only those {n} values: when every run of X beats every run \
          of Y, P = 1 and its interval is [1, 1], yet an exact permutation test of {n} against \
-         {n} runs cannot go below p = {:.3} (one-sided); read \"separated\" as \"the \
-         runs do not overlap\", not as significance.\n",
+         {n} runs cannot go below p = {:.3} (one-sided); \"separated\" marks a P whose \
+         interval excludes 0.5, a statement about these runs' bootstrap, not a test of \
+         significance.\n",
         1.0 / binomial(2 * n, n) as f64,
     );
     for (si, score) in SCORES.iter().enumerate() {

@@ -545,9 +545,10 @@ fn paragraphs(text: &str) -> Vec<(usize, String)> {
             comment = !trimmed.contains("-->");
             true
         } else {
+            // HTML lines are prose too (a `<summary>`), all but images and bare tags.
             fenced
                 || trimmed.is_empty()
-                || ["|", "#", "<img", "![", "<"]
+                || ["|", "#", "<img", "![", "</", "<details", "<br"]
                     .iter()
                     .any(|p| trimmed.starts_with(p))
         };
@@ -581,17 +582,26 @@ fn named_paths(text: &str) -> Vec<String> {
     out
 }
 
+/// The folders under docs/ that hold committed outputs (runs, bench and example outputs), not
+/// pages.
+const OUTPUT_DIRS: [&str; 4] = ["results", "reactive", "benchmarks", "python"];
+
 /// Whether the paragraph is a dated measurement: it carries a date (YYYY-MM-DD) and names, in a
-/// code span or link, a committed file (under docs/ or the repository root) that holds its output.
+/// code span or link, a committed output: a file under one of docs/'s [`OUTPUT_DIRS`] (a page
+/// or a source file is not an output).
 fn dated_with_output(par: &str, page_dir: &Path) -> bool {
+    let outputs: Vec<PathBuf> = OUTPUT_DIRS
+        .iter()
+        .map(|d| docs().join(d).canonicalize().unwrap())
+        .collect();
     has_date(par)
         && named_paths(par).iter().any(|p| {
             let p = p.split('#').next().unwrap_or("").trim();
             !p.is_empty()
-                && (p.contains('.') || p.contains('/'))
                 && [docs(), docs().join(".."), page_dir.to_path_buf()]
                     .iter()
-                    .any(|d| d.join(p).is_file())
+                    .filter_map(|d| d.join(p).canonicalize().ok())
+                    .any(|f| f.is_file() && outputs.iter().any(|o| f.starts_with(o)))
         })
 }
 
@@ -752,6 +762,13 @@ fn the_prose_check_catches_a_changed_number_on_every_page() {
         "Measured on 2026-12-21 (`docs/results/tuning/ceiling.csv`): 5.4×.",
         &docs()
     ));
+    assert!(
+        !dated_with_output(
+            "Measured on 2026-12-21 ([the archive](archive.md)): 5.4×.",
+            &docs()
+        ),
+        "a page is not an output"
+    );
     assert_eq!(
         stated_numbers(
             "3-D, SB3, H100, `run.fits = 48`, 2.9.2, 2026-12-21, 40 s, 40s, −925.7 and 8 016 steps"
