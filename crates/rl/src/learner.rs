@@ -20,6 +20,13 @@ pub trait Learner {
     /// from it. Returns the fit's metrics (its own quantities, NaN where it has none).
     fn fit(&mut self) -> Result<FitMetrics, RlError>;
 
+    /// The number of fits the run will make, told before the first (a learner may use it to
+    /// work ahead, as PPO collects fit k + 1's rollout during fit k's critic update, or for a
+    /// schedule). The default ignores it.
+    fn plan(&mut self, fits: usize) {
+        let _ = fits;
+    }
+
     /// The learner's whole state after its last fit, as bytes that [`Learner::restore_state`]
     /// reads back (and refuses when they are damaged). An error where no exact state can be
     /// taken now (PPO: the envs mid-episode); the run goes on without that checkpoint.

@@ -18,7 +18,7 @@ use crate::error::RlError;
 use crate::metrics::{EpisodeTotals, FitMetrics, FitTotals};
 use crate::policy::{Actor, Critic};
 use crate::rollout::{Rollout, advantages};
-use crate::update::{ActorCritic, UpdateSeeds, update};
+use crate::update::{ActorCritic, UpdateSeeds, update_then};
 use env::{CollisionRecord, StepStats};
 
 /// The seed of stream `stream` of fit `fit` (SplitMix64 finaliser over the mixed inputs).
@@ -34,19 +34,41 @@ fn stream_seed(seed: u64, fit: usize, stream: u64) -> u64 {
 /// A PPO learner over `VecEnv<E>`.
 pub struct Ppo<E: Env + Send + 'static> {
     cfg: PpoConfig,
-    venv: VecEnv<E>,
+    envs: Envs<E>,
     learner: ActorCritic,
     seed: u64,
     device: Device,
-    obs: Vec<f64>,
-    episodes: Vec<EpisodeTotals>,
-    /// Each env's composer totals at the end of the last fit.
-    composer_seen: Vec<ComposerTotals>,
     fit: usize,
     env_steps: usize,
+    /// The fits the run will make ([`crate::Learner::plan`]): fit k < `planned` − 1 collects
+    /// fit k + 1's rollout while its critic's update finishes.
+    planned: usize,
+    /// Fit k + 1's rollout, collected during fit k's critic update.
+    next: Option<Prefetched>,
+}
+
+/// What the rollout side of PPO keeps between fits: the envs, their observations and episode
+/// statistics so far.
+struct Envs<E: Env + Send + 'static> {
+    venv: VecEnv<E>,
+    obs: Vec<f64>,
+    episodes: Vec<EpisodeTotals>,
+    /// Each env's composer totals at the end of the last rollout.
+    composer_seen: Vec<ComposerTotals>,
     /// The collision steps since the last [`Ppo::take_collisions`], with their env's index,
     /// when logging them ([`Ppo::log_collisions`]).
     collisions: Option<Vec<(usize, CollisionRecord)>>,
+}
+
+/// A rollout collected ahead of its fit, with the metrics and collision steps it recorded, how
+/// long it took, and whether the envs were at an episode boundary before it (what a checkpoint
+/// of the fit before it is taken at).
+struct Prefetched {
+    rollout: Result<Rollout, RlError>,
+    metrics: FitMetrics,
+    collisions: Vec<(usize, CollisionRecord)>,
+    seconds: f64,
+    boundary_before: bool,
 }
 
 /// Each env's a_H (rows of `log_std.len()`) followed by the policy's log σ: the action of an env
@@ -144,28 +166,33 @@ where
                 critic_opt: adam(),
             },
             cfg,
-            venv,
+            envs: Envs {
+                venv,
+                // The first fit resets the envs (each once) before its first step.
+                obs: Vec::new(),
+                episodes,
+                composer_seen: vec![ComposerTotals::default(); cfg_envs],
+                collisions: None,
+            },
             seed,
             device,
-            // The first fit resets the envs (each once) before its first step.
-            obs: Vec::new(),
-            episodes,
-            composer_seen: vec![ComposerTotals::default(); cfg_envs],
             fit: 0,
             env_steps: 0,
-            collisions: None,
+            planned: 0,
+            next: None,
         })
     }
 
     /// Keeps every training step's [`CollisionRecord`] (where the env reports one) for
     /// [`Ppo::take_collisions`]; nothing is kept otherwise.
     pub fn log_collisions(&mut self) {
-        self.collisions.get_or_insert_with(Vec::new);
+        self.envs.collisions.get_or_insert_with(Vec::new);
     }
 
     /// The collision steps kept since the last call, in step order, each with its env's index.
     pub fn take_collisions(&mut self) -> Vec<(usize, CollisionRecord)> {
-        self.collisions
+        self.envs
+            .collisions
             .as_mut()
             .map(std::mem::take)
             .unwrap_or_default()
@@ -192,7 +219,9 @@ where
         cfg: &crate::bc::BcConfig,
         seed: u64,
     ) -> Result<Vec<f64>, RlError> {
-        let obs_dim = self.venv.obs_dim();
+        // A rollout collected with the actor before cloning is not this actor's.
+        self.next = None;
+        let obs_dim = self.envs.venv.obs_dim();
         let (actor, losses) = crate::bc::behaviour_clone(
             self.learner.actor.clone(),
             obs,
@@ -215,8 +244,22 @@ where
     /// Every env is at the start of an episode (true between fits when `steps_per_fit` is a
     /// multiple of `num_envs` × the episode length, as the paper's 42 000 = 30 × 1400).
     pub fn at_episode_boundary(&self) -> bool {
-        let fresh = EpisodeTotals::default();
-        self.episodes.iter().all(|e| *e == fresh)
+        match &self.next {
+            Some(next) => next.boundary_before,
+            None => self.envs.at_episode_boundary(),
+        }
+    }
+
+    /// Makes fit k < `fits` − 1 collect fit k + 1's rollout while fit k's critic update
+    /// finishes (the rollout reads only the actor, whose update is done by then). The numbers
+    /// are those of fits one after the other: the same actor, envs and random streams.
+    pub fn plan(&mut self, fits: usize) {
+        self.planned = fits;
+    }
+
+    /// Whether the next fit's rollout is already collected (during the last fit's update).
+    pub fn collected_ahead(&self) -> bool {
+        self.next.is_some()
     }
 
     /// The learner's state between fits. Only at an episode boundary: the envs' state is then
@@ -240,6 +283,7 @@ where
             )));
         }
         self.learner = ckpt.load_into(&self.learner)?;
+        self.next = None;
         self.fit = ckpt.fit;
         self.env_steps = ckpt.env_steps;
         Ok(())
@@ -252,11 +296,28 @@ where
     /// resets env i with a seed from (seed, k, i).
     pub fn fit(&mut self) -> Result<FitMetrics, RlError> {
         let start = Instant::now();
-        let mut m = FitMetrics {
-            fit: self.fit,
-            ..FitMetrics::default()
+        let (rollout, mut m, collected_before) = match self.next.take() {
+            Some(next) => {
+                if let Some(log) = &mut self.envs.collisions {
+                    log.extend(next.collisions);
+                }
+                (next.rollout?, next.metrics, next.seconds)
+            }
+            None => {
+                let mut m = FitMetrics {
+                    fit: self.fit,
+                    ..FitMetrics::default()
+                };
+                let rollout = self.envs.collect(
+                    &self.learner.actor,
+                    &self.cfg,
+                    self.seed,
+                    self.fit,
+                    &mut m,
+                )?;
+                (rollout, m, 0.0)
+            }
         };
-        let rollout = self.collect(&mut m)?;
         let rows = rollout.log_probs.len();
         let t0 = Instant::now();
         let critic = self.learner.critic.valid();
@@ -281,15 +342,23 @@ where
             actor: stream_seed(self.seed, self.fit, 2),
             critic: stream_seed(self.seed, self.fit, 3),
         };
-        let stats = update(
+        // Fit k + 1's rollout, if there is one, runs once the actor's update is done, while the
+        // critic's finishes.
+        let (envs, cfg, seed, next_fit) = (&mut self.envs, &self.cfg, self.seed, self.fit + 1);
+        let ahead = next_fit < self.planned;
+        let (stats, next) = update_then(
             &mut self.learner,
             &batch,
-            &self.cfg,
+            cfg,
             seeds,
-            self.cfg.concurrent_update,
+            cfg.concurrent_update,
             self.fit,
-        )?;
-        m.update_seconds = t1.elapsed().as_secs_f64();
+            |actor| ahead.then(|| envs.prefetch(actor, cfg, seed, next_fit)),
+        );
+        self.next = next.flatten();
+        let stats = stats?;
+        let collected_ahead = self.next.as_ref().map_or(0.0, |n| n.seconds);
+        m.update_seconds = t1.elapsed().as_secs_f64() - collected_ahead;
         m.policy_loss = stats.policy_loss;
         m.approx_kl = stats.approx_kl;
         m.clip_fraction = stats.clip_fraction;
@@ -302,27 +371,65 @@ where
         m.mean_std = log_std.iter().map(|l| l.exp()).sum::<f64>() / log_std.len() as f64;
         self.env_steps += rows;
         m.env_steps = self.env_steps;
-        m.steps_per_second = rows as f64 / start.elapsed().as_secs_f64();
+        m.steps_per_second =
+            rows as f64 / (collected_before + start.elapsed().as_secs_f64() - collected_ahead);
         self.fit += 1;
         Ok(m)
+    }
+}
+
+impl<E: Env + Send + 'static> Envs<E>
+where
+    E::Info: StepStats,
+{
+    fn at_episode_boundary(&self) -> bool {
+        let fresh = EpisodeTotals::default();
+        self.episodes.iter().all(|e| *e == fresh)
+    }
+
+    /// Fit `fit`'s rollout ahead of its fit, with what it records kept apart.
+    fn prefetch(&mut self, actor: &Actor, cfg: &PpoConfig, seed: u64, fit: usize) -> Prefetched {
+        let start = Instant::now();
+        let boundary_before = self.at_episode_boundary();
+        let kept = self.collisions.as_ref().map_or(0, Vec::len);
+        let mut metrics = FitMetrics {
+            fit,
+            ..FitMetrics::default()
+        };
+        let rollout = self.collect(actor, cfg, seed, fit, &mut metrics);
+        let collisions = self
+            .collisions
+            .as_mut()
+            .map_or_else(Vec::new, |log| log.split_off(kept));
+        Prefetched {
+            rollout,
+            metrics,
+            collisions,
+            seconds: start.elapsed().as_secs_f64(),
+            boundary_before,
+        }
     }
 
     /// Steps the envs for `steps_per_fit / num_envs` steps with actions a_H ~ π_θ(· | s), the
     /// actor's mean computed in one batched forward per step; fills the episode statistics and
     /// timings of `m`.
-    fn collect(&mut self, m: &mut FitMetrics) -> Result<Rollout, RlError> {
-        let mut rng = StdRng::seed_from_u64(stream_seed(self.seed, self.fit, 0));
+    fn collect(
+        &mut self,
+        actor: &Actor,
+        cfg: &PpoConfig,
+        seed: u64,
+        fit: usize,
+        m: &mut FitMetrics,
+    ) -> Result<Rollout, RlError> {
+        let mut rng = StdRng::seed_from_u64(stream_seed(seed, fit, 0));
         if self.at_episode_boundary() {
-            self.obs = self.venv.reset(stream_seed(self.seed, self.fit, 1));
+            self.obs = self.venv.reset(stream_seed(seed, fit, 1));
         }
-        let (n, steps) = (
-            self.cfg.num_envs,
-            self.cfg.steps_per_fit / self.cfg.num_envs,
-        );
+        let (n, steps) = (cfg.num_envs, cfg.steps_per_fit / cfg.num_envs);
         let obs_dim = self.venv.obs_dim();
         let inner = Device::flex();
-        let mean = self.learner.actor.valid().mean;
-        let log_std = self.learner.actor.log_std_values();
+        let mean = actor.valid().mean;
+        let log_std = actor.log_std_values();
         let act_dim = log_std.len();
         let std: Vec<f64> = log_std.iter().map(|l| l.exp()).collect();
         let log_norm: f64 = log_std
@@ -330,11 +437,11 @@ where
             .map(|l| -l - 0.5 * (2.0 * std::f64::consts::PI).ln())
             .sum();
         let mut r = Rollout::with_capacity(n, steps, obs_dim, act_dim);
-        let policy_sigma = self.cfg.std_in_action.then(|| mean_of(std.iter().copied()));
+        let policy_sigma = cfg.std_in_action.then(|| mean_of(std.iter().copied()));
         let mut totals = FitTotals::default();
         let mut composers: Vec<Option<ComposerTotals>> = vec![None; n];
         for t in 0..steps {
-            check_observations(self.fit, t, obs_dim, &self.obs)?;
+            check_observations(fit, t, obs_dim, &self.obs)?;
             let t0 = Instant::now();
             let x = to_f32(&self.obs);
             let input = Tensor::<2>::from_data(TensorData::new(x.clone(), [n, obs_dim]), &inner);
@@ -355,7 +462,7 @@ where
                 r.log_probs.push((log_norm - 0.5 * sq) as f32);
             }
             let t1 = Instant::now();
-            let step = if self.cfg.std_in_action {
+            let step = if cfg.std_in_action {
                 self.venv.step(&with_log_std(&actions, &log_std))?
             } else {
                 self.venv.step(&actions)?
@@ -367,7 +474,7 @@ where
                     log.push((i, record));
                 }
                 let ended = step.terminated[i] || step.truncated[i];
-                r.rewards.push(step.rewards[i] * self.cfg.reward_scale);
+                r.rewards.push(step.rewards[i] * cfg.reward_scale);
                 r.terminated.push(step.terminated[i]);
                 r.ended.push(ended);
                 if let (false, Some(f)) = (step.terminated[i], &step.final_obs[i]) {
@@ -375,7 +482,7 @@ where
                 }
                 totals.add_terms(&info.reward_terms());
                 totals.add_scalars(&info.scalars());
-                if let Some(s0) = self.cfg.sigma_head0 {
+                if let Some(s0) = cfg.sigma_head0 {
                     let head = &mu[i * act_dim + act_dim / 2..(i + 1) * act_dim];
                     let (lo, hi) = crate::composer::LOG_SIGMA_H_RANGE;
                     let sigma = head
@@ -391,7 +498,7 @@ where
                     step.rewards[i],
                     [info.collision(), info.link_collision()],
                     info.untouched_reward(),
-                    self.cfg.gamma,
+                    cfg.gamma,
                 );
                 if ended {
                     totals.end(ep, info.distance(), info.success());
@@ -436,6 +543,10 @@ where
 {
     fn fit(&mut self) -> Result<FitMetrics, RlError> {
         Ppo::fit(self)
+    }
+
+    fn plan(&mut self, fits: usize) {
+        Ppo::plan(self, fits);
     }
 
     fn state(&self) -> Result<Vec<u8>, RlError> {

@@ -88,33 +88,74 @@ pub fn update(
     concurrent: bool,
     fit: usize,
 ) -> Result<UpdateStats, RlError> {
+    update_then(learner, batch, cfg, seeds, concurrent, fit, |_| ()).0
+}
+
+/// [`update`], running `between` with the updated actor once the actor's epochs are done and
+/// found finite, while the critic's finish (on their own thread when `concurrent`); its result
+/// is `None` when the actor's update failed.
+pub fn update_then<R>(
+    learner: &mut ActorCritic,
+    batch: &UpdateBatch,
+    cfg: &PpoConfig,
+    seeds: UpdateSeeds,
+    concurrent: bool,
+    fit: usize,
+    between: impl FnOnce(&Actor) -> R,
+) -> (Result<UpdateStats, RlError>, Option<R>) {
     let device = learner.actor.log_std.val().device();
     let (actor, actor_opt) = (learner.actor.clone(), learner.actor_opt.clone());
     let (critic, critic_opt) = (learner.critic.clone(), learner.critic_opt.clone());
-    let fit_actor = || update_actor(actor, actor_opt, batch, cfg, seeds.actor, &device);
+    let fit_actor = || {
+        let (actor, opt, stats) = update_actor(actor, actor_opt, batch, cfg, seeds.actor, &device);
+        check_actor(&actor, stats.0, fit).map(|()| (actor, opt, stats))
+    };
     let fit_critic = || update_critic(critic, critic_opt, batch, cfg, seeds.critic, &device);
-    let (actor, critic) = if concurrent {
+    let ((actor, during), critic) = if concurrent {
         std::thread::scope(|s| {
             let critic = s.spawn(fit_critic);
             let actor = fit_actor();
+            let during = actor.as_ref().ok().map(|(a, _, _)| between(a));
             (
-                actor,
+                (actor, during),
                 critic.join().expect("the critic's update thread panicked"),
             )
         })
     } else {
-        (fit_actor(), fit_critic())
+        let actor = fit_actor();
+        let during = actor.as_ref().ok().map(|(a, _, _)| between(a));
+        ((actor, during), fit_critic())
     };
-    let (actor, actor_opt, (policy_loss, approx_kl, clip_fraction)) = actor;
-    let (critic, critic_opt, value_loss) = critic;
-    for (what, value) in [("policy loss", policy_loss), ("value loss", value_loss)] {
-        if !value.is_finite() {
-            return Err(RlError::NonFinite { what, fit, value });
+    let result = actor.and_then(|actor| {
+        let (critic, critic_opt, value_loss) = critic;
+        if !value_loss.is_finite() {
+            return Err(RlError::NonFinite {
+                what: "value loss",
+                fit,
+                value: value_loss,
+            });
         }
+        check_params("critic parameter", &critic.value, fit)?;
+        Ok((actor, (critic, critic_opt, value_loss)))
+    });
+    match result {
+        Ok(((actor, actor_opt, stats), critic)) => {
+            (Ok(commit(learner, actor, actor_opt, stats, critic)), during)
+        }
+        Err(e) => (Err(e), during),
     }
-    // Nothing from a poisoned update is kept.
+}
+
+/// The actor's update is kept only if its loss, parameters and log σ stayed finite.
+fn check_actor(actor: &Actor, policy_loss: f64, fit: usize) -> Result<(), RlError> {
+    if !policy_loss.is_finite() {
+        return Err(RlError::NonFinite {
+            what: "policy loss",
+            fit,
+            value: policy_loss,
+        });
+    }
     check_params("actor parameter", &actor.mean, fit)?;
-    check_params("critic parameter", &critic.value, fit)?;
     if let Some(&value) = actor.log_std_values().iter().find(|v| !v.is_finite()) {
         return Err(RlError::NonFinite {
             what: "actor log-std",
@@ -122,18 +163,30 @@ pub fn update(
             value,
         });
     }
+    Ok(())
+}
+
+/// Replaces `learner` with both updated networks (nothing from a poisoned update is kept: this
+/// runs only when both were found finite).
+fn commit(
+    learner: &mut ActorCritic,
+    actor: Actor,
+    actor_opt: ModuleOptimizer,
+    (policy_loss, approx_kl, clip_fraction): (f64, f64, f64),
+    (critic, critic_opt, value_loss): (Critic, ModuleOptimizer, f64),
+) -> UpdateStats {
     *learner = ActorCritic {
         actor,
         critic,
         actor_opt,
         critic_opt,
     };
-    Ok(UpdateStats {
+    UpdateStats {
         policy_loss,
         approx_kl,
         clip_fraction,
         value_loss,
-    })
+    }
 }
 
 /// A zero observation through the network: finite iff its parameters are (tanh saturates, so

@@ -231,15 +231,20 @@ impl Env for Poisoned {
     }
 }
 
-#[test]
-fn a_nan_observation_stops_training_and_keeps_nothing() {
-    let envs = (0..4)
+/// Four envs that turn to NaN observations in fit 1 of [`config`]'s.
+fn poisoned() -> Vec<Poisoned> {
+    (0..4)
         .map(|i| Poisoned {
             inner: Reach::new(i),
             steps: 0,
             poison_after: 500,
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn a_nan_observation_stops_training_and_keeps_nothing() {
+    let envs = poisoned();
     let mut ppo = Ppo::new(envs, config(1, true), 5).unwrap();
     ppo.fit().unwrap();
     let before = ppo.actor().mean.to_plain();
@@ -259,6 +264,51 @@ fn a_nan_observation_stops_training_and_keeps_nothing() {
     assert_eq!(ppo.actor().mean.to_plain(), before);
     // The poisoned rollout left the envs mid-episode: no checkpoint can be taken from it (the
     // last good one is fit 0's).
+    assert!(ppo.checkpoint().is_err());
+}
+
+/// Told the run's length (`plan`), fit k collects fit k + 1's rollout during its critic's
+/// update: every number and checkpoint is that of fits one after the other, the last fit
+/// collects nothing ahead, and a rollout that fails ahead fails its own fit.
+#[test]
+fn collecting_the_next_rollout_during_the_update_changes_no_number() {
+    let fits = 3;
+    for concurrent in [true, false] {
+        let learner = || Ppo::new((0..4).map(Reach::new).collect(), config(2, concurrent), 9);
+        let (mut plain, mut ahead) = (learner().unwrap(), learner().unwrap());
+        ahead.plan(fits);
+        let mut after_first = None;
+        let mut sequential = Vec::new();
+        for k in 0..fits {
+            let (a, b) = (plain.fit().unwrap(), ahead.fit().unwrap());
+            assert_eq!(
+                key(std::slice::from_ref(&a)),
+                key(&[b]),
+                "fit {k}, concurrent {concurrent}"
+            );
+            assert_eq!(ahead.collected_ahead(), k + 1 < fits, "fit {k}");
+            after_first.get_or_insert_with(|| ahead.checkpoint().unwrap().to_bytes());
+            sequential.push(a);
+        }
+        // The checkpoint taken with fit 1's rollout already collected is fit 0's: a learner
+        // restored from it makes fit 1 as the uninterrupted run did.
+        let mut resumed = learner().unwrap();
+        resumed
+            .restore(&rl::Checkpoint::from_bytes(&after_first.unwrap()).unwrap())
+            .unwrap();
+        assert_eq!(key(&[resumed.fit().unwrap()]), key(&sequential[1..2]));
+    }
+    let envs = poisoned();
+    let mut ppo = Ppo::new(envs, config(1, true), 5).unwrap();
+    ppo.plan(fits);
+    // Fit 1's rollout, collected during fit 0, meets the NaN: fit 0 is whole, fit 1 fails.
+    ppo.fit().unwrap();
+    assert!(ppo.collected_ahead() && ppo.checkpoint().is_ok());
+    let err = ppo.fit().unwrap_err();
+    assert!(
+        matches!(err, rl::RlError::NonFiniteObservation { fit: 1, .. }),
+        "{err}"
+    );
     assert!(ppo.checkpoint().is_err());
 }
 

@@ -318,6 +318,7 @@ fn learner_fits(
             .start();
     }
     let ckpt_dir = log.dir.join("checkpoints");
+    learner.plan(cfg.run.fits);
     for fit in first_fit..cfg.run.fits {
         let m = learner.fit().map_err(in_env(cfg))?;
         log.row(&m, if fit == 0 { bc_loss } else { f64::NAN })?;
