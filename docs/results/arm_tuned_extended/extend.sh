@@ -7,8 +7,9 @@
 # Each run SWEEP_DIR/MEMBER__seedK__* is copied to OUT_DIR (once: a second call resumes the
 # copies), continued with `train --resume RUN --fits FITS` (the bits of a run configured with
 # FITS fits) and evaluated by `train eval RUN --episodes 30`, which rewrites its
-# evaluation.json. The sweep's own runs are left as they are. TRAIN overrides the binary
-# (default: cargo's release build).
+# evaluation.json; OUT_DIR/sweep.toml makes them a sweep for `train report` and publish.sh. The
+# sweep's own runs are left as they are. TRAIN overrides the binary (default: cargo's release
+# build).
 set -euo pipefail
 if [ $# -lt 5 ]; then
     echo "usage: $0 SWEEP_DIR OUT_DIR FITS \"SEEDS\" MEMBER..." >&2
@@ -35,6 +36,25 @@ for member in "$@"; do
         runs+=("$dst")
     done
 done
+# The extended runs as a sweep of their own (the source's members, these seeds, `run.fits`
+# set to FITS), so that `train report OUT_DIR` and publish.sh read them like any sweep.
+python3 - "$sweep/sweep.toml" "$out" "$fits" "$seeds" "$@" <<'PY'
+import json, os, sys, tomllib
+src, out, fits, seeds, members = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:]
+with open(src, "rb") as f:
+    sweep = tomllib.load(f)
+def q(v):
+    return json.dumps(v, ensure_ascii=False)
+lines = ["[sweep]", f"name = {q(os.path.basename(os.path.abspath(out)))}",
+         f"seeds = [{', '.join(seeds.split())}]", "parallel = 2", 'out_dir = "runs"',
+         f"set = {q(sweep['sweep'].get('set', []) + [f'run.fits={fits}'])}",
+         f"eval_episodes = {sweep['sweep'].get('eval_episodes', 30)}"]
+for m in sweep["member"]:
+    if m["name"] in members:
+        lines += ["", "[[member]]"] + [f"{k} = {q(v)}" for k, v in m.items()]
+with open(os.path.join(out, "sweep.toml"), "w") as f:
+    f.write("\n".join(lines) + "\n")
+PY
 export train fits
 printf '%s\n' "${runs[@]}" | xargs -P 2 -I{} sh -c \
     '"$train" --resume "$1" --fits "$fits" > "$1/extend.log" 2>&1 && "$train" eval "$1" --episodes 30 >> "$1/extend.log" 2>&1 && echo "extended $1"' _ {}
