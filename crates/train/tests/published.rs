@@ -24,7 +24,8 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// task's under docs/results/reach/ and, before the discrete barrier, docs/results/reach_first/
 /// (superseded); reach/horizon is the CEP alone at six episode lengths; each guard's five_seeds
 /// is compare_baselines' CEP-PPO against residual PPO at std0 = 0.1 over 5 seeds.
-const SWEEPS: [&str; 21] = [
+const SWEEPS: [&str; 22] = [
+    "arm_tuned",
     "tuning/tune_arm",
     "tuning/tune_arm_std0",
     "arm/ten_seeds",
@@ -81,10 +82,12 @@ fn committed_sweeps_regenerate_their_figures_and_tables() {
             .map(|e| e.unwrap().path())
             .filter(|p| p.join("summary.json").is_file())
             .collect();
-        // Every sweep has 10 runs or more but the long reach runs' one member × 3 seeds and the
-        // tuning's second step (4 settings × 2 seeds).
+        // Every sweep has 10 runs or more but the long reach runs' one member × 3 seeds, the
+        // tuning's second step (4 settings × 2 seeds) and the arm's extension (2 × 3).
         let least = if sweep.starts_with("reach/long") {
             3
+        } else if sweep == "arm_tuned_extended" {
+            6
         } else if sweep == "tuning/tune_arm_std0" {
             8
         } else {
@@ -863,22 +866,61 @@ fn the_joint_check_runs_are_the_published_runs() {
             })
             .collect();
         assert!(!published.is_empty(), "{name}: no published run");
-        let rows = |d: &Path| {
-            train::metrics_rows(&std::fs::read_to_string(d.join("metrics.csv")).unwrap())
-        };
-        let ours = rows(dir);
         for p in published {
-            let theirs = rows(&p);
-            assert_eq!(ours.len(), theirs.len(), "{name}");
-            for (a, b) in ours.iter().zip(&theirs) {
-                for &i in &learning {
-                    let same = a[i] == b[i] || (a[i].is_nan() && b[i].is_nan());
-                    assert!(same, "{name} vs {}: {}", p.display(), train::CSV_COLUMNS[i]);
-                }
-            }
+            assert_same_learning(dir, &p, &learning);
         }
     }
     assert_eq!(runs.len(), 6);
+}
+
+/// Two runs' metrics.csv agree, fit by fit, in the columns `learning` (NaN equal to NaN).
+fn assert_same_learning(ours: &Path, theirs: &Path, learning: &[usize]) {
+    let rows =
+        |d: &Path| train::metrics_rows(&std::fs::read_to_string(d.join("metrics.csv")).unwrap());
+    let (a, b) = (rows(ours), rows(theirs));
+    assert_eq!(
+        a.len(),
+        b.len(),
+        "{} vs {}",
+        ours.display(),
+        theirs.display()
+    );
+    for (x, y) in a.iter().zip(&b) {
+        for &i in learning {
+            let same = x[i] == y[i] || (x[i].is_nan() && y[i].is_nan());
+            let what = train::CSV_COLUMNS[i];
+            assert!(same, "{} vs {}: {what}", ours.display(), theirs.display());
+        }
+    }
+}
+
+/// The tuned comparison's residual PPO (std0 = 0.1, the tuning's choice) re-ran the published
+/// ten-seed sweep's runs of that setting rather than reuse them: each of its ten runs repeats the
+/// published run of its seed in every column that does not time the run, so those runs' bits
+/// still hold (docs/tuning.md, "What is reported").
+#[test]
+fn the_tuned_sweeps_residual_runs_repeat_the_ten_seed_sweeps() {
+    let learning: Vec<usize> = (0..train::column("max_joint_speed_ratio"))
+        .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
+        .collect();
+    let run = |folder: &str, member: &str, seed: usize| {
+        std::fs::read_dir(docs().join("results").join(folder))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with(&format!("{member}__seed{seed}__")))
+            })
+            .unwrap_or_else(|| panic!("{folder}: no {member} seed {seed}"))
+    };
+    for seed in 0..10 {
+        assert_same_learning(
+            &run("arm_tuned", "residual_ppo", seed),
+            &run("arm/ten_seeds", "residual_ppo_std0_0_1", seed),
+            &learning,
+        );
+    }
 }
 
 /// The calibration's calibration.md shows its candidates.csv: per candidate the baselines'
