@@ -659,7 +659,9 @@ fn stated_numbers(par: &str) -> Vec<String> {
             .iter()
             .take_while(|c| c.is_alphabetic() || **c == '_')
             .collect();
-        let glued_after = !word.is_empty() && !(j == i && UNITS.contains(&word.as_str()));
+        // A word right after the digits (or after a hyphen) makes a name, unless it is a unit.
+        let unit = j == i && UNITS.contains(&word.as_str());
+        let glued_after = !(word.is_empty() || unit);
         let version = token.matches('.').count() >= 2;
         if !(glued_before || glued_after || version) {
             out.push(token);
