@@ -74,10 +74,14 @@ def improvement(sweep, x, y):
 
 
 def labels(sweep):
-    """Member name → label, from sweep.toml (a label defaults to the name)."""
+    """Member name → label, from sweep.toml (a label defaults to the name). Labels key the rows
+    of summary.md and statistics.csv, so they must be unique."""
     with open(os.path.join(DOCS, sweep, "sweep.toml"), "rb") as f:
         members = tomllib.load(f)["member"]
-    return {m["name"]: m.get("label") or m["name"] for m in members}
+    out = {m["name"]: m.get("label") or m["name"] for m in members}
+    if len(set(out.values())) != len(out):
+        raise SystemExit(f"{sweep}/sweep.toml: two members share a label")
+    return out
 
 
 def checkpoint_range(member):
@@ -172,23 +176,18 @@ def show(t, digits=1):
     return f"{t[0]:.{digits}f} [{t[1]:.{digits}f}, {t[2]:.{digits}f}]"
 
 
-def run_returns(sweep):
-    """Member name → per run (seed order): (final fit's exploring return, last quarter's mean
-    exploring return, deterministic return, evaluation table contacts per episode)."""
+def evaluation_contacts(sweep):
+    """Member name → the most table contacts per evaluation episode of any of its runs'
+    evaluation.json."""
     import glob
     import json
 
     out = {}
     for d in sorted(glob.glob(os.path.join(DOCS, sweep, "*__seed*"))):
         name = os.path.basename(d).split("__seed", 1)[0]
-        with open(os.path.join(d, "metrics.csv"), encoding="utf-8") as f:
-            returns = [float(r["episodic_return"]) for r in csv.DictReader(f)]
-        quarter = returns[len(returns) - len(returns) // 4 :]
         with open(os.path.join(d, "evaluation.json"), encoding="utf-8") as f:
-            ev = json.load(f)
-        out.setdefault(name, []).append(
-            (returns[-1], sum(quarter) / len(quarter), ev["episodic_return"], ev["collisions_per_episode"])
-        )
+            contacts = json.load(f)["collisions_per_episode"]
+        out[name] = max(out.get(name, 0.0), contacts)
     return out
 
 
@@ -250,7 +249,7 @@ def arm_tuned():
         "| method | runs | exploring return, final fit | exploring return, last quarter | deterministic return | P(CEP-PPO better), deterministic | P(CEP-PPO better), exploring | share of the prior–ceiling gap | training table contacts | evaluation table contacts / episode, most |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    contacts = {m: max(r[3] for r in rs) for m, rs in run_returns(ARM_TUNED).items()}
+    contacts = evaluation_contacts(ARM_TUNED)
     for k, (name, label) in enumerate(names.items()):
         final = stat(ARM_TUNED, "final_return", "iqm", label)
         quarter = stat(ARM_TUNED, "last_quarter_return", "iqm", label)

@@ -55,7 +55,8 @@ pub struct FitMetrics {
     pub physics_cpu_seconds: f64,
     /// Wall seconds of policy inference during the rollout.
     pub inference_seconds: f64,
-    /// Wall seconds of the actor and critic updates.
+    /// Wall seconds of the actor and critic updates, less the next fit's rollout where it was
+    /// collected during them (PPO with [`crate::Learner::plan`]): the update's own share.
     pub update_seconds: f64,
     /// Steps of the fit on which the prior found no feasible action and took its fallback
     /// (0 without a prior).

@@ -355,8 +355,10 @@ where
             self.fit,
             |actor| ahead.then(|| envs.prefetch(actor, cfg, seed, next_fit)),
         );
-        self.next = next.flatten();
+        // A rollout collected with an actor the failed update did not keep is not kept either
+        // (the envs are then one rollout ahead: drop or restore the learner after an error).
         let stats = stats?;
+        self.next = next.flatten();
         let collected_ahead = self.next.as_ref().map_or(0.0, |n| n.seconds);
         m.update_seconds = t1.elapsed().as_secs_f64() - collected_ahead;
         m.policy_loss = stats.policy_loss;

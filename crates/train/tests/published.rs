@@ -904,15 +904,17 @@ fn the_tuned_sweeps_residual_runs_repeat_the_ten_seed_sweeps() {
         .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
         .collect();
     let run = |folder: &str, member: &str, seed: usize| {
-        std::fs::read_dir(docs().join("results").join(folder))
+        let found: Vec<PathBuf> = std::fs::read_dir(docs().join("results").join(folder))
             .unwrap()
             .map(|e| e.unwrap().path())
-            .find(|p| {
+            .filter(|p| {
                 p.file_name()
                     .and_then(|n| n.to_str())
                     .is_some_and(|n| n.starts_with(&format!("{member}__seed{seed}__")))
             })
-            .unwrap_or_else(|| panic!("{folder}: no {member} seed {seed}"))
+            .collect();
+        assert_eq!(found.len(), 1, "{folder}: {member} seed {seed}: {found:?}");
+        found[0].clone()
     };
     for seed in 0..10 {
         assert_same_learning(
