@@ -233,6 +233,53 @@ def arm_tuned_claims():
     return out
 
 
+ARM_EXTENDED = "results/arm_tuned_extended"
+
+
+def arm_tuned_extended():
+    """The extended runs beside the same runs at the sweep's length: per member and seed, the
+    final fit's exploring return and the last checkpoint's deterministic return at both
+    lengths, and each member's mean; once the extension is published."""
+    import glob
+    import json
+
+    if not os.path.exists(os.path.join(DOCS, ARM_EXTENDED, "summary.md")):
+        return []
+    names = labels(ARM_EXTENDED)
+    out = [
+        "## Arm, tuned, extended",
+        "",
+        "| method | seed | fits | exploring return, final fit | deterministic return | fits, extended | exploring return, final fit, extended | deterministic return, extended |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+
+    def scores(d):
+        with open(os.path.join(d, "metrics.csv"), encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+        with open(os.path.join(d, "evaluation.json"), encoding="utf-8") as f:
+            det = json.load(f)["episodic_return"]
+        return len(rows), float(rows[-1]["episodic_return"]), det
+
+    for name, label in names.items():
+        totals = []
+        for d in sorted(glob.glob(os.path.join(DOCS, ARM_EXTENDED, f"{name}__seed*"))):
+            run = os.path.basename(d)
+            seed = run.split("__seed", 1)[1].split("__")[0]
+            short = scores(os.path.join(DOCS, ARM_TUNED, run))
+            long = scores(d)
+            totals.append(short[1:] + long[1:])
+            out.append(
+                f"| {label} | {seed} | {short[0]} | {short[1]:.1f} | {short[2]:.1f} "
+                f"| {long[0]} | {long[1]:.1f} | {long[2]:.1f} |"
+            )
+        mean = [sum(t[k] for t in totals) / len(totals) for k in range(4)]
+        out.append(
+            f"| {label} | mean | {short[0]} | {mean[0]:.1f} | {mean[1]:.1f} "
+            f"| {long[0]} | {mean[2]:.1f} | {mean[3]:.1f} |"
+        )
+    return out
+
+
 def arm_tuned():
     """README's tuned arm table, once the reported sweep is complete (its summary.md exists)."""
     if not os.path.exists(os.path.join(DOCS, ARM_TUNED, "summary.md")):
@@ -322,6 +369,7 @@ def main():
         + arm()
         + [""]
         + (arm_tuned() + [""] + arm_tuned_claims() + [""] if arm_tuned() else [])
+        + (arm_tuned_extended() + [""] if arm_tuned_extended() else [])
         + reach()
         + [""]
         + reactive()

@@ -24,8 +24,9 @@ const POINT: [&str; 2] = ["compare_baselines", "ablation_sigma"];
 /// task's under docs/results/reach/ and, before the discrete barrier, docs/results/reach_first/
 /// (superseded); reach/horizon is the CEP alone at six episode lengths; each guard's five_seeds
 /// is compare_baselines' CEP-PPO against residual PPO at std0 = 0.1 over 5 seeds.
-const SWEEPS: [&str; 22] = [
+const SWEEPS: [&str; 23] = [
     "arm_tuned",
+    "arm_tuned_extended",
     "tuning/tune_arm",
     "tuning/tune_arm_std0",
     "arm/ten_seeds",
@@ -412,10 +413,10 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
             checked += 1;
         }
         // Every sweep has 4 members or more but the long reach runs' one and the arm's
-        // five-seed pair.
+        // five-seed and extended pairs.
         let least = if sweep.starts_with("reach/long") {
             1
-        } else if sweep.ends_with("/five_seeds") {
+        } else if sweep.ends_with("/five_seeds") || sweep == "arm_tuned_extended" {
             2
         } else {
             4

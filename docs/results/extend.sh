@@ -2,12 +2,12 @@
 # Extends finished runs of a sweep to more fits and evaluates each one's last checkpoint, two
 # at a time (docs/tuning.md, "Does learning move?"):
 #
-#   bash docs/results/arm_tuned_extended/extend.sh SWEEP_DIR OUT_DIR FITS "SEEDS" MEMBER...
+#   bash docs/results/extend.sh SWEEP_DIR OUT_DIR FITS "SEEDS" MEMBER...
 #
 # Each run SWEEP_DIR/MEMBER__seedK__* is copied to OUT_DIR (once: a second call resumes the
 # copies), continued with `train --resume RUN --fits FITS` (the bits of a run configured with
-# FITS fits) and evaluated by `train eval RUN --episodes 30`, which rewrites its
-# evaluation.json; OUT_DIR/sweep.toml makes them a sweep for `train report` and publish.sh. The
+# FITS fits) and evaluated by `train eval RUN` on the source sweep's `eval_episodes`, which
+# writes its evaluation.json (the copy's, of the shorter run, is dropped); OUT_DIR/sweep.toml makes them a sweep for `train report` and publish.sh. The
 # sweep's own runs are left as they are. TRAIN overrides the binary (default: cargo's release
 # build).
 set -euo pipefail
@@ -32,7 +32,13 @@ for member in "$@"; do
             exit 1
         fi
         dst="$out/$(basename "$src")"
-        [ -d "$dst" ] || cp -r "$src" "$dst"
+        if [ ! -d "$dst" ]; then
+            # Whole or not at all; the source's evaluation is of its shorter run.
+            rm -rf "$dst.part"
+            cp -r "$src" "$dst.part"
+            rm -f "$dst.part/evaluation.json"
+            mv "$dst.part" "$dst"
+        fi
         runs+=("$dst")
     done
 done
@@ -55,6 +61,7 @@ for m in sweep["member"]:
 with open(os.path.join(out, "sweep.toml"), "w") as f:
     f.write("\n".join(lines) + "\n")
 PY
-export train fits
-printf '%s\n' "${runs[@]}" | xargs -P 2 -I{} sh -c \
-    '"$train" --resume "$1" --fits "$fits" > "$1/extend.log" 2>&1 && "$train" eval "$1" --episodes 30 >> "$1/extend.log" 2>&1 && echo "extended $1"' _ {}
+episodes=$(python3 -c 'import sys, tomllib; print(tomllib.load(open(sys.argv[1], "rb"))["sweep"].get("eval_episodes", 30))' "$sweep/sweep.toml")
+export train fits episodes
+printf '%s\0' "${runs[@]}" | xargs -0 -n 1 -P 2 sh -c \
+    '"$train" --resume "$1" --fits "$fits" > "$1/extend.log" 2>&1 && "$train" eval "$1" --episodes "$episodes" >> "$1/extend.log" 2>&1 && echo "extended $1"' _
