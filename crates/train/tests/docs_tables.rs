@@ -1,4 +1,4 @@
-//! Every table of docs/results.md, reactive.md, arm.md, ablation.md, reaching.md, tuning.md and archive.md is held by a committed file: the line
+//! Every table of docs/results.md, reactive.md, arm.md, ablation.md, reaching.md, tuning.md, benchmarks.md and archive.md is held by a committed file: the line
 //! before each table is a marker, `<!-- table: SOURCE ... -->` or `<!-- table: prose -->`.
 //!
 //! - A SOURCE is a file under docs/ (a markdown or text file with markdown tables, or a CSV),
@@ -350,6 +350,7 @@ fn every_table_of_the_results_docs_is_held_by_a_committed_file() {
         "reaching.md",
         "archive.md",
         "tuning.md",
+        "benchmarks.md",
     ] {
         let (t, _, more) = check_doc(page);
         failures.extend(more);
