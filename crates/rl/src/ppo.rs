@@ -290,6 +290,8 @@ where
     }
 
     /// One PPO iteration: `collect` a rollout → its `advantages` → `update` actor and critic.
+    /// With the run's length told ([`Ppo::plan`]), the next fit's rollout is collected as soon as
+    /// the actor's update is done, while the critic's finishes, and this fit returns after both.
     ///
     /// Fit k draws its action noise from a stream seeded by (seed, k) and the actor's and the
     /// critic's minibatch orders from two more, and, when every env is at an episode boundary,
