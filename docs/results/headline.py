@@ -151,8 +151,9 @@ def bootstrap_iqm(xs, seed, resamples=2000):
     return iqm(xs), draws[int(0.025 * resamples)], draws[int(0.975 * resamples) - 1]
 
 
-def evaluations(sweep):
-    """Member name → the deterministic returns of its runs' evaluation.json, by seed order."""
+def evaluations(sweep, key="episodic_return"):
+    """Member name → `key` of its runs' evaluation.json (the deterministic return), by seed
+    order."""
     out = {}
     import glob
     import json
@@ -162,7 +163,7 @@ def evaluations(sweep):
         path = os.path.join(d, "evaluation.json")
         if os.path.exists(path):
             with open(path, encoding="utf-8") as f:
-                out.setdefault(name, []).append(json.load(f)["episodic_return"])
+                out.setdefault(name, []).append(json.load(f)[key])
     return out
 
 
@@ -174,21 +175,6 @@ def ceiling_return():
 
 def show(t, digits=1):
     return f"{t[0]:.{digits}f} [{t[1]:.{digits}f}, {t[2]:.{digits}f}]"
-
-
-def evaluation_contacts(sweep):
-    """Member name → the most table contacts per evaluation episode of any of its runs'
-    evaluation.json."""
-    import glob
-    import json
-
-    out = {}
-    for d in sorted(glob.glob(os.path.join(DOCS, sweep, "*__seed*"))):
-        name = os.path.basename(d).split("__seed", 1)[0]
-        with open(os.path.join(d, "evaluation.json"), encoding="utf-8") as f:
-            contacts = json.load(f)["collisions_per_episode"]
-        out[name] = max(out.get(name, 0.0), contacts)
-    return out
 
 
 # The paper's three claims, as the pairs of members that test them (X, Y): CEP-PPO (either
@@ -296,7 +282,7 @@ def arm_tuned():
         "| method | runs | exploring return, final fit | exploring return, last quarter | deterministic return | P(CEP-PPO better), deterministic | P(CEP-PPO better), exploring | share of the prior–ceiling gap | training table contacts | evaluation table contacts / episode, most |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    contacts = evaluation_contacts(ARM_TUNED)
+    contacts = {m: max(v) for m, v in evaluations(ARM_TUNED, "collisions_per_episode").items()}
     for k, (name, label) in enumerate(names.items()):
         final = stat(ARM_TUNED, "final_return", "iqm", label)
         quarter = stat(ARM_TUNED, "last_quarter_return", "iqm", label)

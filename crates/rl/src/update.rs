@@ -128,13 +128,7 @@ pub fn update_then<R>(
     };
     let result = actor.and_then(|actor| {
         let (critic, critic_opt, value_loss) = critic;
-        if !value_loss.is_finite() {
-            return Err(RlError::NonFinite {
-                what: "value loss",
-                fit,
-                value: value_loss,
-            });
-        }
+        finite("value loss", value_loss, fit)?;
         check_params("critic parameter", &critic.value, fit)?;
         Ok((actor, (critic, critic_opt, value_loss)))
     });
@@ -146,24 +140,23 @@ pub fn update_then<R>(
     }
 }
 
+/// `value` of `what` in fit `fit` is finite, or the error names it.
+fn finite(what: &'static str, value: f64, fit: usize) -> Result<(), RlError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(RlError::NonFinite { what, fit, value })
+    }
+}
+
 /// The actor's update is kept only if its loss, parameters and log σ stayed finite.
 fn check_actor(actor: &Actor, policy_loss: f64, fit: usize) -> Result<(), RlError> {
-    if !policy_loss.is_finite() {
-        return Err(RlError::NonFinite {
-            what: "policy loss",
-            fit,
-            value: policy_loss,
-        });
-    }
+    finite("policy loss", policy_loss, fit)?;
     check_params("actor parameter", &actor.mean, fit)?;
-    if let Some(&value) = actor.log_std_values().iter().find(|v| !v.is_finite()) {
-        return Err(RlError::NonFinite {
-            what: "actor log-std",
-            fit,
-            value,
-        });
-    }
-    Ok(())
+    actor
+        .log_std_values()
+        .into_iter()
+        .try_for_each(|l| finite("actor log-std", l, fit))
 }
 
 /// Replaces `learner` with both updated networks (nothing from a poisoned update is kept: this

@@ -848,30 +848,42 @@ fn the_arm_runs_kept_from_before_the_mallets_material_never_touched_the_table() 
 /// columns changed nothing and measure the published training.
 #[test]
 fn the_joint_check_runs_are_the_published_runs() {
-    let learning: Vec<usize> = (0..train::column("max_joint_speed_ratio"))
-        .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
-        .collect();
     let runs = runs_with_joint_columns("iiwa/joint_check");
     for (dir, _) in &runs {
         let name = dir.file_name().unwrap().to_str().unwrap();
         let (member, rest) = name.split_once("__").unwrap();
-        let seed = rest.split("__").next().unwrap();
+        let prefix = format!("{member}__{}__", rest.split("__").next().unwrap());
         let published: Vec<PathBuf> = ["iiwa/compare_baselines", "iiwa/ablation_sigma"]
             .iter()
-            .flat_map(|s| std::fs::read_dir(docs().join("results").join(s)).unwrap())
-            .map(|e| e.unwrap().path())
-            .filter(|p| {
-                p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with(&format!("{member}__{seed}__")))
-            })
+            .flat_map(|s| runs_named(s, &prefix))
             .collect();
         assert!(!published.is_empty(), "{name}: no published run");
         for p in published {
-            assert_same_learning(dir, &p, &learning);
+            assert_same_learning(dir, &p, &learning_columns());
         }
     }
     assert_eq!(runs.len(), 6);
+}
+
+/// The metrics.csv columns that do not time the run, up to the joint columns (which earlier
+/// runs lack).
+fn learning_columns() -> Vec<usize> {
+    (0..train::column("max_joint_speed_ratio"))
+        .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
+        .collect()
+}
+
+/// The run directories of published folder `folder` whose names start with `prefix`.
+fn runs_named(folder: &str, prefix: &str) -> Vec<PathBuf> {
+    std::fs::read_dir(docs().join("results").join(folder))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(prefix))
+        })
+        .collect()
 }
 
 /// Two runs' metrics.csv agree, fit by fit, in the columns `learning` (NaN equal to NaN).
@@ -901,19 +913,8 @@ fn assert_same_learning(ours: &Path, theirs: &Path, learning: &[usize]) {
 /// still hold (docs/tuning.md, "What is reported").
 #[test]
 fn the_tuned_sweeps_residual_runs_repeat_the_ten_seed_sweeps() {
-    let learning: Vec<usize> = (0..train::column("max_joint_speed_ratio"))
-        .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
-        .collect();
     let run = |folder: &str, member: &str, seed: usize| {
-        let found: Vec<PathBuf> = std::fs::read_dir(docs().join("results").join(folder))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| {
-                p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with(&format!("{member}__seed{seed}__")))
-            })
-            .collect();
+        let found = runs_named(folder, &format!("{member}__seed{seed}__"));
         assert_eq!(found.len(), 1, "{folder}: {member} seed {seed}: {found:?}");
         found[0].clone()
     };
@@ -921,7 +922,7 @@ fn the_tuned_sweeps_residual_runs_repeat_the_ten_seed_sweeps() {
         assert_same_learning(
             &run("arm_tuned", "residual_ppo", seed),
             &run("arm/ten_seeds", "residual_ppo_std0_0_1", seed),
-            &learning,
+            &learning_columns(),
         );
     }
 }
