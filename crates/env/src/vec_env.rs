@@ -1,4 +1,4 @@
-//! Steps N environments in parallel on a rayon pool of its own, resetting finished ones.
+//! Steps N environments in parallel on worker threads of its own, resetting finished ones.
 //!
 //! Auto-reset follows Stable-Baselines3's `VecEnv` ("same-step" reset): when env i's episode
 //! ends on a step, that step's `obs[i]` is already the first observation of the next episode
@@ -6,17 +6,28 @@
 //! are those of the final transition, and the final observation is kept in `final_obs[i]` so that
 //! a learner can bootstrap from it on truncation.
 //!
-//! Each step hands the envs to the pool as one parallel iterator (rayon's work stealing: a thread
-//! that the scheduler takes off its core holds up only the env it is stepping, and the other
-//! threads take the rest). Each env is stepped once per step, by whichever thread took it, and the
-//! results are gathered in env order, so the numbers are the same bits for any thread count and
-//! any timing. Where the pool loses to the calling thread alone, because another process holds
-//! one of the pool's cores and the batch waits for the env that thread holds, the runner steps on
-//! the calling thread alone: it times both ways and takes the faster ([`pacer`]).
+//! Each env sits in a slot of its own. The envs are split into one contiguous home chunk per
+//! thread; on each step a thread claims the next unstepped env of its home chunk, and once that is
+//! empty it takes the unstepped envs of the other chunks. Each env is stepped once per step, by
+//! whichever thread claimed it, and the results are gathered in env order, so the numbers are the
+//! same bits for any thread count and any timing.
+//!
+//! The calling thread steps envs itself; the other threads are workers that spin briefly for the
+//! next step before they park. A PuckHit step takes ~7 µs on the point model, so waking a parked
+//! thread (tens of µs on this VM) on every step would eat the gain. Claiming envs one at a time
+//! is what keeps a slow thread from holding the batch up: when another process holds a worker's
+//! core, the caller steps the worker's envs instead of waiting for them, and it parks (rather than
+//! spins) while the last envs in flight finish. Where even that loses, because the caller then
+//! waits for the scheduler to give the worker its env back, the runner steps on the calling
+//! thread alone: it times both ways and takes the faster ([`pacer`]).
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::Thread;
+use std::time::{Duration, Instant};
+
 use crate::environment::Env;
 use crate::error::ActionError;
-use rayon::prelude::*;
-use std::time::Instant;
 
 mod pacer;
 use pacer::{Mode, Pacer};
@@ -66,10 +77,10 @@ pub enum VecStepError {
 
 /// N envs of one type, stepped together.
 pub struct VecEnv<E: Env + Send + 'static> {
-    slots: Vec<Slot<E>>,
-    /// The threads that step the envs; `None` with one thread (the caller steps them).
-    pool: Option<rayon::ThreadPool>,
+    shared: Arc<Shared<E>>,
+    workers: Vec<Worker>,
     pacer: Pacer,
+    num_envs: usize,
     obs_dim: usize,
     act_dim: usize,
 }
@@ -124,12 +135,96 @@ impl<E: Env> Slot<E> {
     }
 }
 
+struct Shared<E: Env> {
+    slots: Vec<Mutex<Slot<E>>>,
+    /// Thread k's home chunk of slots: the caller's is chunk 0, worker k's chunk k.
+    chunks: Vec<Range<usize>>,
+    /// The next unclaimed slot of each chunk on the step in flight (past its end: none left).
+    cursors: Vec<AtomicUsize>,
+    /// Envs of the step in flight not stepped yet.
+    remaining: AtomicUsize,
+    /// Bumped by the caller to publish a step to every worker.
+    generation: AtomicU64,
+    shutdown: AtomicBool,
+    /// The thread that called `step`, and whether it is parked waiting for the last envs.
+    caller: Mutex<Option<Thread>>,
+    caller_parked: AtomicBool,
+}
+
+impl<E: Env> Shared<E> {
+    /// Steps unclaimed envs, thread `home`'s chunk first, then the others', until none is left.
+    fn claim_and_step(&self, home: usize) {
+        let n = self.chunks.len();
+        for c in (0..n).map(|k| (home + k) % n) {
+            let end = self.chunks[c].end;
+            loop {
+                let i = self.cursors[c].fetch_add(1, Ordering::AcqRel);
+                if i >= end {
+                    break;
+                }
+                lock(&self.slots[i]).step();
+                if self.remaining.fetch_sub(1, Ordering::SeqCst) == 1
+                    && self.caller_parked.load(Ordering::SeqCst)
+                    && let Some(caller) = lock(&self.caller).as_ref()
+                {
+                    caller.unpark();
+                }
+            }
+        }
+    }
+}
+
+struct Worker {
+    parked: Arc<AtomicBool>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+/// How long a worker spins for the next step before it parks.
+const SPIN: Duration = Duration::from_micros(200);
+/// How long the caller spins for the envs still in flight before it parks: longer than an arm
+/// step with the prior's composition, so that on idle cores it rarely parks, and short against
+/// the scheduler's slice, so that a worker taken off its core does not hold the caller's too.
+const WAIT_SPIN: Duration = Duration::from_micros(200);
+/// How often a parked caller looks whether a worker died.
+const WAIT_PARK: Duration = Duration::from_millis(1);
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A poisoned slot means an env panicked on its worker; the panic is re-raised in `step`.
+    m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn work<E: Env>(shared: &Shared<E>, k: usize, parked: &AtomicBool) {
+    let mut seen = 0;
+    loop {
+        let start = Instant::now();
+        loop {
+            if shared.shutdown.load(Ordering::Acquire) {
+                return;
+            }
+            let generation = shared.generation.load(Ordering::Acquire);
+            if generation != seen {
+                seen = generation;
+                break;
+            }
+            if start.elapsed() < SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            parked.store(true, Ordering::SeqCst);
+            if shared.generation.load(Ordering::SeqCst) == seen
+                && !shared.shutdown.load(Ordering::SeqCst)
+            {
+                std::thread::park();
+            }
+            parked.store(false, Ordering::SeqCst);
+        }
+        shared.claim_and_step(k);
+    }
+}
+
 impl<E: Env + Send + 'static> VecEnv<E> {
     /// Wraps `envs` (at least one, all with the same spaces) to be stepped on `threads` threads
-    /// (0 = the number of cores); never more threads than envs.
-    ///
-    /// # Errors
-    /// If the pool's threads cannot be spawned (none is left running).
+    /// (0 = the number of cores), the calling thread included; never more threads than envs.
     ///
     /// # Panics
     /// If `envs` is empty or their spaces differ (programmer errors).
@@ -143,36 +238,59 @@ impl<E: Env + Send + 'static> VecEnv<E> {
             ),
             "VecEnv needs envs with identical spaces"
         );
+        let num_envs = envs.len();
         let threads = match threads {
             0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
             t => t,
         }
-        .min(envs.len());
-        let pool = if threads > 1 {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .thread_name(|k| format!("vec-env-{k}"))
-                .build()
-                .map_err(std::io::Error::other)?;
-            Some(pool)
-        } else {
-            None
-        };
+        .min(num_envs);
+        let per_chunk = num_envs.div_ceil(threads);
+        let chunks: Vec<Range<usize>> = (0..num_envs)
+            .step_by(per_chunk)
+            .map(|start| start..(start + per_chunk).min(num_envs))
+            .collect();
         let slots = envs
             .into_iter()
-            .map(|env| Slot {
-                env,
-                action: vec![0.0; act_dim],
-                outcome: None,
+            .map(|env| {
+                Mutex::new(Slot {
+                    env,
+                    action: vec![0.0; act_dim],
+                    outcome: None,
+                })
             })
             .collect();
-        Ok(Self {
+        let shared = Arc::new(Shared {
             slots,
-            pool,
+            // Past every end: nothing to claim until the first step.
+            cursors: chunks.iter().map(|_| AtomicUsize::new(num_envs)).collect(),
+            chunks,
+            remaining: AtomicUsize::new(0),
+            generation: AtomicU64::new(0),
+            shutdown: AtomicBool::new(false),
+            caller: Mutex::new(None),
+            caller_parked: AtomicBool::new(false),
+        });
+        let mut out = Self {
+            shared,
+            workers: Vec::new(),
             pacer: Pacer::new(),
+            num_envs,
             obs_dim,
             act_dim,
-        })
+        };
+        for k in 1..out.shared.chunks.len() {
+            let parked = Arc::new(AtomicBool::new(false));
+            let (s, p) = (out.shared.clone(), parked.clone());
+            // On a failed spawn `out` is dropped, which stops and joins the workers so far.
+            let handle = std::thread::Builder::new()
+                .name(format!("vec-env-{k}"))
+                .spawn(move || work(&s, k, &p))?;
+            out.workers.push(Worker {
+                parked,
+                handle: Some(handle),
+            });
+        }
+        Ok(out)
     }
 
     /// Runs `f` on env `i`.
@@ -180,14 +298,13 @@ impl<E: Env + Send + 'static> VecEnv<E> {
     /// # Panics
     /// If `i >= num_envs()`.
     pub fn with_env<R>(&self, i: usize, f: impl FnOnce(&E) -> R) -> R {
-        let n = self.slots.len();
-        assert!(i < n, "env {i} of {n}");
-        f(&self.slots[i].env)
+        assert!(i < self.num_envs, "env {i} of {}", self.num_envs);
+        f(&lock(&self.shared.slots[i]).env)
     }
 
     /// Number of envs.
     pub fn num_envs(&self) -> usize {
-        self.slots.len()
+        self.num_envs
     }
 
     /// Observation dimension of each env.
@@ -203,25 +320,39 @@ impl<E: Env + Send + 'static> VecEnv<E> {
     /// Resets every env, env i with seed `seed + i` (Gymnasium's vector convention); returns the
     /// observations, env-major.
     ///
-    /// The envs reset in parallel on the pool; env i's observation depends only on its seed,
-    /// whichever thread resets it.
+    /// The envs reset in parallel, one scoped thread per chunk of the workers' (the calling thread
+    /// takes the first, and any chunk whose thread fails to spawn); env i's observation depends
+    /// only on its seed, whichever thread resets it.
     pub fn reset(&mut self, seed: u64) -> Vec<f64> {
-        let reset =
-            |(i, slot): (usize, &mut Slot<E>)| slot.env.reset(Some(seed.wrapping_add(i as u64)));
-        let parts: Vec<Vec<f64>> = match &self.pool {
-            Some(pool) => {
-                let slots = &mut self.slots;
-                pool.install(|| {
-                    slots
-                        .par_iter_mut()
-                        .with_max_len(1)
-                        .enumerate()
-                        .map(reset)
-                        .collect()
-                })
-            }
-            None => self.slots.iter_mut().enumerate().map(reset).collect(),
+        let slots = &self.shared.slots;
+        let reset_chunk = |chunk: &Range<usize>| -> Vec<f64> {
+            chunk
+                .clone()
+                .flat_map(|i| lock(&slots[i]).env.reset(Some(seed.wrapping_add(i as u64))))
+                .collect()
         };
+        let chunks = &self.shared.chunks;
+        let parts: Vec<Vec<f64>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = chunks[1..]
+                .iter()
+                .map(|chunk| {
+                    std::thread::Builder::new()
+                        .name("vec-env-reset".into())
+                        .spawn_scoped(scope, move || reset_chunk(chunk))
+                        .map_err(|_| chunk)
+                })
+                .collect();
+            let mut parts = vec![reset_chunk(&chunks[0])];
+            for handle in handles {
+                parts.push(match handle {
+                    Ok(h) => h
+                        .join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+                    Err(chunk) => reset_chunk(chunk),
+                });
+            }
+            parts
+        });
         parts.concat()
     }
 
@@ -229,10 +360,10 @@ impl<E: Env + Send + 'static> VecEnv<E> {
     /// ends (see the module docs). Every action is checked first; on error nothing is stepped.
     ///
     /// # Panics
-    /// If an env panicked while stepping, on any thread (the pool re-raises it here). The runner
-    /// may then be left mid-step: drop it rather than step or reset it again.
+    /// If an env panicked while stepping on a worker thread. After a panic in `step`, on any
+    /// thread, the runner may be left mid-step: drop it rather than step or reset it again.
     pub fn step(&mut self, actions: &[f64]) -> Result<VecStep<E::Info>, VecStepError> {
-        let (n, a) = (self.slots.len(), self.act_dim);
+        let (n, a) = (self.num_envs, self.act_dim);
         if actions.len() != n * a {
             return Err(VecStepError::WrongLength {
                 expected: n * a,
@@ -241,14 +372,11 @@ impl<E: Env + Send + 'static> VecEnv<E> {
                 got: actions.len(),
             });
         }
+        let shared = &*self.shared;
         // An action is handed to its slot once checked; a refusal further on leaves the slots
         // unstepped, and the next step hands every slot its action again.
-        for (env, (slot, action)) in self
-            .slots
-            .iter_mut()
-            .zip(actions.chunks_exact(a))
-            .enumerate()
-        {
+        for (env, (slot, action)) in shared.slots.iter().zip(actions.chunks_exact(a)).enumerate() {
+            let mut slot = lock(slot);
             slot.env
                 .action_space()
                 .check(action)
@@ -256,30 +384,39 @@ impl<E: Env + Send + 'static> VecEnv<E> {
             slot.action.copy_from_slice(action);
         }
 
+        let mode = if self.workers.is_empty() {
+            Mode::Alone
+        } else {
+            self.pacer.next()
+        };
         let start = Instant::now();
-        match &self.pool {
-            None => self.slots.iter_mut().for_each(Slot::step),
-            Some(pool) => {
-                let mode = self.pacer.next();
-                match mode {
-                    Mode::Alone => self.slots.iter_mut().for_each(Slot::step),
-                    Mode::All => {
-                        let slots = &mut self.slots;
-                        // Split down to single envs, so that any env not yet started can be
-                        // taken by another thread.
-                        pool.install(|| slots.par_iter_mut().with_max_len(1).for_each(Slot::step));
-                    }
+        // Every env of the last step is done, so no thread is stepping; a worker still looking
+        // for work may claim from the new cursors, which is a claim of this step.
+        shared.remaining.store(n, Ordering::SeqCst);
+        *lock(&shared.caller) = Some(std::thread::current());
+        for (cursor, chunk) in shared.cursors.iter().zip(&shared.chunks) {
+            cursor.store(chunk.start, Ordering::Release);
+        }
+        if mode == Mode::All {
+            shared.generation.fetch_add(1, Ordering::SeqCst);
+            for worker in &self.workers {
+                if worker.parked.load(Ordering::SeqCst)
+                    && let Some(handle) = &worker.handle
+                {
+                    handle.thread().unpark();
                 }
-                self.pacer
-                    .record(mode, start.elapsed().as_secs_f64() / n as f64);
             }
         }
+        shared.claim_and_step(0);
+        self.wait_for_workers();
+        self.pacer
+            .record(mode, start.elapsed().as_secs_f64() / n as f64);
 
         let mut out = VecStep::with_capacity(n, self.obs_dim);
-        for (env, slot) in self.slots.iter_mut().enumerate() {
+        for (env, slot) in shared.slots.iter().enumerate() {
             // Only `NeedsReset` can occur after the checks above, and auto-reset rules it out
             // unless an env was handed over with its episode already finished.
-            let stepped = slot
+            let stepped = lock(slot)
                 .outcome
                 .take()
                 .expect("every env was stepped")
@@ -293,6 +430,45 @@ impl<E: Env + Send + 'static> VecEnv<E> {
         }
         Ok(out)
     }
+
+    /// Waits until the envs other threads claimed are stepped: spins for [`WAIT_SPIN`], then
+    /// parks, woken by the thread that steps the last one.
+    fn wait_for_workers(&self) {
+        let shared = &*self.shared;
+        let start = Instant::now();
+        while shared.remaining.load(Ordering::Acquire) != 0 {
+            let died = self
+                .workers
+                .iter()
+                .any(|w| w.handle.as_ref().is_none_or(|h| h.is_finished()));
+            assert!(
+                !died,
+                "a VecEnv worker thread panicked while stepping its envs"
+            );
+            if start.elapsed() < WAIT_SPIN {
+                std::hint::spin_loop();
+                continue;
+            }
+            shared.caller_parked.store(true, Ordering::SeqCst);
+            if shared.remaining.load(Ordering::SeqCst) != 0 {
+                std::thread::park_timeout(WAIT_PARK);
+            }
+            shared.caller_parked.store(false, Ordering::SeqCst);
+        }
+    }
+}
+
+impl<E: Env + Send + 'static> Drop for VecEnv<E> {
+    fn drop(&mut self) {
+        self.shared.shutdown.store(true, Ordering::SeqCst);
+        for worker in &mut self.workers {
+            if let Some(handle) = worker.handle.take() {
+                handle.thread().unpark();
+                // A worker that panicked has already reported it through `step`.
+                let _ = handle.join();
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -300,15 +476,15 @@ mod tests {
     use super::*;
     use crate::environment::Step;
     use crate::space::BoxSpace;
-    use std::sync::{Arc, Mutex};
     use std::thread::ThreadId;
-    use std::time::Duration;
 
-    /// An env that reports the thread that stepped it. A step takes 1 ms, except env `slow`'s,
-    /// which takes 30 ms, as a thread that the scheduler took off its core.
+    /// An env that reports the thread that stepped it. A step takes 1 ms, except that env `slow`
+    /// stalls for 100 ms whenever a thread other than `caller` steps it, as a worker does that
+    /// the scheduler took off its core.
     struct Probe {
         index: usize,
         slow: usize,
+        caller: ThreadId,
         space: BoxSpace,
     }
 
@@ -324,45 +500,44 @@ mod tests {
             vec![0.0]
         }
         fn step(&mut self, _action: &[f64]) -> Result<Step<ThreadId>, ActionError> {
-            let stall = self.index == self.slow;
-            std::thread::sleep(Duration::from_millis(if stall { 30 } else { 1 }));
+            let me = std::thread::current().id();
+            let stall = self.index == self.slow && me != self.caller;
+            std::thread::sleep(Duration::from_millis(if stall { 100 } else { 1 }));
             Ok(Step {
                 obs: vec![self.index as f64],
                 reward: 0.0,
                 terminated: false,
                 truncated: false,
-                info: std::thread::current().id(),
+                info: me,
             })
         }
     }
 
     #[test]
-    fn the_other_threads_step_every_env_but_the_one_a_stalled_thread_holds() {
-        // Two threads, eight envs; env 4 stalls its thread for 30 times an env's step.
+    fn the_caller_steps_the_envs_of_a_stalled_worker_instead_of_waiting_for_them() {
+        let caller = std::thread::current().id();
+        // Two threads: the caller's chunk is envs 0..4, the worker's 4..8; env 4 stalls.
         let envs = (0..8)
             .map(|index| Probe {
                 index,
                 slow: 4,
+                caller,
                 space: BoxSpace::symmetric(1, 1.0),
             })
             .collect();
         let mut venv = VecEnv::new(envs, 2).unwrap();
-        let mut held = 0;
+        let mut stalled = 0;
         for _ in 0..10 {
             let step = venv.step(&[0.0; 8]).unwrap();
             assert_eq!(step.obs, (0..8).map(f64::from).collect::<Vec<_>>());
-            let stalled = step.infos[4];
-            // A static split would leave env 5 (the rest of env 4's half) to the stalled thread.
-            if step.infos.iter().filter(|&&t| t == stalled).count() == 1 {
-                held += 1;
+            if step.infos[4] != caller {
+                // The worker claimed env 4 and stalled on it: the caller took all the rest.
+                stalled += 1;
+                assert!(step.infos[..4].iter().all(|&t| t == caller));
+                assert!(step.infos[5..].iter().all(|&t| t == caller));
             }
         }
-        // The pacer probes the calling thread alone now and then (one thread steps all).
-        assert!(
-            held >= 7,
-            "the stalled thread stepped other envs in {} of 10 steps",
-            10 - held
-        );
+        assert!(stalled > 0, "the worker never claimed its first env");
     }
 
     /// An env whose reset returns its seed and records the thread that ran it.
@@ -380,12 +555,7 @@ mod tests {
             &self.space
         }
         fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
-            self.threads
-                .lock()
-                .unwrap()
-                .push(std::thread::current().id());
-            // Long enough that the other threads take envs of their own.
-            std::thread::sleep(Duration::from_millis(5));
+            lock(&self.threads).push(std::thread::current().id());
             vec![seed.unwrap() as f64]
         }
         fn step(&mut self, _action: &[f64]) -> Result<Step<()>, ActionError> {
@@ -394,7 +564,7 @@ mod tests {
     }
 
     #[test]
-    fn reset_runs_each_env_once_in_parallel_and_keeps_env_order() {
+    fn reset_runs_each_env_once_on_every_threads_chunk_and_keeps_env_order() {
         let threads = Arc::new(Mutex::new(Vec::new()));
         let envs = (0..7)
             .map(|_| Resets {
@@ -407,10 +577,10 @@ mod tests {
             venv.reset(10),
             (10..17).map(|s| s as f64).collect::<Vec<_>>()
         );
-        let mut seen = threads.lock().unwrap().clone();
+        let mut seen = lock(&threads).clone();
         assert_eq!(seen.len(), 7, "one reset per env");
         seen.sort_by_key(|t| format!("{t:?}"));
         seen.dedup();
-        assert!(seen.len() > 1, "the envs reset on more than one thread");
+        assert_eq!(seen.len(), 3, "the three chunks reset on three threads");
     }
 }
