@@ -445,7 +445,8 @@ pub struct Composed<E: Env> {
     prior: Option<Arc<dyn Prior>>,
     seed: u64,
     act_space: BoxSpace,
-    obs: Vec<f64>,
+    /// The last observation; `None` before the first reset.
+    obs: Option<Vec<f64>>,
     totals: ComposerTotals,
     /// The last step fell back (false after a reset).
     fell_back: bool,
@@ -458,7 +459,7 @@ impl<E: Env> Composed<E> {
     ///
     /// # Panics
     /// If the method needs a prior and none is given (a programmer error).
-    pub fn new(mut inner: E, method: Method, prior: Option<Arc<dyn Prior>>, seed: u64) -> Self {
+    pub fn new(inner: E, method: Method, prior: Option<Arc<dyn Prior>>, seed: u64) -> Self {
         assert!(
             !method.uses_prior() || prior.is_some(),
             "{method:?} needs a prior"
@@ -472,14 +473,15 @@ impl<E: Env> Composed<E> {
         };
         let agent = method.agent_dim(high);
         let act_space = BoxSpace::symmetric(agent, f64::INFINITY);
-        let obs = inner.reset(None);
         Self {
             inner,
             method,
             prior,
             seed,
             act_space,
-            obs,
+            // Set by the first reset: the env is not reset here (Gymnasium's order, reset before
+            // the first step), so a VecEnv's reset is each env's only one.
+            obs: None,
             totals: ComposerTotals::default(),
             fell_back: false,
         }
@@ -508,9 +510,10 @@ impl<E: Env> Env for Composed<E> {
     }
 
     fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
-        self.obs = self.inner.reset(seed);
+        let obs = self.inner.reset(seed);
+        self.obs = Some(obs.clone());
         self.fell_back = false;
-        self.obs.clone()
+        obs
     }
 
     fn bodies(&self) -> Vec<env::Body> {
@@ -519,15 +522,13 @@ impl<E: Env> Env for Composed<E> {
 
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
         self.act_space.check(action)?;
+        let Some(obs) = &self.obs else {
+            return Err(ActionError::NeedsReset);
+        };
         let start = Instant::now();
-        let (env_action, fallback) = compose_with_fallback(
-            self.method,
-            self.prior.as_deref(),
-            &self.obs,
-            action,
-            self.seed,
-        )
-        .map_err(|e| ActionError::Composer(e.to_string()))?;
+        let (env_action, fallback) =
+            compose_with_fallback(self.method, self.prior.as_deref(), obs, action, self.seed)
+                .map_err(|e| ActionError::Composer(e.to_string()))?;
         let composed = Instant::now();
         let sigma_h = self
             .method
@@ -544,7 +545,7 @@ impl<E: Env> Env for Composed<E> {
         }
         t.fallbacks += u64::from(fallback);
         let fallback_before = std::mem::replace(&mut self.fell_back, fallback);
-        self.obs = step.obs.clone();
+        self.obs = Some(step.obs.clone());
         Ok(Step {
             obs: step.obs,
             reward: step.reward,

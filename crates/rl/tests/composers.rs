@@ -199,6 +199,7 @@ fn the_composer_totals_its_own_steps_and_sigma_h() {
         None,
         1,
     );
+    plain.reset(None);
     plain.step(&[0.1, 0.0, 0.0]).unwrap();
     assert_eq!((plain.totals().steps, plain.totals().sigma_h_steps), (1, 0));
 }
@@ -266,6 +267,7 @@ fn every_composer_takes_a_user_prior() {
         Some(std::sync::Arc::new(prior)),
         0,
     );
+    env.reset(None);
     let step = env.step(&a_h).unwrap();
     assert_eq!(step.info.env_action, [0.5, 1.0, 0.0]);
 }
@@ -320,4 +322,58 @@ fn the_sigma_h_start_and_the_policy_sigma_compose_their_gaussians() {
     assert_eq!(Method::CepPpoPolicySigma.agent_dim(3), 6);
     assert!(Method::CepPpoPolicySigmaFixed.frozen_policy_std());
     assert!(!Method::CepPpoPolicySigma.frozen_policy_std());
+}
+
+/// A PuckHit that counts its resets.
+struct CountingResets {
+    env: PuckHit,
+    resets: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+}
+
+impl Env for CountingResets {
+    type Info = <PuckHit as Env>::Info;
+    fn observation_space(&self) -> &env::BoxSpace {
+        self.env.observation_space()
+    }
+    fn action_space(&self) -> &env::BoxSpace {
+        self.env.action_space()
+    }
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
+        self.resets
+            .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        self.env.reset(seed)
+    }
+    fn step(&mut self, action: &[f64]) -> Result<env::Step<Self::Info>, env::ActionError> {
+        self.env.step(action)
+    }
+}
+
+/// The composer leaves the first reset to its user (Gymnasium's order): wrapped in a VecEnv, each
+/// env is reset once before its first step, and a composer stepped before any reset refuses.
+#[test]
+fn a_composed_env_is_reset_only_by_its_user_and_refuses_a_step_before_it() {
+    let prior: std::sync::Arc<dyn Prior> =
+        std::sync::Arc::new(PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap());
+    let resets = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let composed = |seed| {
+        rl::Composed::new(
+            CountingResets {
+                env: PuckHit::new(EnvConfig::default(), seed).unwrap(),
+                resets: resets.clone(),
+            },
+            Method::CEP_PPO_LEARNED,
+            Some(prior.clone()),
+            seed,
+        )
+    };
+    let a_h = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let mut alone = composed(0);
+    assert_eq!(alone.step(&a_h), Err(env::ActionError::NeedsReset));
+    alone.reset(Some(0));
+    assert!(alone.step(&a_h).is_ok());
+    resets.store(0, std::sync::atomic::Ordering::SeqCst);
+    let mut venv = env::VecEnv::new((0..4).map(composed).collect(), 2).unwrap();
+    venv.reset(0);
+    venv.step(&a_h.repeat(4)).unwrap();
+    assert_eq!(resets.load(std::sync::atomic::Ordering::SeqCst), 4);
 }
