@@ -232,8 +232,20 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
 }
 
 impl RunConfig {
-    /// Parses `text` (a file's contents) with `overrides` (`KEY=VALUE`) applied, then validates.
-    pub fn from_toml(text: &str, overrides: &[String]) -> Result<Self, ConfigError> {
+    /// Reads a config file with its keys and values checked and its `[env]` typed, without
+    /// building the probe env, the prior or the learner: what a caller needs that only reads
+    /// the config (a progress label, `--fits` rewriting a run's `run.fits`).
+    pub fn read(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
+        let (cfg, _) = Self::parse(&read_config(path)?, overrides)?;
+        cfg.check_values()?;
+        Ok(cfg)
+    }
+
+    /// The config of `text` with `overrides`, and the factory of its envs from typing `[env]`.
+    pub(crate) fn parse(
+        text: &str,
+        overrides: &[String],
+    ) -> Result<(Self, crate::registry::EnvFactory), ConfigError> {
         // A key the env moved out of [env] (kuka_reach's [env.cep]) names its new place, in the
         // file or in an override.
         // The file's tables, read once here for the names that choose the keys' template (a
@@ -278,7 +290,8 @@ impl RunConfig {
             Some(_) => return Err(ConfigError::new("env", "must be a table")),
             None => toml::Table::new(),
         };
-        let env = toml::Value::Table(crate::registry::resolve_env(env)?);
+        let (env, envs) = crate::registry::bind_env(env)?;
+        let env = toml::Value::Table(env);
         if let Some(t) = doc.as_table_mut() {
             t.insert("env".into(), env);
         }
@@ -294,13 +307,7 @@ impl RunConfig {
         // The policy-σ kinds hand PPO's σ to the composer, the fixed one freezes it: the
         // method says so, not a key of its own.
         cfg.method.configure(&mut cfg.ppo);
-        cfg.validate()?;
-        Ok(cfg)
-    }
-
-    /// Reads and validates a config file.
-    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
-        Self::from_toml(&read_config(path)?, overrides)
+        Ok((cfg, envs))
     }
 
     /// The registered learner `[learner]` names (`ppo` when it names none).
@@ -425,6 +432,6 @@ mod tests {
         assert!(err.reason.contains("ppo.gamma"), "{err}");
         // The resolved config round-trips.
         let again = RunConfig::from_toml(&cfg.to_toml(), &[]).unwrap();
-        assert_eq!(again, cfg);
+        assert_eq!(again.config(), cfg.config());
     }
 }

@@ -11,8 +11,7 @@
 //! ```
 //! use env::Env;
 //!
-//! let cfg = lifecycle::RunConfig::from_toml("[env]\nrobot = \"point\"\n", &[])?;
-//! let run = cfg.resolve()?;
+//! let run = lifecycle::RunConfig::from_toml("[env]\nrobot = \"point\"\n", &[])?;
 //! // Env 0 behind CEP-PPO's composer (seed run.seed + 0), and the learner's policy over it.
 //! let env = run.composed_env(0)?;
 //! assert_eq!(env.observation_space().dim(), run.obs_dim());

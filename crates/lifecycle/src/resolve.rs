@@ -2,12 +2,13 @@
 //! factory of its learner, each typed from its table here and nowhere else. The run lifecycle,
 //! the evaluation of a checkpoint and the Python composers use a [`Resolved`], not the tables.
 
+use std::path::Path;
 use std::sync::Arc;
 
 use cep::{CepError, Prior};
 use rl::{Composed, Learner, Method};
 
-use crate::config::{ConfigError, PriorConfig, RunConfig, check_run_name};
+use crate::config::{ConfigError, PriorConfig, RunConfig, check_run_name, read_config};
 use crate::error::TrainError;
 use crate::registry::{self, BindError, Bound, EnvFactory, LearnerInputs, PriorSpec, TrainEnv};
 
@@ -20,9 +21,29 @@ pub struct Resolved {
 }
 
 impl RunConfig {
+    /// Parses `text` (a file's contents) with `overrides` (`KEY=VALUE`) applied and resolves it
+    /// into what it runs, in one pass: its `[env]` is typed once, a probe env gives the spaces,
+    /// its prior and its learner's factory are built.
+    pub fn from_toml(text: &str, overrides: &[String]) -> Result<Resolved, ConfigError> {
+        let (cfg, envs) = Self::parse(text, overrides)?;
+        cfg.resolve_with(envs)
+    }
+
+    /// Reads and resolves a config file ([`from_toml`](Self::from_toml)); [`read`](Self::read)
+    /// reads one without building anything.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Resolved, ConfigError> {
+        Self::from_toml(&read_config(path)?, overrides)
+    }
+
     /// Checks every value (naming the key and the accepted range) and binds the config to what
     /// it runs: the env factory (with a probe env for the spaces), the prior and the learner.
     pub fn resolve(&self) -> Result<Resolved, ConfigError> {
+        let (_, envs) = registry::bind_env(self.env.clone())?;
+        self.clone().resolve_with(envs)
+    }
+
+    /// [`resolve`](Self::resolve) with the factory of its envs already bound from its `[env]`.
+    pub(crate) fn resolve_with(self, envs: EnvFactory) -> Result<Resolved, ConfigError> {
         self.check_values()?;
         // The coded PuckHit prior of a run that does not use it (PPO on a user's env) is not
         // built.
@@ -35,13 +56,14 @@ impl RunConfig {
             PriorConfig::PuckHit(t) | PriorConfig::Env(t) => PriorSpec::Own(t),
             PriorConfig::Experts(c) => PriorSpec::Declared(c),
         };
-        let bound =
-            registry::bind(&self.env, prior, &self.learner, &self.ppo).map_err(|e| match e {
+        let bound = registry::bind(&self.env, envs, prior, &self.learner, &self.ppo).map_err(
+            |e| match e {
                 BindError::Config(e) => e,
                 BindError::Prior(e) => prior_error(e),
-            })?;
+            },
+        )?;
         Ok(Resolved {
-            config: self.clone(),
+            config: self,
             bound,
         })
     }
@@ -53,7 +75,7 @@ impl RunConfig {
     }
 
     /// The values a config can get wrong without building anything.
-    fn check_values(&self) -> Result<(), ConfigError> {
+    pub(crate) fn check_values(&self) -> Result<(), ConfigError> {
         self.ppo.validate().map_err(|e| match e {
             rl::RlError::Config { key, reason } => ConfigError::new(format!("ppo.{key}"), reason),
             other => ConfigError::new("ppo", other.to_string()),
@@ -103,6 +125,25 @@ impl RunConfig {
             ));
         }
         Ok(())
+    }
+}
+
+impl std::fmt::Debug for Resolved {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Resolved")
+            .field("config", &self.config)
+            .field("obs_dim", &self.bound.obs_dim)
+            .field("action_dim", &self.bound.action_dim)
+            .finish_non_exhaustive()
+    }
+}
+
+impl std::ops::Deref for Resolved {
+    type Target = RunConfig;
+
+    /// The config it was resolved from, as [`config`](Self::config).
+    fn deref(&self) -> &RunConfig {
+        &self.config
     }
 }
 

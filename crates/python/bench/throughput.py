@@ -76,7 +76,8 @@ def main():
             spinner.wait()
     print("| loop | env steps/s |\n|---|---|")
     for label, sps in rows:
-        print(f"| {label} | {sps:,.0f} |".replace(",", "\u202f"))
+        grouped = f"{sps:,.0f}".replace(",", "\u202f")
+        print(f"| {label} | {grouped} |")
 
 
 def measure(args, n, steps):

@@ -572,7 +572,6 @@ impl RustPrior {
         doc.insert("method".into(), toml::Value::Table(method));
         let text = toml::to_string(&doc).expect("a table serialises");
         let run = lifecycle::RunConfig::from_toml(&text, &[])
-            .and_then(|cfg| cfg.resolve())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let (obs_dim, action_dim) = (run.obs_dim(), run.action_dim());
         let prior = run

@@ -175,9 +175,9 @@ impl Mlp {
     }
 }
 
-/// The forward pass of an [`Mlp`] in plain Rust, for one observation at a time (evaluation, the
-/// finiteness probe after an update); the same bits as burn's forward up to gemm's summation
-/// order.
+/// The forward pass of an [`Mlp`] in plain Rust, without burn's tensors (the deterministic policy
+/// of `train eval` and the viewer, the finiteness probe after an update); the same bits as burn's
+/// forward up to gemm's summation order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlainMlp {
     /// (d_in, d_out, W row-major [d_in, d_out], b).
@@ -196,21 +196,36 @@ impl PlainMlp {
     }
 
     /// Forward pass of `batch` rows of `x` (row-major `[batch, d_in]`), in f32 like burn.
+    ///
+    /// Each output is its bias plus x_i · w_io added in the order of i, whatever the batch: the
+    /// rows are taken eight at a time (one pass over a layer's weights serves them all)
+    /// and pulp compiles the loops for the widest SIMD this CPU has (one lane per output), neither
+    /// of which changes an output's bits.
     pub fn forward(&self, x: &[f32], batch: usize) -> Vec<f32> {
+        pulp::Arch::new().dispatch(|| self.forward_blocked(x, batch))
+    }
+
+    #[inline(always)]
+    fn forward_blocked(&self, x: &[f32], batch: usize) -> Vec<f32> {
         let mut cur = x.to_vec();
         let last = self.layers.len() - 1;
         for (k, (d_in, d_out, w, b)) in self.layers.iter().enumerate() {
+            let (d_in, d_out) = (*d_in, *d_out);
             let mut next = vec![0.0f32; batch * d_out];
-            for r in 0..batch {
-                let out = &mut next[r * d_out..(r + 1) * d_out];
-                out.copy_from_slice(b);
-                for (i, &xi) in cur[r * d_in..(r + 1) * d_in].iter().enumerate() {
-                    for (o, wij) in out.iter_mut().zip(&w[i * d_out..(i + 1) * d_out]) {
-                        *o += xi * wij;
+            for (block, outs) in next.chunks_mut(ROW_BLOCK * d_out).enumerate() {
+                let first = block * ROW_BLOCK;
+                outs.chunks_exact_mut(d_out)
+                    .for_each(|out| out.copy_from_slice(b));
+                for (i, w_i) in w.chunks_exact(d_out).enumerate() {
+                    for (r, out) in outs.chunks_exact_mut(d_out).enumerate() {
+                        let xi = cur[(first + r) * d_in + i];
+                        for (o, wij) in out.iter_mut().zip(w_i) {
+                            *o += xi * wij;
+                        }
                     }
                 }
                 if k < last {
-                    out.iter_mut().for_each(|v| *v = tanh_f32(*v));
+                    outs.iter_mut().for_each(|v| *v = tanh_f32(*v));
                 }
             }
             cur = next;
@@ -218,6 +233,9 @@ impl PlainMlp {
         cur
     }
 }
+
+/// Rows of a batch that [`PlainMlp::forward`] takes through a layer together.
+const ROW_BLOCK: usize = 8;
 
 /// The actor π_θ(a | s) = N(μ_θ(s), diag(exp(log_std))²).
 #[derive(Module, Debug)]
@@ -359,5 +377,51 @@ impl UntrainedAgent {
                 m as f64 + self.std0 * e
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The forward pass one row and one output at a time: bias, then x_i · w_io in the order of
+    /// i, then the activation.
+    fn reference(net: &PlainMlp, x: &[f32], batch: usize) -> Vec<f32> {
+        let mut cur = x.to_vec();
+        let last = net.layers.len() - 1;
+        for (k, (d_in, d_out, w, b)) in net.layers.iter().enumerate() {
+            let mut next = Vec::with_capacity(batch * d_out);
+            for r in 0..batch {
+                for o in 0..*d_out {
+                    let mut v = b[o];
+                    for i in 0..*d_in {
+                        v += cur[r * d_in + i] * w[i * d_out + o];
+                    }
+                    next.push(if k < last { tanh_f32(v) } else { v });
+                }
+            }
+            cur = next;
+        }
+        cur
+    }
+
+    #[test]
+    fn the_blocked_forward_gives_each_rows_bits_whatever_the_batch() {
+        let mut rng = StdRng::seed_from_u64(3);
+        let mut uniform =
+            |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
+        let layers = [(18, 256), (256, 256), (256, 3)]
+            .into_iter()
+            .map(|(d_in, d_out)| (d_in, d_out, uniform(d_in * d_out), uniform(d_out)))
+            .collect();
+        let net = PlainMlp { layers };
+        // 13 rows: one full block of ROW_BLOCK and a partial one.
+        let x = uniform(13 * 18);
+        let batched = net.forward(&x, 13);
+        assert_eq!(batched, reference(&net, &x, 13));
+        for (r, row) in x.chunks_exact(18).enumerate() {
+            assert_eq!(net.forward(row, 1), batched[r * 3..(r + 1) * 3]);
+        }
     }
 }

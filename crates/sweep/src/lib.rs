@@ -177,7 +177,12 @@ fn jobs(file: &SweepFile) -> Result<Vec<Job>, ConfigError> {
                     ),
                 )
             })?;
-            jobs.push(Job { member: i, cfg });
+            // Resolved here to refuse a bad member before any run starts; each run resolves its
+            // own config again where it runs (its out_dir is the sweep's).
+            jobs.push(Job {
+                member: i,
+                cfg: cfg.config().clone(),
+            });
         }
     }
     Ok(jobs)

@@ -95,7 +95,7 @@ pub(crate) fn run_or_resume(
     } else if run_dir.is_dir() {
         resume(&run_dir, on_fit, stop).map(|_| (run_dir, false))?
     } else {
-        run(&cfg, stamp, on_fit, stop).map(|d| (d, false))?
+        run(&cfg.resolve()?, stamp, on_fit, stop).map(|d| (d, false))?
     };
     if eval_episodes > 0 && lifecycle::read_evaluation(&done.0).is_none() {
         lifecycle::record_evaluation(&done.0, eval_episodes)?;

@@ -243,7 +243,8 @@ pub fn run_job(
             jobs.saturating_sub(1)
         )));
     }
-    let cfg = RunConfig::load(&path, &[]).map_err(|source| TrainError::Config {
+    // Read, not resolved: `train plan` resolved it, and the run resolves it once where it runs.
+    let cfg = RunConfig::read(&path, &[]).map_err(|source| TrainError::Config {
         path: path.clone(),
         source,
     })?;

@@ -41,9 +41,8 @@ fn episode(theta: &[f64], k: u64) -> Result<(f64, f64, f64), String> {
         .zip(theta)
         .map(|(p, v)| format!("prior.{}={v}", p.0))
         .collect();
-    let cfg = train::RunConfig::load(Path::new("configs/prior.toml"), &overrides)
+    let run = train::RunConfig::load(Path::new("configs/prior.toml"), &overrides)
         .map_err(|e| e.to_string())?;
-    let run = cfg.resolve().map_err(|e| e.to_string())?;
     let mut env = run.composed_env(0)?;
     let dim = env::Env::action_space(&env).dim();
     let r = rl::try_roll_out(&mut env, |_| Ok(vec![0.0; dim]), 1, train::EVAL_SEED + k)

@@ -10,7 +10,7 @@ mod custom_learner;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-fn config(out: &Path, sets: &[&str]) -> Result<train::RunConfig, train::ConfigError> {
+fn config(out: &Path, sets: &[&str]) -> Result<train::Resolved, train::ConfigError> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/custom_learner.toml");
     let mut sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     sets.extend([

@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 
 use train::{RunConfig, run};
 
-fn config(out: &Path, sets: &[&str]) -> Result<RunConfig, train::ConfigError> {
+fn config(out: &Path, sets: &[&str]) -> Result<train::Resolved, train::ConfigError> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/custom_task.toml");
     let mut sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     sets.extend([
@@ -56,19 +56,20 @@ fn a_registered_user_env_trains_through_train() {
     assert_eq!(common::learning_rows(&again), common::learning_rows(&dir));
     // The wall is the prior's doing: the prior alone never crosses it, and with its
     // approach limit switched off (β = 0) the Go-To drives through it to the goals beyond.
-    let mut prior = config(&out, &["method.kind=prior"]).unwrap();
+    let prior = config(&out, &["method.kind=prior"]).unwrap();
     let prior_dir = run(&prior, "C", |_| {}, &stop).unwrap();
     assert!(
         common::rows(&prior_dir)
             .iter()
             .all(|r| r[col("collisions_per_episode")] == 0.0)
     );
-    if let train::PriorConfig::Experts(p) = &mut prior.prior
+    let mut off = prior.config().clone();
+    if let train::PriorConfig::Experts(p) = &mut off.prior
         && let cep::ExpertConfig::ApproachLimit(wall) = &mut p.expert[1]
     {
         wall.beta = 0.0;
     }
-    let through = run(&prior, "D", |_| {}, &stop).unwrap();
+    let through = run(&off.resolve().unwrap(), "D", |_| {}, &stop).unwrap();
     assert!(common::rows(&through)[0][col("collisions_per_episode")] > 1.0);
     // The env's keys are checked like the built-in env's, and so is its name.
     let err = config(&out, &["env.max_sped=2"]).unwrap_err();

@@ -14,7 +14,7 @@ fn configs() -> &'static Path {
 }
 
 /// The config file shrunk to seconds (the tiny learner's sizes) under `out`.
-fn tiny(file: &str, out: &Path) -> RunConfig {
+fn tiny(file: &str, out: &Path) -> train::Resolved {
     let sets = [
         "run.fits=2",
         "run.checkpoint_every=0",
@@ -47,7 +47,7 @@ fn the_declared_puck_hit_prior_trains_bit_for_bit_as_the_coded_one() {
             prior: coded.prior.clone(),
             ..declared.clone()
         },
-        coded
+        *coded.config()
     );
     let stop = AtomicBool::new(false);
     let a = run(&coded, "A", |_| {}, &stop).unwrap();
@@ -65,7 +65,7 @@ fn the_declared_puck_hit_prior_trains_bit_for_bit_as_the_coded_one() {
     {
         t.margin = 0.2;
     }
-    let c = run(&wider, "C", |_| {}, &stop).unwrap();
+    let c = run(&wider.resolve().unwrap(), "C", |_| {}, &stop).unwrap();
     assert_ne!(common::learning_rows(&c), ra);
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -157,7 +157,7 @@ fn tiny_run_leaves_every_artefact() {
     assert_eq!(seen, 2);
     assert_eq!(dir, out.join("tiny__seed3__20260101T000000Z"));
     let resolved = RunConfig::load(&dir.join("config.toml"), &[]).unwrap();
-    assert_eq!(resolved, cfg);
+    assert_eq!(resolved.config(), cfg.config());
     let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let mut lines = csv.lines();
     // Today's columns, then the task's named scalars (PuckHit's `StepStats::scalars`), then

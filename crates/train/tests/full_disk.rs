@@ -13,7 +13,7 @@ use std::sync::atomic::AtomicBool;
 
 use train::{RunConfig, newest_intact_checkpoint, resume, run};
 
-fn config(root: &Path, out: &Path) -> RunConfig {
+fn config(root: &Path, out: &Path) -> train::Resolved {
     common::write_tiny_sweep(root);
     RunConfig::load(
         &root.join("tiny_cep.toml"),

@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 use train::{RunConfig, column, run};
 
-fn tiny(method: &str, tag: &str, overrides: &[&str]) -> (RunConfig, PathBuf) {
+fn tiny(method: &str, tag: &str, overrides: &[&str]) -> (train::Resolved, PathBuf) {
     let out = std::env::temp_dir().join(format!("cep-rl-methods-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let text = format!(

@@ -42,7 +42,7 @@ impl Env for Poisoned {
     }
 }
 
-fn config(out: &Path, method: &str) -> train::RunConfig {
+fn config(out: &Path, method: &str) -> train::Resolved {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/custom_task.toml");
     let sets = [
         "env.name=\"reach_2d_nan\"".to_string(),

@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicBool;
 
 use train::{RunConfig, column, run};
 
-fn tiny(file: &str, out: &Path, extra: &[&str]) -> RunConfig {
+fn tiny(file: &str, out: &Path, extra: &[&str]) -> train::Resolved {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../configs")
         .join(file);

@@ -28,7 +28,7 @@ sigma_h = 0.3
 }
 
 /// The tiny run's config writing under a fresh temporary folder named `tag`.
-fn tiny_in(tag: &str) -> (std::path::PathBuf, RunConfig) {
+fn tiny_in(tag: &str) -> (std::path::PathBuf, train::Resolved) {
     let out = std::env::temp_dir().join(format!("cep-rl-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let cfg = RunConfig::from_toml(
@@ -41,7 +41,7 @@ fn tiny_in(tag: &str) -> (std::path::PathBuf, RunConfig) {
 
 /// Runs `cfg` under `stamp`, interrupted after its first fit: the run's directory and the fits
 /// it had done.
-fn interrupted_after_one_fit(cfg: &RunConfig, stamp: &str) -> (std::path::PathBuf, usize) {
+fn interrupted_after_one_fit(cfg: &train::Resolved, stamp: &str) -> (std::path::PathBuf, usize) {
     let stop = AtomicBool::new(false);
     let err = run(
         cfg,
@@ -145,7 +145,13 @@ fn a_finished_run_extended_equals_one_configured_that_long() {
     let whole = run(&cfg, "A", |_| {}, &AtomicBool::new(false)).unwrap();
     let mut short = cfg.clone();
     short.run.fits = 2;
-    let dir = run(&short, "B", |_| {}, &AtomicBool::new(false)).unwrap();
+    let dir = run(
+        &short.resolve().unwrap(),
+        "B",
+        |_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     let before = std::fs::read_to_string(dir.join("config.toml")).unwrap();
     let err = train::extend(&dir, 1).unwrap_err();
     assert!(err.to_string().contains("--fits"), "{err}");

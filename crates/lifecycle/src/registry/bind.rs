@@ -6,7 +6,7 @@ use std::sync::Arc;
 use cep::{CepError, ExpertsPrior, ExpertsPriorConfig, Prior};
 use rl::PpoConfig;
 
-use super::{EnvFactory, LearnerFactory, bind_env, bind_learner, make_prior};
+use super::{EnvFactory, LearnerFactory, bind_learner, make_prior};
 use files::strict_config::ConfigError;
 
 /// The prior a run binds.
@@ -41,16 +41,16 @@ impl From<ConfigError> for BindError {
     }
 }
 
-/// Binds a resolved `[env]` table, the run's prior and its `[learner]` (with `[ppo]`): the env
-/// and learner configs are typed once here, a probe env gives the spaces, and the prior is
-/// built for the env's observation layout.
+/// Binds a resolved `[env]` table with the factory its typing gave ([`bind_env`](super::bind_env)),
+/// the run's prior and its `[learner]` (with `[ppo]`): the learner's config is typed once here, a
+/// probe env gives the spaces, and the prior is built for the env's observation layout.
 pub(crate) fn bind(
     env: &toml::Table,
+    envs: EnvFactory,
     prior: PriorSpec,
     learner: &toml::Table,
     ppo: &PpoConfig,
 ) -> Result<Bound, BindError> {
-    let (_, envs) = bind_env(env.clone())?;
     let learner = bind_learner(learner, ppo)?;
     let probe = envs(0).map_err(|reason| ConfigError::new("env", reason))?;
     let (obs_dim, action_dim) = (probe.observation_space().dim(), probe.action_space().dim());

@@ -211,8 +211,9 @@ where
 {
     /// The env `name`: its `[env]` table (without `name`) is a `C` (unknown keys are refused with
     /// the closest key, missing keys take `C::default()`), and `make(&cfg, seed)` builds one env;
-    /// the config is valid when `make(&cfg, 0)` succeeds (its error shown under `env`) unless
-    /// [`validated_by`](Self::validated_by) says otherwise.
+    /// the config is valid when `make(&cfg, 0)` succeeds (the probe env a run's resolution builds
+    /// for the spaces, its error shown under `env`), and, with
+    /// [`validated_by`](Self::validated_by), the env's own check passes before that.
     pub fn new<E>(
         name: &str,
         make: impl Fn(&C, u64) -> Result<E, String> + Send + Sync + 'static,
@@ -223,17 +224,12 @@ where
     {
         let make: Arc<TypedMake<C>> =
             Arc::new(move |cfg, seed| Ok(Box::new(Erased(make(cfg, seed)?)) as TrainEnv));
-        let probe = make.clone();
-        let validate = move |cfg: &C| {
-            probe(cfg, 0)
-                .map(drop)
-                .map_err(|reason| ConfigError::new("env", reason))
-        };
         Self {
             name: name.to_string(),
             entry: Entry {
                 defaults: to_table(&C::default()),
-                resolve: resolver(validate, make.clone()),
+                // No probe here: the run's resolution builds the one probe env it needs.
+                resolve: resolver(|_: &C| Ok(()), make.clone()),
                 prior: None,
                 moved: Vec::new(),
             },

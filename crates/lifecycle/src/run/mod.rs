@@ -46,15 +46,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
 /// Runs `cfg` into `out_dir/<name>__seed<k>__<timestamp>/` and returns that directory.
 /// `on_fit` sees each fit's metrics (the CLI prints progress with it); when `stop` becomes true
 /// the run ends after the current fit with a checkpoint ([`TrainError::Interrupted`]).
-/// The config is resolved once, before the run directory exists, so a config that cannot run
-/// leaves nothing behind.
+/// `resolved` is the config resolved once ([`RunConfig::load`]), before the run directory
+/// exists, so a config that cannot run leaves nothing behind.
 pub fn run(
-    cfg: &RunConfig,
+    resolved: &Resolved,
     stamp: &str,
     on_fit: impl FnMut(&FitMetrics),
     stop: &AtomicBool,
 ) -> Result<PathBuf, TrainError> {
-    let resolved = cfg.resolve()?;
+    let cfg = resolved.config();
     fs::create_dir_all(&cfg.run.out_dir).map_err(io(&cfg.run.out_dir))?;
     let dir = new_run_dir(cfg, stamp)?;
     fs::write(dir.join("config.toml"), cfg.to_toml()).map_err(io(&dir))?;
@@ -66,7 +66,7 @@ pub fn run(
     }
     let ckpt_dir = dir.join("checkpoints");
     fs::create_dir(&ckpt_dir).map_err(io(&ckpt_dir))?;
-    execute(&resolved, &dir, None, on_fit, stop)?;
+    execute(resolved, &dir, None, on_fit, stop)?;
     Ok(dir)
 }
 
@@ -157,7 +157,7 @@ pub fn resume(
 /// load.
 pub fn extend(dir: &Path, fits: usize) -> Result<(), TrainError> {
     let path = dir.join("config.toml");
-    let mut cfg = RunConfig::load(&path, &[]).map_err(|source| TrainError::Config {
+    let mut cfg = RunConfig::read(&path, &[]).map_err(|source| TrainError::Config {
         path: path.clone(),
         source,
     })?;
@@ -180,9 +180,7 @@ pub fn extend(dir: &Path, fits: usize) -> Result<(), TrainError> {
 /// The resolved config.toml of the run in `dir`.
 pub(crate) fn load_resolved(dir: &Path) -> Result<Resolved, TrainError> {
     let path = dir.join("config.toml");
-    RunConfig::load(&path, &[])
-        .and_then(|cfg| cfg.resolve())
-        .map_err(|source| TrainError::Config { path, source })
+    RunConfig::load(&path, &[]).map_err(|source| TrainError::Config { path, source })
 }
 
 /// A resumed run's fits done and its learner restored from a checkpoint (`None`: no intact

@@ -198,7 +198,7 @@ enum Command {
     },
 }
 
-fn load(cli: &ConfigArgs, arg: &str) -> Result<(PathBuf, RunConfig), String> {
+fn load(cli: &ConfigArgs, arg: &str) -> Result<(PathBuf, lifecycle::Resolved), String> {
     let path = resolve_config_path(arg, Path::new("configs"));
     let text = std::fs::read_to_string(&path)
         .map_err(|e| format!("cannot read config {}: {e}", path.display()))?;

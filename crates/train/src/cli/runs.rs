@@ -249,7 +249,8 @@ pub(super) fn run_one(cli: &ConfigArgs, stop: &AtomicBool) -> ExitCode {
         return failed(&e);
     }
     let (fits, label, new_run) = match (&cli.resume, &cli.config) {
-        (Some(dir), _) => match RunConfig::load(&dir.join("config.toml"), &[]) {
+        // Read for the label only: `resume` resolves the run (its envs, prior and learner) once.
+        (Some(dir), _) => match RunConfig::read(&dir.join("config.toml"), &[]) {
             Ok(c) => (c.run.fits, format!("resuming {}", dir.display()), None),
             Err(e) => {
                 return bad_input(format!("{}: {e}", dir.display()));
