@@ -112,9 +112,15 @@ pub fn apply_override(
     for (i, part) in parts.iter().enumerate() {
         let last = i + 1 == parts.len();
         let (name, index) = split_index(part, path)?;
-        let table = node
-            .as_table_mut()
-            .ok_or_else(|| ConfigError::new(path, "is not inside a table"))?;
+        let kind = node.type_str();
+        let table = node.as_table_mut().ok_or_else(|| {
+            // The key above this part holds a value, not a table (`run = 3`, then `run.name`).
+            let parent = parts[..i].join(".");
+            ConfigError::new(
+                &parent,
+                format!("is a {kind}, not a table (`[{parent}]`), so `{path}` cannot be set"),
+            )
+        })?;
         let Some(k) = index else {
             if last {
                 table.insert(name.to_string(), value);

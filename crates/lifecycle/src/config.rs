@@ -434,4 +434,14 @@ mod tests {
         let again = RunConfig::from_toml(&cfg.to_toml(), &[]).unwrap();
         assert_eq!(again.config(), cfg.config());
     }
+
+    /// A section that is not a table is named, whether the file or an override reaches into it.
+    #[test]
+    fn a_section_that_is_not_a_table_is_named() {
+        let err = RunConfig::from_toml("run = 3\n", &["run.name=\"x\"".into()]).unwrap_err();
+        assert_eq!(err.key, "run");
+        assert!(err.reason.contains("integer, not a table"), "{err}");
+        let err = RunConfig::from_toml("ppo = \"fast\"\n", &[]).unwrap_err();
+        assert_eq!(err.key, "ppo");
+    }
 }

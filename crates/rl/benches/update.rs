@@ -175,13 +175,14 @@ fn inference(cfg: &PpoConfig) -> Inference {
     }
 }
 
-/// Steady-state CEP-PPO (learned Σ_H) fits of 42 000 steps over 30 envs, each fit's rollout
-/// collected during the last one's update (as `train` runs them).
+/// CEP-PPO (learned Σ_H) fits of 42 000 steps over 30 envs: one whose rollout runs alone, for
+/// the rollout's core-seconds, then steady-state fits whose rollouts are collected during the
+/// update before (as `train` runs them), for the wall time.
 struct FitTimes {
-    /// Wall seconds per fit, over [`TIMED_FITS`] fits after a first one.
+    /// Wall seconds per fit, over [`TIMED_FITS`] overlapped fits.
     wall: f64,
-    /// Core-seconds per fit outside the update: the envs' physics and composers (summed over
-    /// envs) and the policy's inference.
+    /// Core-seconds of a rollout run alone: the envs' physics and composers (summed over envs)
+    /// and the policy's inference.
     rollout_core: f64,
 }
 
@@ -201,18 +202,21 @@ fn cep_fits() -> FitTimes {
         })
         .collect();
     let mut ppo = Ppo::new(envs, PpoConfig::default(), 1).expect("default config");
-    // More fits planned than run, so that every timed fit's update overlaps the next rollout.
-    ppo.plan(TIMED_FITS + 2);
+    // Fit 0 warms up; fit 1's rollout runs alone (nothing planned yet, so nothing overlaps).
     ppo.fit().expect("fit 0");
+    let m = ppo.fit().expect("fit 1");
+    let rollout_core = m.physics_cpu_seconds + m.composer_cpu_seconds + m.inference_seconds;
+    // From fit 2 on each update overlaps the next fit's rollout; the timed fits' rollouts were
+    // all collected during the update before, and more fits are planned than run.
+    ppo.plan(TIMED_FITS + 4);
+    ppo.fit().expect("fit 2");
     let start = Instant::now();
-    let mut rollout_core = 0.0;
-    for k in 1..=TIMED_FITS {
-        let m = ppo.fit().unwrap_or_else(|e| panic!("fit {k}: {e}"));
-        rollout_core += m.physics_cpu_seconds + m.composer_cpu_seconds + m.inference_seconds;
+    for k in 3..3 + TIMED_FITS {
+        ppo.fit().unwrap_or_else(|e| panic!("fit {k}: {e}"));
     }
     FitTimes {
         wall: start.elapsed().as_secs_f64() / TIMED_FITS as f64,
-        rollout_core: rollout_core / TIMED_FITS as f64,
+        rollout_core,
     }
 }
 
@@ -316,8 +320,8 @@ fn main() {
             ROWS as f64 / f.wall
         );
         println!(
-            "  limit: {:.2} core-s a fit (physics, composers and inference {:.2}, the sequential \
-             update {sequential:.2}) over 2 cores: {:.2} s (fit / limit {:.2})",
+            "  limit: {:.2} core-s a fit (physics, composers and inference of a rollout run alone \
+             {:.2}, the sequential update {sequential:.2}) over 2 cores: {:.2} s (fit / limit {:.2})",
             core,
             f.rollout_core,
             core / 2.0,

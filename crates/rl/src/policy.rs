@@ -55,22 +55,37 @@ fn rational_tanh(x: Tensor<2>, slope: bool) -> (Tensor<2>, Option<Tensor<2>>) {
         .try_into_vec::<f32>()
         .expect("f32 activations");
     // pulp compiles the loops for the widest SIMD this CPU has (AVX-512 here), chosen at run time.
-    let arch = pulp::Arch::new();
-    let slopes = slope.then(|| {
-        let mut slopes = vec![0.0f32; values.len()];
-        arch.dispatch(|| {
-            for (v, s) in values.iter_mut().zip(slopes.iter_mut()) {
-                *v = tanh_f32(*v);
-                *s = 1.0 - *v * *v;
-            }
-        });
-        slopes
+    let mut slopes = slope.then(|| vec![0.0f32; values.len()]);
+    pulp::Arch::new().dispatch(Tanh {
+        values: &mut values,
+        slopes: slopes.as_deref_mut(),
     });
-    if slopes.is_none() {
-        arch.dispatch(|| values.iter_mut().for_each(|v| *v = tanh_f32(*v)));
-    }
     let tensor = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, shape), &device);
     (tensor(values), slopes.map(tensor))
+}
+
+/// [`rational_tanh`]'s loop as pulp's SIMD operation (a closure is not inlined into pulp's
+/// `target_feature` functions, so it would run at the baseline instruction set).
+struct Tanh<'a> {
+    values: &'a mut [f32],
+    slopes: Option<&'a mut [f32]>,
+}
+
+impl pulp::WithSimd for Tanh<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        match self.slopes {
+            Some(slopes) => {
+                for (v, s) in self.values.iter_mut().zip(slopes.iter_mut()) {
+                    *v = tanh_f32(*v);
+                    *s = 1.0 - *v * *v;
+                }
+            }
+            None => self.values.iter_mut().for_each(|v| *v = tanh_f32(*v)),
+        }
+    }
 }
 
 /// The activation: the rational tanh, with the derivative 1 - y² taken from the output. On an
@@ -197,36 +212,45 @@ impl PlainMlp {
 
     /// Forward pass of `batch` rows of `x` (row-major `[batch, d_in]`), in f32 like burn.
     ///
-    /// Each output is its bias plus x_i · w_io added in the order of i, whatever the batch: the
-    /// rows are taken eight at a time (one pass over a layer's weights serves them all)
-    /// and pulp compiles the loops for the widest SIMD this CPU has (one lane per output), neither
-    /// of which changes an output's bits.
+    /// Each output is its bias plus x_i · w_io added in the order of i, whatever the batch: a
+    /// tile of 4 rows × 16 outputs is accumulated in registers over i, and pulp compiles the
+    /// loops for the widest SIMD this CPU has (one lane per output); neither changes an output's
+    /// bits.
     pub fn forward(&self, x: &[f32], batch: usize) -> Vec<f32> {
-        pulp::Arch::new().dispatch(|| self.forward_blocked(x, batch))
+        pulp::Arch::new().dispatch(Forward {
+            net: self,
+            x,
+            batch,
+        })
     }
 
     #[inline(always)]
-    fn forward_blocked(&self, x: &[f32], batch: usize) -> Vec<f32> {
+    fn forward_tiled(&self, x: &[f32], batch: usize) -> Vec<f32> {
         let mut cur = x.to_vec();
         let last = self.layers.len() - 1;
         for (k, (d_in, d_out, w, b)) in self.layers.iter().enumerate() {
             let (d_in, d_out) = (*d_in, *d_out);
             let mut next = vec![0.0f32; batch * d_out];
-            for (block, outs) in next.chunks_mut(ROW_BLOCK * d_out).enumerate() {
-                let first = block * ROW_BLOCK;
-                outs.chunks_exact_mut(d_out)
-                    .for_each(|out| out.copy_from_slice(b));
-                for (i, w_i) in w.chunks_exact(d_out).enumerate() {
-                    for (r, out) in outs.chunks_exact_mut(d_out).enumerate() {
-                        let xi = cur[(first + r) * d_in + i];
-                        for (o, wij) in out.iter_mut().zip(w_i) {
-                            *o += xi * wij;
+            for r0 in (0..batch).step_by(TILE_ROWS) {
+                let rows = TILE_ROWS.min(batch - r0);
+                let mut o0 = 0;
+                while o0 + TILE_OUTS <= d_out {
+                    tile(&cur, w, b, &mut next, (r0, rows, o0), (d_in, d_out));
+                    o0 += TILE_OUTS;
+                }
+                // The outputs past the last full tile (the 3 of an actor's mean, the critic's 1).
+                for r in r0..r0 + rows {
+                    for o in o0..d_out {
+                        let mut v = b[o];
+                        for i in 0..d_in {
+                            v += cur[r * d_in + i] * w[i * d_out + o];
                         }
+                        next[r * d_out + o] = v;
                     }
                 }
-                if k < last {
-                    outs.iter_mut().for_each(|v| *v = tanh_f32(*v));
-                }
+            }
+            if k < last {
+                next.iter_mut().for_each(|v| *v = tanh_f32(*v));
             }
             cur = next;
         }
@@ -234,8 +258,60 @@ impl PlainMlp {
     }
 }
 
-/// Rows of a batch that [`PlainMlp::forward`] takes through a layer together.
-const ROW_BLOCK: usize = 8;
+/// [`PlainMlp::forward`] as pulp's SIMD operation: its loops are compiled once per instruction
+/// set inside pulp's `target_feature` functions (a closure is not inlined there).
+struct Forward<'a> {
+    net: &'a PlainMlp,
+    x: &'a [f32],
+    batch: usize,
+}
+
+impl pulp::WithSimd for Forward<'_> {
+    type Output = Vec<f32>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Vec<f32> {
+        self.net.forward_tiled(self.x, self.batch)
+    }
+}
+
+/// Rows of a register tile of [`PlainMlp::forward`].
+const TILE_ROWS: usize = 4;
+/// Outputs of a register tile: one AVX-512 vector, two AVX2 ones.
+const TILE_OUTS: usize = 16;
+
+/// Outputs `o0 .. o0 + TILE_OUTS` of rows `r0 .. r0 + rows` of one layer: each starts at its
+/// bias and adds x_i · w_io in the order of i, the tile held in registers.
+#[inline(always)]
+fn tile(
+    x: &[f32],
+    w: &[f32],
+    b: &[f32],
+    out: &mut [f32],
+    (r0, rows, o0): (usize, usize, usize),
+    (d_in, d_out): (usize, usize),
+) {
+    let mut acc = [[0.0f32; TILE_OUTS]; TILE_ROWS];
+    let bias: &[f32; TILE_OUTS] = b[o0..o0 + TILE_OUTS].try_into().expect("a full tile");
+    acc.iter_mut().for_each(|a| *a = *bias);
+    // Rows past the batch's end read row r0 again; they are never stored.
+    let row = |r: usize| (r0 + r.min(rows - 1)) * d_in;
+    let starts: [usize; TILE_ROWS] = std::array::from_fn(row);
+    for i in 0..d_in {
+        let w_i: &[f32; TILE_OUTS] = w[i * d_out + o0..i * d_out + o0 + TILE_OUTS]
+            .try_into()
+            .expect("a full tile");
+        for (a, start) in acc.iter_mut().zip(starts) {
+            let xi = x[start + i];
+            for (v, wij) in a.iter_mut().zip(w_i) {
+                *v += xi * wij;
+            }
+        }
+    }
+    for (r, a) in acc.iter().enumerate().take(rows) {
+        out[(r0 + r) * d_out + o0..(r0 + r) * d_out + o0 + TILE_OUTS].copy_from_slice(a);
+    }
+}
 
 /// The actor π_θ(a | s) = N(μ_θ(s), diag(exp(log_std))²).
 #[derive(Module, Debug)]
@@ -416,7 +492,8 @@ mod tests {
             .map(|(d_in, d_out)| (d_in, d_out, uniform(d_in * d_out), uniform(d_out)))
             .collect();
         let net = PlainMlp { layers };
-        // 13 rows: one full block of ROW_BLOCK and a partial one.
+        // 13 rows: three full tiles of rows and a partial one; 256 and 3 outputs: full tiles of
+        // outputs and a tail.
         let x = uniform(13 * 18);
         let batched = net.forward(&x, 13);
         assert_eq!(batched, reference(&net, &x, 13));
