@@ -113,6 +113,31 @@ pub trait Env {
     fn bodies(&self) -> Vec<Body> {
         Vec::new()
     }
+
+    /// What the env says of its time: its control period and its time limit (nothing by
+    /// default). Evaluation, the viewers and the Python envs read them here.
+    fn spec(&self) -> EnvSpec {
+        EnvSpec::default()
+    }
+}
+
+/// An env's time, as Gymnasium's `EnvSpec` and MuJoCo's `dt` give it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnvSpec {
+    /// Seconds of simulated time a step advances (Gymnasium's `env.unwrapped.dt`); `None`
+    /// when the env's steps are not timed.
+    pub control_period: Option<f64>,
+    /// Steps after which the env truncates an episode (`max_episode_steps`); `None` for an env
+    /// whose episodes end only by termination.
+    pub max_episode_steps: Option<usize>,
+}
+
+impl EnvSpec {
+    /// Steps per second of simulated time, the frame rate of a recording that shows each step
+    /// (Gymnasium's `metadata["render_fps"]`).
+    pub fn render_fps(&self) -> Option<f64> {
+        self.control_period.map(|dt| 1.0 / dt)
+    }
 }
 
 /// A boxed env is an env (`Box<dyn Env<Info = I> + Send>` holds any of them).
@@ -137,5 +162,9 @@ impl<E: Env + ?Sized> Env for Box<E> {
 
     fn bodies(&self) -> Vec<Body> {
         (**self).bodies()
+    }
+
+    fn spec(&self) -> EnvSpec {
+        (**self).spec()
     }
 }

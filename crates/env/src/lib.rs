@@ -32,7 +32,7 @@ mod stats;
 mod vec_env;
 
 pub use bodies::{Body, Shape, z_onto};
-pub use environment::{Env, Step};
+pub use environment::{Env, EnvSpec, Step};
 pub use error::{ActionError, EnvConfigError};
 pub use space::BoxSpace;
 pub use stats::{CollisionRecord, StepStats};

@@ -24,13 +24,12 @@
 //! Why not rayon: a rayon pool of the same threads with the same pacer (work stealing down to
 //! single envs; commit 2e7492d) was measured against this runner on the arm, composed and bare,
 //! idle and with the other core busy (`bash crates/env/benches/vecenv_ab.sh`, output in
-//! `docs/benchmarks/2026-12-24-vecenv.txt`). With the other core busy, its 2 threads ran the
-//! composed rollout at 0.88× and 0.94× of one thread (two passes), this runner at 0.96× and
-//! 1.16×, and the bare arm at 0.94× and 0.96× (this runner 0.96× and 1.00×): below one thread,
-//! which this runner is not. Idle, neither reached 1.8× and neither was ahead on the arm (rayon
-//! 1.55×, 1.75× bare and 1.45×, 1.77× composed; this runner 1.38×, 1.59× and 1.54×, 1.33×);
-//! rayon was behind on the point model (1.35×, 1.36× against 1.58×, 1.69×). Rayon's caller sleeps while the pool
-//! steps and is woken at the end; here it steps envs itself until none is left.
+//! `docs/benchmarks/2026-12-24-vecenv.txt`, two passes). On the composed rollout, what training
+//! steps, its 2 threads ran at 1.47× and 1.47× of one thread idle (this runner 1.87× and 1.87×)
+//! and at 0.83× and 0.92× with the other core busy (this runner 0.95× and 0.96×); on the bare
+//! arm and the point model the two were within each other's spread. Rayon's calling thread
+//! sleeps while the pool steps and is woken at the end; here it steps envs itself until none is
+//! left.
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};

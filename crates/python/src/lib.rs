@@ -15,15 +15,18 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
 /// What an env (or each env of a vector env) is: its resolved `[env]` table as TOML, every key
-/// written out, and its spaces' bounds.
-#[pyclass(module = "cep_rl._cep_rl", frozen, get_all)]
+/// written out, its spaces' bounds, and its time (`env::EnvSpec`: the control period `dt` in
+/// seconds and `max_episode_steps`, `None` where the env has none).
+#[pyclass(name = "EnvSpec", module = "cep_rl._cep_rl", frozen, get_all)]
 #[derive(Clone)]
-struct EnvSpec {
+struct PyEnvSpec {
     config: String,
     observation_low: Vec<f64>,
     observation_high: Vec<f64>,
     action_low: Vec<f64>,
     action_high: Vec<f64>,
+    dt: Option<f64>,
+    max_episode_steps: Option<usize>,
 }
 
 /// The `[env]` table of env `name` with the keyword arguments `config`, checked and completed as
@@ -37,15 +40,18 @@ fn resolve(
     lifecycle::bind_env(table).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
-impl EnvSpec {
+impl PyEnvSpec {
     fn of(resolved: &toml::Table, env: &lifecycle::TrainEnv) -> Self {
         let (o, a) = (env.observation_space().clone(), env.action_space().clone());
+        let time = env.spec();
         Self {
             config: toml::to_string(resolved).expect("a resolved config serialises"),
             observation_low: o.low,
             observation_high: o.high,
             action_low: a.low,
             action_high: a.high,
+            dt: time.control_period,
+            max_episode_steps: time.max_episode_steps,
         }
     }
 }
@@ -55,7 +61,7 @@ impl EnvSpec {
 struct RustEnv {
     env: Mutex<Inner>,
     #[pyo3(get)]
-    spec: EnvSpec,
+    spec: PyEnvSpec,
 }
 
 struct Inner {
@@ -225,7 +231,7 @@ impl RustEnv {
     fn new(name: &str, config: &Bound<'_, PyDict>, seed: u64, render: bool) -> PyResult<Self> {
         let (resolved, make) = resolve(name, config)?;
         let env = make(seed).map_err(PyValueError::new_err)?;
-        let spec = EnvSpec::of(&resolved, &env);
+        let spec = PyEnvSpec::of(&resolved, &env);
         let trace = if render {
             Some(Trace::new(name, &resolved)?)
         } else {
@@ -387,7 +393,7 @@ struct RustVecEnv {
     num_envs: usize,
     /// Each env's spec.
     #[pyo3(get)]
-    spec: EnvSpec,
+    spec: PyEnvSpec,
 }
 
 #[pymethods]
@@ -410,7 +416,7 @@ impl RustVecEnv {
             .map(|i| make(i as u64))
             .collect::<Result<Vec<_>, _>>()
             .map_err(PyValueError::new_err)?;
-        let spec = EnvSpec::of(&resolved, &envs[0]);
+        let spec = PyEnvSpec::of(&resolved, &envs[0]);
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let threads = threads.unwrap_or(cores).clamp(1, num_envs);
         let envs = env::VecEnv::new(envs, threads)
@@ -769,7 +775,7 @@ fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     if std::env::var_os("CEP_RL_TEST_PROBES").is_some() {
         lifecycle::register_env("panic_probe", probe::Probe::new);
     }
-    m.add_class::<EnvSpec>()?;
+    m.add_class::<PyEnvSpec>()?;
     m.add_class::<RustEnv>()?;
     m.add_class::<RustVecEnv>()?;
     m.add_class::<RustPrior>()?;

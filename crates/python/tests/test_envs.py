@@ -94,6 +94,18 @@ def test_spaces_are_the_rust_envs():
     assert "max_acceleration = 20.0" in reach.unwrapped.config
 
 
+def test_dt_and_render_fps_are_the_envs_control_period():
+    # As MuJoCo's envs: env.unwrapped.dt in seconds, metadata["render_fps"] = round(1 / dt).
+    puck = gymnasium.make("cep_rl/PuckHit-v0", robot="point", ctrl_dt=1 / 60, sim_dt=1 / 240)
+    assert puck.unwrapped.dt == pytest.approx(1 / 60)
+    assert puck.metadata["render_fps"] == 60
+    reach = gymnasium.make("cep_rl/KukaReach-v0", rate_hz=250.0)
+    assert reach.unwrapped.dt == pytest.approx(1 / 250)
+    assert reach.metadata["render_fps"] == 250
+    # The class's own metadata is left as it was.
+    assert cep_rl.CepRlEnv.metadata["render_fps"] == 30
+
+
 def test_an_unknown_key_names_the_closest_valid_key():
     with pytest.raises(ValueError, match=r"env\.robott: unknown key; did you mean `env\.robot`"):
         gymnasium.make("cep_rl/PuckHit-v0", robott="point")

@@ -520,6 +520,10 @@ impl<E: Env> Env for Composed<E> {
         self.inner.bodies()
     }
 
+    fn spec(&self) -> env::EnvSpec {
+        self.inner.spec()
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
         self.act_space.check(action)?;
         let Some(obs) = &self.obs else {

@@ -377,3 +377,29 @@ fn a_composed_env_is_reset_only_by_its_user_and_refuses_a_step_before_it() {
     venv.step(&a_h.repeat(4)).unwrap();
     assert_eq!(resets.load(std::sync::atomic::Ordering::SeqCst), 4);
 }
+
+/// A composed env tells its env's time (Gymnasium's `dt` and time limit), as the viewers and the
+/// prior's evaluation fits read it.
+#[test]
+fn a_composed_env_has_its_envs_control_period_and_time_limit() {
+    let cfg = EnvConfig {
+        ctrl_dt: 1.0 / 60.0,
+        sim_dt: 1.0 / 240.0,
+        episode_steps: 90,
+        ..EnvConfig::default()
+    };
+    let env = rl::Composed::new(PuckHit::new(cfg, 0).unwrap(), Method::Ppo, None, 0);
+    let spec = env.spec();
+    assert_eq!(spec.control_period, Some(1.0 / 60.0));
+    assert_eq!(spec.max_episode_steps, Some(90));
+    assert_eq!(spec.render_fps(), Some(60.0));
+    let reach = env::kuka_reach::KukaReach::new(
+        env::kuka_reach::ReachConfig {
+            rate_hz: 250.0,
+            ..Default::default()
+        },
+        0,
+    )
+    .unwrap();
+    assert_eq!(reach.spec().control_period, Some(1.0 / 250.0));
+}

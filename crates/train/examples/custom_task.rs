@@ -72,6 +72,12 @@ impl Env for Reach2d {
     fn action_space(&self) -> &BoxSpace {
         &self.spaces[1]
     }
+    fn spec(&self) -> env::EnvSpec {
+        env::EnvSpec {
+            control_period: Some(0.05),
+            max_episode_steps: Some(self.cfg.episode_steps),
+        }
+    }
     fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
         if let Some(seed) = seed {
             self.rng = StdRng::seed_from_u64(seed);

@@ -125,7 +125,7 @@ mod with_the_feature {
     use train::viewer::ReadBack;
 
     /// A tiny CEP-PPO (learned Σ_H) run on the iiwa, written to `dir`, with `extra` keys.
-    fn tiny_arm(dir: &Path, extra: &[&str]) -> train::RunConfig {
+    fn tiny_arm(dir: &Path, extra: &[&str]) -> train::Resolved {
         let mut sets = vec![
             "run.name=\"arm\"".to_string(),
             "run.fits=2".into(),

@@ -248,6 +248,13 @@ impl Env for KukaReach {
         &self.act_space
     }
 
+    fn spec(&self) -> crate::EnvSpec {
+        crate::EnvSpec {
+            control_period: Some(1.0 / self.cfg.rate_hz),
+            max_episode_steps: Some(self.cfg.episode_steps),
+        }
+    }
+
     fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
         if let Some(seed) = seed {
             self.rng = StdRng::seed_from_u64(seed);

@@ -465,6 +465,13 @@ impl Env for PuckHit {
         super::scene::bodies(self)
     }
 
+    fn spec(&self) -> crate::EnvSpec {
+        crate::EnvSpec {
+            control_period: Some(self.cfg.ctrl_dt),
+            max_episode_steps: Some(self.cfg.episode_steps),
+        }
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<PuckHitInfo>, ActionError> {
         self.act_space.check(action)?;
         if self.t >= self.cfg.episode_steps {

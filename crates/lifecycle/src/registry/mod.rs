@@ -122,6 +122,10 @@ where
         self.0.bodies()
     }
 
+    fn spec(&self) -> env::EnvSpec {
+        self.0.spec()
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<StepInfo>, ActionError> {
         let s = self.0.step(action)?;
         let info = StepInfo {

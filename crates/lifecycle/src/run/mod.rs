@@ -221,9 +221,9 @@ fn prior_fits(
     let seed = cfg.run.seed;
     let mut env = run.make_env(seed)?;
     let prior = run.prior()?;
-    // Envs with a fixed horizon (`episode_steps`, PuckHit's) count num_envs full episodes per
-    // fit, as training does; others the steps taken.
-    let horizon = cfg.env.get("episode_steps").and_then(|v| v.as_integer());
+    // Envs with a time limit (their spec's) count num_envs full episodes per fit, as training
+    // does; others the steps taken.
+    let horizon = env.spec().max_episode_steps;
     let mut env_steps = 0;
     for fit in first_fit..cfg.run.fits {
         let t = Instant::now();
@@ -240,7 +240,7 @@ fn prior_fits(
         .map_err(in_env(cfg))?;
         let steps = r.obs.len() / run.obs_dim();
         env_steps = match horizon {
-            Some(h) => (fit + 1) * cfg.ppo.num_envs * h as usize,
+            Some(h) => (fit + 1) * cfg.ppo.num_envs * h,
             None => env_steps + steps,
         };
         let m = FitMetrics {

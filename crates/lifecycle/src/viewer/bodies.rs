@@ -32,13 +32,9 @@ pub(super) fn record_bodies(
     out: &Path,
     name: &str,
 ) -> Result<Recorded, TrainError> {
-    let cfg = run.config();
     let mut env = run.composed_env(0).map_err(TrainError::Build)?;
-    // The control period: PuckHit-like `ctrl_dt`, KukaReach-like `rate_hz`, else one second.
-    let key = |k: &str| cfg.env.get(k).and_then(toml::Value::as_float);
-    let dt = key("ctrl_dt")
-        .or_else(|| key("rate_hz").map(|hz| 1.0 / hz))
-        .unwrap_or(1.0);
+    // The env's own control period; one second a step for an env whose steps are not timed.
+    let dt = env.spec().control_period.unwrap_or(1.0);
     let rec = Recording::create(out, name)?;
     rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
     rec.blueprint(layout(&PLOTS))?;

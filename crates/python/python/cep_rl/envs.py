@@ -29,7 +29,9 @@ class CepRlEnv(gymnasium.Env):
     the env has no such reference) and ``reward_terms``. An action of the wrong shape or with a NaN raises ``ValueError``; stepping
     a finished episode raises ``RuntimeError`` until ``reset``. ``render_mode="rgb_array"``
     renders the episode so far: PuckHit from above, KukaReach from the side and above;
-    ``metadata["render_modes"]`` says which envs do.
+    ``metadata["render_modes"]`` says which envs do. ``dt`` is the env's control period in
+    seconds (as MuJoCo's envs give it) and ``metadata["render_fps"]`` the steps per second it
+    makes, both from the Rust env's spec.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -45,6 +47,14 @@ class CepRlEnv(gymnasium.Env):
         self._env = RustEnv(name, config, 0, render_mode == "rgb_array")
         self.config = self._env.spec.config
         self.observation_space, self.action_space = spaces_of(self._env.spec)
+        if self.dt is not None:
+            self.metadata["render_fps"] = int(round(1.0 / self.dt))
+
+    @property
+    def dt(self) -> float | None:
+        """Seconds of simulated time a step advances (None for an env whose steps are not
+        timed)."""
+        return self._env.spec.dt
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)

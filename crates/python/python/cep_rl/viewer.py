@@ -6,11 +6,10 @@
 in 3-D (the Rust env's ``bodies()``: PuckHit's table, rims, target, puck, mallet and iiwa links;
 KukaReach's link capsules, obstacles and target), and beside them the reward and its terms, each
 action entry and the info's collision flag and distance, on the ``step`` timeline (control steps
-since the recording began) and ``time`` (seconds, at the env's ``metadata["render_fps"]`` when
-the env does not say). Open the file with ``rerun episode.rrd``.
+since the recording began) and ``time`` (seconds, at the env's control period ``dt``, else at its
+``metadata["render_fps"]``). Open the file with ``rerun episode.rrd``.
 """
 
-import re
 from typing import Any
 
 import gymnasium
@@ -30,14 +29,13 @@ def _rerun():
     return rerun
 
 
-def _control_period(config: str, metadata: dict[str, Any]) -> float:
-    """The env's control period in seconds, from its resolved ``[env]`` TOML: PuckHit's
-    ``ctrl_dt``, KukaReach's ``1 / rate_hz``, else ``1 / metadata["render_fps"]``."""
-    for key, period in (("ctrl_dt", lambda v: v), ("rate_hz", lambda v: 1.0 / v)):
-        found = re.search(rf"^{key}\s*=\s*([-+0-9.eE_]+)\s*$", config or "", re.M)
-        if found:
-            return period(float(found.group(1)))
-    return 1.0 / float(metadata.get("render_fps") or 30)
+def _control_period(env: gymnasium.Env) -> float:
+    """The env's control period in seconds: its ``dt`` (a cep_rl env's, from its spec, or any
+    env's that has one), else ``1 / metadata["render_fps"]``, else 1/30."""
+    dt = getattr(env.unwrapped, "dt", None)
+    if dt:
+        return float(dt)
+    return 1.0 / float(env.metadata.get("render_fps") or 30)
 
 
 def _shape(rr, body: dict[str, Any]):
@@ -81,7 +79,7 @@ class RerunRecorder(gymnasium.Wrapper):
         self._step = 0
         self._episode = -1
         self._shapes_logged: set[str] = set()
-        self._dt = _control_period(getattr(env.unwrapped, "config", ""), env.metadata)
+        self._dt = _control_period(env)
         recording.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         import rerun.blueprint as rrb
 
