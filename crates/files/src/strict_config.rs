@@ -118,7 +118,7 @@ pub fn apply_override(
             let parent = parts[..i].join(".");
             ConfigError::new(
                 &parent,
-                format!("is a {kind}, not a table (`[{parent}]`), so `{path}` cannot be set"),
+                format!("holds a value of type {kind}, not a table (`[{parent}]`), so `{path}` cannot be set"),
             )
         })?;
         let Some(k) = index else {

@@ -440,7 +440,7 @@ mod tests {
     fn a_section_that_is_not_a_table_is_named() {
         let err = RunConfig::from_toml("run = 3\n", &["run.name=\"x\"".into()]).unwrap_err();
         assert_eq!(err.key, "run");
-        assert!(err.reason.contains("integer, not a table"), "{err}");
+        assert!(err.reason.contains("of type integer, not a table"), "{err}");
         let err = RunConfig::from_toml("ppo = \"fast\"\n", &[]).unwrap_err();
         assert_eq!(err.key, "ppo");
     }
