@@ -58,12 +58,15 @@ def main():
                  f"{conc / torch:.2f}"))
     floor = num(r"so the critic alone needs ([\d.]+) s", update)
     gflops = num(r"on one core ([\d.]+) GFLOP/s", update)
+    # The bench's own ratios, of its unrounded figures.
+    over_floor = num(r"\(update / limit ([\d.]+)\)", update)
     rows.append(("PPO update, s a fit", f"{conc:.2f}",
-                 f"FLOP floor (critic at {gflops:.1f} GFLOP/s): {floor:.2f}", f"{conc / floor:.2f}"))
+                 f"FLOP floor (critic at {gflops:.1f} GFLOP/s): {floor:.2f}", f"{over_floor:.2f}"))
     fit = num(r"rollout during the last update\): ([\d.]+) s a fit", update)
     bound = num(r"over 2 cores: ([\d.]+) s \(fit / limit", update)
+    over_bound = num(r"\(fit / limit ([\d.]+)\)", update)
     rows.append(("CEP-PPO fit, s a fit", f"{fit:.2f}", f"two-core bound: {bound:.2f}",
-                 f"{fit / bound:.2f}"))
+                 f"{over_bound:.2f}"))
     for what, head in (("composed rollout", "CEP-PPO rollout"), ("arm env", "PuckHit, robot = Iiwa")):
         section = rollout if what == "composed rollout" else steps
         idle = threads(block(section, head, False))

@@ -22,8 +22,9 @@ pub enum ActionError {
     /// A wrapper that turns the agent's action into the env's (an action composer) failed.
     #[error("the action composer failed: {0}")]
     Composer(String),
-    /// The episode ended (terminated or truncated) and `reset` has not been called since.
-    #[error("the episode is over; call reset before stepping again")]
+    /// The episode ended (terminated or truncated) and `reset` has not been called since, or
+    /// the env has not been reset yet (a composer, which leaves the first reset to its user).
+    #[error("the episode is over or has not begun; call reset before stepping")]
     NeedsReset,
 }
 

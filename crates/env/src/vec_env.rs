@@ -27,7 +27,8 @@
 //! `docs/benchmarks/2026-12-24-vecenv.txt`, two passes). On the composed rollout, what training
 //! steps, its 2 threads ran at 1.47× and 1.47× of one thread idle (this runner 1.87× and 1.87×)
 //! and at 0.83× and 0.92× with the other core busy (this runner 0.95× and 0.96×); on the bare
-//! arm and the point model the two were within each other's spread. Rayon's calling thread
+//! arm with the other core busy at 0.97× and 0.98× (this runner 1.01× and 0.99×); idle, on the
+//! bare arm and the point model, the two were within each other's spread. Rayon's calling thread
 //! sleeps while the pool steps and is woken at the end; here it steps envs itself until none is
 //! left.
 use std::ops::Range;
@@ -425,7 +426,8 @@ impl<E: Env + Send + 'static> VecEnv<E> {
         let mut out = VecStep::with_capacity(n, self.obs_dim);
         for (env, slot) in shared.slots.iter().enumerate() {
             // Only `NeedsReset` can occur after the checks above, and auto-reset rules it out
-            // unless an env was handed over with its episode already finished.
+            // unless an env was handed over with its episode already finished, or never reset
+            // (a composer) and stepped before the runner's first `reset`.
             let stepped = lock(slot)
                 .outcome
                 .take()

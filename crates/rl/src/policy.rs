@@ -213,9 +213,9 @@ impl PlainMlp {
     /// Forward pass of `batch` rows of `x` (row-major `[batch, d_in]`), in f32 like burn.
     ///
     /// Each output is its bias plus x_i · w_io added in the order of i, whatever the batch: a
-    /// tile of 4 rows × 16 outputs is accumulated in registers over i, and pulp compiles the
-    /// loops for the widest SIMD this CPU has (one lane per output); neither changes an output's
-    /// bits.
+    /// tile of 4 rows (a batch's last rows: 1) × 16 outputs is accumulated in registers over i,
+    /// and pulp compiles the loops for the widest SIMD this CPU has (one lane per output);
+    /// neither changes an output's bits.
     pub fn forward(&self, x: &[f32], batch: usize) -> Vec<f32> {
         pulp::Arch::new().dispatch(Forward {
             net: self,
@@ -231,11 +231,21 @@ impl PlainMlp {
         for (k, (d_in, d_out, w, b)) in self.layers.iter().enumerate() {
             let (d_in, d_out) = (*d_in, *d_out);
             let mut next = vec![0.0f32; batch * d_out];
-            for r0 in (0..batch).step_by(TILE_ROWS) {
-                let rows = TILE_ROWS.min(batch - r0);
+            // Rows four at a time, then one at a time (an evaluation's single observation).
+            let full = batch / TILE_ROWS * TILE_ROWS;
+            let blocks = (0..full)
+                .step_by(TILE_ROWS)
+                .map(|r0| (r0, TILE_ROWS))
+                .chain((full..batch).map(|r0| (r0, 1)));
+            for (r0, rows) in blocks {
                 let mut o0 = 0;
                 while o0 + TILE_OUTS <= d_out {
-                    tile(&cur, w, b, &mut next, (r0, rows, o0), (d_in, d_out));
+                    let at = (r0, o0);
+                    if rows == TILE_ROWS {
+                        tile::<TILE_ROWS>(&cur, w, b, &mut next, at, (d_in, d_out));
+                    } else {
+                        tile::<1>(&cur, w, b, &mut next, at, (d_in, d_out));
+                    }
                     o0 += TILE_OUTS;
                 }
                 // The outputs past the last full tile (the 3 of an actor's mean, the critic's 1).
@@ -275,28 +285,25 @@ impl pulp::WithSimd for Forward<'_> {
     }
 }
 
-/// Rows of a register tile of [`PlainMlp::forward`].
+/// Rows of a register tile of [`PlainMlp::forward`] (a batch's last rows go one at a time).
 const TILE_ROWS: usize = 4;
 /// Outputs of a register tile: one AVX-512 vector, two AVX2 ones.
 const TILE_OUTS: usize = 16;
 
-/// Outputs `o0 .. o0 + TILE_OUTS` of rows `r0 .. r0 + rows` of one layer: each starts at its
-/// bias and adds x_i · w_io in the order of i, the tile held in registers.
+/// Outputs `o0 .. o0 + TILE_OUTS` of rows `r0 .. r0 + R` of one layer: each starts at its bias
+/// and adds x_i · w_io in the order of i, the tile held in registers.
 #[inline(always)]
-fn tile(
+fn tile<const R: usize>(
     x: &[f32],
     w: &[f32],
     b: &[f32],
     out: &mut [f32],
-    (r0, rows, o0): (usize, usize, usize),
+    (r0, o0): (usize, usize),
     (d_in, d_out): (usize, usize),
 ) {
-    let mut acc = [[0.0f32; TILE_OUTS]; TILE_ROWS];
     let bias: &[f32; TILE_OUTS] = b[o0..o0 + TILE_OUTS].try_into().expect("a full tile");
-    acc.iter_mut().for_each(|a| *a = *bias);
-    // Rows past the batch's end read row r0 again; they are never stored.
-    let row = |r: usize| (r0 + r.min(rows - 1)) * d_in;
-    let starts: [usize; TILE_ROWS] = std::array::from_fn(row);
+    let mut acc = [*bias; R];
+    let starts: [usize; R] = std::array::from_fn(|r| (r0 + r) * d_in);
     for i in 0..d_in {
         let w_i: &[f32; TILE_OUTS] = w[i * d_out + o0..i * d_out + o0 + TILE_OUTS]
             .try_into()
@@ -308,7 +315,7 @@ fn tile(
             }
         }
     }
-    for (r, a) in acc.iter().enumerate().take(rows) {
+    for (r, a) in acc.iter().enumerate() {
         out[(r0 + r) * d_out + o0..(r0 + r) * d_out + o0 + TILE_OUTS].copy_from_slice(a);
     }
 }

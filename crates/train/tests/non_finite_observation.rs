@@ -28,6 +28,9 @@ impl Env for Poisoned {
     fn action_space(&self) -> &BoxSpace {
         self.inner.action_space()
     }
+    fn spec(&self) -> env::EnvSpec {
+        self.inner.spec()
+    }
     fn reset(&mut self, seed: Option<u64>) -> Vec<f64> {
         self.t = 0;
         self.inner.reset(seed)

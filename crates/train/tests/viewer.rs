@@ -276,8 +276,7 @@ mod with_the_feature {
     #[test]
     fn a_mallet_pressed_on_the_table_leaves_contact_marks_where_it_touched() {
         let dir = scratch("contacts");
-        let cfg = tiny_arm(&dir, &["method.kind=\"ppo\"", "env.episode_steps=240"]);
-        let run = cfg.resolve().unwrap();
+        let run = tiny_arm(&dir, &["method.kind=\"ppo\"", "env.episode_steps=240"]);
         let down = |_: &[f64]| vec![0.0, 0.0, -1.0];
         let out = dir.join("down.rrd");
         train::viewer::record_policy(&run, &down, 1, train::EVAL_SEED, &out, "down").unwrap();
