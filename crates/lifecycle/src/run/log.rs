@@ -1,4 +1,5 @@
-//! What a run writes per fit: metrics.csv (the fixed columns, then the named scalars), its
+//! What a run writes per fit: metrics.csv (the fixed columns, then the named scalars, a column
+//! added when a scalar is first reported), its
 //! TensorBoard events, collisions.csv, and summary.json.
 
 use std::fs;
@@ -193,10 +194,8 @@ pub(crate) struct RunLog {
     /// earlier version's metrics.csv, the prefix its header names (its rows keep that width).
     pub(crate) columns: usize,
     /// The named scalars' columns after [`CSV_COLUMNS`] ([`FitMetrics::scalars`]), in the
-    /// header's order: those of the run's first fit.
+    /// header's order: in the order the run first reported them.
     pub(crate) named: Vec<String>,
-    /// No fit has been written yet: the first one's named scalars still extend the header.
-    pub(crate) fresh: bool,
 }
 
 /// The header of a metrics.csv: how many of [`CSV_COLUMNS`] it starts with, and the named
@@ -249,24 +248,40 @@ impl RunLog {
             wall_before,
             start: Instant::now(),
             columns,
-            fresh: walls.is_empty() && columns == CSV_COLUMNS.len() && named.is_empty(),
             named,
         })
     }
 
-    /// Before the run's first row: the header gains a column per named scalar of that fit.
+    /// The header gains a column for each named scalar not seen before (the run's first fit's,
+    /// or one a task reports first in a later fit): metrics.csv is rewritten, atomically, with
+    /// the wider header, the rows so far holding `NaN` there, as a missing value is written. An
+    /// earlier version's metrics.csv (a prefix of today's columns) takes no named column.
     fn extend_header(&mut self, m: &FitMetrics) -> Result<(), TrainError> {
-        if !std::mem::take(&mut self.fresh) || m.scalars.is_empty() {
+        let mut new: Vec<String> = Vec::new();
+        for (name, _) in &m.scalars {
+            if !self.named.iter().chain(&new).any(|n| n == name) {
+                new.push(name.to_string());
+            }
+        }
+        if new.is_empty() || self.columns < CSV_COLUMNS.len() {
             return Ok(());
         }
-        self.named = m.scalars.iter().map(|(n, _)| n.to_string()).collect();
+        let text = fs::read_to_string(&self.csv_path).map_err(io(&self.csv_path))?;
+        self.named.extend(new.iter().cloned());
         let header = [
             &CSV_COLUMNS[..],
             &self.named.iter().map(String::as_str).collect::<Vec<_>>(),
         ]
         .concat()
         .join(",");
-        write_atomic(&self.csv_path, format!("{header}\n").as_bytes())?;
+        let pad = format!(",{}", f64::NAN).repeat(new.len());
+        let mut out = format!("{header}\n");
+        for line in text.lines().skip(1) {
+            out.push_str(line);
+            out.push_str(&pad);
+            out.push('\n');
+        }
+        write_atomic(&self.csv_path, out.as_bytes())?;
         self.csv = fs::OpenOptions::new()
             .append(true)
             .open(&self.csv_path)
