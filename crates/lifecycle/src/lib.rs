@@ -47,6 +47,6 @@ pub use rl::FitMetrics;
 pub use run::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, EVALUATION_JSON, Policy, Summary,
     TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, eval_policy, evaluate, extend,
-    latest_checkpoint, metrics_rows, newest_intact_checkpoint, read_evaluation, record_evaluation,
-    render_episode, resume, run, timestamp, write_atomic, write_summary,
+    latest_checkpoint, metrics_column, metrics_rows, newest_intact_checkpoint, read_evaluation,
+    record_evaluation, render_episode, resume, run, timestamp, write_atomic, write_summary,
 };

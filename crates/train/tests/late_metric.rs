@@ -90,6 +90,7 @@ fn a_metric_first_reported_in_fit_1_gets_its_column_then() {
     let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     assert_eq!(header.last(), Some(&"late"), "{header:?}");
+    assert_eq!(train::metrics_column(&text, "late"), Some(header.len() - 1));
     assert_eq!(header.len(), train::CSV_COLUMNS.len() + 1);
     let rows = train::metrics_rows(&text);
     assert_eq!(rows.len(), 2);

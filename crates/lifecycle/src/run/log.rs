@@ -75,7 +75,8 @@ pub const TENSORBOARD_TAGS: [(&str, &str); 19] = [
     ("losses/explained_variance", "explained_variance"),
 ];
 
-/// Index of a metrics.csv column.
+/// Index of one of this version's fixed metrics.csv columns; [`metrics_column`] finds any
+/// column of a given file, a task's named ones included, without panicking.
 ///
 /// # Panics
 /// If `name` is not one of [`CSV_COLUMNS`] (a programmer error).
@@ -84,6 +85,18 @@ pub fn column(name: &str) -> usize {
         .iter()
         .position(|c| *c == name)
         .unwrap_or_else(|| panic!("`{name}` is not a metrics.csv column"))
+}
+
+/// Index of column `name` in the metrics.csv `text` (its header: the fixed columns, then the
+/// task's named scalars), or `None` when the file has no such column.
+///
+/// ```
+/// let text = "fit,env_steps\n0,100\n";
+/// assert_eq!(lifecycle::metrics_column(text, "env_steps"), Some(1));
+/// assert_eq!(lifecycle::metrics_column(text, "late"), None);
+/// ```
+pub fn metrics_column(text: &str, name: &str) -> Option<usize> {
+    text.lines().next()?.split(',').position(|c| c == name)
 }
 
 /// The columns of metrics.csv that measure time, which differ between otherwise identical runs.

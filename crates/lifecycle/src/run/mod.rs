@@ -33,7 +33,7 @@ pub use evaluation::{
 pub use log::write_summary;
 pub use log::{
     COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS,
-    column, cumulative_wall, metrics_rows,
+    column, cumulative_wall, metrics_column, metrics_rows,
 };
 use log::{RunLog, append_collisions};
 
