@@ -79,6 +79,44 @@ impl Checkpoint {
     }
 }
 
+/// A checkpoint file's envelope around any learner's state ([`crate::Learner::state`]): these
+/// magic bytes, the state, and the CRC-32 of both.
+const SEALED_MAGIC: &[u8; 8] = b"CEPRLST1";
+
+/// Any learner's state as a checkpoint file holds it: the state between the magic `CEPRLST1`
+/// and a CRC-32 of everything before, so that a truncated or garbled file is told from an intact
+/// one whatever the learner writes. [`unseal`] reads it back.
+pub fn seal(state: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(state.len() + 12);
+    out.extend_from_slice(SEALED_MAGIC);
+    out.extend_from_slice(state);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// The learner's state in a checkpoint file's `bytes`: checked against its checksum when
+/// [`seal`]ed, as it stands otherwise (a file an earlier version wrote: the learner's own bytes).
+///
+/// # Errors
+/// A sealed file whose checksum fails (truncated or garbled).
+pub fn unseal(bytes: &[u8]) -> Result<&[u8], RlError> {
+    if !bytes.starts_with(SEALED_MAGIC) {
+        return Ok(bytes);
+    }
+    let bad = || RlError::Checkpoint("checksum mismatch (the file is truncated or garbled)".into());
+    let split = bytes
+        .len()
+        .checked_sub(4)
+        .filter(|&s| s >= 8)
+        .ok_or_else(bad)?;
+    let (body, crc) = bytes.split_at(split);
+    if crc32fast::hash(body).to_le_bytes() != crc {
+        return Err(bad());
+    }
+    Ok(&body[8..])
+}
+
 /// The format since checkpoints carry a checksum: the body of [`LEGACY_MAGIC`] then the CRC-32
 /// of everything before it (crc32fast), so a garbled file is told from an intact one.
 const CHECKPOINT_MAGIC: &[u8; 8] = b"CEPRLCK2";
@@ -102,8 +140,10 @@ impl Checkpoint {
         out
     }
 
-    /// Parses [`Checkpoint::to_bytes`]; a truncated or foreign blob is an error, never a panic.
+    /// Parses [`Checkpoint::to_bytes`], [`seal`]ed (a checkpoint file) or not; a truncated or
+    /// foreign blob is an error, never a panic.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, RlError> {
+        let bytes = unseal(bytes)?;
         let bad = |why: &str| RlError::Checkpoint(format!("not a cep-rl checkpoint: {why}"));
         let bytes = match bytes.get(..8) {
             Some(m) if m == CHECKPOINT_MAGIC.as_slice() => {

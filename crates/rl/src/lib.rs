@@ -41,7 +41,7 @@ mod rollout;
 mod update;
 
 pub use bc::{BcConfig, BcObjective, behaviour_clone};
-pub use checkpoint::Checkpoint;
+pub use checkpoint::{Checkpoint, seal, unseal};
 pub use composer::{
     COMPOSER_COUNTERS, ComposeError, Composed, ComposedInfo, ComposerTotals, LOG_SIGMA_H_RANGE,
     METHOD_KINDS, Method, Pretraining, compose, compose_with_fallback,

@@ -74,6 +74,36 @@ fn a_registered_user_learner_trains_checkpoints_resumes_and_evaluates() {
     let eval = train::evaluate(&dir, 2).unwrap();
     assert_eq!(eval.episodes, 2);
     assert!(eval.episodic_return.is_finite());
+    // Its checkpoints carry the lifecycle's checksum, whatever the learner writes (here JSON): a
+    // digit changed in the newest one, which JSON would still read, is caught, and the run
+    // falls back to the checkpoint before, as if the newest were gone.
+    let newest = dir.join("checkpoints/fit_000003.ckpt");
+    let mut bytes = std::fs::read(&newest).unwrap();
+    assert!(bytes.starts_with(b"CEPRLST1"));
+    let at = (bytes.len() / 2..bytes.len())
+        .find(|&i| bytes[i].is_ascii_digit())
+        .unwrap();
+    bytes[at] = if bytes[at] == b'9' {
+        b'8'
+    } else {
+        bytes[at] + 1
+    };
+    let garbled = out.join("garbled");
+    let older = out.join("older");
+    for copy in [&garbled, &older] {
+        std::fs::create_dir_all(copy.join("checkpoints")).unwrap();
+        for f in ["config.toml", "checkpoints/fit_000002.ckpt"] {
+            std::fs::copy(dir.join(f), copy.join(f)).unwrap();
+        }
+    }
+    std::fs::write(garbled.join("checkpoints/fit_000003.ckpt"), &bytes).unwrap();
+    // The policy's a_H (before the prior composes it) on one observation tells the states apart.
+    let a_h = |run: &Path| {
+        let (_, mut env, policy) = train::eval_policy(run).unwrap();
+        policy(&env::Env::reset(&mut env, Some(0)))
+    };
+    assert_ne!(a_h(&older), a_h(&dir));
+    assert_eq!(a_h(&garbled), a_h(&older));
     // Its keys are checked where the config is read, and so is the kind.
     let err = config(&out, &["learner.lr=\"fast\""]).unwrap_err();
     assert_eq!(err.key, "learner", "{err}");

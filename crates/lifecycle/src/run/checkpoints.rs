@@ -39,7 +39,7 @@ pub(crate) fn restore_newest(
     dir: &Path,
     learner: &mut dyn Learner,
 ) -> Result<Option<usize>, TrainError> {
-    Ok(newest_read(dir, |bytes| learner.restore_state(bytes))?.map(|(_, fits)| fits))
+    Ok(newest_read(dir, |bytes| learner.restore_state(rl::unseal(bytes)?))?.map(|(_, fits)| fits))
 }
 
 /// The newest checkpoint of `dir` that `read` accepts, and what it made of it; each newer one it

@@ -337,7 +337,8 @@ fn learner_fits(
             match learner.state() {
                 Ok(state) => {
                     let path = ckpt_dir.join(format!("fit_{:06}.ckpt", fit + 1));
-                    write_atomic(&path, &state)?;
+                    // Whatever the learner's bytes, the file carries a checksum.
+                    write_atomic(&path, &rl::seal(&state))?;
                     prune(&ckpt_dir, cfg.run.keep_checkpoints)?;
                 }
                 // No exact state now (PPO: envs mid-episode, steps_per_fit not a multiple of
