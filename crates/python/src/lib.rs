@@ -708,6 +708,28 @@ fn env_names() -> Vec<String> {
     lifecycle::env_names()
 }
 
+/// The agent's action space of `method` over an env action box (`low`, `high`), for a Gaussian
+/// over `high_level_dim` entries: `rl::Method::agent_space`, the bounds the Rust composer
+/// declares, as (low, high). `ValueError` for an unknown method or bounds of unequal lengths.
+#[pyfunction]
+fn agent_space(
+    method: &str,
+    low: Vec<f64>,
+    high: Vec<f64>,
+    high_level_dim: usize,
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let sigma = (method == "cep_ppo_fixed").then_some(1.0);
+    let method = rl::Method::from_kind(method, sigma).map_err(PyValueError::new_err)?;
+    let ordered = low.iter().zip(&high).all(|(l, h)| l <= h);
+    if low.len() != high.len() || !ordered {
+        return Err(PyValueError::new_err(
+            "agent_space: low and high must have one entry each per dimension, low <= high",
+        ));
+    }
+    let space = method.agent_space(&env::BoxSpace::new(low, high), high_level_dim);
+    Ok((space.low, space.high))
+}
+
 /// Whether env `name` renders (`render_mode="rgb_array"`): PuckHit, from above, and KukaReach,
 /// from the side and above.
 #[pyfunction]
@@ -781,6 +803,7 @@ fn _cep_rl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RustPrior>()?;
     m.add_function(wrap_pyfunction!(env_names, m)?)?;
     m.add_function(wrap_pyfunction!(renders, m)?)?;
+    m.add_function(wrap_pyfunction!(agent_space, m)?)?;
     m.add("LOG_SIGMA_H_RANGE", rl::LOG_SIGMA_H_RANGE)?;
     Ok(())
 }

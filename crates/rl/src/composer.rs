@@ -173,6 +173,54 @@ impl Method {
         }
     }
 
+    /// The agent's action space a_H over an env whose action box is `env`, for a Gaussian over
+    /// a high-level space of `high_level_dim` entries (the env's action dimension unless the
+    /// prior says otherwise): bounded by what the composer accepts, so that a learner that draws
+    /// from the space (Stable-Baselines3's PPO among them) reaches every action the composer can
+    /// give. The composed env and the Python composers both declare it.
+    ///
+    /// - PPO, BC + PPO, the prior (which does not read a_H): the env's box.
+    /// - Residual PPO: a = a* + a_H with a* in the box, so a_H in [low − high, high − low] reaches
+    ///   every action of the box from every a*.
+    /// - CEP with a fixed Σ_H: μ_H in the env's box where the Gaussian is over the action; over a
+    ///   task space of its own (KukaReach's flange acceleration), each entry within the box's
+    ///   largest bound.
+    /// - The learned head and the policy-σ kinds: (μ_H, log σ_H), log σ_H within
+    ///   [`LOG_SIGMA_H_RANGE`].
+    ///
+    /// ```
+    /// use env::BoxSpace;
+    /// use rl::Method;
+    /// let box_ = BoxSpace::symmetric(2, 1.5);
+    /// assert_eq!(Method::ResidualPpo.agent_space(&box_, 2), BoxSpace::symmetric(2, 3.0));
+    /// let head = Method::CEP_PPO_LEARNED.agent_space(&box_, 3);
+    /// assert_eq!((head.dim(), head.high[0], head.low[3]), (6, 1.5, rl::LOG_SIGMA_H_RANGE.0));
+    /// ```
+    pub fn agent_space(&self, env: &BoxSpace, high_level_dim: usize) -> BoxSpace {
+        let (low, high) = (&env.low, &env.high);
+        match self {
+            Self::Ppo | Self::BcPpo | Self::Prior => env.clone(),
+            Self::ResidualPpo => BoxSpace::new(
+                low.iter().zip(high).map(|(l, h)| l - h).collect(),
+                low.iter().zip(high).map(|(l, h)| h - l).collect(),
+            ),
+            _ => {
+                let (mut lo, mut hi) = if high_level_dim == low.len() {
+                    (low.clone(), high.clone())
+                } else {
+                    let b = low.iter().chain(high).fold(0.0_f64, |b, v| b.max(v.abs()));
+                    (vec![-b; high_level_dim], vec![b; high_level_dim])
+                };
+                if self.agent_dim(1) == 2 {
+                    let (l, h) = LOG_SIGMA_H_RANGE;
+                    lo.extend(std::iter::repeat_n(l, high_level_dim));
+                    hi.extend(std::iter::repeat_n(h, high_level_dim));
+                }
+                BoxSpace::new(lo, hi)
+            }
+        }
+    }
+
     /// The composed env's action is the policy's sample followed by the policy's own log σ
     /// (the policy-σ kinds): a learner samples only the first half and appends its log-std.
     pub fn policy_std_in_action(&self) -> bool {
@@ -471,8 +519,7 @@ impl<E: Env> Composed<E> {
         } else {
             d
         };
-        let agent = method.agent_dim(high);
-        let act_space = BoxSpace::symmetric(agent, f64::INFINITY);
+        let act_space = method.agent_space(inner.action_space(), high);
         Self {
             inner,
             method,

@@ -403,3 +403,27 @@ fn a_composed_env_has_its_envs_control_period_and_time_limit() {
     .unwrap();
     assert_eq!(reach.spec().control_period, Some(1.0 / 250.0));
 }
+
+/// The composed env declares the bounded agent space its composer accepts (the one the Python
+/// composers declare too): residual PPO's reaches the whole box from any a*, the learned head's
+/// bounds log σ_H to the composer's clip range.
+#[test]
+fn a_composed_env_declares_its_bounded_agent_space() {
+    let env = || PuckHit::new(EnvConfig::default(), 0).unwrap();
+    let prior: std::sync::Arc<dyn Prior> =
+        std::sync::Arc::new(PuckHitPrior::new(PuckHitPriorConfig::default()).unwrap());
+    let bound = env().action_space().high[0];
+    let residual = rl::Composed::new(env(), Method::ResidualPpo, Some(prior.clone()), 0);
+    assert_eq!(
+        residual.action_space(),
+        &env::BoxSpace::symmetric(3, 2.0 * bound)
+    );
+    let learned = rl::Composed::new(env(), Method::CEP_PPO_LEARNED, Some(prior), 0);
+    let space = learned.action_space();
+    assert_eq!(space.dim(), 6);
+    assert_eq!(space.high[..3], [bound; 3]);
+    assert_eq!(
+        (space.low[3], space.high[5]),
+        (rl::LOG_SIGMA_H_RANGE.0, rl::LOG_SIGMA_H_RANGE.1)
+    );
+}

@@ -10,7 +10,8 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ._cep_rl import LOG_SIGMA_H_RANGE, RustPrior
+from ._cep_rl import RustPrior
+from ._cep_rl import agent_space as _agent_space
 
 
 class Prior:
@@ -52,7 +53,8 @@ def _rows(x):
 def agent_space(method: str, env_space: spaces.Box, high_level_dim: int) -> spaces.Box:
     """The agent's action space a_H of ``method`` over an env whose action box is ``env_space``,
     bounded by what the composer accepts, so that any learner (Stable-Baselines3's PPO among
-    them) can draw from it:
+    them) can draw from it: the bounds ``rl::Method::agent_space`` gives the Rust composer, one
+    definition for both.
 
     - ``prior``: a_H is not read; the env's box.
     - ``residual_ppo``: a = a* + a_H with a* in the box, so a_H in [low - high, high - low] reaches
@@ -62,24 +64,13 @@ def agent_space(method: str, env_space: spaces.Box, high_level_dim: int) -> spac
       box's largest bound.
     - ``cep_ppo_learned``: (μ_H, log σ_H), log σ_H within rl's clip range ``LOG_SIGMA_H_RANGE``.
     """
-    low, high = env_space.low.astype(np.float64), env_space.high.astype(np.float64)
-    box = lambda lo, hi: spaces.Box(np.asarray(lo, np.float64), np.asarray(hi, np.float64), dtype=np.float64)
-    if method == "prior":
-        return box(low, high)
-    if method == "residual_ppo":
-        return box(low - high, high - low)
-    if high_level_dim == low.shape[0]:
-        mu_low, mu_high = low, high
-    else:
-        b = float(np.max(np.maximum(np.abs(low), np.abs(high))))
-        mu_low, mu_high = np.full(high_level_dim, -b), np.full(high_level_dim, b)
-    if method == "cep_ppo_fixed":
-        return box(mu_low, mu_high)
-    lo, hi = LOG_SIGMA_H_RANGE
-    return box(
-        np.concatenate([mu_low, np.full(high_level_dim, lo)]),
-        np.concatenate([mu_high, np.full(high_level_dim, hi)]),
+    low, high = _agent_space(
+        method,
+        [float(v) for v in env_space.low],
+        [float(v) for v in env_space.high],
+        int(high_level_dim),
     )
+    return spaces.Box(np.asarray(low, np.float64), np.asarray(high, np.float64), dtype=np.float64)
 
 
 class Composer(gymnasium.ActionWrapper, gymnasium.utils.RecordConstructorArgs):
