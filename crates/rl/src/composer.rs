@@ -186,7 +186,8 @@ impl Method {
     ///   task space of its own (KukaReach's flange acceleration), each entry within the box's
     ///   largest bound.
     /// - The learned head and the policy-σ kinds: (μ_H, log σ_H), log σ_H within
-    ///   [`LOG_SIGMA_H_RANGE`].
+    ///   [`LOG_SIGMA_H_RANGE`] (the head's output, log σ_H − log σ_H0, within that range shifted
+    ///   by − log σ_H0).
     ///
     /// ```
     /// use env::BoxSpace;
@@ -212,9 +213,14 @@ impl Method {
                     (vec![-b; high_level_dim], vec![b; high_level_dim])
                 };
                 if self.agent_dim(1) == 2 {
+                    // The learned head's output is log σ_H less log σ_H0 (see `log_sigma_h`).
+                    let offset = match self {
+                        Self::CepPpoLearned { sigma_h0 } => sigma_h0.ln(),
+                        _ => 0.0,
+                    };
                     let (l, h) = LOG_SIGMA_H_RANGE;
-                    lo.extend(std::iter::repeat_n(l, high_level_dim));
-                    hi.extend(std::iter::repeat_n(h, high_level_dim));
+                    lo.extend(std::iter::repeat_n(l - offset, high_level_dim));
+                    hi.extend(std::iter::repeat_n(h - offset, high_level_dim));
                 }
                 BoxSpace::new(lo, hi)
             }

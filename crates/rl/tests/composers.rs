@@ -426,4 +426,16 @@ fn a_composed_env_declares_its_bounded_agent_space() {
         (space.low[3], space.high[5]),
         (rl::LOG_SIGMA_H_RANGE.0, rl::LOG_SIGMA_H_RANGE.1)
     );
+    // A head that starts at σ_H0 outputs log σ_H − log σ_H0: its bounds move with it, so the
+    // σ_H the composer uses at either end is the range's.
+    let head = Method::CepPpoLearned { sigma_h0: 3.0 };
+    let space = head.agent_space(&env().action_space().clone(), 3);
+    for a_h in [&space.low, &space.high] {
+        let sigma = head.sigma_h(a_h).unwrap()[0];
+        assert!(
+            [rl::LOG_SIGMA_H_RANGE.0, rl::LOG_SIGMA_H_RANGE.1]
+                .iter()
+                .any(|l| (sigma.ln() - l).abs() < 1e-9)
+        );
+    }
 }
