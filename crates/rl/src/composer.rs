@@ -213,11 +213,8 @@ impl Method {
                     (vec![-b; high_level_dim], vec![b; high_level_dim])
                 };
                 if self.agent_dim(1) == 2 {
-                    // The learned head's output is log σ_H less log σ_H0 (see `log_sigma_h`).
-                    let offset = match self {
-                        Self::CepPpoLearned { sigma_h0 } => sigma_h0.ln(),
-                        _ => 0.0,
-                    };
+                    // The learned head's output is log σ_H less log σ_H0.
+                    let offset = log_sigma_h0(*self);
                     let (l, h) = LOG_SIGMA_H_RANGE;
                     lo.extend(std::iter::repeat_n(l - offset, high_level_dim));
                     hi.extend(std::iter::repeat_n(h - offset, high_level_dim));
@@ -328,13 +325,19 @@ pub const LOG_SIGMA_H_RANGE: (f64, f64) = (-6.907_755_278_982_137, 4.605_170_185
 /// for a learned head, the head's output plus log `sigma_h0`; for the policy-σ kinds, the
 /// policy's log σ as the learner handed it; clamped to [`LOG_SIGMA_H_RANGE`].
 fn log_sigma_h(method: Method, log_part: &[f64]) -> impl Iterator<Item = f64> + '_ {
-    let offset = match method {
+    let offset = log_sigma_h0(method);
+    let (lo, hi) = LOG_SIGMA_H_RANGE;
+    log_part.iter().map(move |l| (l + offset).clamp(lo, hi))
+}
+
+/// What the composer adds to the last half of a_H to get log σ_H: log σ_H0 for a learned head,
+/// 0 for the policy-σ kinds.
+fn log_sigma_h0(method: Method) -> f64 {
+    match method {
         // ln 1 = 0 exactly, so the default start keeps the published runs' bits.
         Method::CepPpoLearned { sigma_h0 } => sigma_h0.ln(),
         _ => 0.0,
-    };
-    let (lo, hi) = LOG_SIGMA_H_RANGE;
-    log_part.iter().map(move |l| (l + offset).clamp(lo, hi))
+    }
 }
 
 /// The env action for agent action `a_h` at observation `obs`.
