@@ -63,6 +63,15 @@ pub trait StepStats {
     fn scalars(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }
+    /// The named metrics of the episode that ends with this step, each one a metric of its own
+    /// (Gymnasium's `info["episode"]`, SB3's Monitor keywords): read on an episode's last step
+    /// only, the learner's episode statistics (`rl::EpisodeStatistics`) report each one's mean over
+    /// the episodes that ended in the fit, logged like [`StepStats::scalars`] under its name. A
+    /// new per-episode task metric is one entry here and nothing else (none by default; a name
+    /// must differ from those of [`StepStats::scalars`]).
+    fn episode_scalars(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
     /// A collision step's details, where the env reports them (none by default).
     fn collision_record(&self) -> Option<CollisionRecord> {
         None

@@ -657,6 +657,10 @@ impl<I: StepStats> StepStats for ComposedInfo<I> {
         self.inner.scalars()
     }
 
+    fn episode_scalars(&self) -> Vec<(&'static str, f64)> {
+        self.inner.episode_scalars()
+    }
+
     fn collision_record(&self) -> Option<CollisionRecord> {
         self.inner.collision_record().map(|r| CollisionRecord {
             fallback: [self.fallback_before, self.fallback],

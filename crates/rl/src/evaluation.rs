@@ -30,7 +30,8 @@ pub struct EvalMetrics {
     /// The largest joint angle over its position limit on any step; NaN when the env has none.
     pub max_joint_angle_ratio: f64,
     /// Each named scalar's mean over the steps ([`StepStats::scalars`]), in the order first
-    /// reported.
+    /// reported, then each named episode metric's mean over the episodes
+    /// ([`StepStats::episode_scalars`]).
     pub scalars: Vec<(&'static str, f64)>,
 }
 
@@ -83,6 +84,7 @@ where
     let mut untouched = Some(0.0);
     let mut joint_limits: Option<[f64; 2]> = None;
     let mut scalars: Vec<(&'static str, f64, usize)> = Vec::new();
+    let mut episode_scalars: Vec<(&'static str, f64, usize)> = Vec::new();
     for k in 0..episodes {
         let mut obs = env.reset(Some(seed.wrapping_add(k as u64)));
         for t in 0.. {
@@ -107,13 +109,9 @@ where
                 .map(|(sum, r)| sum + r);
             collisions += usize::from(step.info.collision());
             crate::metrics::keep_largest(&mut joint_limits, step.info.joint_limit_ratios());
-            for (name, v) in step.info.scalars() {
-                match scalars.iter_mut().find(|s| s.0 == name) {
-                    Some(s) => (s.1, s.2) = (s.1 + v, s.2 + 1),
-                    None => scalars.push((name, v, 1)),
-                }
-            }
+            crate::metrics::add_named(&mut scalars, &step.info.scalars());
             if step.done() {
+                crate::metrics::add_named(&mut episode_scalars, &step.info.episode_scalars());
                 if let Some(d) = step.info.distance() {
                     dist += d;
                     dist_n += 1;
@@ -148,7 +146,11 @@ where
             },
             max_joint_speed_ratio: joint_limits.map_or(f64::NAN, |r| r[0]),
             max_joint_angle_ratio: joint_limits.map_or(f64::NAN, |r| r[1]),
-            scalars: scalars.iter().map(|&(n, s, k)| (n, s / k as f64)).collect(),
+            scalars: scalars
+                .iter()
+                .chain(&episode_scalars)
+                .map(|&(n, s, k)| (n, s / k as f64))
+                .collect(),
         },
     })
 }

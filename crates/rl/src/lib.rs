@@ -53,7 +53,7 @@ pub use error::RlError;
 pub use evaluation::{EvalMetrics, MAX_EPISODE_STEPS, Rollouts, roll_out, try_roll_out};
 pub use gae::{Transition, gae};
 pub use learner::{CollisionLog, Imitation, Learner, Policy};
-pub use metrics::FitMetrics;
+pub use metrics::{EpisodeStatistics, FitMetrics};
 pub use policy::{
     Actor, Critic, Mlp, PlainMlp, UntrainedAgent, clipped_surrogate, entropy, log_prob, tanh,
     tanh_f32,

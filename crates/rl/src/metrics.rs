@@ -1,5 +1,6 @@
 //! What one fit measured, and the running totals of each env's current episode.
 
+use env::StepStats;
 use serde::Serialize;
 
 /// What one fit measured (the train crate logs these under CleanRL's names).
@@ -120,7 +121,7 @@ impl FitMetrics {
 
 /// Running totals of one env's current episode.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct EpisodeTotals {
+struct EpisodeTotals {
     ret: f64,
     discounted: f64,
     discount: f64,
@@ -173,7 +174,7 @@ pub(crate) fn keep_largest(kept: &mut Option<[f64; 2]>, ratios: Option<[f64; 2]>
 
 /// Sums over the episodes that ended during a fit.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub(crate) struct FitTotals {
+struct FitTotals {
     episodes: usize,
     ret: f64,
     discounted: f64,
@@ -188,6 +189,8 @@ pub(crate) struct FitTotals {
     terms: Vec<(&'static str, f64)>,
     /// Each named scalar's sum over the fit's steps and its count.
     scalars: Vec<(&'static str, f64, usize)>,
+    /// Each named episode metric's sum over the ended episodes and its count.
+    episode_scalars: Vec<(&'static str, f64, usize)>,
     joint_limit_ratios: Option<[f64; 2]>,
 }
 
@@ -236,12 +239,12 @@ impl FitTotals {
 
     /// Adds one step's named scalars.
     pub(crate) fn add_scalars(&mut self, scalars: &[(&'static str, f64)]) {
-        for &(name, v) in scalars {
-            match self.scalars.iter_mut().find(|t| t.0 == name) {
-                Some(t) => (t.1, t.2) = (t.1 + v, t.2 + 1),
-                None => self.scalars.push((name, v, 1)),
-            }
-        }
+        add_named(&mut self.scalars, scalars);
+    }
+
+    /// Adds an ended episode's named metrics.
+    pub(crate) fn add_episode_scalars(&mut self, scalars: &[(&'static str, f64)]) {
+        add_named(&mut self.episode_scalars, scalars);
     }
 
     /// Writes the means into `m` (NaN where nothing was counted).
@@ -269,8 +272,108 @@ impl FitTotals {
         m.scalars = self
             .scalars
             .iter()
+            .chain(&self.episode_scalars)
             .map(|&(name, sum, n)| (name, mean(sum, n)))
             .collect();
+    }
+}
+
+/// Adds each named value to its sum and count in `sums` (a new name at the end).
+pub(crate) fn add_named(
+    sums: &mut Vec<(&'static str, f64, usize)>,
+    values: &[(&'static str, f64)],
+) {
+    for &(name, v) in values {
+        match sums.iter_mut().find(|t| t.0 == name) {
+            Some(t) => (t.1, t.2) = (t.1 + v, t.2 + 1),
+            None => sums.push((name, v, 1)),
+        }
+    }
+}
+
+/// The episode statistics of a learner's envs, for any learner (Gymnasium's
+/// `RecordEpisodeStatistics`, Stable-Baselines3's `Monitor`): fed every env step with its
+/// reward and [`StepStats`], it keeps each env's running episode and, per fit, the episodes that
+/// ended in it, and [`end_fit`](Self::end_fit) writes the fit's episode metrics (returns,
+/// discounted and untouched returns, collisions, final distance, success rate, joint limits,
+/// reward terms, the task's per-step [`StepStats::scalars`] and per-episode
+/// [`StepStats::episode_scalars`], and the learner's own [`record_scalar`](Self::record_scalar)s)
+/// into its [`FitMetrics`]. PPO's rollout uses it; so can a user's learner.
+///
+/// ```
+/// use rl::{EpisodeStatistics, FitMetrics};
+///
+/// // Two envs; `()` is the step info of an env without collisions or distances.
+/// let mut stats = EpisodeStatistics::new(2, 0.5);
+/// stats.record(0, 1.0, &(), false);
+/// stats.record(1, 3.0, &(), true);
+/// stats.record(0, 1.0, &(), true);
+/// let mut m = FitMetrics::unmeasured();
+/// stats.end_fit(&mut m);
+/// assert_eq!((m.episodes, m.episodic_return), (2, 2.5));
+/// assert_eq!(m.discounted_return, (1.5 + 3.0) / 2.0);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeStatistics {
+    gamma: f64,
+    episodes: Vec<EpisodeTotals>,
+    fit: FitTotals,
+}
+
+impl EpisodeStatistics {
+    /// The statistics of `envs` envs, with discount `gamma` for the discounted return.
+    pub fn new(envs: usize, gamma: f64) -> Self {
+        Self {
+            gamma,
+            episodes: vec![EpisodeTotals::default(); envs],
+            fit: FitTotals::default(),
+        }
+    }
+
+    /// Records env `env`'s step: its reward (as the env gave it), its info, and whether its
+    /// episode ended with it (terminated or truncated).
+    ///
+    /// # Panics
+    /// If `env` is not below the env count the statistics were made for.
+    pub fn record<I: StepStats + ?Sized>(
+        &mut self,
+        env: usize,
+        reward: f64,
+        info: &I,
+        ended: bool,
+    ) {
+        self.fit.add_terms(&info.reward_terms());
+        self.fit.add_scalars(&info.scalars());
+        self.fit.add_joint_limits(info.joint_limit_ratios());
+        let ep = &mut self.episodes[env];
+        ep.add(
+            reward,
+            [info.collision(), info.link_collision()],
+            info.untouched_reward(),
+            self.gamma,
+        );
+        if ended {
+            self.fit.end(ep, info.distance(), info.success());
+            self.fit.add_episode_scalars(&info.episode_scalars());
+            *ep = EpisodeTotals::default();
+        }
+    }
+
+    /// Records a learner's own per-step scalar (its mean over the fit is logged under `name`).
+    pub fn record_scalar(&mut self, name: &'static str, value: f64) {
+        self.fit.add_scalars(&[(name, value)]);
+    }
+
+    /// No env is inside an episode (nothing recorded since each one's last episode ended).
+    pub fn at_episode_boundary(&self) -> bool {
+        let fresh = EpisodeTotals::default();
+        self.episodes.iter().all(|e| *e == fresh)
+    }
+
+    /// Writes the fit's episode metrics into `m` (NaN where nothing was counted) and starts the
+    /// next fit; the episodes still running carry on into it.
+    pub fn end_fit(&mut self, m: &mut FitMetrics) {
+        std::mem::take(&mut self.fit).write(m);
     }
 }
 
@@ -303,6 +406,48 @@ mod tests {
         totals.write(&mut m);
         assert_eq!(m.episodic_return, -4.25);
         assert_eq!(m.untouched_return, -3.0);
+    }
+
+    /// A step info with a per-step and a per-episode metric.
+    struct Info(f64, f64);
+
+    impl StepStats for Info {
+        fn collision(&self) -> bool {
+            false
+        }
+        fn distance(&self) -> Option<f64> {
+            None
+        }
+        fn scalars(&self) -> Vec<(&'static str, f64)> {
+            vec![("per_step", self.0)]
+        }
+        fn episode_scalars(&self) -> Vec<(&'static str, f64)> {
+            vec![("per_episode", self.1)]
+        }
+    }
+
+    #[test]
+    fn an_episode_metric_is_read_on_its_episodes_last_step_and_averaged_over_episodes() {
+        let mut stats = EpisodeStatistics::new(2, 1.0);
+        // Env 1: an episode of 1 step (its metric 4); env 0: one of 3 steps (10 on its last);
+        // then a step of an episode that does not end in the fit (its 100 is never read).
+        stats.record(0, 0.0, &Info(1.0, f64::NAN), false);
+        stats.record(1, 0.0, &Info(2.0, 4.0), true);
+        stats.record(0, 0.0, &Info(3.0, f64::NAN), false);
+        stats.record(0, 0.0, &Info(4.0, 10.0), true);
+        stats.record(1, 0.0, &Info(5.0, 100.0), false);
+        stats.record_scalar("own", 7.0);
+        assert!(!stats.at_episode_boundary());
+        let mut m = FitMetrics::unmeasured();
+        stats.end_fit(&mut m);
+        assert_eq!(m.episodes, 2);
+        let expected = [("per_step", 3.0), ("own", 7.0), ("per_episode", 7.0)];
+        assert_eq!(m.scalars, expected);
+        // The next fit starts afresh; env 1's episode carries on into it.
+        stats.record(1, 0.0, &Info(0.0, 1.0), true);
+        stats.end_fit(&mut m);
+        assert_eq!(m.scalars, [("per_step", 0.0), ("per_episode", 1.0)]);
+        assert!(stats.at_episode_boundary());
     }
 
     #[test]

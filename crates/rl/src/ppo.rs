@@ -15,7 +15,7 @@ use crate::checkpoint::Checkpoint;
 use crate::composer::ComposerTotals;
 use crate::config::PpoConfig;
 use crate::error::RlError;
-use crate::metrics::{EpisodeTotals, FitMetrics, FitTotals};
+use crate::metrics::{EpisodeStatistics, FitMetrics};
 use crate::policy::{Actor, Critic};
 use crate::rollout::{Rollout, advantages};
 use crate::update::{ActorCritic, UpdateSeeds, update_then};
@@ -52,7 +52,7 @@ pub struct Ppo<E: Env + Send + 'static> {
 struct Envs<E: Env + Send + 'static> {
     venv: VecEnv<E>,
     obs: Vec<f64>,
-    episodes: Vec<EpisodeTotals>,
+    episodes: EpisodeStatistics,
     /// Each env's composer totals at the end of the last rollout.
     composer_seen: Vec<ComposerTotals>,
     /// The collision steps since the last [`Ppo::take_collisions`], with their env's index,
@@ -156,7 +156,7 @@ where
                 .init()
         };
         let venv = VecEnv::new(envs, cfg.env_threads).map_err(RlError::Threads)?;
-        let episodes = vec![EpisodeTotals::default(); cfg.num_envs];
+        let episodes = EpisodeStatistics::new(cfg.num_envs, cfg.gamma);
         let cfg_envs = cfg.num_envs;
         Ok(Self {
             learner: ActorCritic {
@@ -387,8 +387,7 @@ where
     E::Info: StepStats,
 {
     fn at_episode_boundary(&self) -> bool {
-        let fresh = EpisodeTotals::default();
-        self.episodes.iter().all(|e| *e == fresh)
+        self.episodes.at_episode_boundary()
     }
 
     /// Fit `fit`'s rollout ahead of its fit, with what it records kept apart.
@@ -442,7 +441,6 @@ where
             .sum();
         let mut r = Rollout::with_capacity(n, steps, obs_dim, act_dim);
         let policy_sigma = cfg.std_in_action.then(|| mean_of(std.iter().copied()));
-        let mut totals = FitTotals::default();
         let mut composers: Vec<Option<ComposerTotals>> = vec![None; n];
         for t in 0..steps {
             check_observations(fit, t, obs_dim, &self.obs)?;
@@ -484,29 +482,17 @@ where
                 if let (false, Some(f)) = (step.terminated[i], &step.final_obs[i]) {
                     r.finals.push((t * n + i, to_f32(f)));
                 }
-                totals.add_terms(&info.reward_terms());
-                totals.add_scalars(&info.scalars());
+                self.episodes.record(i, step.rewards[i], info, ended);
                 if let Some(s0) = cfg.sigma_head0 {
                     let head = &mu[i * act_dim + act_dim / 2..(i + 1) * act_dim];
                     let (lo, hi) = crate::composer::LOG_SIGMA_H_RANGE;
                     let sigma = head
                         .iter()
                         .map(|&l| (f64::from(l) + s0.ln()).clamp(lo, hi).exp());
-                    totals.add_scalars(&[("policy_sigma_h", mean_of(sigma))]);
+                    self.episodes
+                        .record_scalar("policy_sigma_h", mean_of(sigma));
                 } else if let Some(sigma) = policy_sigma {
-                    totals.add_scalars(&[("policy_sigma_h", sigma)]);
-                }
-                totals.add_joint_limits(info.joint_limit_ratios());
-                let ep = &mut self.episodes[i];
-                ep.add(
-                    step.rewards[i],
-                    [info.collision(), info.link_collision()],
-                    info.untouched_reward(),
-                    cfg.gamma,
-                );
-                if ended {
-                    totals.end(ep, info.distance(), info.success());
-                    *ep = EpisodeTotals::default();
+                    self.episodes.record_scalar("policy_sigma_h", sigma);
                 }
             }
             r.obs.extend(x);
@@ -514,7 +500,7 @@ where
             self.obs = step.obs;
         }
         r.last_obs = to_f32(&self.obs);
-        totals.write(m);
+        self.episodes.end_fit(m);
         let fit_totals = self.composers_since_last_fit(&composers);
         m.composer_cpu_seconds = fit_totals.compose_seconds;
         m.physics_cpu_seconds = fit_totals.physics_seconds;

@@ -6,7 +6,7 @@
 use env::Env;
 use rand::{SeedableRng, rngs::StdRng};
 use rand_distr::{Distribution, StandardNormal};
-use rl::{Composed, FitMetrics, Learner, Policy, RlError, StepStats};
+use rl::{Composed, EpisodeStatistics, FitMetrics, Learner, Policy, RlError};
 use serde::{Deserialize, Serialize};
 use train::{LearnerInputs, TrainEnv};
 
@@ -75,7 +75,8 @@ impl Learner for Reinforce {
             .resize(act_dim * (self.env.observation_space().dim() + 1), 0.0);
         let (n, var) = (self.cfg.episodes, self.cfg.std * self.cfg.std);
         let (mut returns, mut visited) = (vec![0.0; n], Vec::new());
-        let (mut collisions, mut distance) = (0.0, 0.0);
+        // Returns, collisions, distances and the task's metrics, as PPO reports them.
+        let mut stats = EpisodeStatistics::new(1, 1.0);
         for (k, ret) in returns.iter_mut().enumerate() {
             let mut obs = self.env.reset(Some(fit_seed.wrapping_add(k as u64)));
             loop {
@@ -86,11 +87,10 @@ impl Learner for Reinforce {
                 let a: Vec<f64> = mu.iter().zip(&noise).map(|(m, e)| m + e).collect();
                 let step = self.env.step(&a)?;
                 *ret += step.reward;
-                collisions += f64::from(u8::from(step.info.collision()));
-                let (done, info) = (step.done(), step.info);
+                stats.record(0, step.reward, &step.info, step.done());
+                let done = step.done();
                 visited.push((k, std::mem::replace(&mut obs, step.obs), noise));
                 if done {
-                    distance += info.distance().unwrap_or(f64::NAN);
                     break;
                 }
             }
@@ -109,17 +109,15 @@ impl Learner for Reinforce {
         }
         self.state.env_steps += visited.len();
         self.state.fit += 1;
-        Ok(FitMetrics {
+        let mut metrics = FitMetrics {
             fit: self.state.fit - 1,
             env_steps: self.state.env_steps,
-            episodes: n,
-            episodic_return: baseline,
-            collisions_per_episode: collisions / n as f64,
-            final_distance: distance / n as f64,
             mean_std: self.cfg.std,
             steps_per_second: visited.len() as f64 / start.elapsed().as_secs_f64(),
             ..FitMetrics::unmeasured()
-        })
+        };
+        stats.end_fit(&mut metrics);
+        Ok(metrics)
     }
 
     fn state(&self) -> Result<Vec<u8>, RlError> {

@@ -44,6 +44,8 @@ pub struct StepInfo {
     pub reward_terms: Vec<(&'static str, f64)>,
     /// The step's named scalars ([`StepStats::scalars`]).
     pub scalars: Vec<(&'static str, f64)>,
+    /// The ended episode's named metrics ([`StepStats::episode_scalars`]).
+    pub episode_scalars: Vec<(&'static str, f64)>,
     /// The env's named running totals ([`StepStats::counters`]).
     pub counters: Vec<(&'static str, f64)>,
     /// A collision step's details, if the env reports them.
@@ -75,6 +77,10 @@ impl StepStats for StepInfo {
 
     fn scalars(&self) -> Vec<(&'static str, f64)> {
         self.scalars.clone()
+    }
+
+    fn episode_scalars(&self) -> Vec<(&'static str, f64)> {
+        self.episode_scalars.clone()
     }
 
     fn counters(&self) -> Vec<(&'static str, f64)> {
@@ -136,6 +142,7 @@ where
             untouched_reward: s.info.untouched_reward(),
             reward_terms: s.info.reward_terms(),
             scalars: s.info.scalars(),
+            episode_scalars: s.info.episode_scalars(),
             counters: s.info.counters(),
             collision_record: s.info.collision_record(),
             joint_limit_ratios: s.info.joint_limit_ratios(),
