@@ -23,9 +23,10 @@ impl Default for Reach2dConfig {
     }
 }
 
-/// What `train` counts of a step (collisions, final distance), through `env::StepStats`.
+/// What `train` counts of a step (collisions, final distance, and on an episode's last step its
+/// closest approach to the wall), through `env::StepStats`.
 #[derive(Debug, Clone)]
-pub(crate) struct Reach2dInfo(bool, f64);
+pub(crate) struct Reach2dInfo(bool, f64, Option<f64>);
 
 impl env::StepStats for Reach2dInfo {
     fn collision(&self) -> bool {
@@ -34,12 +35,20 @@ impl env::StepStats for Reach2dInfo {
     fn distance(&self) -> Option<f64> {
         Some(self.1)
     }
+    /// A per-episode metric: logged as the metrics.csv column `closest_wall_gap`.
+    fn episode_scalars(&self) -> Vec<(&'static str, f64)> {
+        self.2
+            .map(|gap| vec![("closest_wall_gap", gap)])
+            .unwrap_or_default()
+    }
 }
 
 pub(crate) struct Reach2d {
     cfg: Reach2dConfig,
     s: [f64; 4],
     t: usize,
+    /// The smallest 0.8 − y of the episode so far.
+    closest: f64,
     rng: StdRng,
     spaces: [BoxSpace; 2],
 }
@@ -58,6 +67,7 @@ impl Reach2d {
             cfg: cfg.clone(),
             s: [0.0; 4],
             t: 0,
+            closest: f64::INFINITY,
             rng,
             spaces,
         })
@@ -86,6 +96,7 @@ impl Env for Reach2d {
         let mut u = |lo: f64, hi: f64| self.rng.random_range(lo..hi);
         self.s = [u(-1.0, 1.0), u(-1.0, 0.0), u(-1.0, 1.0), u(0.7, 1.0)];
         self.t = 0;
+        self.closest = 0.8 - self.s[1];
         self.s.to_vec()
     }
     fn step(&mut self, action: &[f64]) -> Result<Step<Reach2dInfo>, ActionError> {
@@ -99,12 +110,14 @@ impl Env for Reach2d {
         self.t += 1;
         let distance = (self.s[0] - self.s[2]).hypot(self.s[1] - self.s[3]);
         let crossed = self.s[1] > 0.8;
+        self.closest = self.closest.min(0.8 - self.s[1]);
+        let truncated = self.t == self.cfg.episode_steps;
         Ok(Step {
             obs: self.s.to_vec(),
             reward: -distance * distance - f64::from(u8::from(crossed)),
             terminated: false,
-            truncated: self.t == self.cfg.episode_steps,
-            info: Reach2dInfo(crossed, distance),
+            truncated,
+            info: Reach2dInfo(crossed, distance, truncated.then_some(self.closest)),
         })
     }
 }
