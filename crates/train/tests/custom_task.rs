@@ -71,6 +71,23 @@ fn a_registered_user_env_trains_through_train() {
     }
     let through = run(&off.resolve().unwrap(), "D", |_| {}, &stop).unwrap();
     assert!(common::rows(&through)[0][col("collisions_per_episode")] > 1.0);
+    // The task's per-episode metric (the episode's closest approach to the wall, declared in
+    // custom_task.rs alone) is a metrics.csv column of every run: at or below the wall (≥ 0)
+    // where no step crossed it, beyond it (< 0) where the Go-To drove through.
+    let gap = |dir: &Path| {
+        let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        let c = train::metrics_column(&text, "closest_wall_gap").expect("the episode metric");
+        train::metrics_rows(&text)
+            .iter()
+            .map(|r| r[c])
+            .collect::<Vec<_>>()
+    };
+    for dir in [&dir, &prior_dir] {
+        let gaps = gap(dir);
+        assert_eq!(gaps.len(), 2);
+        assert!(gaps.iter().all(|g| (0.0..0.8).contains(g)), "{gaps:?}");
+    }
+    assert!(gap(&through)[0] < 0.0);
     // The env's keys are checked like the built-in env's, and so is its name.
     let err = config(&out, &["env.max_sped=2"]).unwrap_err();
     assert_eq!(err.key, "env.max_sped");
