@@ -9,10 +9,13 @@
 //! no sample is feasible the fallback is that product's mean projected onto each active
 //! half-space in turn and clipped to each box.
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use crate::approach_limit::ApproachLimit;
+use crate::custom_expert::{BuildEnergy, CustomExpert, ExpertEnergy, ExpertRole};
 use crate::energy::{BoxBounds, Energy, Gaussian, HalfSpace};
 use crate::energy_tree::EnergyTree;
 use crate::error::{CepError, check_finite, check_range};
@@ -60,7 +63,10 @@ fn one() -> f64 {
 
 /// One `[[prior.expert]]` entry. Every kind has `beta` (its weight β_k, default 1; 0 switches it
 /// off) and `action` (the action entries it is defined on, default all, in order).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// A kind a crate registered ([`register_expert`](crate::register_expert)) is a
+/// [`ExpertConfig::Custom`] entry, read and written with its own keys.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ExpertConfig {
     /// Go-To at velocity level (paper, "Go To a target"): N(-K (x - x*), (α ‖x - x*‖² + floor) I)
@@ -75,6 +81,46 @@ pub enum ExpertConfig {
     /// The paper's approach limit to a plane {x : normal · x = surface}, for a point at the
     /// observation entries `position` with `clearance` (a radius) around it.
     ApproachLimit(ApproachLimitExpert),
+    /// An expert of a registered kind.
+    #[serde(untagged)]
+    Custom(CustomExpert),
+}
+
+/// The built-in kinds, read by serde's tagged enum (its errors name the key or the kind).
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+enum BuiltinExpert {
+    GoTo(GoToExpert),
+    Gaussian(GaussianExpert),
+    HalfSpace(HalfSpaceExpert),
+    Box(BoxExpert),
+    ApproachLimit(ApproachLimitExpert),
+}
+
+impl<'de> Deserialize<'de> for ExpertConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let table = toml::Table::deserialize(d)?;
+        let kind = table.get("kind").and_then(toml::Value::as_str);
+        if let Some(kind) = kind
+            && crate::is_registered_expert(kind)
+        {
+            return toml::Value::Table(table)
+                .try_into()
+                .map(Self::Custom)
+                .map_err(|e: toml::de::Error| D::Error::custom(e.message()));
+        }
+        let builtin = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| D::Error::custom(e.message()))?;
+        Ok(match builtin {
+            BuiltinExpert::GoTo(e) => Self::GoTo(e),
+            BuiltinExpert::Gaussian(e) => Self::Gaussian(e),
+            BuiltinExpert::HalfSpace(e) => Self::HalfSpace(e),
+            BuiltinExpert::Box(e) => Self::Box(e),
+            BuiltinExpert::ApproachLimit(e) => Self::ApproachLimit(e),
+        })
+    }
 }
 
 /// See [`ExpertConfig::GoTo`].
@@ -207,6 +253,19 @@ pub struct ExpertsPrior {
     cfg: ExpertsPriorConfig,
     obs_dim: usize,
     optimizer: Optimizer,
+    /// Each registered expert's role and energy builder, its keys typed once (`None` for a
+    /// built-in expert), by position.
+    custom: Vec<Option<BoundExpert>>,
+}
+
+/// A registered expert's role and energy builder.
+#[derive(Clone)]
+struct BoundExpert(ExpertRole, Arc<BuildEnergy>);
+
+impl std::fmt::Debug for BoundExpert {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "BoundExpert({:?})", self.0)
+    }
 }
 
 /// Wraps an error of expert `index`.
@@ -245,7 +304,26 @@ enum Built {
     Gaussian(Gaussian),
     HalfSpace(HalfSpace),
     Box(BoxBounds, Vec<f64>, Vec<f64>),
+    Other(Box<dyn Energy>),
     Inactive,
+}
+
+impl From<ExpertEnergy> for Built {
+    fn from(e: ExpertEnergy) -> Self {
+        match e {
+            ExpertEnergy::Gaussian(g) => Self::Gaussian(g),
+            ExpertEnergy::HalfSpace(h) => Self::HalfSpace(h),
+            ExpertEnergy::Box(b) => {
+                let (low, high) = b
+                    .box_bounds()
+                    .map(|(l, h)| (l.to_vec(), h.to_vec()))
+                    .unwrap_or_default();
+                Self::Box(b, low, high)
+            }
+            ExpertEnergy::Other(e) => Self::Other(e),
+            ExpertEnergy::Inactive => Self::Inactive,
+        }
+    }
 }
 
 impl ExpertConfig {
@@ -256,11 +334,13 @@ impl ExpertConfig {
             Self::HalfSpace(e) => (e.beta, &e.action),
             Self::Box(e) => (e.beta, &e.action),
             Self::ApproachLimit(e) => (e.beta, &e.action),
+            Self::Custom(e) => (e.beta, &e.action),
         }
     }
 
-    fn is_gaussian(&self) -> bool {
+    fn is_gaussian(&self, custom: Option<&BoundExpert>) -> bool {
         matches!(self, Self::GoTo(_) | Self::Gaussian(_))
+            || custom.is_some_and(|c| c.0 == ExpertRole::Gaussian)
     }
 
     /// Sizes, indices and parameters, against an action of `d` and an observation of `obs_dim`
@@ -336,13 +416,30 @@ impl ExpertConfig {
                 let rule = e.rule();
                 rule.velocity(&e.direction(), 1.0)?;
             }
+            // Its keys were typed when it was bound; its sizes are checked where it is built.
+            Self::Custom(_) => {}
         }
         Ok(())
     }
 
-    /// The expert's energy for observation `obs` (checked).
-    fn build(&self, obs: &[f64]) -> Result<Built, CepError> {
+    /// The expert's energy for observation `obs` (checked); `custom` is a registered expert's
+    /// builder.
+    fn build(&self, obs: &[f64], custom: Option<&BoundExpert>) -> Result<Built, CepError> {
         Ok(match self {
+            Self::Custom(e) => {
+                let BoundExpert(role, build) =
+                    custom.expect("a registered expert is bound with its prior");
+                let built = Built::from(build(obs)?);
+                if *role == ExpertRole::Gaussian && !matches!(built, Built::Gaussian(_)) {
+                    return Err(CepError::ExpertKeys {
+                        kind: e.kind.clone(),
+                        reason: "registered as a Gaussian expert (ExpertRole::Gaussian) but \
+                                 built another energy"
+                            .into(),
+                    });
+                }
+                built
+            }
             Self::GoTo(e) => {
                 let x = gather(obs, &e.position);
                 let goal = match &e.goal {
@@ -426,9 +523,17 @@ impl ExpertsPrior {
             "a finite number > 0",
         )?;
         let mut covered = vec![false; d];
+        let mut custom = Vec::with_capacity(cfg.expert.len());
         for (index, e) in cfg.expert.iter().enumerate() {
             let (beta, action) = e.common();
             let wrap = in_expert(index);
+            let bound = match e {
+                ExpertConfig::Custom(c) => {
+                    let (role, build) = c.bind().map_err(&wrap)?;
+                    Some(BoundExpert(role, build))
+                }
+                _ => None,
+            };
             check_range("beta", beta, beta >= 0.0, "a finite number >= 0").map_err(&wrap)?;
             check_indices("action", action, d).map_err(&wrap)?;
             let mut seen = vec![false; d];
@@ -444,13 +549,14 @@ impl ExpertsPrior {
             }
             let k = if action.is_empty() { d } else { action.len() };
             e.validate(k, obs_dim).map_err(&wrap)?;
-            if e.is_gaussian() && beta > 0.0 {
+            if e.is_gaussian(bound.as_ref()) && beta > 0.0 {
                 if action.is_empty() {
                     covered.fill(true);
                 } else {
                     action.iter().for_each(|&i| covered[i] = true);
                 }
             }
+            custom.push(bound);
         }
         if let Some(i) = covered.iter().position(|c| !c) {
             return Err(CepError::Uncovered { action: i });
@@ -460,6 +566,7 @@ impl ExpertsPrior {
             cfg,
             obs_dim,
             optimizer,
+            custom,
         })
     }
 
@@ -539,7 +646,9 @@ impl ExpertsPrior {
             } else {
                 TaskMap::selection(action, d)?
             };
-            let built = e.build(obs).map_err(in_expert(index))?;
+            let built = e
+                .build(obs, self.custom[index].as_ref())
+                .map_err(in_expert(index))?;
             if beta == 0.0 {
                 continue;
             }
@@ -561,6 +670,11 @@ impl ExpertsPrior {
                 Built::Box(b, low, high) => {
                     out.tree.push(beta, map, b)?;
                     out.boxes.push((low, high, action));
+                }
+                Built::Other(e) => {
+                    out.tree
+                        .push_boxed(beta, map, e)
+                        .map_err(in_expert(index))?;
                 }
                 Built::Inactive => {}
             }

@@ -88,6 +88,16 @@ impl EnergyTree {
         map: TaskMap,
         child: impl Energy + 'static,
     ) -> Result<&mut Self, CepError> {
+        self.push_boxed(beta, map, Box::new(child))
+    }
+
+    /// [`push`](Self::push) of an energy already behind a box (a registered expert's).
+    pub fn push_boxed(
+        &mut self,
+        beta: f64,
+        map: TaskMap,
+        child: Box<dyn Energy>,
+    ) -> Result<&mut Self, CepError> {
         check_range("beta", beta, beta >= 0.0, "a finite number >= 0")?;
         if let Some(input) = map.input_dim()
             && input != self.dim
@@ -122,11 +132,7 @@ impl EnergyTree {
             }
             None => {}
         }
-        self.terms.push(Term {
-            beta,
-            map,
-            child: Box::new(child),
-        });
+        self.terms.push(Term { beta, map, child });
         Ok(self)
     }
 

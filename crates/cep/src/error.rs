@@ -74,6 +74,22 @@ pub enum CepError {
         /// Its status.
         status: String,
     },
+    /// A `[[prior.expert]]` kind that is neither built in nor registered.
+    #[error("`{kind}` is not an expert kind; accepted: {accepted}")]
+    UnknownExpert {
+        /// The kind asked for.
+        kind: String,
+        /// The kinds there are.
+        accepted: String,
+    },
+    /// A registered expert's keys do not type as its kind's.
+    #[error("expert kind `{kind}`: {reason}")]
+    ExpertKeys {
+        /// The registered kind.
+        kind: String,
+        /// What is wrong with its keys.
+        reason: String,
+    },
     /// An error of one expert of a declared prior.
     #[error("expert[{index}]: {source}")]
     Expert {

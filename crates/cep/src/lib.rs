@@ -32,6 +32,7 @@
 
 mod approach_limit;
 mod batch;
+mod custom_expert;
 mod declared;
 mod energy;
 mod energy_tree;
@@ -45,6 +46,10 @@ mod task_map;
 
 pub use approach_limit::{ApproachLimit, table_avoidance};
 pub use batch::Batch;
+pub use custom_expert::{
+    BUILTIN_EXPERTS, CustomExpert, ExpertEnergy, ExpertRole, expert_kinds, is_registered_expert,
+    register_expert,
+};
 pub use declared::{
     ApproachLimitExpert, BoxExpert, ExpertConfig, ExpertsPrior, ExpertsPriorConfig, GaussianExpert,
     GoToExpert, Goal, HalfSpaceExpert,

@@ -210,10 +210,16 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
                     ConfigError::new("prior.expert", "must be a list of [[prior.expert]] tables")
                 })?;
                 for (i, e) in list.iter().enumerate() {
-                    files::strict_config::into_config_at::<ExpertConfig>(
+                    check_expert_kind(e, i)?;
+                    let expert = files::strict_config::into_config_at::<ExpertConfig>(
                         e.clone(),
                         &format!("prior.expert[{i}]"),
                     )?;
+                    if let ExpertConfig::Custom(c) = expert {
+                        c.check().map_err(|e| {
+                            ConfigError::new(format!("prior.expert[{i}]"), e.to_string())
+                        })?;
+                    }
                 }
             }
             // A value of the wrong type or an unknown variant (`optimizer.solver = "exat"`) is
@@ -228,6 +234,24 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
                  \"env\" (the prior the env registers, e.g. kuka_reach's CEP)"
             ),
         )),
+    }
+}
+
+/// `prior.expert[i].kind` names a built-in or registered expert kind (`cep::register_expert`).
+fn check_expert_kind(expert: &toml::Value, i: usize) -> Result<(), ConfigError> {
+    match expert.get("kind").and_then(toml::Value::as_str) {
+        Some(kind) if !cep::expert_kinds().iter().any(|k| k == kind) => Err(ConfigError::new(
+            format!("prior.expert[{i}].kind"),
+            format!(
+                "unknown variant `{kind}`, expected one of {}",
+                cep::expert_kinds()
+                    .iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )),
+        _ => Ok(()),
     }
 }
 
