@@ -309,6 +309,7 @@ impl RunConfig {
             t.insert("learner".into(), toml::Value::Table(learner));
         }
         let mut doc = parse_config(text, overrides, &template)?;
+        crate::registry::fold_ppo_keys(&mut doc)?;
         let env = match doc.get("env") {
             Some(toml::Value::Table(t)) => t.clone(),
             Some(_) => return Err(ConfigError::new("env", "must be a table")),

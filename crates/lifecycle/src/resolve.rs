@@ -206,6 +206,12 @@ impl Resolved {
             make_env: &make_env,
             seed: self.config.run.seed,
             evaluation,
+            num_envs: if evaluation {
+                1
+            } else {
+                self.config.ppo.num_envs
+            },
+            env_threads: self.config.ppo.env_threads,
         };
         (self.bound.learner)(&inputs)
     }

@@ -1,11 +1,14 @@
 //! Learners by name (`[learner] kind = "ppo"`), as envs are: a user's crate registers its
 //! [`rl::Learner`] with the type of its `[learner]` keys and a constructor, and every run,
-//! sweep, resume and evaluation builds it through the factory its config resolves to. PPO is built in (its keys
-//! are `[ppo]`'s).
+//! sweep, resume and evaluation builds it through the factory its config resolves to. PPO is
+//! built in: its keys may be given in `[learner]` beside `kind = "ppo"` or in `[ppo]` (a run's
+//! config.toml records them under `[ppo]`, which the prior's fits and every learner's env count
+//! also read).
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};
 
+use env::VecEnv;
 use rl::{Composed, Learner, Ppo, PpoConfig};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -26,6 +29,22 @@ pub struct LearnerInputs<'a> {
     pub seed: u64,
     /// Built to evaluate a checkpoint (one env is enough), not to train.
     pub evaluation: bool,
+    /// The run's env count (`ppo.num_envs`; 1 to evaluate).
+    pub num_envs: usize,
+    /// The threads the run's envs step on (`ppo.env_threads`; 0: one per core, at most one per
+    /// env).
+    pub env_threads: usize,
+}
+
+impl LearnerInputs<'_> {
+    /// The run's envs `0..num_envs` behind their composers, as one vector env stepping them on
+    /// `env_threads` threads (what PPO steps).
+    pub fn vec_env(&self) -> Result<VecEnv<Composed<TrainEnv>>, String> {
+        let envs = (0..self.num_envs as u64)
+            .map(self.make_env)
+            .collect::<Result<Vec<_>, _>>()?;
+        VecEnv::new(envs, self.env_threads).map_err(|e| format!("env threads: {e}"))
+    }
 }
 
 /// The run's learner, built from its inputs (once to train, once per evaluation): the
@@ -109,10 +128,13 @@ fn unknown(kind: &str) -> ConfigError {
 }
 
 /// The `[learner]` template of `kind` for the config's key check: `kind` and its keys'
-/// defaults (PPO has none here: its keys are `[ppo]`).
+/// defaults (PPO's are `[ppo]`'s).
 pub(crate) fn learner_template(kind: &str) -> Result<toml::Table, ConfigError> {
     let mut table = match kind {
-        PPO => toml::Table::new(),
+        PPO => match toml::Value::try_from(PpoConfig::default()) {
+            Ok(toml::Value::Table(t)) => t,
+            _ => toml::Table::new(),
+        },
         _ => entry(kind).ok_or_else(|| unknown(kind))?.defaults.clone(),
     };
     table.insert("kind".into(), kind.into());
@@ -134,9 +156,9 @@ pub(crate) fn bind_learner(
             Ok(Arc::new(move |inputs: &LearnerInputs| {
                 let mut ppo = ppo.clone();
                 if inputs.evaluation {
-                    ppo.num_envs = 1;
                     ppo.steps_per_fit = 1;
                 }
+                ppo.num_envs = inputs.num_envs;
                 let envs = (0..ppo.num_envs as u64)
                     .map(inputs.make_env)
                     .collect::<Result<Vec<_>, _>>()
@@ -144,11 +166,56 @@ pub(crate) fn bind_learner(
                 Ok(Box::new(Ppo::new(envs, ppo, inputs.seed)?) as Box<dyn Learner>)
             }))
         }
+        // `fold_ppo_keys` moved them into [ppo] when the config was read.
         PPO => Err(ConfigError::new(
             "learner",
-            "the PPO learner's keys are [ppo]'s; [learner] takes only `kind` for it",
+            "PPO's keys in [learner] are read into [ppo] when the config is read",
         )),
         _ => (entry(kind).ok_or_else(|| unknown(kind))?.bind)(&keys)
             .map_err(|e| ConfigError::new("learner", e)),
     }
+}
+
+/// Moves PPO's keys given in `[learner]` (beside `kind = "ppo"`) into `[ppo]`, where the run
+/// reads and records them; a key given in both is refused, naming both places.
+pub(crate) fn fold_ppo_keys(doc: &mut toml::Value) -> Result<(), ConfigError> {
+    let Some(learner) = doc.get_mut("learner").and_then(toml::Value::as_table_mut) else {
+        return Ok(());
+    };
+    if learner
+        .get("kind")
+        .and_then(toml::Value::as_str)
+        .unwrap_or(PPO)
+        != PPO
+    {
+        return Ok(());
+    }
+    let kind = learner.remove("kind");
+    let keys = std::mem::take(learner);
+    if let Some(kind) = kind {
+        learner.insert("kind".into(), kind);
+    }
+    if keys.is_empty() {
+        return Ok(());
+    }
+    let template = toml::Value::try_from(PpoConfig::default()).expect("PPO's defaults serialise");
+    files::strict_config::check_keys(&toml::Value::Table(keys.clone()), &template, "learner")?;
+    let table = doc.as_table_mut().expect("a config is a table");
+    let ppo = table
+        .entry("ppo")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+        .as_table_mut()
+        .ok_or_else(|| ConfigError::new("ppo", "must be a table"))?;
+    for (key, value) in keys {
+        if ppo.contains_key(&key) {
+            return Err(ConfigError::new(
+                format!("learner.{key}"),
+                format!(
+                    "also given as ppo.{key}: give each of PPO's keys once, in [learner] or in [ppo]"
+                ),
+            ));
+        }
+        ppo.insert(key, value);
+    }
+    Ok(())
 }

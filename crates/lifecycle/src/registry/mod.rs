@@ -10,7 +10,7 @@ mod learners;
 pub(crate) use bind::{BindError, Bound, PriorSpec, bind};
 
 pub use learners::{LearnerFactory, LearnerInputs, PPO, learner_kinds, register_learner};
-pub(crate) use learners::{bind_learner, learner_template};
+pub(crate) use learners::{bind_learner, fold_ppo_keys, learner_template};
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};
