@@ -75,8 +75,8 @@ static EXPERTS: LazyLock<RwLock<BTreeMap<String, Entry>>> =
     LazyLock::new(|| RwLock::new(BTreeMap::new()));
 
 /// Registers expert `kind` for `[[prior.expert]]`: its keys beside `kind`, `beta` and `action`
-/// are a `C` (unknown keys refused where the config is read, as `#[serde(deny_unknown_fields)]`
-/// makes them), and `build(&c, obs)` is its energy for an observation, over its action entries.
+/// are a `C` (unknown keys are refused where the config is read when `C` says
+/// `#[serde(deny_unknown_fields)]`, and ignored otherwise), and `build(&c, obs)` is its energy for an observation, over its action entries.
 /// Registering a kind again replaces it.
 ///
 /// # Panics
@@ -113,7 +113,7 @@ pub fn register_expert<C>(
     let bind = move |keys: &toml::Table| -> Result<Arc<BuildEnergy>, String> {
         let c: C = toml::Value::Table(keys.clone())
             .try_into()
-            .map_err(|e: toml::de::Error| e.message().to_string())?;
+            .map_err(|e: toml::de::Error| e.to_string().trim().replace('\n', " "))?;
         let build = build.clone();
         Ok(Arc::new(move |obs: &[f64]| build(&c, obs)))
     };

@@ -108,11 +108,19 @@ impl<'de> Deserialize<'de> for ExpertConfig {
             return toml::Value::Table(table)
                 .try_into()
                 .map(Self::Custom)
-                .map_err(|e: toml::de::Error| D::Error::custom(e.message()));
+                .map_err(|e: toml::de::Error| D::Error::custom(e.to_string().trim()));
+        }
+        if let Some(kind) = kind
+            && !crate::BUILTIN_EXPERTS.contains(&kind)
+        {
+            return Err(D::Error::custom(CepError::UnknownExpert {
+                kind: kind.to_string(),
+                accepted: crate::expert_kinds().join(", "),
+            }));
         }
         let builtin = toml::Value::Table(table)
             .try_into()
-            .map_err(|e: toml::de::Error| D::Error::custom(e.message()))?;
+            .map_err(|e: toml::de::Error| D::Error::custom(e.to_string().trim()))?;
         Ok(match builtin {
             BuiltinExpert::GoTo(e) => Self::GoTo(e),
             BuiltinExpert::Gaussian(e) => Self::Gaussian(e),
@@ -654,11 +662,15 @@ impl ExpertsPrior {
             }
             match built {
                 Built::Gaussian(g) => {
-                    out.tree.push(beta, map, g.clone())?;
+                    out.tree
+                        .push(beta, map, g.clone())
+                        .map_err(in_expert(index))?;
                     out.gaussians.push((beta, g, action));
                 }
                 Built::HalfSpace(h) => {
-                    out.tree.push(beta, map, h.clone())?;
+                    out.tree
+                        .push(beta, map, h.clone())
+                        .map_err(in_expert(index))?;
                     out.half_spaces.push(if action.is_empty() {
                         h
                     } else {
@@ -668,7 +680,7 @@ impl ExpertsPrior {
                     });
                 }
                 Built::Box(b, low, high) => {
-                    out.tree.push(beta, map, b)?;
+                    out.tree.push(beta, map, b).map_err(in_expert(index))?;
                     out.boxes.push((low, high, action));
                 }
                 Built::Other(e) => {

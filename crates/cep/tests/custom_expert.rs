@@ -122,7 +122,14 @@ fn a_registered_experts_bad_keys_and_an_unknown_kind_are_named() {
     let err = cfg(r#"{ kind = "towards", gain = 2.0 }"#)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("towards") && err.contains("go_to"), "{err}");
+    assert!(
+        err.contains("towards") && err.contains("go_to") && err.contains(", toward"),
+        "{err}"
+    );
+    // A value of the wrong type names its key.
+    let bad = cfg(r#"{ kind = "toward", gain = "fast", variance = 0.5 }"#).unwrap();
+    let err = ExpertsPrior::new(bad, 3).unwrap_err().to_string();
+    assert!(err.contains("gain") && err.contains("string"), "{err}");
     // The search needs a Gaussian on every entry: an `Other` expert alone is refused.
     let alone = cfg(r#"{ kind = "below" }"#).unwrap();
     assert!(matches!(

@@ -73,9 +73,11 @@ pub struct FitMetrics {
     /// summed over the fit's steps, per ended episode: they add up to `episodic_return` when
     /// every episode ends inside the fit.
     pub reward_terms: Vec<(&'static str, f64)>,
-    /// Named scalars, in the order first reported: each [`StepStats::scalars`](crate::StepStats::scalars)
-    /// entry's mean over the fit's steps, and whatever a learner records of its own. A run
-    /// logs each one as the metrics.csv column and TensorBoard tag of its name.
+    /// Named scalars: each [`StepStats::scalars`](crate::StepStats::scalars) entry's mean over
+    /// the fit's steps and whatever a learner records of its own, in the order first reported,
+    /// then each [`StepStats::episode_scalars`](crate::StepStats::episode_scalars) entry's mean
+    /// over the episodes that ended in the fit. A run logs each one as the metrics.csv column and
+    /// TensorBoard tag of its name.
     pub scalars: Vec<(&'static str, f64)>,
 }
 
@@ -435,7 +437,7 @@ mod tests {
         stats.record(1, 0.0, &Info(2.0, 4.0), true);
         stats.record(0, 0.0, &Info(3.0, f64::NAN), false);
         stats.record(0, 0.0, &Info(4.0, 10.0), true);
-        stats.record(1, 0.0, &Info(5.0, 100.0), false);
+        stats.record(1, 5.0, &Info(5.0, 100.0), false);
         stats.record_scalar("own", 7.0);
         assert!(!stats.at_episode_boundary());
         let mut m = FitMetrics::unmeasured();
@@ -443,10 +445,11 @@ mod tests {
         assert_eq!(m.episodes, 2);
         let expected = [("per_step", 3.0), ("own", 7.0), ("per_episode", 7.0)];
         assert_eq!(m.scalars, expected);
-        // The next fit starts afresh; env 1's episode carries on into it.
-        stats.record(1, 0.0, &Info(0.0, 1.0), true);
+        // The next fit starts afresh; env 1's episode (its reward 5 so far) carries on into it.
+        stats.record(1, 1.0, &Info(0.0, 1.0), true);
         stats.end_fit(&mut m);
         assert_eq!(m.scalars, [("per_step", 0.0), ("per_episode", 1.0)]);
+        assert_eq!((m.episodes, m.episodic_return), (1, 6.0));
         assert!(stats.at_episode_boundary());
     }
 

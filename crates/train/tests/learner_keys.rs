@@ -32,6 +32,8 @@ fn ppos_keys_in_learner_are_ppos_and_are_recorded_under_ppo() {
         RunConfig::from_toml(&tiny("[learner]\nkind = \"ppo\"\nnum_envs = 4\n"), &[]).unwrap_err();
     assert_eq!(err.key, "learner.num_envs", "{err}");
     assert!(err.reason.contains("ppo.num_envs"), "{err}");
+    let err = RunConfig::from_toml(&tiny("[learner]\nlr_actor = \"fast\"\n"), &[]).unwrap_err();
+    assert_eq!(err.key, "learner.lr_actor", "{err}");
     let err = RunConfig::from_toml(&tiny("[learner]\nlr_actr = 0.1\n"), &[]).unwrap_err();
     assert_eq!(err.key, "learner.lr_actr", "{err}");
     assert!(err.reason.contains("lr_actor"), "{err}");

@@ -200,6 +200,10 @@ pub(crate) fn fold_ppo_keys(doc: &mut toml::Value) -> Result<(), ConfigError> {
     }
     let template = toml::Value::try_from(PpoConfig::default()).expect("PPO's defaults serialise");
     files::strict_config::check_keys(&toml::Value::Table(keys.clone()), &template, "learner")?;
+    // A value of the wrong type is named where it was written.
+    let mut typed = template.as_table().cloned().unwrap_or_default();
+    typed.extend(keys.clone());
+    files::strict_config::into_config_at::<PpoConfig>(toml::Value::Table(typed), "learner")?;
     let table = doc.as_table_mut().expect("a config is a table");
     let ppo = table
         .entry("ppo")
