@@ -45,8 +45,9 @@ pub const RERUN_VERSION: &str = "0.36.3";
 /// What a fit reports (the `on_fit` callback's argument of [`run`] and [`resume`]).
 pub use rl::FitMetrics;
 pub use run::{
-    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, EVALUATION_JSON, Policy, Summary,
-    TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, eval_policy, evaluate, extend,
-    latest_checkpoint, metrics_column, metrics_rows, newest_intact_checkpoint, read_evaluation,
-    record_evaluation, render_episode, resume, run, timestamp, write_atomic, write_summary,
+    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, EVAL_SEED, EVALUATION_JSON, MetricsTable,
+    Policy, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS, column, cumulative_wall, eval_policy,
+    evaluate, extend, latest_checkpoint, metrics_column, metrics_rows, newest_intact_checkpoint,
+    read_evaluation, record_evaluation, render_episode, resume, run, timestamp, write_atomic,
+    write_summary,
 };

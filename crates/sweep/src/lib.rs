@@ -70,6 +70,33 @@ pub struct SweepSection {
     /// episodes (seeds 1 000 000 + k), written to its evaluation.json; the report scores them as
     /// the deterministic return. 0: none (default: 30; ours).
     pub eval_episodes: usize,
+    /// `[[sweep.score]]`: scores the report's statistics add to its own (the final and
+    /// last-quarter return, the training collisions, the deterministic return), each a
+    /// metrics.csv column by name, a task's or a learner's named one included, scored by its
+    /// last fit's value (default: none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub score: Vec<ColumnScore>,
+}
+
+/// One `[[sweep.score]]`: a metrics.csv column the report's statistics score by each run's
+/// last fit, e.g. `column = "ball_travel"` with `better = "higher"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColumnScore {
+    /// The column's name in metrics.csv's header.
+    pub column: String,
+    /// Which way is better: `"higher"` or `"lower"`.
+    pub better: Better,
+}
+
+/// Which way a score is better.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Better {
+    /// Higher values are better (a return, a distance travelled).
+    Higher,
+    /// Lower values are better (collisions, a final distance).
+    Lower,
 }
 
 impl Default for SweepSection {
@@ -81,6 +108,7 @@ impl Default for SweepSection {
             out_dir: PathBuf::from("runs"),
             set: Vec::new(),
             eval_episodes: 30,
+            score: Vec::new(),
         }
     }
 }

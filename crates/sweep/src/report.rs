@@ -9,11 +9,12 @@ use rl::Method;
 
 use plotters::chart::SeriesLabelPosition;
 
-use super::SweepFile;
+use super::group::column;
 use super::group::{Group, RunRows, contacts};
+use super::{ColumnScore, SweepFile};
 use lifecycle::TrainError;
 use lifecycle::plot::{Curve, Reference, curves_png};
-use lifecycle::{CSV_COLUMNS, column, cumulative_wall, metrics_rows, write_atomic, write_summary};
+use lifecycle::{CSV_COLUMNS, cumulative_wall, metrics_rows, write_atomic, write_summary};
 
 /// Mean and sample standard deviation (n − 1; 0 for one value).
 fn mean_std(v: &[f64]) -> (f64, f64) {
@@ -58,7 +59,7 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
         source,
     })?;
     // Earlier versions wrote a prefix of today's columns; the ones they lack read as NaN. The
-    // named scalars' columns after them are not reported.
+    // named scalars' columns follow the fixed ones.
     let header: Vec<&str> = text.lines().next().unwrap_or("").split(',').collect();
     let fixed = header
         .iter()
@@ -77,7 +78,9 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
         .enumerate()
         .map(|(i, mut row)| {
             if row.len() == header.len() {
-                row.resize(CSV_COLUMNS.len(), f64::NAN);
+                if fixed < CSV_COLUMNS.len() {
+                    row.resize(CSV_COLUMNS.len(), f64::NAN);
+                }
                 Ok(row)
             } else {
                 Err(TrainError::Build(format!(
@@ -90,6 +93,7 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
             }
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let named = header[fixed..].iter().map(|c| c.to_string()).collect();
     let (seed, fits) = (cfg.run.seed, cfg.run.fits);
     let evaluation = lifecycle::read_evaluation(dir).map(|e| e.0);
     Ok(Some((
@@ -97,6 +101,7 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
         RunRows {
             seed,
             rows,
+            named,
             fits,
             evaluation,
         },
@@ -107,7 +112,17 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
 /// by name).
 /// The sweep's name, its members with their runs, and a line for each member × seed of its
 /// sweep.toml whose run is missing or has fewer fits than its config asks for.
-fn groups(dir: &Path) -> Result<(String, Vec<Group>, Vec<String>), TrainError> {
+/// A sweep directory as the report reads it.
+struct Read {
+    name: String,
+    groups: Vec<Group>,
+    missing: Vec<String>,
+    declared: Vec<ColumnScore>,
+    /// The finished runs (name, seed, method, directory), whose summary.json it rewrites.
+    finished: Vec<(String, u64, Method, PathBuf)>,
+}
+
+fn groups(dir: &Path) -> Result<Read, TrainError> {
     let sweep_path = dir.join("sweep.toml");
     let file: Option<SweepFile> = match fs::read_to_string(&sweep_path) {
         Ok(text) => Some(
@@ -126,13 +141,19 @@ fn groups(dir: &Path) -> Result<(String, Vec<Group>, Vec<String>), TrainError> {
         .collect();
     entries.sort();
     let mut by_name: BTreeMap<String, Group> = BTreeMap::new();
+    let mut finished = Vec::new();
     for entry in entries {
         if let Some((cfg, rows)) = read_run(&entry)? {
             // Each finished run's summary.json is regenerated from its metrics.csv with the
             // rest. An unfinished one gets none: a summary marks a run finished, and its
             // sweep or array task would then not resume it.
             if rows.rows.len() >= rows.fits {
-                write_summary((&cfg.run.name, cfg.run.seed, cfg.method), &entry)?;
+                finished.push((
+                    cfg.run.name.clone(),
+                    cfg.run.seed,
+                    cfg.method,
+                    entry.clone(),
+                ));
             }
             by_name
                 .entry(cfg.run.name.clone())
@@ -190,7 +211,14 @@ fn groups(dir: &Path) -> Result<(String, Vec<Group>, Vec<String>), TrainError> {
             dir.display()
         )));
     }
-    Ok((name, out, missing))
+    let declared = file.map(|f| f.sweep.score).unwrap_or_default();
+    Ok(Read {
+        name,
+        groups: out,
+        missing,
+        declared,
+        finished,
+    })
 }
 
 /// A column's curve over the fits every seed of the group has reached.
@@ -240,7 +268,18 @@ pub const REPORT_FILES: [&str; 6] = [
 /// its run directory, from the metrics.csv of its runs (and the labels in its sweep.toml);
 /// returns summary.md's text.
 pub fn report(dir: &Path) -> Result<String, TrainError> {
-    let (name, groups, missing) = groups(dir)?;
+    let Read {
+        name,
+        groups,
+        missing,
+        declared,
+        finished,
+    } = groups(dir)?;
+    // A declared score is checked before anything is written.
+    let scores = super::statistics::scores(&groups, &declared)?;
+    for (run, seed, method, run_dir) in &finished {
+        write_summary((run, *seed, *method), run_dir)?;
+    }
     figures(dir, &name, &groups)?;
     let mut md = String::new();
     let seeds: Vec<String> = groups
@@ -275,7 +314,10 @@ pub fn report(dir: &Path) -> Result<String, TrainError> {
     }
     member_table(&mut md, &groups);
     per_run_table(&mut md, &groups);
-    md.push_str(&super::statistics::statistics(dir, &name, &groups)?);
+    named_table(&mut md, &groups);
+    md.push_str(&super::statistics::statistics(
+        dir, &name, &groups, &scores,
+    )?);
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     Ok(md)
 }
@@ -550,5 +592,58 @@ fn per_run_table(md: &mut String, groups: &[Group]) {
                 per_fit.iter().filter(|&&c| c > 0.0).count(),
             );
         }
+    }
+}
+
+/// summary.md's table of named scalars (a task's per-step and per-episode metrics, a
+/// learner's own scalars: the metrics.csv columns after the fixed ones), where any run logs
+/// one: per member, each one's last-fit value, mean ± std over seeds (the prior's: of each
+/// seed's mean over its fits), "—" where a run of the member lacks the column.
+fn named_table(md: &mut String, groups: &[Group]) {
+    let mut names: Vec<&str> = Vec::new();
+    for r in groups.iter().flat_map(|g| &g.runs) {
+        for n in &r.named {
+            if !names.contains(&n.as_str()) {
+                names.push(n);
+            }
+        }
+    }
+    if names.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## Named scalars\n\nThe metrics.csv columns after the fixed ones (the task's \
+         per-step and per-episode metrics, the learner's own scalars), by name: the final \
+         fit's value, mean ± std (n − 1) over seeds (the prior's: of each seed's mean over its \
+         fits); — where a run of the member does not log it.\n"
+    );
+    let _ = writeln!(md, "| member | {} |", names.join(" | "));
+    let _ = writeln!(md, "|---|{}", "---|".repeat(names.len()));
+    for g in groups {
+        let cells: Vec<String> = names
+            .iter()
+            .map(|n| {
+                let per_seed: Option<Vec<f64>> = g
+                    .runs
+                    .iter()
+                    .map(|r| {
+                        if g.method == Method::Prior {
+                            r.values(n).map(|v| mean_std(&v).0)
+                        } else {
+                            r.last(n)
+                        }
+                    })
+                    .collect();
+                match per_seed {
+                    Some(v) if !v.is_empty() => {
+                        let (m, s) = mean_std(&v);
+                        format!("{m:.3} ± {s:.3}")
+                    }
+                    _ => "—".into(),
+                }
+            })
+            .collect();
+        let _ = writeln!(md, "| {} | {} |", g.label, cells.join(" | "));
     }
 }

@@ -6,11 +6,12 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::group::{Group, RunRows, contacts};
+use super::group::{Group, RunRows, column, contacts};
+use crate::{Better, ColumnScore};
 use lifecycle::TrainError;
 use lifecycle::plot::profiles_png;
 use lifecycle::stats::{self, Interval, RESAMPLES};
-use lifecycle::{column, write_atomic};
+use lifecycle::write_atomic;
 
 /// The columns of statistics.csv.
 pub const STATISTICS_COLUMNS: [&str; 8] = [
@@ -25,11 +26,28 @@ pub const STATISTICS_COLUMNS: [&str; 8] = [
 ];
 
 /// A per-run score: its name, how it reads in tables, and whether higher is better.
-struct Score {
-    name: &'static str,
-    label: &'static str,
+pub(super) struct Score {
+    name: String,
+    label: String,
     higher_is_better: bool,
-    of: fn(&RunRows) -> f64,
+    /// Decimals in summary.md.
+    digits: usize,
+    /// What "better" reads as in summary.md.
+    better: &'static str,
+    of: Box<dyn Fn(&RunRows) -> f64>,
+}
+
+impl Score {
+    fn new(name: &str, label: &str, higher_is_better: bool, of: fn(&RunRows) -> f64) -> Self {
+        Self {
+            name: name.into(),
+            label: label.into(),
+            higher_is_better,
+            digits: if higher_is_better { 1 } else { 0 },
+            better: if higher_is_better { "higher" } else { "fewer" },
+            of: Box::new(of),
+        }
+    }
 }
 
 fn final_return_of(run: &RunRows) -> f64 {
@@ -68,32 +86,66 @@ fn training_collisions(rows: &[Vec<f64>]) -> f64 {
     rows.iter().map(|r| contacts(r)).sum()
 }
 
-const SCORES: [Score; 4] = [
-    Score {
-        name: "final_return",
-        label: "final-fit return",
-        higher_is_better: true,
-        of: final_return_of,
-    },
-    Score {
-        name: "last_quarter_return",
-        label: "mean return over the last quarter of fits",
-        higher_is_better: true,
-        of: last_quarter_of,
-    },
-    Score {
-        name: "training_collisions",
-        label: "training collisions (table-contact steps over all training episodes)",
-        higher_is_better: false,
-        of: training_collisions_of,
-    },
-    Score {
-        name: "deterministic_return",
-        label: "deterministic return of the last checkpoint (evaluation.json)",
-        higher_is_better: true,
-        of: deterministic_return,
-    },
-];
+/// The report's own scores, then the sweep file's `[[sweep.score]]` columns (each run's last
+/// fit; NaN for a run without the column). A declared column that no run of the sweep has is
+/// an error naming it and the columns the runs have.
+pub(super) fn scores(groups: &[Group], declared: &[ColumnScore]) -> Result<Vec<Score>, TrainError> {
+    let mut out = vec![
+        Score::new("final_return", "final-fit return", true, final_return_of),
+        Score::new(
+            "last_quarter_return",
+            "mean return over the last quarter of fits",
+            true,
+            last_quarter_of,
+        ),
+        Score::new(
+            "training_collisions",
+            "training collisions (table-contact steps over all training episodes)",
+            false,
+            training_collisions_of,
+        ),
+        Score::new(
+            "deterministic_return",
+            "deterministic return of the last checkpoint (evaluation.json)",
+            true,
+            deterministic_return,
+        ),
+    ];
+    let runs = || groups.iter().flat_map(|g| &g.runs);
+    for (i, d) in declared.iter().enumerate() {
+        if !runs().any(|r| r.last(&d.column).is_some()) {
+            let mut named: Vec<&str> = runs()
+                .flat_map(|r| r.named.iter().map(String::as_str))
+                .collect();
+            named.sort_unstable();
+            named.dedup();
+            return Err(TrainError::Build(format!(
+                "sweep.score[{i}].column: no run of the sweep has a metrics.csv column `{}`; \
+                 a fixed column ({}) or a named one its runs log ({}) is accepted",
+                d.column,
+                lifecycle::CSV_COLUMNS.join(", "),
+                if named.is_empty() {
+                    "none".to_string()
+                } else {
+                    named.join(", ")
+                }
+            )));
+        }
+        let col = d.column.clone();
+        out.push(Score {
+            name: format!("final_{}", d.column),
+            label: format!("final-fit `{}` (sweep.score)", d.column),
+            higher_is_better: d.better == Better::Higher,
+            digits: 3,
+            better: match d.better {
+                Better::Higher => "higher",
+                Better::Lower => "lower",
+            },
+            of: Box::new(move |r: &RunRows| r.last(&col).unwrap_or(f64::NAN)),
+        });
+    }
+    Ok(out)
+}
 
 /// A CSV field as RFC 4180 writes it: quoted (with quotes doubled) where it holds a comma, a
 /// quote or a line break, as member labels such as "CEP-PPO, 3 Obstacles" do.
@@ -120,7 +172,12 @@ fn binomial(n: usize, k: usize) -> u64 {
 }
 
 /// Writes statistics.csv and profiles.png into `dir` and returns summary.md's section.
-pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<String, TrainError> {
+pub(super) fn statistics(
+    dir: &Path,
+    name: &str,
+    groups: &[Group],
+    scores: &[Score],
+) -> Result<String, TrainError> {
     let mut md = String::new();
     let mut csv = STATISTICS_COLUMNS.join(",") + "\n";
     let n = groups.iter().map(|g| g.runs.len()).min().unwrap_or(0);
@@ -140,7 +197,7 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
          significance.\n",
         1.0 / binomial(2 * n, n) as f64,
     );
-    for (si, score) in SCORES.iter().enumerate() {
+    for (si, score) in scores.iter().enumerate() {
         let samples: Vec<Vec<f64>> = groups
             .iter()
             .map(|g| g.runs.iter().map(|r| (score.of)(r)).collect())
@@ -154,7 +211,7 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
             "### {}\n\n| member | runs | mean [95 % CI] | IQM [95 % CI] |\n|---|---|---|---|",
             score.label
         );
-        let digits = if score.higher_is_better { 1 } else { 0 };
+        let digits = score.digits;
         for (gi, (g, xs)) in groups.iter().zip(&samples).enumerate() {
             let seed = (si * 1000 + gi) as u64;
             let mean = stats::bootstrap(xs, stats::mean, RESAMPLES, seed);
@@ -168,14 +225,10 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
                 iqm.show(digits)
             );
             let n = xs.len().to_string();
-            csv_row(&mut csv, [score.name, "mean", &g.label, "", &n], &mean);
-            csv_row(&mut csv, [score.name, "iqm", &g.label, "", &n], &iqm);
+            csv_row(&mut csv, [&score.name, "mean", &g.label, "", &n], &mean);
+            csv_row(&mut csv, [&score.name, "iqm", &g.label, "", &n], &iqm);
         }
-        let better = if score.higher_is_better {
-            "higher"
-        } else {
-            "fewer"
-        };
+        let better = score.better;
         let _ = writeln!(
             md,
             "\nP(X better than Y), better = {better}; 0.5 is a tie, and an interval that holds \
@@ -207,7 +260,7 @@ pub(super) fn statistics(dir: &Path, name: &str, groups: &[Group]) -> Result<Str
                 csv_row(
                     &mut csv,
                     [
-                        score.name,
+                        &score.name,
                         "probability_of_improvement",
                         &groups[i].label,
                         &groups[j].label,

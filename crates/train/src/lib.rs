@@ -38,8 +38,9 @@ mod cli;
 pub use cli::cli_main;
 pub use lifecycle::*;
 pub use sweep::{
-    Job, JobOutcome, Member, REPORT_FILES, STATISTICS_COLUMNS, SlurmSection, Sweep, SweepFile,
-    SweepSection, is_sweep, open_sweep, plan_sweep, report, resume_sweep, run_job, run_sweep,
+    Better, ColumnScore, Job, JobOutcome, Member, REPORT_FILES, STATISTICS_COLUMNS, SlurmSection,
+    Sweep, SweepFile, SweepSection, is_sweep, open_sweep, plan_sweep, report, resume_sweep,
+    run_job, run_sweep,
 };
 
 /// README.md's Rust example, compiled and run as a doc test.

@@ -38,7 +38,7 @@ fn a_registered_user_learner_trains_checkpoints_resumes_and_evaluates() {
     assert!(recorded.contains("kind = \"reinforce\"") && recorded.contains("episodes = 2"));
     let rows = common::rows(&dir);
     assert_eq!(rows.len(), 3);
-    let col = train::column;
+    let col = |c: &str| train::column(c).unwrap();
     assert_eq!(rows[2][col("env_steps")], 3.0 * 2.0 * 200.0);
     assert!(rows.iter().all(|r| r[col("episodic_return")].is_finite()));
     assert!(rows.iter().all(|r| r[col("approx_kl")].is_nan()));

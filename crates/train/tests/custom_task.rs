@@ -37,7 +37,7 @@ fn a_registered_user_env_trains_through_train() {
     assert!(recorded.contains("name = \"reach_2d\"") && recorded.contains("max_speed = 1.0"));
     let rows = common::rows(&dir);
     assert_eq!(rows.len(), 2);
-    let col = |name| train::column(name);
+    let col = |name| train::column(name).unwrap();
     assert_eq!(rows[1][col("env_steps")], 4000.0);
     assert_eq!(rows[1][col("episodes")], 20.0);
     // The declared wall constraint holds through all of CEP-PPO's exploration.

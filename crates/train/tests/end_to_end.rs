@@ -179,14 +179,20 @@ fn tiny_run_leaves_every_artefact() {
         mean_distance > 0.0 && mean_distance < 2.5,
         "{mean_distance}"
     );
-    assert_ne!(mean_distance, rows[1][train::column("final_distance")]);
+    assert_ne!(
+        mean_distance,
+        rows[1][train::column("final_distance").unwrap()]
+    );
     assert_eq!(rows[1][1], 400.0, "env_steps after two fits");
     // CEP-PPO's hard constraint: no table collision in any training episode.
     assert!(rows.iter().all(|r| r[5] == 0.0), "collisions {rows:?}");
     // The arm's joints (the default robot) were read on every step: the fit's largest speed and
     // angle against KUKA's limits are logged, the arm moved, and stayed inside them.
     for name in ["max_joint_speed_ratio", "max_joint_angle_ratio"] {
-        let v: Vec<f64> = rows.iter().map(|r| r[train::column(name)]).collect();
+        let v: Vec<f64> = rows
+            .iter()
+            .map(|r| r[train::column(name).unwrap()])
+            .collect();
         assert!(v.iter().all(|&x| x > 0.0 && x <= 1.0), "{name} {v:?}");
     }
     let ckpts: Vec<_> = std::fs::read_dir(dir.join("checkpoints"))
@@ -208,7 +214,7 @@ fn tiny_run_leaves_every_artefact() {
     let mut expected = Vec::new();
     for row in &rows {
         for (tag, name) in train::TENSORBOARD_TAGS {
-            let v = row[train::column(name)];
+            let v = row[train::column(name).unwrap()];
             if v.is_finite() {
                 expected.push((tag.to_string(), row[1] as i64, v as f32));
             }
@@ -241,7 +247,7 @@ fn tiny_run_leaves_every_artefact() {
             of("rewards/distance").unwrap(),
             of("rewards/table").unwrap(),
         );
-        let ret = row[train::column("episodic_return")];
+        let ret = row[train::column("episodic_return").unwrap()];
         assert!(distance < 0.0 && table <= 0.0, "{distance} {table}");
         assert!(
             ((distance + table) as f64 - ret).abs() < 1e-3 * ret.abs(),

@@ -101,7 +101,7 @@ fn a_metric_first_reported_in_fit_1_gets_its_column_then() {
     );
     assert_eq!(rows[1][header.len() - 1], 1.0);
     // The fixed columns of fit 0 were kept as written.
-    assert_eq!(rows[0][train::column("fit")], 0.0);
-    assert!(rows[0][train::column("episodic_return")].is_finite());
+    assert_eq!(rows[0][train::column("fit").unwrap()], 0.0);
+    assert!(rows[0][train::column("episodic_return").unwrap()].is_finite());
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -35,9 +35,14 @@ fn residual_runs_record_their_zero_output_gain_and_learn() {
     let rows = common::rows(&dir);
     assert_eq!(rows.len(), 2);
     for r in &rows {
-        assert!(r[column("episodic_return")].is_finite());
-        assert!(r[column("policy_loss")].is_finite() && r[column("value_loss")] > 0.0);
-        assert!(r[column("mean_sigma_h")].is_nan(), "residual has no σ_H");
+        assert!(r[column("episodic_return").unwrap()].is_finite());
+        assert!(
+            r[column("policy_loss").unwrap()].is_finite() && r[column("value_loss").unwrap()] > 0.0
+        );
+        assert!(
+            r[column("mean_sigma_h").unwrap()].is_nan(),
+            "residual has no σ_H"
+        );
     }
     // A gain the user sets is what runs and what is written.
     let (cfg, out2) = tiny("residual_ppo", "residual_gain", &["ppo.actor_out_gain=0.5"]);
@@ -68,8 +73,8 @@ fn bc_ppo_clones_the_prior_before_its_first_fit() {
         "cloning did not reduce the loss: {losses:?}"
     );
     let rows = common::rows(&dir);
-    assert_eq!(rows[0][column("bc_loss")], losses[4]);
-    assert!(rows[1][column("bc_loss")].is_nan());
+    assert_eq!(rows[0][column("bc_loss").unwrap()], losses[4]);
+    assert!(rows[1][column("bc_loss").unwrap()].is_nan());
     std::fs::remove_dir_all(&out).unwrap();
 }
 
@@ -89,7 +94,7 @@ fn bc_by_kl_fits_the_policy_sigma_and_by_mse_keeps_std0() {
         "KL is the default"
     );
     let dir = run(&cfg, "20260101T000000Z", |_| {}, &AtomicBool::new(false)).unwrap();
-    let kl_std = common::rows(&dir)[0][column("mean_std")];
+    let kl_std = common::rows(&dir)[0][column("mean_std").unwrap()];
     assert!(kl_std < 1.0, "σ after BC by KL: {kl_std} (std0 = 2)");
     let (cfg, out2) = tiny(
         "bc_ppo",
@@ -101,7 +106,7 @@ fn bc_by_kl_fits_the_policy_sigma_and_by_mse_keeps_std0() {
         .concat(),
     );
     let dir = run(&cfg, "20260101T000000Z", |_| {}, &AtomicBool::new(false)).unwrap();
-    let mse_std = common::rows(&dir)[0][column("mean_std")];
+    let mse_std = common::rows(&dir)[0][column("mean_std").unwrap()];
     assert!((mse_std - 2.0).abs() < 1e-3, "σ after BC by MSE: {mse_std}");
     std::fs::remove_dir_all(&out).unwrap();
     std::fs::remove_dir_all(&out2).unwrap();
@@ -128,7 +133,7 @@ fn the_policy_sigma_kinds_compose_with_the_policys_own_sigma() {
     assert!(cfg.ppo.std_in_action && cfg.ppo.learn_std);
     let dir = run(&cfg, "20260101T000000Z", |_| {}, &AtomicBool::new(false)).unwrap();
     let rows = common::rows(&dir);
-    let (std, sigma_h) = (column("mean_std"), column("mean_sigma_h"));
+    let (std, sigma_h) = (column("mean_std").unwrap(), column("mean_sigma_h").unwrap());
     assert!(
         (rows[0][sigma_h] - 0.5).abs() < 1e-6,
         "fit 0 composes at std0"
@@ -163,7 +168,7 @@ fn the_policy_sigma_kinds_compose_with_the_policys_own_sigma() {
             r[std]
         );
         assert!((r[sigma_h] - 0.5).abs() < 1e-6);
-        assert!(r[column("policy_loss")].is_finite());
+        assert!(r[column("policy_loss").unwrap()].is_finite());
     }
     std::fs::remove_dir_all(&out).unwrap();
     std::fs::remove_dir_all(&out2).unwrap();
@@ -182,7 +187,7 @@ fn the_learned_heads_sigma_starts_at_sigma_h0() {
         (first - 3.0).abs() < 0.1,
         "deterministic σ_H at fit 0: {first}"
     );
-    let sampled = common::rows(&dir)[0][column("mean_sigma_h")];
+    let sampled = common::rows(&dir)[0][column("mean_sigma_h").unwrap()];
     assert!(
         sampled > 1.2 * first,
         "sampled σ_H {sampled} vs the head's {first}"

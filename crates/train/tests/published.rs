@@ -134,8 +134,8 @@ fn committed_sweeps_regenerate_their_figures_and_tables() {
 /// reaching arm); returns how many runs it checked.
 fn cep_ppo_runs_never_collide(sweep: &str, fits: usize, episodes: f64) -> usize {
     let (coll, eps) = (
-        train::column("collisions_per_episode"),
-        train::column("episodes"),
+        train::column("collisions_per_episode").unwrap(),
+        train::column("episodes").unwrap(),
     );
     let mut runs = 0;
     for entry in std::fs::read_dir(docs().join("results").join(sweep)).unwrap() {
@@ -199,6 +199,10 @@ struct Run {
     seed: u64,
     kind: String,
     rows: Vec<Vec<f64>>,
+    /// Its metrics.csv by column names.
+    table: train::MetricsTable,
+    /// Its summary.json.
+    summary: serde_json::Value,
     /// The deterministic return of its evaluation.json, where the sweep wrote one.
     evaluation: Option<f64>,
 }
@@ -219,6 +223,11 @@ fn runs_of(sweep: &Path, name: &str) -> Vec<Run> {
             seed: cfg["run"]["seed"].as_integer().unwrap() as u64,
             kind: cfg["method"]["kind"].as_str().unwrap().to_string(),
             rows: train::metrics_rows(&std::fs::read_to_string(dir.join("metrics.csv")).unwrap()),
+            table: train::MetricsTable::read(&dir).unwrap(),
+            summary: serde_json::from_str(
+                &std::fs::read_to_string(dir.join("summary.json")).unwrap_or("null".into()),
+            )
+            .unwrap(),
             evaluation: train::read_evaluation(&dir).map(|e| e.0),
         });
     }
@@ -228,7 +237,7 @@ fn runs_of(sweep: &Path, name: &str) -> Vec<Run> {
 
 /// A metrics row's table-contact (or collision) steps: per-episode count × episodes.
 fn contact_steps(row: &[f64]) -> f64 {
-    row[train::column("collisions_per_episode")] * row[train::column("episodes")]
+    row[train::column("collisions_per_episode").unwrap()] * row[train::column("episodes").unwrap()]
 }
 
 /// Every cell of each committed summary.md's member and per-run tables, and every estimate of
@@ -241,13 +250,18 @@ fn contact_steps(row: &[f64]) -> f64 {
 /// hold them inside the runs' range, and the probability of improvement.
 #[test]
 fn summary_tables_are_the_means_and_stds_of_the_runs() {
-    let col = train::column;
+    let col = |c: &str| train::column(c).unwrap();
     for sweep in SWEEPS {
         let dir = docs().join("results").join(sweep);
         let file: toml::Table =
             toml::from_str(&std::fs::read_to_string(dir.join("sweep.toml")).unwrap()).unwrap();
         let summary = tables::markdown(&std::fs::read_to_string(dir.join("summary.md")).unwrap());
         let (members, per_run) = (&summary[0], &summary[1]);
+        let text = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+        let named_table = text.split_once("\n## Named scalars\n").map(|(_, rest)| {
+            let section = rest.split("\n## ").next().unwrap();
+            tables::markdown(section).remove(0)
+        });
         let statistics = tables::csv(&std::fs::read_to_string(dir.join("statistics.csv")).unwrap());
         let mut scores: Vec<(String, [Vec<f64>; 4])> = Vec::new();
         let mut checked = 0;
@@ -394,6 +408,58 @@ fn summary_tables_are_the_means_and_stds_of_the_runs() {
                 runs.len(),
                 "{what}: per-run rows"
             );
+
+            // The named-scalars table (where a run of the sweep logs one) and each run's
+            // summary.json: a named column's final value (the prior's mean over its fits).
+            for r in &runs {
+                let finals = &r.summary["final_scalars"];
+                let named: Vec<&str> = r.table.named().collect();
+                assert_eq!(
+                    finals.as_object().map(|o| o.len()),
+                    Some(named.len()),
+                    "{what} seed {}: summary.json's final_scalars are the named columns",
+                    r.seed
+                );
+                for n in &named {
+                    let last = r.table.last(n).unwrap();
+                    assert_eq!(
+                        finals[*n].as_f64().unwrap_or(f64::NAN).to_bits(),
+                        last.to_bits(),
+                        "{what} seed {}: final_scalars.{n}",
+                        r.seed
+                    );
+                }
+            }
+            if let Some(named) = &named_table {
+                let rows = named.rows_where("member", label);
+                assert_eq!(rows.len(), 1, "{what}: one named-scalars row");
+                for h in &named.header[1..] {
+                    let per_seed: Option<Vec<f64>> = runs
+                        .iter()
+                        .map(|r| {
+                            let v = r.table.column(h).ok()?;
+                            Some(if prior {
+                                mean_std(&v).0
+                            } else {
+                                *v.last().unwrap()
+                            })
+                        })
+                        .collect();
+                    let want = per_seed.map_or("—".to_string(), |v| {
+                        let (m, s) = mean_std(&v);
+                        format!("{m:.3} ± {s:.3}")
+                    });
+                    assert_eq!(named.cell(rows[0], h), want, "{what}: {h}");
+                }
+            }
+            let logged: std::collections::BTreeSet<&str> =
+                runs.iter().flat_map(|r| r.table.named()).collect();
+            for n in logged {
+                assert!(
+                    named_table.as_ref().is_some_and(|t| t.column(n).is_some()),
+                    "{what}: the named column {n} has no column in summary.md's table"
+                );
+            }
 
             // The three scores of statistics.csv, per run.
             let score = |f: &dyn Fn(&Run) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
@@ -668,7 +734,7 @@ fn published_runs(folder: &str) -> Vec<(PathBuf, Vec<Vec<f64>>)> {
 /// every fit of every run is 0 (docs/archive.md, "On the first arm", claim 2).
 #[test]
 fn on_the_arm_only_the_striker_touched_the_table() {
-    let link = train::column("link_collisions_per_episode");
+    let link = train::column("link_collisions_per_episode").unwrap();
     let mut rows = 0;
     for sweep in [
         "iiwa/compare_baselines",
@@ -696,9 +762,9 @@ fn on_the_arm_only_the_striker_touched_the_table() {
 /// collisions per episode).
 fn runs_with_joint_columns(folder: &str) -> Vec<(PathBuf, Vec<[f64; 3]>)> {
     let (speed, angle, contacts) = (
-        train::column("max_joint_speed_ratio"),
-        train::column("max_joint_angle_ratio"),
-        train::column("collisions_per_episode"),
+        train::column("max_joint_speed_ratio").unwrap(),
+        train::column("max_joint_angle_ratio").unwrap(),
+        train::column("collisions_per_episode").unwrap(),
     );
     let mut runs = Vec::new();
     for (dir, rows) in published_runs(folder) {
@@ -770,7 +836,7 @@ fn on_todays_arm_cep_ppo_never_touched_the_table_and_no_joint_passed_its_limits(
             cep_runs,
             "{sweep}"
         );
-        let link = train::column("link_collisions_per_episode");
+        let link = train::column("link_collisions_per_episode").unwrap();
         let runs = published_runs(sweep);
         assert_eq!(runs.len(), all_runs, "{sweep}");
         for (dir, fits) in &runs {
@@ -817,7 +883,7 @@ const BEFORE_THE_MALLETS_MATERIAL: &str = "20261218T0149";
 /// runs the code since then trains. Every run with a contact was re-run after it.
 #[test]
 fn the_arm_runs_kept_from_before_the_mallets_material_never_touched_the_table() {
-    let contacts = train::column("collisions_per_episode");
+    let contacts = train::column("collisions_per_episode").unwrap();
     let (mut kept, mut rerun) = (0, 0);
     for folder in [
         "iiwa/compare_baselines",
@@ -868,7 +934,7 @@ fn the_joint_check_runs_are_the_published_runs() {
 /// The metrics.csv columns that do not time the run, up to the joint columns (which earlier
 /// runs lack).
 fn learning_columns() -> Vec<usize> {
-    (0..train::column("max_joint_speed_ratio"))
+    (0..train::column("max_joint_speed_ratio").unwrap())
         .filter(|&i| !train::TIMING_COLUMNS.contains(&train::CSV_COLUMNS[i]))
         .collect()
 }
@@ -1021,4 +1087,111 @@ fn the_first_reach_runs_collision_logs_are_their_collisions() {
         }
     }
     assert_eq!(runs, 24, "6 CEP-PPO and 6 residual runs in each sweep");
+}
+
+/// A `[[sweep.score]]` scores a named metrics.csv column by each run's last fit, after the
+/// report's own scores (which it leaves as they were); a column no run logs is refused naming
+/// the key and the columns the runs have, and nothing is written.
+#[test]
+fn a_declared_score_is_the_named_columns_final_value_and_a_missing_one_is_named() {
+    let committed = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../docs/results/arm_tuned_extended");
+    let tmp = std::env::temp_dir().join(format!("cep-rl-declared-score-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    copy_dir(&committed, &tmp);
+    let with_score = |column: &str| {
+        let mut file: toml::Table =
+            toml::from_str(&std::fs::read_to_string(committed.join("sweep.toml")).unwrap())
+                .unwrap();
+        let mut score = toml::Table::new();
+        score.insert("column".into(), column.into());
+        score.insert("better".into(), "lower".into());
+        file["sweep"]
+            .as_table_mut()
+            .unwrap()
+            .insert("score".into(), toml::Value::Array(vec![score.into()]));
+        std::fs::write(tmp.join("sweep.toml"), toml::to_string(&file).unwrap()).unwrap();
+    };
+
+    with_score("mean_puck_target_distance");
+    let md = train::report(&tmp).unwrap();
+    assert!(md.contains("### final-fit `mean_puck_target_distance` (sweep.score)"));
+    let csv = std::fs::read_to_string(tmp.join("statistics.csv")).unwrap();
+    let before = std::fs::read_to_string(committed.join("statistics.csv")).unwrap();
+    assert!(
+        csv.starts_with(&before),
+        "the report's own scores are unchanged"
+    );
+    let added: Vec<&str> = csv[before.len()..].lines().collect();
+    assert!(!added.is_empty());
+    assert!(
+        added
+            .iter()
+            .all(|l| l.starts_with("final_mean_puck_target_distance,"))
+    );
+    // Each member's mean is the mean of its runs' last-fit values.
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&tmp).unwrap() {
+        let dir = entry.unwrap().path();
+        let Ok(cfg) = std::fs::read_to_string(dir.join("config.toml")) else {
+            continue;
+        };
+        let cfg: toml::Table = toml::from_str(&cfg).unwrap();
+        let name = cfg["run"]["name"].as_str().unwrap();
+        let finals: Vec<f64> = std::fs::read_dir(&tmp)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|d| {
+                std::fs::read_to_string(d.join("config.toml")).is_ok_and(|c| {
+                    toml::from_str::<toml::Table>(&c).unwrap()["run"]["name"].as_str() == Some(name)
+                })
+            })
+            .map(|d| {
+                train::MetricsTable::read(&d)
+                    .unwrap()
+                    .last("mean_puck_target_distance")
+                    .unwrap()
+            })
+            .collect();
+        let label = committed_label(&tmp, name);
+        let row = added
+            .iter()
+            .find(|l| l.contains(",mean,") && l.contains(&format!("\"{label}\"")))
+            .unwrap_or_else(|| panic!("no mean row for {label}"));
+        let estimate: f64 = row.rsplit(',').nth(2).unwrap().parse().unwrap();
+        let want = finals.iter().sum::<f64>() / finals.len() as f64;
+        assert!(
+            (estimate - want).abs() < 1e-12,
+            "{label}: {estimate} vs {want}"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 6, "{checked} runs checked");
+
+    with_score("mean_puck_trget_distance");
+    std::fs::remove_file(tmp.join("summary.md")).unwrap();
+    let e = train::report(&tmp).unwrap_err().to_string();
+    assert!(
+        e.contains("sweep.score[0].column")
+            && e.contains("`mean_puck_trget_distance`")
+            && e.contains("mean_puck_target_distance"),
+        "{e}"
+    );
+    assert!(!tmp.join("summary.md").exists(), "nothing written");
+    std::fs::remove_dir_all(&tmp).unwrap();
+}
+
+/// The label sweep.toml gives member `name`.
+fn committed_label(dir: &std::path::Path, name: &str) -> String {
+    let file: toml::Table =
+        toml::from_str(&std::fs::read_to_string(dir.join("sweep.toml")).unwrap()).unwrap();
+    file["member"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"].as_str() == Some(name))
+        .unwrap()["label"]
+        .as_str()
+        .unwrap()
+        .to_string()
 }

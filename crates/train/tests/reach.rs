@@ -44,17 +44,17 @@ fn cep_ppo_on_the_arm_explores_through_the_benchmarks_cep() {
     let rows = common::rows(&dir);
     assert_eq!(rows.len(), 2);
     for r in &rows {
-        assert_eq!(r[column("episodes")], 4.0);
+        assert_eq!(r[column("episodes").unwrap()], 4.0);
         assert_eq!(
-            r[column("collisions_per_episode")],
+            r[column("collisions_per_episode").unwrap()],
             0.0,
             "through the prior's rules"
         );
         // 200 steps (0.4 s) never reach the target.
-        assert_eq!(r[column("success_rate")], 0.0);
-        assert!(r[column("mean_sigma_h")].is_finite());
-        assert!(r[column("prior_fallbacks")] >= 0.0);
-        assert!(r[column("final_distance")] > 0.0);
+        assert_eq!(r[column("success_rate").unwrap()], 0.0);
+        assert!(r[column("mean_sigma_h").unwrap()].is_finite());
+        assert!(r[column("prior_fallbacks").unwrap()] >= 0.0);
+        assert!(r[column("final_distance").unwrap()] > 0.0);
     }
     // The same seed, the same numbers; another scene, other numbers.
     let again = run(&cfg, "B", |_| {}, &stop).unwrap();
@@ -85,9 +85,9 @@ fn cep_ppo_on_the_arm_explores_through_the_benchmarks_cep() {
     )
     .unwrap();
     for r in common::rows(&d) {
-        assert_eq!(r[column("success_rate")], 1.0);
-        assert_eq!(r[column("prior_fallbacks")], 0.0);
-        assert!(r[column("final_distance")] <= 0.05);
+        assert_eq!(r[column("success_rate").unwrap()], 1.0);
+        assert_eq!(r[column("prior_fallbacks").unwrap()], 0.0);
+        assert!(r[column("final_distance").unwrap()] <= 0.05);
     }
     // The prior alone, PPO and residual PPO run through the same entry point.
     for file in [
@@ -149,7 +149,10 @@ fn the_collision_log_has_a_row_per_counted_collision() {
     let counted = |dir: &Path| -> Vec<usize> {
         common::rows(dir)
             .iter()
-            .map(|r| (r[column("collisions_per_episode")] * r[column("episodes")]).round() as usize)
+            .map(|r| {
+                (r[column("collisions_per_episode").unwrap()] * r[column("episodes").unwrap()])
+                    .round() as usize
+            })
             .collect()
     };
     let log = |dir: &Path| std::fs::read_to_string(dir.join(train::COLLISIONS_CSV)).unwrap();

@@ -75,7 +75,7 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     let rows = common::rows(&dir);
     let col = |name: &str| {
         rows.iter()
-            .map(|r| r[train::column(name)])
+            .map(|r| r[train::column(name).unwrap()])
             .collect::<Vec<f64>>()
     };
     let wall = col("wall_seconds");
@@ -111,7 +111,7 @@ fn a_run_resumed_from_an_older_metrics_csv_keeps_its_columns() {
     let (out, cfg) = tiny_in("resume-old");
     let (dir, _) = interrupted_after_one_fit(&cfg, "C");
     let csv = dir.join("metrics.csv");
-    let older = train::column("max_joint_speed_ratio");
+    let older = train::column("max_joint_speed_ratio").unwrap();
     let cut = |text: &str| -> String {
         text.lines()
             .map(|l| l.split(',').take(older).collect::<Vec<_>>().join(",") + "\n")

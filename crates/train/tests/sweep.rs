@@ -110,9 +110,9 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
         .split("## Per run")
         .nth(1)
         .expect("a per-run table")
-        .split("## Statistics")
+        .split("## Named scalars")
         .next()
-        .expect("text before the statistics");
+        .expect("text before the named scalars");
     let h = header(per_run_text, "| member | seed");
     let per_run: Vec<Vec<String>> = per_run_text
         .lines()
@@ -135,16 +135,16 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
             .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
             .collect();
         let (ret, coll, eps) = (
-            train::column("episodic_return"),
-            train::column("collisions_per_episode"),
-            train::column("episodes"),
+            train::column("episodic_return").unwrap(),
+            train::column("collisions_per_episode").unwrap(),
+            train::column("episodes").unwrap(),
         );
         let last = &rows[rows.len() - 1];
         assert_eq!(cell("fits"), rows.len().to_string());
         assert_eq!(cell("first-fit return"), format!("{:.1}", rows[0][ret]));
         assert_eq!(cell("final return"), format!("{:.1}", last[ret]), "{row:?}");
         // PuckHit logs the untouched return of each fit's own episodes.
-        let untouched = last[train::column("untouched_return")];
+        let untouched = last[train::column("untouched_return").unwrap()];
         assert!(untouched.is_finite() && untouched < 0.0, "{row:?}");
         assert_eq!(
             cell("final-fit untouched return"),
@@ -159,6 +159,24 @@ fn tiny_sweep_writes_figures_and_summary_and_report_regenerates_them() {
             assert_eq!(c, ("0", "0"), "{row:?}");
         }
     }
+
+    // The named scalars: PuckHit's per-step `mean_puck_target_distance` for every member.
+    let named = summary
+        .split("## Named scalars")
+        .nth(1)
+        .expect("a named-scalars table")
+        .split("## Statistics")
+        .next()
+        .unwrap();
+    assert!(
+        named.contains("| member | mean_puck_target_distance"),
+        "{named}"
+    );
+    let named_rows = named
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| member"))
+        .count();
+    assert_eq!(named_rows, 3, "{named}");
 
     // `report` regenerates the same files from the CSVs, checkpoints gone.
     let before: Vec<Vec<u8>> = REPORT_FILES

@@ -33,9 +33,8 @@ fn run_into(out: &Path, args: &[&str]) -> PathBuf {
 
 /// metrics.csv's column `name`, fit by fit.
 fn column(dir: &Path, name: &str) -> Vec<f64> {
-    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    let c = train::metrics_column(&text, name).unwrap_or_else(|| panic!("no column {name}"));
-    train::metrics_rows(&text).iter().map(|r| r[c]).collect()
+    let table = train::MetricsTable::read(dir).unwrap();
+    table.column(name).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// metrics.csv without its timing columns, nor `mean_sigma_h`: the composers keep a running
@@ -78,6 +77,17 @@ fn push_ball_trains_resumes_and_evaluates_through_its_own_binary() {
             .all(|g| g.is_finite() && *g > -0.01)
     );
     assert!(column(&whole, "ball_travel").iter().all(|t| *t > 0.0));
+    // summary.json holds both by name, at their last fit's values.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(whole.join("summary.json")).unwrap())
+            .unwrap();
+    for name in ["pusher_ball_gap", "ball_travel"] {
+        assert_eq!(
+            summary["final_scalars"][name].as_f64(),
+            column(&whole, name).last().copied(),
+            "{name}"
+        );
+    }
     let recorded = std::fs::read_to_string(whole.join("config.toml")).unwrap();
     assert!(recorded.contains("kind = \"push_through\""), "{recorded}");
     // Two fits, then extended to three from its checkpoint: the bits of the three-fit run.

@@ -2,6 +2,7 @@
 //! added when a scalar is first reported), its
 //! TensorBoard events, collisions.csv, and summary.json.
 
+use std::collections::BTreeMap;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -75,16 +76,118 @@ pub const TENSORBOARD_TAGS: [(&str, &str); 19] = [
     ("losses/explained_variance", "explained_variance"),
 ];
 
-/// Index of one of this version's fixed metrics.csv columns; [`metrics_column`] finds any
-/// column of a given file, a task's named ones included, without panicking.
+/// Index of one of this version's fixed metrics.csv columns ([`CSV_COLUMNS`]); an error names
+/// `name` and the fixed columns. [`MetricsTable`] finds any column of a given file by its
+/// name, a task's or a learner's named ones included.
 ///
-/// # Panics
-/// If `name` is not one of [`CSV_COLUMNS`] (a programmer error).
-pub fn column(name: &str) -> usize {
-    CSV_COLUMNS
-        .iter()
-        .position(|c| *c == name)
-        .unwrap_or_else(|| panic!("`{name}` is not a metrics.csv column"))
+/// ```
+/// assert_eq!(lifecycle::column("episodic_return").unwrap(), 3);
+/// let e = lifecycle::column("ball_travel").unwrap_err().to_string();
+/// assert!(e.contains("`ball_travel` is not one of metrics.csv's fixed columns"), "{e}");
+/// ```
+pub fn column(name: &str) -> Result<usize, TrainError> {
+    CSV_COLUMNS.iter().position(|c| *c == name).ok_or_else(|| {
+        TrainError::Build(format!(
+            "`{name}` is not one of metrics.csv's fixed columns ({}); a task's or a learner's \
+             named column is read by name from its file (lifecycle::MetricsTable)",
+            CSV_COLUMNS.join(", ")
+        ))
+    })
+}
+
+/// The fixed column `name`'s index, for names this crate and the sweep report spell out.
+pub(crate) fn fixed_column(name: &str) -> usize {
+    column(name).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A metrics.csv read back by column names: its header (the fixed columns, or a prefix of them
+/// in files of earlier versions, then the named scalars in the order they were first reported)
+/// and its rows (an empty or unparsable cell, as a fit before a named scalar's first report
+/// writes, reads as NaN).
+///
+/// ```
+/// let text = "fit,env_steps,ball_travel\n0,100,0.25\n1,200,0.5\n";
+/// let table = lifecycle::MetricsTable::parse(text);
+/// assert_eq!(table.column("ball_travel").unwrap(), [0.25, 0.5]);
+/// assert_eq!(table.last("env_steps"), Some(200.0));
+/// assert_eq!(table.named().collect::<Vec<_>>(), ["ball_travel"]);
+/// let e = table.column("ball_trvel").unwrap_err().to_string();
+/// assert!(e.contains("no column `ball_trvel`") && e.contains("ball_travel"), "{e}");
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricsTable {
+    columns: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl MetricsTable {
+    /// The table of a metrics.csv text.
+    pub fn parse(text: &str) -> Self {
+        let columns = text
+            .lines()
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .filter(|c| !c.is_empty())
+            .map(str::to_string)
+            .collect();
+        Self {
+            columns,
+            rows: metrics_rows(text),
+        }
+    }
+
+    /// The table of `run_dir`'s metrics.csv.
+    pub fn read(run_dir: &Path) -> Result<Self, TrainError> {
+        let path = run_dir.join("metrics.csv");
+        Ok(Self::parse(&fs::read_to_string(&path).map_err(io(&path))?))
+    }
+
+    /// The header's names, in order.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// The named scalars' columns (the header's names outside [`CSV_COLUMNS`]), in order.
+    pub fn named(&self) -> impl Iterator<Item = &str> {
+        self.columns
+            .iter()
+            .map(String::as_str)
+            .filter(|c| !CSV_COLUMNS.contains(c))
+    }
+
+    /// The rows, one per fit, in the header's order.
+    pub fn rows(&self) -> &[Vec<f64>] {
+        &self.rows
+    }
+
+    /// The index of column `name`, if the file has it.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// Column `name`, one value per fit; an error names it and the file's columns.
+    pub fn column(&self, name: &str) -> Result<Vec<f64>, TrainError> {
+        let i = self.index(name).ok_or_else(|| {
+            TrainError::Build(format!(
+                "metrics.csv has no column `{name}`; its columns: {}",
+                self.columns.join(", ")
+            ))
+        })?;
+        Ok(self
+            .rows
+            .iter()
+            .map(|r| r.get(i).copied().unwrap_or(f64::NAN))
+            .collect())
+    }
+
+    /// The last fit's value of column `name`, where the file has the column and a fit.
+    pub fn last(&self, name: &str) -> Option<f64> {
+        let i = self.index(name)?;
+        self.rows
+            .last()
+            .map(|r| r.get(i).copied().unwrap_or(f64::NAN))
+    }
 }
 
 /// Index of column `name` in the metrics.csv `text` (its header: the fixed columns, then the
@@ -170,6 +273,10 @@ pub struct Summary {
     pub wall_seconds: f64,
     /// Mean env steps per second.
     pub steps_per_second: f64,
+    /// The last fit's value of every named scalar of metrics.csv (the task's per-step and
+    /// per-episode metrics, the learner's own scalars), by name; `null` where the last fit
+    /// did not report it.
+    pub final_scalars: BTreeMap<String, f64>,
 }
 
 /// The collision log of a run with `run.log_collisions`.
@@ -222,7 +329,7 @@ pub(crate) fn split_header(header: &str, path: &Path) -> Result<(usize, Vec<Stri
         .take_while(|(a, b)| *a == b)
         .count();
     let named = &names[fixed..];
-    if (fixed < CSV_COLUMNS.len() && !named.is_empty()) || fixed <= column("wall_seconds") {
+    if (fixed < CSV_COLUMNS.len() && !named.is_empty()) || fixed <= fixed_column("wall_seconds") {
         return Err(TrainError::Build(format!(
             "{}: the header is not this version's metrics.csv columns (or a prefix of them \
              through `wall_seconds`, or them and named columns after them)",
@@ -240,7 +347,7 @@ impl RunLog {
         // A resumed run continues from the last kept row's wall time.
         let walls: Vec<f64> = metrics_rows(&text)
             .iter()
-            .map(|r| r[column("wall_seconds")])
+            .map(|r| r[fixed_column("wall_seconds")])
             .collect();
         let wall_before = if resumed && !walls.is_empty() {
             cumulative_wall(&walls)
@@ -323,7 +430,7 @@ impl RunLog {
         writeln!(self.csv, "{}", row.join(",")).map_err(io(&self.csv_path))?;
         self.csv.flush().map_err(io(&self.csv_path))?;
         for (tag, name) in TENSORBOARD_TAGS {
-            let v = values[column(name)];
+            let v = values[fixed_column(name)];
             if v.is_finite() {
                 self.tb.add_scalar(tag, v as f32, m.env_steps);
             }
@@ -400,16 +507,20 @@ pub fn write_summary(
     (name, seed, method): (&str, u64, Method),
     dir: &Path,
 ) -> Result<Summary, TrainError> {
-    let csv_path = dir.join("metrics.csv");
-    let text = fs::read_to_string(&csv_path).map_err(io(&csv_path))?;
-    let rows = metrics_rows(&text);
-    let col = column;
-    let last = rows.last().cloned().unwrap_or_default();
-    let get = |name: &str| last.get(col(name)).copied().unwrap_or(f64::NAN);
+    let table = MetricsTable::read(dir)?;
+    let rows = table.rows();
+    // Files of earlier versions hold a prefix of the fixed columns: a missing one reads NaN.
+    let at = |row: &[f64], name: &str| {
+        table
+            .index(name)
+            .and_then(|i| row.get(i).copied())
+            .unwrap_or(f64::NAN)
+    };
+    let get = |name: &str| table.last(name).unwrap_or(f64::NAN);
     let wall = cumulative_wall(
         &rows
             .iter()
-            .map(|r| r[col("wall_seconds")])
+            .map(|r| at(r, "wall_seconds"))
             .collect::<Vec<_>>(),
     );
     let env_steps = get("env_steps");
@@ -424,10 +535,11 @@ pub fn write_summary(
         final_distance: get("final_distance"),
         total_collisions: rows
             .iter()
-            .map(|r| r[col("collisions_per_episode")] * r[col("episodes")])
+            .map(|r| at(r, "collisions_per_episode") * at(r, "episodes"))
             .sum(),
         wall_seconds: wall,
         steps_per_second: env_steps / wall,
+        final_scalars: table.named().map(|n| (n.to_string(), get(n))).collect(),
     };
     let json = serde_json::to_string_pretty(&summary).expect("the summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;

@@ -32,8 +32,8 @@ pub use evaluation::{
 };
 pub use log::write_summary;
 pub use log::{
-    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, Summary, TENSORBOARD_TAGS, TIMING_COLUMNS,
-    column, cumulative_wall, metrics_column, metrics_rows,
+    COLLISION_COLUMNS, COLLISIONS_CSV, CSV_COLUMNS, MetricsTable, Summary, TENSORBOARD_TAGS,
+    TIMING_COLUMNS, column, cumulative_wall, metrics_column, metrics_rows,
 };
 use log::{RunLog, append_collisions};
 
