@@ -212,6 +212,7 @@ impl Resolved {
                 self.config.ppo.num_envs
             },
             env_threads: self.config.ppo.env_threads,
+            method: self.config.method,
         };
         (self.bound.learner)(&inputs)
     }

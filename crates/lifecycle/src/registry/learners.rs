@@ -1,9 +1,10 @@
 //! Learners by name (`[learner] kind = "ppo"`), as envs are: a user's crate registers its
 //! [`rl::Learner`] with the type of its `[learner]` keys and a constructor, and every run,
 //! sweep, resume and evaluation builds it through the factory its config resolves to. PPO is
-//! built in: its keys may be given in `[learner]` beside `kind = "ppo"` or in `[ppo]` (a run's
-//! config.toml records them under `[ppo]`, which the prior's fits and every learner's env count
-//! also read).
+//! the registry's first entry, registered through the same typed entry as a user's learner
+//! (its keys a `rl::PpoConfig`, its constructor `build_ppo`); its keys may be given in
+//! `[learner]` beside `kind = "ppo"` or in `[ppo]` (a run's config.toml records them under
+//! `[ppo]`, which the prior's fits and every learner's env count also read).
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, LazyLock, RwLock};
@@ -34,6 +35,10 @@ pub struct LearnerInputs<'a> {
     /// The threads the run's envs step on (`ppo.env_threads`; 0: one per core, at most one per
     /// env).
     pub env_threads: usize,
+    /// The run's method: what the composers in front of the envs do with the learner's
+    /// actions (its agent space, [`rl::Method::agent_space`]; what PPO's derived settings
+    /// follow, [`rl::Method::configure`]).
+    pub method: rl::Method,
 }
 
 impl LearnerInputs<'_> {
@@ -62,16 +67,35 @@ struct Entry {
     bind: Box<Bind>,
 }
 
-static LEARNERS: LazyLock<RwLock<BTreeMap<String, Arc<Entry>>>> =
-    LazyLock::new(|| RwLock::new(BTreeMap::new()));
+/// The registry, which starts with the built-in PPO, registered as a user's learner is.
+static LEARNERS: LazyLock<RwLock<BTreeMap<String, Arc<Entry>>>> = LazyLock::new(|| {
+    RwLock::new(BTreeMap::from([(
+        PPO.to_string(),
+        Arc::new(typed_entry(build_ppo)),
+    )]))
+});
 
-/// Registers learner `kind`: its `[learner]` table (without `kind`) is a `C` (unknown keys are
-/// refused where the config is read, missing keys take `C::default()`), and
-/// `build(&c, &inputs)` builds one. Registering a kind again replaces it; `ppo` is built in.
-pub fn register_learner<C>(
-    kind: &str,
-    build: impl Fn(&C, &LearnerInputs) -> Result<Box<dyn Learner>, String> + Send + Sync + 'static,
-) where
+/// PPO on the run's envs (`ppo.num_envs`, one to evaluate, on `ppo.env_threads` threads):
+/// the built-in learner's constructor.
+fn build_ppo(cfg: &PpoConfig, inputs: &LearnerInputs) -> Result<Box<dyn Learner>, TrainError> {
+    let mut ppo = cfg.clone();
+    inputs.method.configure(&mut ppo);
+    if inputs.evaluation {
+        ppo.steps_per_fit = 1;
+    }
+    ppo.num_envs = inputs.num_envs;
+    let envs = (0..ppo.num_envs as u64)
+        .map(inputs.make_env)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(TrainError::Build)?;
+    Ok(Box::new(Ppo::new(envs, ppo, inputs.seed)?))
+}
+
+/// A kind's entry: its keys' defaults and the binding that types them into a `C` once.
+fn typed_entry<C>(
+    build: impl Fn(&C, &LearnerInputs) -> Result<Box<dyn Learner>, TrainError> + Send + Sync + 'static,
+) -> Entry
+where
     C: Serialize + DeserializeOwned + Default + Send + Sync + 'static,
 {
     let defaults = match toml::Value::try_from(C::default()) {
@@ -79,20 +103,40 @@ pub fn register_learner<C>(
         _ => toml::Table::new(),
     };
     let build = Arc::new(build);
-    let name = kind.to_string();
     let bind = move |keys: &toml::Table| -> Result<LearnerFactory, String> {
         let cfg: C = toml::Value::Table(keys.clone())
             .try_into()
             .map_err(|e: toml::de::Error| e.message().to_string())?;
-        let (build, name) = (build.clone(), name.clone());
-        Ok(Arc::new(move |inputs: &LearnerInputs| {
-            build(&cfg, inputs).map_err(|e| TrainError::Build(format!("learner `{name}`: {e}")))
-        }))
+        let build = build.clone();
+        Ok(Arc::new(move |inputs: &LearnerInputs| build(&cfg, inputs)))
     };
-    let entry = Entry {
+    Entry {
         defaults,
         bind: Box::new(bind),
-    };
+    }
+}
+
+/// Registers learner `kind`: its `[learner]` table (without `kind`) is a `C` (unknown keys are
+/// refused where the config is read, missing keys take `C::default()`), and
+/// `build(&c, &inputs)` builds one. Registering a kind again replaces it. The built-in `ppo`
+/// is registered the same way (its keys, a `rl::PpoConfig`, in `[learner]` or `[ppo]`).
+///
+/// # Panics
+/// If `kind` is `ppo`: register a learner of your own under its own name.
+pub fn register_learner<C>(
+    kind: &str,
+    build: impl Fn(&C, &LearnerInputs) -> Result<Box<dyn Learner>, String> + Send + Sync + 'static,
+) where
+    C: Serialize + DeserializeOwned + Default + Send + Sync + 'static,
+{
+    assert_ne!(
+        kind, PPO,
+        "`ppo` is the built-in learner; register yours under a name of its own"
+    );
+    let name = kind.to_string();
+    let entry = typed_entry(move |cfg: &C, inputs: &LearnerInputs| {
+        build(cfg, inputs).map_err(|e| TrainError::Build(format!("learner `{name}`: {e}")))
+    });
     LEARNERS
         .write()
         .expect("the learner registry is never poisoned")
@@ -130,13 +174,7 @@ fn unknown(kind: &str) -> ConfigError {
 /// The `[learner]` template of `kind` for the config's key check: `kind` and its keys'
 /// defaults (PPO's are `[ppo]`'s).
 pub(crate) fn learner_template(kind: &str) -> Result<toml::Table, ConfigError> {
-    let mut table = match kind {
-        PPO => match toml::Value::try_from(PpoConfig::default()) {
-            Ok(toml::Value::Table(t)) => t,
-            _ => toml::Table::new(),
-        },
-        _ => entry(kind).ok_or_else(|| unknown(kind))?.defaults.clone(),
-    };
+    let mut table = entry(kind).ok_or_else(|| unknown(kind))?.defaults.clone();
     table.insert("kind".into(), kind.into());
     Ok(table)
 }
@@ -150,30 +188,22 @@ pub(crate) fn bind_learner(
     let kind = table.get("kind").and_then(|v| v.as_str()).unwrap_or(PPO);
     let mut keys = table.clone();
     keys.remove("kind");
-    match kind {
-        PPO if keys.is_empty() => {
-            let ppo = ppo.clone();
-            Ok(Arc::new(move |inputs: &LearnerInputs| {
-                let mut ppo = ppo.clone();
-                if inputs.evaluation {
-                    ppo.steps_per_fit = 1;
-                }
-                ppo.num_envs = inputs.num_envs;
-                let envs = (0..ppo.num_envs as u64)
-                    .map(inputs.make_env)
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(TrainError::Build)?;
-                Ok(Box::new(Ppo::new(envs, ppo, inputs.seed)?) as Box<dyn Learner>)
-            }))
+    // PPO's keys are `[ppo]`'s (`fold_ppo_keys` moved those given in [learner] there when the
+    // config was read).
+    if kind == PPO {
+        if !keys.is_empty() {
+            return Err(ConfigError::new(
+                "learner",
+                "PPO's keys in [learner] are read into [ppo] when the config is read",
+            ));
         }
-        // `fold_ppo_keys` moved them into [ppo] when the config was read.
-        PPO => Err(ConfigError::new(
-            "learner",
-            "PPO's keys in [learner] are read into [ppo] when the config is read",
-        )),
-        _ => (entry(kind).ok_or_else(|| unknown(kind))?.bind)(&keys)
-            .map_err(|e| ConfigError::new("learner", e)),
+        keys = match toml::Value::try_from(ppo) {
+            Ok(toml::Value::Table(t)) => t,
+            _ => toml::Table::new(),
+        };
     }
+    let key = if kind == PPO { "ppo" } else { "learner" };
+    (entry(kind).ok_or_else(|| unknown(kind))?.bind)(&keys).map_err(|e| ConfigError::new(key, e))
 }
 
 /// Moves PPO's keys given in `[learner]` (beside `kind = "ppo"`) into `[ppo]`, where the run
