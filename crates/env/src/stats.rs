@@ -68,7 +68,8 @@ pub trait StepStats {
     /// only, the learner's episode statistics (`rl::EpisodeStatistics`) report each one's mean over
     /// the episodes that ended in the fit, logged like [`StepStats::scalars`] under its name. A
     /// new per-episode task metric is one entry here and nothing else (none by default; a name
-    /// must differ from those of [`StepStats::scalars`]).
+    /// must differ from those of [`StepStats::scalars`] and from metrics.csv's fixed columns, or
+    /// the run stops at its first fit naming it).
     fn episode_scalars(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }

@@ -283,7 +283,7 @@ pub struct Summary {
 pub const COLLISIONS_CSV: &str = "collisions.csv";
 
 /// collisions.csv's columns: the fit, the env's index in the vector env, the episode's step,
-/// the deepest capsule–obstacle pair (`reactive::LINKS` index, 0 = the base column; the scene's
+/// the deepest capsule–obstacle pair (`arm::LINKS` index, 0 = the base column; the scene's
 /// obstacle index), that pair's gap two steps before, one step before and after the step (m),
 /// its approach speed over the step (m/s), and whether the prior fell back on the step before
 /// and on this one (empty for methods without a prior).
@@ -337,6 +337,25 @@ pub(crate) fn split_header(header: &str, path: &Path) -> Result<(usize, Vec<Stri
         )));
     }
     Ok((fixed, named.iter().map(|n| n.to_string()).collect()))
+}
+
+/// A fit's named scalars each have a name of their own, outside the fixed columns: a task's
+/// per-step and per-episode metric, or a learner's scalar, of one name would share a column.
+fn check_names(m: &FitMetrics) -> Result<(), TrainError> {
+    for (i, (name, _)) in m.scalars.iter().enumerate() {
+        let why = if CSV_COLUMNS.contains(name) {
+            "is one of metrics.csv's fixed columns"
+        } else if m.scalars[..i].iter().any(|(n, _)| n == name) {
+            "is reported twice in one fit (a per-step and a per-episode metric, or a learner's \
+             scalar, of the same name)"
+        } else {
+            continue;
+        };
+        return Err(TrainError::Build(format!(
+            "the named scalar `{name}` {why}: give each metric a name of its own"
+        )));
+    }
+    Ok(())
 }
 
 impl RunLog {
@@ -412,6 +431,7 @@ impl RunLog {
     /// One fit's row, in metrics.csv and in TensorBoard (with the named reward terms, which
     /// metrics.csv leaves out, and the named scalars under `task/<name>`).
     pub(crate) fn row(&mut self, m: &FitMetrics, bc_loss: f64) -> Result<(), TrainError> {
+        check_names(m)?;
         self.extend_header(m)?;
         let wall = self.wall_before + self.start.elapsed().as_secs_f64();
         let values = csv_values(m, bc_loss, wall);
@@ -563,4 +583,22 @@ pub fn cumulative_wall(walls: &[f64]) -> f64 {
         }
     }
     offset + walls.last().copied().unwrap_or(f64::NAN)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_named_scalar_of_a_fixed_columns_name_or_reported_twice_is_refused() {
+        let mut m = FitMetrics::unmeasured();
+        m.scalars = vec![("gap", 0.1), ("travel", 0.2)];
+        assert!(check_names(&m).is_ok());
+        m.scalars.push(("gap", 0.3));
+        let e = check_names(&m).unwrap_err().to_string();
+        assert!(e.contains("`gap` is reported twice"), "{e}");
+        m.scalars = vec![("final_distance", 0.1)];
+        let e = check_names(&m).unwrap_err().to_string();
+        assert!(e.contains("`final_distance` is one of metrics.csv's fixed columns"), "{e}");
+    }
 }
