@@ -68,7 +68,7 @@ pub enum PriorConfig {
     /// A declared tree.
     Experts(ExpertsPriorConfig),
     /// The prior the env registers with itself (`kuka_reach`: the reactive benchmark's CEP,
-    /// `reactive::ReachPriorConfig`), its keys beside `kind`.
+    /// `env::kuka_reach::ReachPriorConfig`), its keys beside `kind`.
     Env(toml::Table),
 }
 

@@ -47,9 +47,9 @@ pub enum TrainError {
     /// The env could not be built from its config.
     #[error(transparent)]
     Env(#[from] env::EnvConfigError),
-    /// A reactive-benchmark episode could not run.
+    /// A reaching episode's CEP could not decide, or no start was clear of its obstacles.
     #[error(transparent)]
-    Robot(#[from] reactive::RobotError),
+    Robot(#[from] env::kuka_reach::RobotError),
     /// The prior could not be built, or it failed on a state.
     #[error(transparent)]
     Prior(#[from] cep::CepError),
@@ -57,9 +57,6 @@ pub enum TrainError {
     /// directory, a metrics.csv of another version, no start clear of the obstacles…).
     #[error("{0}")]
     Build(String),
-    /// A reactive benchmark could not be run or written.
-    #[error(transparent)]
-    Bench(#[from] reactive::benchmark::bench::BenchError),
     /// A rerun recording could not be written or read back (the `viewer` feature).
     #[error("recording {path}: {source}")]
     Recording {

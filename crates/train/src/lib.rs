@@ -34,6 +34,8 @@
 //! ```
 
 mod cli;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 
 pub use cli::cli_main;
 pub use lifecycle::*;

@@ -6,9 +6,15 @@
 //! both under [`NAME`] with the same call a user's crate makes (`train::register_env_with_prior`).
 
 pub mod obs;
+mod reach_prior;
+mod reactive_cep;
 mod sim;
 mod stats;
 
+pub use reach_prior::{ReachPrior, ReachPriorConfig, reach_prior};
+pub use reactive_cep::{
+    Controller, DiscreteBarrier, ReachState, ReactiveCep, RobotError, SlowApproach,
+};
 pub use sim::{KukaReach, ReachConfig, ReachContact, ReachInfo};
 
 /// The task's registered name.

@@ -9,15 +9,16 @@
 
 use std::sync::Arc;
 
+use crate::EnvConfigError;
 use arm::kinematics::Arm;
 use arm::{GoalPose, Kinematics, Sphere};
 use cep::{CepError, Energy, EnergyTree, Gaussian, Prior, PriorAction, TaskMap};
-use env::EnvConfigError;
-use env::kuka_reach::{ReachConfig, obs};
+
+use super::{ReachConfig, obs};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::{DiscreteBarrier, ReachState, ReactiveCep};
+use super::{DiscreteBarrier, ReachState, ReactiveCep};
 
 /// `[prior]` of a reaching run (`kind = "env"`): the benchmark's CEP ([`ReactiveCep`]'s keys,
 /// `[prior.optimizer]`, `[prior.discrete_barrier]`, …) and `bounds_acceleration`.

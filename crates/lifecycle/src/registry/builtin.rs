@@ -25,11 +25,11 @@ pub(crate) fn builtins() -> Vec<(String, Entry)> {
             .with_prior_resolved(
                 |env: &env::kuka_reach::ReachConfig,
                  _: &[&str],
-                 prior: reactive::ReachPriorConfig| {
+                 prior: env::kuka_reach::ReachPriorConfig| {
                     prior.prior(env).map_err(|e| (e.key, e.reason))?;
                     Ok(prior)
                 },
-                reactive::reach_prior,
+                env::kuka_reach::reach_prior,
             )
             .moved_keys(&env::kuka_reach::MOVED_KEYS)
             .into_parts(),

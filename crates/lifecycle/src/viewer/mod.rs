@@ -1,17 +1,16 @@
-//! Rerun recordings of episodes (the `viewer` feature): PuckHit's arm, puck and table, the
-//! reactive benchmark's LWR among its obstacles, and the policy's signals as scalar series, on
-//! the env's step timeline and in seconds. Open a file with the viewer of the pinned version
+//! Rerun recordings of episodes (the `viewer` feature): PuckHit's arm, puck and table, any
+//! env's bodies, and the policy's signals as scalar series, on the env's step timeline and in
+//! seconds; [`Recording`] and its helpers write a recording of one's own the same way (the
+//! reactive benchmark's, `train::viewer::record_bench`). Open a file with the viewer of the pinned version
 //! ([`RERUN_VERSION`]): `pip install rerun-sdk==0.36.3 && rerun FILE.rrd`.
 //!
 //! - [`record_eval`]: a run's checkpoint, its evaluation episodes (`train eval --rerun`);
 //! - [`record_policy`]: a policy's episode on a resolved run, what `run.record_every` records
 //!   during training;
-//! - [`record_bench`]: the reactive benchmark's episodes (`train reactive --rerun`);
 //! - [`ReadBack`]: a recording read back with the SDK's own decoder.
 
 mod bodies;
 mod puck_hit;
-mod reaching;
 mod read_back;
 
 use std::path::{Path, PathBuf};
@@ -21,8 +20,9 @@ use rerun::RecordingStream;
 use crate::error::TrainError;
 
 pub use puck_hit::{record_eval, record_policy};
-pub use reaching::record_bench;
 pub use read_back::ReadBack;
+/// The rerun SDK the recordings are written with (for a recording of your own beside ours).
+pub use rerun;
 
 pub use crate::RERUN_VERSION;
 /// The application id every recording carries.
@@ -46,7 +46,7 @@ pub struct Recorded {
 
 /// A recording being written: into `<path>.part`, renamed onto `path` when it is complete, so
 /// that a failed or interrupted recording leaves no file a viewer would open half-written.
-pub(crate) struct Recording {
+pub struct Recording {
     rec: RecordingStream,
     part: PathBuf,
     path: PathBuf,
@@ -54,7 +54,7 @@ pub(crate) struct Recording {
 
 impl Recording {
     /// Starts the recording `path` named `name` (the viewer's recording title).
-    pub(crate) fn create(path: &Path, name: &str) -> Result<Self, TrainError> {
+    pub fn create(path: &Path, name: &str) -> Result<Self, TrainError> {
         let part = path.with_extension("rrd.part");
         let rec = rerun::RecordingStreamBuilder::new(APP_ID)
             .recording_name(name)
@@ -68,24 +68,20 @@ impl Recording {
     }
 
     /// Moves the timelines to control step `step` of period `dt` seconds.
-    pub(crate) fn at(&self, step: usize, dt: f64) {
+    pub fn at(&self, step: usize, dt: f64) {
         self.rec.set_time_sequence(STEP, step as i64);
         self.rec.set_duration_secs(TIME, step as f64 * dt);
     }
 
     /// Logs `what` at `entity` at the current time.
-    pub(crate) fn log(
-        &self,
-        entity: &str,
-        what: &impl rerun::AsComponents,
-    ) -> Result<(), TrainError> {
+    pub fn log(&self, entity: &str, what: &impl rerun::AsComponents) -> Result<(), TrainError> {
         self.rec
             .log(entity, what)
             .map_err(|e| recording_error(&self.path, e))
     }
 
     /// Logs `what` at `entity` for all times (geometry that does not move).
-    pub(crate) fn log_static(
+    pub fn log_static(
         &self,
         entity: &str,
         what: &impl rerun::AsComponents,
@@ -96,22 +92,19 @@ impl Recording {
     }
 
     /// Logs the scalar `value` at `entity` at the current time.
-    pub(crate) fn scalar(&self, entity: &str, value: f64) -> Result<(), TrainError> {
+    pub fn scalar(&self, entity: &str, value: f64) -> Result<(), TrainError> {
         self.log(entity, &rerun::Scalars::single(value))
     }
 
     /// Sends the layout the viewer opens with.
-    pub(crate) fn blueprint(
-        &self,
-        blueprint: rerun::blueprint::Blueprint,
-    ) -> Result<(), TrainError> {
+    pub fn blueprint(&self, blueprint: rerun::blueprint::Blueprint) -> Result<(), TrainError> {
         blueprint
             .send(&self.rec, rerun::blueprint::BlueprintActivation::default())
             .map_err(|e| recording_error(&self.path, e))
     }
 
     /// Writes the rest out and puts the file in place.
-    pub(crate) fn finish(self) -> Result<PathBuf, TrainError> {
+    pub fn finish(self) -> Result<PathBuf, TrainError> {
         self.rec
             .flush_blocking()
             .map_err(|e| recording_error(&self.path, e))?;
@@ -122,7 +115,7 @@ impl Recording {
 }
 
 /// A rerun error on the recording `path`.
-pub(crate) fn recording_error(
+pub fn recording_error(
     path: &Path,
     e: impl std::error::Error + Send + Sync + 'static,
 ) -> TrainError {
@@ -133,19 +126,19 @@ pub(crate) fn recording_error(
 }
 
 /// An sRGB colour.
-pub(crate) fn rgb(r: u8, g: u8, b: u8) -> rerun::Color {
+pub fn rgb(r: u8, g: u8, b: u8) -> rerun::Color {
     rerun::Color::from_rgb(r, g, b)
 }
 
 /// A point in f64 as rerun's f32.
-pub(crate) fn f32x3(p: [f64; 3]) -> [f32; 3] {
+pub fn f32x3(p: [f64; 3]) -> [f32; 3] {
     p.map(|v| v as f32)
 }
 
 /// The layout every recording opens with: the 3-D view of `world` on the left, the signals'
 /// plots (one per folder of `signals/`) stacked on the right, the timeline below; the
 /// blueprint and selection panels start collapsed (a click opens them).
-pub(crate) fn layout(plots: &[(&str, &str)]) -> rerun::blueprint::Blueprint {
+pub fn layout(plots: &[(&str, &str)]) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::components::PanelState;
     use rerun::blueprint::{
         Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView,

@@ -3,8 +3,10 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use super::{ConfigArgs, bad_input, failed, lines_only, progress_bar};
-use crate::{TrainError, timestamp};
+#[cfg(feature = "viewer")]
+use super::failed;
+use super::{ConfigArgs, bad_input, lines_only, progress_bar};
+use crate::timestamp;
 
 /// `train --config reactive_3d.toml`: the reactive-motion benchmark, and with `--rerun DIR`
 /// its recordings.
@@ -106,7 +108,10 @@ fn report_run_dir(
             eprintln!("run directory: {} ({contents})", dir.display());
             ExitCode::SUCCESS
         }
-        Err(e) => failed(&TrainError::from(e)),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(crate::EXIT_FAILED)
+        }
     }
 }
 

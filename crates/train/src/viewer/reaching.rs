@@ -4,14 +4,15 @@
 
 use std::path::{Path, PathBuf};
 
-use arm::kinematics::Arm;
-use arm::{Kinematics, LINKS, clearance_of, goal_errors};
 use reactive::benchmark::bench::{Bench, slug};
 use reactive::benchmark::episode::{run_episode, start_configuration};
 use reactive::benchmark::scene::{EpisodeOutcome, Scene};
+use reactive::kinematics::Arm;
+use reactive::{Kinematics, LINKS, clearance_of, goal_errors};
 
-use super::{Recording, f32x3, layout, rgb};
-use crate::error::TrainError;
+use lifecycle::TrainError;
+use lifecycle::viewer::rerun;
+use lifecycle::viewer::{Recording, f32x3, layout, rgb};
 
 /// The plots beside the 3-D view: (title, entity folder).
 const PLOTS: [(&str, &str); 3] = [
@@ -39,7 +40,10 @@ pub fn record_bench(bench: &Bench, dir: &Path) -> Result<Vec<RecordedEpisode>, T
     let cfg = &bench.cfg;
     let r = &cfg.reactive;
     let arm = Arm::kuka_lwr();
-    std::fs::create_dir_all(dir).map_err(crate::error::io(dir))?;
+    std::fs::create_dir_all(dir).map_err(|source| TrainError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     let mut out = Vec::new();
     for &method in &r.methods {
         for (e, scene) in bench.environments.iter().enumerate() {
