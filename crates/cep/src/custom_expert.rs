@@ -69,7 +69,12 @@ type Bind = dyn Fn(&toml::Table) -> Result<Arc<BuildEnergy>, String> + Send + Sy
 struct Entry {
     role: ExpertRole,
     bind: Arc<Bind>,
+    /// The keys typed and written back: those given, and the type's defaults for the rest.
+    complete: Arc<Complete>,
 }
+
+/// Types a registered kind's keys and writes them back whole.
+type Complete = dyn Fn(&toml::Table) -> Result<toml::Table, String> + Send + Sync;
 
 static EXPERTS: LazyLock<RwLock<BTreeMap<String, Entry>>> =
     LazyLock::new(|| RwLock::new(BTreeMap::new()));
@@ -86,7 +91,7 @@ static EXPERTS: LazyLock<RwLock<BTreeMap<String, Entry>>> =
 /// use cep::{ExpertEnergy, ExpertRole, Gaussian};
 ///
 /// /// Hold still: N(0, σ² I) over the expert's action entries.
-/// #[derive(serde::Deserialize)]
+/// #[derive(serde::Serialize, serde::Deserialize)]
 /// #[serde(deny_unknown_fields)]
 /// struct Still {
 ///     sigma: f64,
@@ -103,7 +108,7 @@ pub fn register_expert<C>(
     role: ExpertRole,
     build: impl Fn(&C, &[f64]) -> Result<ExpertEnergy, CepError> + Send + Sync + 'static,
 ) where
-    C: DeserializeOwned + Send + Sync + 'static,
+    C: Serialize + DeserializeOwned + Send + Sync + 'static,
 {
     assert!(
         !BUILTIN_EXPERTS.contains(&kind),
@@ -117,9 +122,20 @@ pub fn register_expert<C>(
         let build = build.clone();
         Ok(Arc::new(move |obs: &[f64]| build(&c, obs)))
     };
+    let complete = |keys: &toml::Table| -> Result<toml::Table, String> {
+        let c: C = toml::Value::Table(keys.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string().trim().replace('\n', " "))?;
+        match toml::Value::try_from(&c) {
+            Ok(toml::Value::Table(t)) => Ok(t),
+            Ok(_) => Err("its keys do not write back as a table".into()),
+            Err(e) => Err(e.to_string()),
+        }
+    };
     let entry = Entry {
         role,
         bind: Arc::new(bind),
+        complete: Arc::new(complete),
     };
     EXPERTS
         .write()
@@ -137,6 +153,18 @@ pub fn expert_kinds() -> Vec<String> {
         .map(|k| k.to_string())
         .chain(registered.keys().cloned())
         .collect()
+}
+
+/// A registered kind's keys as its type reads them: those given, and its defaults for the rest
+/// (what a run's config.toml records, so that a changed default cannot change a resumed run).
+pub(crate) fn complete_keys(kind: &str, keys: &toml::Table) -> Result<toml::Table, String> {
+    let complete = EXPERTS
+        .read()
+        .expect("the expert registry is never poisoned")
+        .get(kind)
+        .map(|e| e.complete.clone())
+        .ok_or_else(|| format!("`{kind}` is not a registered expert kind"))?;
+    complete(keys)
 }
 
 /// `kind` is a registered (not built-in) expert kind.

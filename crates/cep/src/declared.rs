@@ -101,14 +101,23 @@ impl<'de> Deserialize<'de> for ExpertConfig {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         use serde::de::Error;
         let table = toml::Table::deserialize(d)?;
-        let kind = table.get("kind").and_then(toml::Value::as_str);
+        let kind = table
+            .get("kind")
+            .and_then(toml::Value::as_str)
+            .map(str::to_string);
+        let kind = kind.as_deref();
         if let Some(kind) = kind
             && crate::is_registered_expert(kind)
         {
-            return toml::Value::Table(table)
+            let mut expert: CustomExpert = toml::Value::Table(table)
                 .try_into()
-                .map(Self::Custom)
-                .map_err(|e: toml::de::Error| D::Error::custom(e.to_string().trim()));
+                .map_err(|e: toml::de::Error| D::Error::custom(e.to_string().trim()))?;
+            // Written back whole (the kind's defaults too); keys its type refuses are kept as
+            // given, for the prior's build to name under the expert's index.
+            if let Ok(keys) = crate::custom_expert::complete_keys(kind, &expert.keys) {
+                expert.keys = keys;
+            }
+            return Ok(Self::Custom(expert));
         }
         if let Some(kind) = kind
             && !crate::BUILTIN_EXPERTS.contains(&kind)

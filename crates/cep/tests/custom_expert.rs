@@ -7,15 +7,27 @@ use cep::{
 };
 
 /// `toward`: N(obs[0..2] · gain, variance I), a Gaussian expert over a 2-D action.
-#[derive(serde::Deserialize)]
+#[derive(serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Toward {
     gain: f64,
     variance: f64,
 }
 
+/// `slow`: a Gaussian N(0, variance I) whose variance has a default.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Slow {
+    #[serde(default = "half")]
+    variance: f64,
+}
+
+fn half() -> f64 {
+    0.5
+}
+
 /// `below`: a hard ceiling a_1 <= obs[2] as an energy the tree cannot fold (−∞ above, 0 below).
-#[derive(serde::Deserialize)]
+#[derive(serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Below {}
 
@@ -39,6 +51,9 @@ fn register() {
     cep::register_expert("toward", ExpertRole::Gaussian, |c: &Toward, obs| {
         let mean = [c.gain * obs[0], c.gain * obs[1]];
         Gaussian::diagonal(&mean, &[c.variance; 2]).map(ExpertEnergy::Gaussian)
+    });
+    cep::register_expert("slow", ExpertRole::Gaussian, |c: &Slow, _| {
+        Gaussian::diagonal(&[0.0; 2], &[c.variance; 2]).map(ExpertEnergy::Gaussian)
     });
     cep::register_expert("below", ExpertRole::Other, |_: &Below, obs| {
         Ok(ExpertEnergy::Other(Box::new(Ceiling(obs[2]))))
@@ -91,6 +106,24 @@ fn a_registered_gaussian_expert_decides_as_the_built_in_one_it_mirrors() {
     );
     let again: ExpertsPriorConfig = toml::from_str(&written).unwrap();
     assert_eq!(&again, registered.config());
+}
+
+/// A run records what ran: a registered expert is written back with its type's defaults for
+/// the keys left out, so that a changed default cannot change a resumed run.
+#[test]
+fn a_registered_expert_is_written_back_with_its_defaults() {
+    register();
+    let slow = prior(r#"{ kind = "slow" }"#);
+    let written = toml::to_string(slow.config()).unwrap();
+    assert!(written.contains("variance = 0.5"), "{written}");
+    let again: ExpertsPriorConfig = toml::from_str(&written).unwrap();
+    assert_eq!(&again, slow.config());
+    let given = prior(r#"{ kind = "slow", variance = 2.0 }"#);
+    assert!(
+        toml::to_string(given.config())
+            .unwrap()
+            .contains("variance = 2.0")
+    );
 }
 
 #[test]

@@ -4,12 +4,12 @@
 //! the goal is where the pusher stands when the ball sits on the goal, so it pushes through.
 
 use cep::{CepError, ExpertEnergy, ExpertRole, go_to_velocity};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::task::{BALL_RADIUS, PUSHER_RADIUS};
 
 /// `[[prior.expert]] kind = "push_through"`'s keys.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PushThrough {
     /// Go-To gain K, 1/s.

@@ -599,6 +599,9 @@ mod tests {
         assert!(e.contains("`gap` is reported twice"), "{e}");
         m.scalars = vec![("final_distance", 0.1)];
         let e = check_names(&m).unwrap_err().to_string();
-        assert!(e.contains("`final_distance` is one of metrics.csv's fixed columns"), "{e}");
+        assert!(
+            e.contains("`final_distance` is one of metrics.csv's fixed columns"),
+            "{e}"
+        );
     }
 }
