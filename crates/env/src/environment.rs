@@ -119,6 +119,15 @@ pub trait Env {
     fn spec(&self) -> EnvSpec {
         EnvSpec::default()
     }
+
+    /// Sets the env's running totals ([`crate::StepStats::counters`]: a wrapper's own counts
+    /// and sums since it was built) to `counters`, as a checkpoint recorded them, so that a
+    /// resumed run continues them as the uninterrupted run would (its per-fit differences to
+    /// the bit). Names it does not keep are ignored; an env without totals ignores it all
+    /// (the default).
+    fn restore_counters(&mut self, counters: &[(&'static str, f64)]) {
+        let _ = counters;
+    }
 }
 
 /// An env's time, as Gymnasium's `EnvSpec` and MuJoCo's `dt` give it.
@@ -166,5 +175,9 @@ impl<E: Env + ?Sized> Env for Box<E> {
 
     fn spec(&self) -> EnvSpec {
         (**self).spec()
+    }
+
+    fn restore_counters(&mut self, counters: &[(&'static str, f64)]) {
+        (**self).restore_counters(counters);
     }
 }

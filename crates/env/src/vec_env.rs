@@ -313,6 +313,15 @@ impl<E: Env + Send + 'static> VecEnv<E> {
         f(&lock(&self.shared.slots[i]).env)
     }
 
+    /// Runs `f` on env `i`, mutably (between steps: to restore its state).
+    ///
+    /// # Panics
+    /// If `i >= num_envs()`.
+    pub fn with_env_mut<R>(&mut self, i: usize, f: impl FnOnce(&mut E) -> R) -> R {
+        assert!(i < self.num_envs, "env {i} of {}", self.num_envs);
+        f(&mut lock(&self.shared.slots[i]).env)
+    }
+
     /// Number of envs.
     pub fn num_envs(&self) -> usize {
         self.num_envs

@@ -237,6 +237,27 @@ fn check_prior(doc: &mut toml::Value) -> Result<(), ConfigError> {
     }
 }
 
+/// A PPO key's override (`ppo.std0=…` or `learner.std0=…`) at the section the file gives that
+/// key in, [ppo] or [learner]; any other override as it is.
+fn ppo_override_place(file: &toml::Table, template: &toml::Value, o: &str) -> String {
+    let Some((key, value)) = o.split_once('=') else {
+        return o.to_string();
+    };
+    let key = key.trim();
+    let (section, rest) = match key.split_once('.') {
+        Some((s @ ("ppo" | "learner"), rest)) => (s, rest),
+        _ => return o.to_string(),
+    };
+    let first = rest.split(['.', '[']).next().unwrap_or(rest);
+    let is_ppo_key = template.get("ppo").and_then(|p| p.get(first)).is_some();
+    let in_learner = file.get("learner").and_then(|l| l.get(first)).is_some();
+    match (section, is_ppo_key && first != "kind", in_learner) {
+        ("ppo", true, true) => format!("learner.{rest}={value}"),
+        ("learner", true, false) => format!("ppo.{rest}={value}"),
+        _ => o.to_string(),
+    }
+}
+
 /// `prior.expert[i].kind` names a built-in or registered expert kind (`cep::register_expert`).
 fn check_expert_kind(expert: &toml::Value, i: usize) -> Result<(), ConfigError> {
     match expert.get("kind").and_then(toml::Value::as_str) {
@@ -308,7 +329,17 @@ impl RunConfig {
             let learner = crate::registry::learner_template(&learner)?;
             t.insert("learner".into(), toml::Value::Table(learner));
         }
-        let mut doc = parse_config(text, overrides, &template)?;
+        // PPO's keys may live in [ppo] or in [learner]: an override of one sets it where the
+        // file has it, so that it overrides the file rather than clash with it.
+        let overrides: Vec<String> = if learner == crate::registry::PPO {
+            overrides
+                .iter()
+                .map(|o| ppo_override_place(&file, &template, o))
+                .collect()
+        } else {
+            overrides.to_vec()
+        };
+        let mut doc = parse_config(text, &overrides, &template)?;
         crate::registry::fold_ppo_keys(&mut doc)?;
         let env = match doc.get("env") {
             Some(toml::Value::Table(t)) => t.clone(),

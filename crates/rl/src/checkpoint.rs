@@ -1,8 +1,9 @@
 //! The checkpoint format: a self-describing byte blob of both networks, both optimisers' states
-//! and the counters.
+//! and the counters (the run's, and each env's composer totals).
 
 use burn::prelude::*;
 
+use crate::composer::{COMPOSER_COUNTERS, ComposerTotals};
 use crate::error::RlError;
 use crate::update::ActorCritic;
 
@@ -21,6 +22,9 @@ pub struct Checkpoint {
     critic: Vec<u8>,
     actor_opt: Vec<u8>,
     critic_opt: Vec<u8>,
+    /// Each env's composer totals at the end of fit `fit` (empty in a checkpoint written before
+    /// they were kept), which a resumed run's composers continue from.
+    pub composers: Vec<ComposerTotals>,
 }
 
 fn record_error(e: burn::store::RecordError) -> RlError {
@@ -34,6 +38,7 @@ impl Checkpoint {
         seed: u64,
         fit: usize,
         env_steps: usize,
+        composers: Vec<ComposerTotals>,
     ) -> Result<Self, RlError> {
         let record = |bytes: Result<burn::tensor::Bytes, _>| bytes.map(|b| b.to_vec());
         Ok(Self {
@@ -46,6 +51,7 @@ impl Checkpoint {
                 .map_err(record_error)?,
             actor_opt: record(learner.actor_opt.into_bytes()).map_err(record_error)?,
             critic_opt: record(learner.critic_opt.into_bytes()).map_err(record_error)?,
+            composers,
         })
     }
 
@@ -124,14 +130,27 @@ const CHECKPOINT_MAGIC: &[u8; 8] = b"CEPRLCK2";
 const LEGACY_MAGIC: &[u8; 8] = b"CEPRLCK1";
 
 impl Checkpoint {
-    /// One self-describing byte blob: magic, counters, four length-prefixed parts, and the
-    /// CRC-32 of all of it.
+    /// One self-describing byte blob: magic, counters, five length-prefixed parts (the two
+    /// networks, the two optimisers' states, each env's composer totals), and the CRC-32 of all
+    /// of it.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = CHECKPOINT_MAGIC.to_vec();
         for v in [self.seed, self.fit as u64, self.env_steps as u64] {
             out.extend_from_slice(&v.to_le_bytes());
         }
-        for part in [&self.actor, &self.critic, &self.actor_opt, &self.critic_opt] {
+        let composers: Vec<u8> = self
+            .composers
+            .iter()
+            .flat_map(|t| t.counters())
+            .flat_map(|(_, v)| v.to_le_bytes())
+            .collect();
+        for part in [
+            &self.actor,
+            &self.critic,
+            &self.actor_opt,
+            &self.critic_opt,
+            &composers,
+        ] {
             out.extend_from_slice(&(part.len() as u64).to_le_bytes());
             out.extend_from_slice(part);
         }
@@ -169,7 +188,8 @@ impl Checkpoint {
         };
         let (seed, fit, env_steps) = (word()?, word()? as usize, word()? as usize);
         let mut parts = Vec::new();
-        for _ in 0..4 {
+        // Four parts, then the composers' totals (a fifth part since they were kept).
+        while parts.len() < 5 && (parts.len() < 4 || at < bytes.len()) {
             let len = bytes
                 .get(at..at + 8)
                 .ok_or_else(|| bad("truncated part length"))?;
@@ -184,6 +204,25 @@ impl Checkpoint {
         if at != bytes.len() {
             return Err(bad("trailing bytes"));
         }
+        let composers = if parts.len() == 5 {
+            let part = parts.pop().expect("5 parts");
+            let width = COMPOSER_COUNTERS.len() * 8;
+            if part.len() % width != 0 {
+                return Err(bad("composer totals of a wrong length"));
+            }
+            part.chunks(width)
+                .map(|env| {
+                    let values: Vec<(&'static str, f64)> = COMPOSER_COUNTERS
+                        .iter()
+                        .zip(env.chunks(8))
+                        .map(|(n, b)| (*n, f64::from_le_bytes(b.try_into().expect("8 bytes"))))
+                        .collect();
+                    ComposerTotals::from_counters(&values).expect("every counter is read")
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let critic_opt = parts.pop().expect("4 parts");
         let actor_opt = parts.pop().expect("4 parts");
         let critic = parts.pop().expect("4 parts");
@@ -196,6 +235,7 @@ impl Checkpoint {
             critic,
             actor_opt,
             critic_opt,
+            composers,
         })
     }
 }

@@ -580,6 +580,15 @@ impl<E: Env> Env for Composed<E> {
         self.inner.spec()
     }
 
+    /// The composer's totals ([`COMPOSER_COUNTERS`]) as a checkpoint recorded them; the inner
+    /// env's own, if any, are its.
+    fn restore_counters(&mut self, counters: &[(&'static str, f64)]) {
+        if let Some(totals) = ComposerTotals::from_counters(counters) {
+            self.totals = totals;
+        }
+        self.inner.restore_counters(counters);
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<Self::Info>, ActionError> {
         self.act_space.check(action)?;
         let Some(obs) = &self.obs else {

@@ -69,6 +69,8 @@ struct Prefetched {
     collisions: Vec<(usize, CollisionRecord)>,
     seconds: f64,
     boundary_before: bool,
+    /// Each env's composer totals before it: what a checkpoint of the fit before it keeps.
+    composers_before: Vec<ComposerTotals>,
 }
 
 /// Each env's a_H (rows of `log_std.len()`) followed by the policy's log σ: the action of an env
@@ -271,7 +273,17 @@ where
                 self.fit
             )));
         }
-        Checkpoint::take(&self.learner, self.seed, self.fit, self.env_steps)
+        let composers = match &self.next {
+            Some(next) => next.composers_before.clone(),
+            None => self.envs.composer_seen.clone(),
+        };
+        Checkpoint::take(
+            &self.learner,
+            self.seed,
+            self.fit,
+            self.env_steps,
+            composers,
+        )
     }
 
     /// Continues from `ckpt`, taken from a learner with the same config and seed.
@@ -286,6 +298,18 @@ where
         self.next = None;
         self.fit = ckpt.fit;
         self.env_steps = ckpt.env_steps;
+        // The composers continue their totals from the checkpoint's, so that each fit's σ_H
+        // and timings, differences of two totals, round as in the uninterrupted run. (A
+        // checkpoint of another env count, as one env evaluates a run's, leaves them.)
+        if ckpt.composers.len() == self.envs.composer_seen.len() {
+            for (i, totals) in ckpt.composers.iter().enumerate() {
+                let counters = totals.counters();
+                self.envs
+                    .venv
+                    .with_env_mut(i, |env| env.restore_counters(&counters));
+            }
+            self.envs.composer_seen = ckpt.composers.clone();
+        }
         Ok(())
     }
 
@@ -394,6 +418,7 @@ where
     fn prefetch(&mut self, actor: &Actor, cfg: &PpoConfig, seed: u64, fit: usize) -> Prefetched {
         let start = Instant::now();
         let boundary_before = self.at_episode_boundary();
+        let composers_before = self.composer_seen.clone();
         let kept = self.collisions.as_ref().map_or(0, Vec::len);
         let mut metrics = FitMetrics {
             fit,
@@ -410,6 +435,7 @@ where
             collisions,
             seconds: start.elapsed().as_secs_f64(),
             boundary_before,
+            composers_before,
         }
     }
 

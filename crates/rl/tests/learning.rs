@@ -171,6 +171,21 @@ fn restoring_a_checkpoint_continues_exactly() {
     assert_eq!(m.env_steps, uninterrupted[2].env_steps);
     assert_eq!(bits(&m), bits(&uninterrupted[2]));
 
+    // Each env's composer totals are its fifth part; a checkpoint written before they were kept
+    // (four parts) still loads, and continues the same way here (no composer: no σ_H sums).
+    let ckpt = rl::Checkpoint::from_bytes(&blob).unwrap();
+    assert_eq!(ckpt.composers.len(), 4);
+    let width = ckpt.composers.len() * rl::COMPOSER_COUNTERS.len() * 8;
+    let body = &blob[..blob.len() - 4];
+    let mut four_parts = body[..body.len() - 8 - width].to_vec();
+    four_parts.extend_from_slice(&crc32fast::hash(&four_parts).to_le_bytes());
+    let older = rl::Checkpoint::from_bytes(&four_parts).unwrap();
+    assert!(older.composers.is_empty());
+    let envs = (0..4).map(|i| Reach::new(100 + i)).collect();
+    let mut from_older = Ppo::new(envs, config(1, true), 11).unwrap();
+    from_older.restore(&older).unwrap();
+    assert_eq!(bits(&from_older.fit().unwrap()), bits(&uninterrupted[2]));
+
     // A truncated blob, a foreign seed and a mid-episode learner are refused.
     assert!(rl::Checkpoint::from_bytes(&blob[..blob.len() - 1]).is_err());
     assert!(rl::Checkpoint::from_bytes(b"not a checkpoint").is_err());

@@ -27,6 +27,21 @@ fn ppos_keys_in_learner_are_ppos_and_are_recorded_under_ppo() {
     assert_eq!(set.config(), in_ppo.config());
     let bare = RunConfig::from_toml(&tiny("[learner]\nlr_actor = 0.002\n"), &[]).unwrap();
     assert_eq!(bare.config(), in_ppo.config());
+    // An override of a PPO key sets it where the file gives it, [ppo] or [learner], and wins.
+    let over = |file: &str, set: &str| {
+        RunConfig::from_toml(file, &[set.into()])
+            .map(|c| c.ppo.std0)
+            .map_err(|e| e.to_string())
+    };
+    let in_learner_file = tiny("[learner]\nkind = \"ppo\"\nstd0 = 2.0\n");
+    let in_ppo_file = tiny("").replace("[ppo]\n", "[ppo]\nstd0 = 2.0\n");
+    assert_eq!(over(&tiny(""), "learner.std0=0.5"), Ok(0.5));
+    assert_eq!(over(&in_learner_file, "ppo.std0=0.5"), Ok(0.5));
+    assert_eq!(over(&in_learner_file, "learner.std0=0.5"), Ok(0.5));
+    assert_eq!(over(&in_ppo_file, "learner.std0=0.5"), Ok(0.5));
+    assert_eq!(over(&in_ppo_file, "ppo.std0=0.5"), Ok(0.5));
+    let err = RunConfig::from_toml(&tiny(""), &["learner.std00=0.5".into()]).unwrap_err();
+    assert_eq!(err.key, "learner.std00", "{err}");
     // A key given in both places, or misspelt, is named.
     let err =
         RunConfig::from_toml(&tiny("[learner]\nkind = \"ppo\"\nnum_envs = 4\n"), &[]).unwrap_err();

@@ -17,9 +17,10 @@ fits = 3
 checkpoint_every = 0
 keep_checkpoints = 2
 
+# The learned Σ_H: each fit's mean_sigma_h is a difference of the composers' running sums,
+# which a resumed run's composers continue from its checkpoint.
 [method]
-kind = "cep_ppo_fixed"
-sigma_h = 0.3
+kind = "cep_ppo_learned"
 
 "#,
         common::SMALL_LEARNER,

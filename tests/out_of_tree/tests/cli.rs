@@ -37,9 +37,9 @@ fn column(dir: &Path, name: &str) -> Vec<f64> {
     table.column(name).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// metrics.csv without its timing columns, nor `mean_sigma_h`: the composers keep a running
-/// sum of σ_H since they were built and a fit's mean is its difference, which a resumed run
-/// (its composers built afresh) rounds differently in the last digits.
+/// metrics.csv without its timing columns (`mean_sigma_h` included: the composers keep a
+/// running sum of σ_H and a fit's mean is a difference of two sums, which a resumed run's
+/// composers, continuing from the checkpoint's sums, round as the uninterrupted run's).
 fn learning(dir: &Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
@@ -48,7 +48,7 @@ fn learning(dir: &Path) -> Vec<Vec<String>> {
         .map(|l| {
             l.split(',')
                 .zip(&header)
-                .filter(|(_, h)| !train::TIMING_COLUMNS.contains(h) && **h != "mean_sigma_h")
+                .filter(|(_, h)| !train::TIMING_COLUMNS.contains(h))
                 .map(|(v, _)| v.to_string())
                 .collect()
         })

@@ -132,6 +132,10 @@ where
         self.0.spec()
     }
 
+    fn restore_counters(&mut self, counters: &[(&'static str, f64)]) {
+        self.0.restore_counters(counters);
+    }
+
     fn step(&mut self, action: &[f64]) -> Result<Step<StepInfo>, ActionError> {
         let s = self.0.step(action)?;
         let info = StepInfo {
