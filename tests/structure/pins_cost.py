@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """What lifecycle's always-on feature pins save: the third-party units that the viewer build
 (`cargo build --release -p train --features viewer`) compiles again after the default build
-(`cargo build --release -p train`), with the pins as committed and with them taken out (in a
-scratch worktree of HEAD). Reads cargo's unit graphs (`--unit-graph`; nothing is compiled).
+(`cargo build --release -p train`), with the pins as the checkout has them and with them taken
+out (in a scratch worktree of HEAD: lifecycle's always-on crates, its [build-dependencies] and
+serde's `rc`). Reads cargo's unit graphs (`--unit-graph`; nothing is compiled).
 
     python3 tests/structure/pins_cost.py
 """
@@ -42,7 +43,9 @@ def main():
         toml = tree / "crates/lifecycle/Cargo.toml"
         text = toml.read_text()
         start, end = text.index("# Always on, unused by our code"), text.index("[features]")
-        toml.write_text(text[:start] + text[end:])
+        text = text[:start] + text[end:]
+        text = text.replace('serde = { workspace = true, features = ["rc"] }', "serde.workspace = true")
+        toml.write_text(text)
         without = count(tree)
     finally:
         os.chdir(ROOT)

@@ -1,8 +1,7 @@
 //! Composable Energy Policies: energies over actions, task maps, the energy tree and the
 //! stochastic-search optimiser of the paper's Algorithm 1, the [`Prior`] trait with the decision
 //! procedure every prior shares ([`decide`]), and priors declared as data ([`ExpertsPrior`]).
-//! Task-free: a task's coded prior lives with its task (`env::puck_hit`) or its controllers
-//! (`reactive::ReachPrior`).
+//! Task-free: a task's coded prior lives with its task (`env::puck_hit`, `env::kuka_reach`).
 //! Depends on nalgebra only for linear algebra; knows nothing of simulators or networks.
 //!
 //! # Example

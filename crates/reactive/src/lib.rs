@@ -1,11 +1,12 @@
 //! Reactive motion generation on the 7-dof KUKA LWR (paper: "CEP for Robot Motion Generation",
 //! eq. reactive_cep, and the experiment "Reactive Motion Generation"): the action is the joint
 //! acceleration q̈ at state (q, q̇), for a Go-To a target position (3-D) or pose (6-D) while
-//! avoiding spherical obstacles and the joint limits. Three controllers share the geometry here:
-//! CEP ([`ReactiveCep`], an energy tree solved by the cep optimiser) and the two baselines the
-//! paper compares against, artificial potential fields ([`Apf`]) and Riemannian motion policies
-//! ([`Rmp`]), each a [`Controller`]. The benchmark that runs them (its protocol, tables and
-//! pictures) is [`benchmark`]; the reaching task's prior ([`ReachPrior`], for
+//! avoiding spherical obstacles and the joint limits. Three controllers share the geometry: CEP
+//! ([`ReactiveCep`], an energy tree solved by the cep optimiser; it is the reaching task's prior
+//! too, so it lives in `env::kuka_reach` and is re-exported here) and the two baselines the paper
+//! compares against, defined here, artificial potential fields ([`Apf`]) and Riemannian motion
+//! policies ([`Rmp`]), each a [`Controller`]. The benchmark that runs them (its protocol, tables
+//! and pictures) is [`benchmark`]; the reaching task's prior ([`ReachPrior`], for
 //! `env::kuka_reach`) is [`ReactiveCep`] with the agent's Gaussian added.
 //!
 //! The arm, its kinematics and its collision model (four capsules around the segments between

@@ -74,10 +74,10 @@ pub struct FitMetrics {
     /// every episode ends inside the fit.
     pub reward_terms: Vec<(&'static str, f64)>,
     /// Named scalars: each [`StepStats::scalars`](crate::StepStats::scalars) entry's mean over
-    /// the fit's steps and whatever a learner records of its own, in the order first reported,
+    /// the fit's steps, in the order first reported, then whatever a learner records of its own,
     /// then each [`StepStats::episode_scalars`](crate::StepStats::episode_scalars) entry's mean
     /// over the episodes that ended in the fit. A run logs each one as the metrics.csv column and
-    /// TensorBoard tag of its name.
+    /// TensorBoard tag of its name (and refuses a name that appears twice).
     pub scalars: Vec<(&'static str, f64)>,
 }
 
@@ -191,6 +191,9 @@ struct FitTotals {
     terms: Vec<(&'static str, f64)>,
     /// Each named scalar's sum over the fit's steps and its count.
     scalars: Vec<(&'static str, f64, usize)>,
+    /// Each of the learner's own scalars' sum and count (apart from the task's, so that one of
+    /// the same name is reported twice and refused by the run, not averaged in).
+    learner_scalars: Vec<(&'static str, f64, usize)>,
     /// Each named episode metric's sum over the ended episodes and its count.
     episode_scalars: Vec<(&'static str, f64, usize)>,
     joint_limit_ratios: Option<[f64; 2]>,
@@ -244,6 +247,11 @@ impl FitTotals {
         add_named(&mut self.scalars, scalars);
     }
 
+    /// Adds one of the learner's own scalars.
+    pub(crate) fn add_learner_scalar(&mut self, name: &'static str, value: f64) {
+        add_named(&mut self.learner_scalars, &[(name, value)]);
+    }
+
     /// Adds an ended episode's named metrics.
     pub(crate) fn add_episode_scalars(&mut self, scalars: &[(&'static str, f64)]) {
         add_named(&mut self.episode_scalars, scalars);
@@ -274,6 +282,7 @@ impl FitTotals {
         m.scalars = self
             .scalars
             .iter()
+            .chain(&self.learner_scalars)
             .chain(&self.episode_scalars)
             .map(|&(name, sum, n)| (name, mean(sum, n)))
             .collect();
@@ -363,7 +372,7 @@ impl EpisodeStatistics {
 
     /// Records a learner's own per-step scalar (its mean over the fit is logged under `name`).
     pub fn record_scalar(&mut self, name: &'static str, value: f64) {
-        self.fit.add_scalars(&[(name, value)]);
+        self.fit.add_learner_scalar(name, value);
     }
 
     /// No env is inside an episode (nothing recorded since each one's last episode ended).
@@ -451,6 +460,13 @@ mod tests {
         assert_eq!(m.scalars, [("per_step", 0.0), ("per_episode", 1.0)]);
         assert_eq!((m.episodes, m.episodic_return), (1, 6.0));
         assert!(stats.at_episode_boundary());
+        // A learner's scalar of a task metric's name is kept apart, not averaged into it: the
+        // name appears twice, which the run refuses.
+        stats.record(0, 0.0, &Info(2.0, 1.0), true);
+        stats.record_scalar("per_step", 8.0);
+        stats.end_fit(&mut m);
+        let expected = [("per_step", 2.0), ("per_step", 8.0), ("per_episode", 1.0)];
+        assert_eq!(m.scalars, expected);
     }
 
     #[test]

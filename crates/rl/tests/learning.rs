@@ -180,6 +180,15 @@ fn restoring_a_checkpoint_continues_exactly() {
     let mut four_parts = body[..body.len() - 8 - width].to_vec();
     four_parts.extend_from_slice(&crc32fast::hash(&four_parts).to_le_bytes());
     let older = rl::Checkpoint::from_bytes(&four_parts).unwrap();
+    // A fifth part that is not whole envs' totals is refused.
+    let mut ragged_totals = body[..body.len() - 8 - width].to_vec();
+    ragged_totals.extend_from_slice(&5u64.to_le_bytes());
+    ragged_totals.extend_from_slice(&[0; 5]);
+    ragged_totals.extend_from_slice(&crc32fast::hash(&ragged_totals).to_le_bytes());
+    let err = rl::Checkpoint::from_bytes(&ragged_totals)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("composer totals"), "{err}");
     assert!(older.composers.is_empty());
     let envs = (0..4).map(|i| Reach::new(100 + i)).collect();
     let mut from_older = Ppo::new(envs, config(1, true), 11).unwrap();

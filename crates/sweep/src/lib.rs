@@ -228,8 +228,15 @@ impl Sweep {
         overrides: &[String],
         out_dir: Option<&Path>,
     ) -> Result<Self, ConfigError> {
+        // The template names every key, `[[sweep.score]]` (left out when empty) included.
         let template = toml::Value::try_from(SweepFile {
-            sweep: SweepSection::default(),
+            sweep: SweepSection {
+                score: vec![ColumnScore {
+                    column: String::new(),
+                    better: Better::Higher,
+                }],
+                ..SweepSection::default()
+            },
             members: Vec::new(),
             slurm: SlurmSection::default(),
         })

@@ -108,10 +108,6 @@ fn read_run(dir: &Path) -> Result<Option<(RunIdentity, RunRows)>, TrainError> {
     )))
 }
 
-/// The sweep's members with their runs, in sweep.toml's order (runs of other names after them,
-/// by name).
-/// The sweep's name, its members with their runs, and a line for each member × seed of its
-/// sweep.toml whose run is missing or has fewer fits than its config asks for.
 /// A sweep directory as the report reads it.
 struct Read {
     name: String,
@@ -122,6 +118,9 @@ struct Read {
     finished: Vec<(String, u64, Method, PathBuf)>,
 }
 
+/// The sweep's name, its members with their runs, in sweep.toml's order (runs of other names
+/// after them, by name), a line for each member × seed of its sweep.toml whose run is missing or
+/// has fewer fits than its config asks for, its declared scores and its finished runs.
 fn groups(dir: &Path) -> Result<Read, TrainError> {
     let sweep_path = dir.join("sweep.toml");
     let file: Option<SweepFile> = match fs::read_to_string(&sweep_path) {

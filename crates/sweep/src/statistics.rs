@@ -1,7 +1,8 @@
 //! The report's statistics section (rliable's protocol, [`lifecycle::stats`]): per member the mean
-//! and IQM of three per-run scores with 95 % stratified-bootstrap intervals, the probability of
-//! improvement between every pair of members with its interval, performance profiles of the
-//! final return (`profiles.png`), all of it also in `statistics.csv`.
+//! and IQM of four per-run scores (and of those the sweep file declares, `[[sweep.score]]`) with
+//! 95 % stratified-bootstrap intervals, the probability of improvement between every pair of
+//! members with its interval, performance profiles of the final return (`profiles.png`), all of
+//! it also in `statistics.csv`.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -113,7 +114,8 @@ pub(super) fn scores(groups: &[Group], declared: &[ColumnScore]) -> Result<Vec<S
     ];
     let runs = || groups.iter().flat_map(|g| &g.runs);
     for (i, d) in declared.iter().enumerate() {
-        if !runs().any(|r| r.last(&d.column).is_some()) {
+        let fixed = lifecycle::CSV_COLUMNS.contains(&d.column.as_str());
+        if !fixed && !runs().any(|r| r.last(&d.column).is_some()) {
             let mut named: Vec<&str> = runs()
                 .flat_map(|r| r.named.iter().map(String::as_str))
                 .collect();

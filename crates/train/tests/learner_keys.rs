@@ -114,3 +114,10 @@ fn a_learner_is_built_with_the_runs_env_count_threads_and_vector_env() {
         "{err}"
     );
 }
+
+/// PPO is the registry's own entry: a learner of the user's registers under a name of its own.
+#[test]
+#[should_panic(expected = "`ppo` is the built-in learner")]
+fn a_learner_registered_as_ppo_is_refused() {
+    train::register_learner("ppo", inspect);
+}

@@ -1170,6 +1170,12 @@ fn a_declared_score_is_the_named_columns_final_value_and_a_missing_one_is_named(
 
     with_score("mean_puck_trget_distance");
     std::fs::remove_file(tmp.join("summary.md")).unwrap();
+    let a_run = std::fs::read_dir(&tmp)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|d| d.join("summary.json").is_file())
+        .unwrap();
+    std::fs::remove_file(a_run.join("summary.json")).unwrap();
     let e = train::report(&tmp).unwrap_err().to_string();
     assert!(
         e.contains("sweep.score[0].column")
@@ -1178,6 +1184,10 @@ fn a_declared_score_is_the_named_columns_final_value_and_a_missing_one_is_named(
         "{e}"
     );
     assert!(!tmp.join("summary.md").exists(), "nothing written");
+    assert!(
+        !a_run.join("summary.json").exists(),
+        "no run's summary written"
+    );
     std::fs::remove_dir_all(&tmp).unwrap();
 }
 

@@ -264,6 +264,32 @@ fn bad_sweeps_name_the_key() {
         assert_eq!(err.key, key, "{text}\n{err}");
         assert!(err.to_string().contains(hint), "{text}\n{err}");
     }
+    // A declared score is part of the sweep file (and of the sweep.toml it saves); a key of
+    // its own misspelt, or a direction other than higher or lower, is named.
+    let scored = |score: &str| format!("[sweep]\n[[sweep.score]]\n{score}\n{member}");
+    let sweep = Sweep::from_toml(
+        &scored("column = \"final_distance\"\nbetter = \"lower\""),
+        "s",
+        &root,
+        &[],
+        None,
+    )
+    .unwrap();
+    assert_eq!(sweep.file.sweep.score[0].column, "final_distance");
+    assert_eq!(sweep.file.sweep.score[0].better, train::Better::Lower);
+    let saved = toml::to_string(&sweep.file).unwrap();
+    assert!(saved.contains("[[sweep.score]]"), "{saved}");
+    for bad in [
+        "colum = \"final_distance\"\nbetter = \"lower\"",
+        "column = \"final_distance\"\nbetter = \"smaller\"",
+    ] {
+        let err = Sweep::from_toml(&scored(bad), "s", &root, &[], None).unwrap_err();
+        assert!(err.to_string().contains("sweep"), "{bad}\n{err}");
+        assert!(
+            err.to_string().contains("colum") || err.to_string().contains("smaller"),
+            "{bad}\n{err}"
+        );
+    }
     std::fs::remove_dir_all(&root).unwrap();
 }
 

@@ -1,9 +1,10 @@
 //! The reaching task in one place: the 7-dof KUKA LWR of the reactive benchmark reaching a target
 //! through one of its obstacle scenes in joint accelerations ([`KukaReach`], `[env]` of
 //! `name = "kuka_reach"`: [`ReachConfig`]), its observation layout ([`obs`]) and its step
-//! statistics. Its prior, the benchmark's CEP with the agent's Gaussian over the flange's
-//! acceleration, lives with the benchmark's controllers (`reactive::ReachPrior`). `train` registers
-//! both under [`NAME`] with the same call a user's crate makes (`train::register_env_with_prior`).
+//! statistics, and its prior: the benchmark's CEP ([`ReactiveCep`], the paper's reactive policy,
+//! also run by the `reactive` benchmark against its baselines) with the agent's Gaussian over the
+//! flange's acceleration ([`ReachPrior`]). `lifecycle` registers both under [`NAME`] with the
+//! same call a user's crate makes (`train::register_env_with_prior`).
 
 pub mod obs;
 mod reach_prior;

@@ -5,7 +5,7 @@
 //! Σ_H)). The prior keeps the benchmark's obstacle and joint-limit rules (the paper's), or, as
 //! `KukaReach` configures it by default, their discrete barrier ([`DiscreteBarrier`]),
 //! under which exploration through it keeps every link at least a margin off every obstacle
-//! (measured: `cargo run --release -p robot --example reach_safety`).
+//! (measured: `cargo run --release -p reactive --example reach_safety`).
 
 use std::sync::Arc;
 

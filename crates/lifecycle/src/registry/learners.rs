@@ -199,7 +199,7 @@ pub(crate) fn bind_learner(
         }
         keys = match toml::Value::try_from(ppo) {
             Ok(toml::Value::Table(t)) => t,
-            _ => toml::Table::new(),
+            _ => unreachable!("a PpoConfig serialises as a table"),
         };
     }
     let key = if kind == PPO { "ppo" } else { "learner" };

@@ -123,14 +123,11 @@ pub struct MetricsTable {
 impl MetricsTable {
     /// The table of a metrics.csv text.
     pub fn parse(text: &str) -> Self {
-        let columns = text
-            .lines()
-            .next()
-            .unwrap_or("")
-            .split(',')
-            .filter(|c| !c.is_empty())
-            .map(str::to_string)
-            .collect();
+        // Every header cell keeps its place (an empty file has no columns).
+        let columns = match text.lines().next() {
+            Some(header) if !header.is_empty() => header.split(',').map(str::to_string).collect(),
+            _ => Vec::new(),
+        };
         Self {
             columns,
             rows: metrics_rows(text),
