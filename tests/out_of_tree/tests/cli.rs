@@ -143,3 +143,64 @@ fn push_ball_trains_resumes_and_evaluates_through_its_own_binary() {
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// A sweep of this crate's task reports its metrics by name: summary.md's Named-scalars table
+/// has both (and the learned Σ_H head's `policy_sigma_h`), the declared `[[sweep.score]]` scores `ball_travel` with intervals in
+/// statistics.csv, and every run's summary.json holds their last values.
+#[test]
+fn a_sweep_reports_the_tasks_metrics_by_name_and_scores_one() {
+    let out = std::env::temp_dir().join(format!("pusher-sweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = out.display().to_string();
+    let done = pusher(&["--config", "pusher_sweep.toml", "--quiet", "--out", &o]);
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let sweeps: Vec<PathBuf> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("sweep.toml").is_file())
+        .collect();
+    assert_eq!(sweeps.len(), 1, "{sweeps:?}");
+    let dir = &sweeps[0];
+    let md = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    let named = md
+        .split("## Named scalars")
+        .nth(1)
+        .expect("a named-scalars table");
+    let header = named
+        .lines()
+        .find(|l| l.starts_with("| member |"))
+        .expect("its header");
+    for name in ["pusher_ball_gap", "ball_travel", "policy_sigma_h"] {
+        assert!(header.contains(&format!("| {name} |")), "{header}");
+    }
+    assert!(
+        md.contains("### final-fit `ball_travel` (sweep.score)"),
+        "{md}"
+    );
+    let stats = std::fs::read_to_string(dir.join("statistics.csv")).unwrap();
+    let scored: Vec<&str> = stats
+        .lines()
+        .filter(|l| l.starts_with("final_ball_travel,"))
+        .collect();
+    // mean and IQM for each of two members, and their probability of improvement.
+    assert_eq!(scored.len(), 5, "{stats}");
+    let mut runs = 0;
+    for run in std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()) {
+        let Ok(text) = std::fs::read_to_string(run.join("summary.json")) else {
+            continue;
+        };
+        let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let travel = column(&run, "ball_travel");
+        assert_eq!(
+            summary["final_scalars"]["ball_travel"].as_f64(),
+            travel.last().copied()
+        );
+        runs += 1;
+    }
+    assert_eq!(runs, 4);
+    std::fs::remove_dir_all(&out).unwrap();
+}
